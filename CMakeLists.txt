@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(gannet VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(GANNET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GANNET_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(GANNET_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(GannetHelpers)
+
+# The shared data folder (REFERENCE.md, MCC models) sits beside the repository.
+set(GANNET_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Path to the shared/ folder")
+
+find_package(CLI11 CONFIG REQUIRED)
+find_package(pugixml CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(Eigen3 CONFIG REQUIRED)
+if(GANNET_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+  enable_testing()
+endif()
+if(GANNET_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+endif()
+
+add_subdirectory(engine)
+add_subdirectory(apps)
+if(GANNET_BUILD_TESTS)
+  add_subdirectory(test)
+endif()
+if(GANNET_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,17 @@
+#pragma once
+// Each group of `gannet` subcommands registers itself on the root CLI11 app.
+// A command's callback stores its exit code in the referenced int.
+
+#include <CLI/CLI.hpp>
+
+namespace gannet::apps {
+
+/// Exit codes shared by every command (issue contracts may add specific ones).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;   ///< run-time failure (I/O, analysis incomplete, ...)
+inline constexpr int kExitUsage = 64;    ///< bad command line (CLI11 parse errors also land here)
+
+void register_net_commands(CLI::App& app, int& exit_code);
+void register_demo_command(CLI::App& app, int& exit_code);
+
+}  // namespace gannet::apps

@@ -1,0 +1,95 @@
+#pragma once
+// Explicit-state analysis of a Net: reachability graph, deadlocks, bounds, liveness,
+// "always eventually" queries, with a memory bound.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "gannet/engine/invariants.hpp"
+#include "gannet/engine/net.hpp"
+
+namespace gannet::engine {
+
+/// A predicate over a marking (one token count per place).
+using MarkingPredicate = std::function<bool(std::span<const Tokens>)>;
+
+/// "From every reachable marking satisfying `from`, some marking satisfying `to` is
+/// reachable" (CTL: AG(from -> EF to)). An empty `from` means every marking.
+struct ReachQuery {
+  std::string name;
+  MarkingPredicate from;
+  MarkingPredicate to;
+};
+
+struct ReachQueryResult {
+  std::string name;
+  std::optional<bool> holds;          ///< nullopt when the exploration was incomplete
+  std::uint64_t violations = 0;       ///< reachable `from` markings that cannot reach `to`
+  std::vector<TransitionId> trace;    ///< shortest firing sequence to one violation
+};
+
+struct AnalysisOptions {
+  /// Stop exploring after this many states and report complete = false.
+  std::uint64_t max_states = 50'000'000;
+  /// Keep the reachability graph (successor lists): needed for liveness and queries.
+  /// Costs 4 bytes per edge + 8 per state.
+  bool liveness = true;
+  /// Markings that count as proper ends (e.g. mission completed or aborted): deadlocks in
+  /// them are reported separately from the others.
+  MarkingPredicate is_final;
+  std::vector<ReachQuery> queries;
+  /// Bound on intermediate rows of the invariant computation.
+  std::size_t invariant_rows = 20000;
+};
+
+/// Everything the analyser found. Counters are 64-bit. Optional booleans are nullopt when the
+/// answer is unknown (exploration incomplete, or the property needs the graph).
+struct AnalysisResult {
+  std::size_t places = 0;
+  std::size_t transitions = 0;
+  bool complete = false;              ///< the whole reachable state space was explored
+  std::optional<bool> bounded;        ///< false: a reachable marking strictly covers an ancestor
+  std::uint64_t states = 0;
+  std::uint64_t edges = 0;            ///< (marking, transition) firings: MCC's TRANSITIONS
+  std::uint64_t deadlocks = 0;        ///< reachable markings where nothing can fire
+  std::uint64_t final_deadlocks = 0;  ///< ... of which satisfy AnalysisOptions::is_final
+  std::vector<TransitionId> deadlock_trace;  ///< shortest sequence to a non-final deadlock
+  std::vector<TransitionId> unbounded_trace; ///< sequence to a marking covering an ancestor
+  Tokens max_tokens_place = 0;
+  Tokens max_tokens_marking = 0;
+  bool one_safe = false;
+  std::optional<bool> live;
+  std::optional<bool> quasi_live;
+  std::vector<TransitionId> dead_transitions;  ///< never fire (meaningful when complete)
+  InvariantAnalysis invariants;
+  std::vector<ReachQueryResult> queries;
+  double seconds = 0;
+  std::uint64_t state_bytes = 0;      ///< bytes for stored markings + hash table at the end
+  std::uint64_t graph_bytes = 0;      ///< bytes for parents and successor lists
+  std::uint32_t marking_bits = 0;     ///< packed marking width
+
+  [[nodiscard]] bool deadlock_free() const noexcept { return complete && deadlocks == final_deadlocks; }
+};
+
+/// Explores the reachability graph breadth first (so every trace is a shortest one).
+///
+/// Semantics are the executor's, with the environment free: a transition may fire when it is
+/// enabled by the marking and no enabled *unconditional* transition (no event, no guard) has a
+/// higher priority; events and guards are assumed to be able to take any value, and among
+/// equal priorities every order is explored (so verdicts hold for any tie-break). For plain
+/// P/T nets this is the standard interleaving semantics of the Model Checking Contest.
+///
+/// Markings are bit-packed with per-place widths taken from the structural bounds of the
+/// P-invariants (widened on demand where no invariant bounds a place) and stored in an
+/// open-addressing hash set. Unboundedness is detected for monotone nets (no inhibitor arcs,
+/// no priorities) when a new marking strictly covers one of its BFS ancestors.
+[[nodiscard]] AnalysisResult analyse(const Net& net, const AnalysisOptions& options = {});
+
+/// Names of the transitions of a trace, for messages ("t1 t7 t3").
+[[nodiscard]] std::string format_trace(const Net& net, std::span<const TransitionId> trace);
+
+}  // namespace gannet::engine

@@ -1,0 +1,2 @@
+#include "gannet/engine/analyser.hpp"
+#include <gtest/gtest.h>

@@ -1,0 +1,2 @@
+#include "gannet/engine/executor.hpp"
+#include <gtest/gtest.h>

@@ -1,0 +1,2 @@
+#include "gannet/engine/invariants.hpp"
+#include <gtest/gtest.h>

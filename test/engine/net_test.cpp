@@ -1,0 +1,2 @@
+#include "gannet/engine/net.hpp"
+#include <gtest/gtest.h>

@@ -1,0 +1,2 @@
+#include "gannet/engine/pnml.hpp"
+#include <gtest/gtest.h>
