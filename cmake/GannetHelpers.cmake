@@ -3,6 +3,11 @@
 add_library(gannet_warnings INTERFACE)
 target_compile_options(gannet_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow -Wnon-virtual-dtor)
+# GCC 12 reports -Wrestrict false positives inside libstdc++ for `"literal" + std::string`
+# at -O2/-O3 (GCC bug 105651, fixed in GCC 13).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(gannet_warnings INTERFACE -Wno-restrict)
+endif()
 
 add_library(gannet_sanitizers INTERFACE)
 if(GANNET_SANITIZE)

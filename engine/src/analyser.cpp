@@ -144,6 +144,29 @@ class Region {
   std::size_t bytes_ = 0;
 };
 
+/// An append-only array of trivially copyable values in a Region.
+template <typename T>
+class Column {
+ public:
+  void push_back(T v) {
+    if (size_ == cap_) {
+      region_.reserve((size_ + 1) * sizeof(T));
+      cap_ = region_.capacity() / sizeof(T);
+    }
+    data()[size_++] = v;
+  }
+  [[nodiscard]] T* data() const noexcept { return reinterpret_cast<T*>(region_.data()); }
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  [[nodiscard]] std::size_t bytes() const noexcept { return region_.capacity(); }
+  T& operator[](std::size_t i) noexcept { return data()[i]; }
+  const T& operator[](std::size_t i) const noexcept { return data()[i]; }
+
+ private:
+  Region region_;
+  std::size_t size_ = 0;
+  std::size_t cap_ = 0;
+};
+
 /// Packed markings in one array, indexed by state number, plus an open-addressing set of
 /// state numbers. A slot holds (hash tag << 32) | (state + 1), 0 when empty, where the tag is
 /// the hash's top 32 bits and also gives the home slot (its top log2(slots) bits): growing
@@ -193,6 +216,20 @@ class StateStore {
       if ((slot >> 32) == tag) {
         __builtin_prefetch(data_.data() + ((slot & 0xFFFFFFFFull) - 1) * layout_.stride());
         return;
+      }
+    }
+  }
+
+  /// The index of a stored marking, or kNoState.
+  [[nodiscard]] std::uint32_t find(const std::uint64_t* words, std::uint64_t h) const noexcept {
+    const std::uint64_t tag = h >> 32;
+    const std::uint64_t* s = slots();
+    for (std::uint64_t pos = home(tag);; pos = (pos + 1) & mask_) {
+      const std::uint64_t slot = s[pos];
+      if (slot == 0) return kNoState;
+      if ((slot >> 32) == tag) {
+        const auto idx = static_cast<std::uint32_t>((slot & 0xFFFFFFFFull) - 1);
+        if (equal(idx, words)) return idx;
       }
     }
   }
@@ -408,8 +445,8 @@ struct FlatNet {
   }
 };
 
-std::vector<TransitionId> trace_to(std::uint32_t s, const std::vector<std::uint32_t>& parent,
-                                   const std::vector<TransitionId>& via) {
+template <typename Col>
+std::vector<TransitionId> trace_to(std::uint32_t s, const Col& parent, const Col& via) {
   std::vector<TransitionId> trace;
   while (s != 0 && s != kNoState) {
     trace.push_back(via[s]);
@@ -445,9 +482,9 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   StateStore store{Layout(widths)};
   const bool check_covering = flat.monotone && !r.invariants.covers_all();
 
-  std::vector<std::uint32_t> parent, via;
-  std::vector<std::uint64_t> offsets;
-  std::vector<std::uint32_t> targets;
+  Column<std::uint32_t> parent, via;
+  Column<std::uint64_t> offsets;
+  Column<std::uint32_t> targets;
   std::vector<bool> fired(nt, false);
 
   std::vector<std::uint64_t> buf(store.layout().words(), 0);
@@ -559,12 +596,13 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
         continue;
       }
       for (std::uint32_t k = batch_first[b]; k < batch_first[b + 1]; ++k) {
-        if (store.size() >= options.max_states) {
-          stopped = true;
+        const TransitionId t = batch_fire[k];
+        const std::uint64_t* sw = succ.data() + static_cast<std::size_t>(k) * padded;
+        if (store.size() >= options.max_states && store.find(sw, hashes[k]) == kNoState) {
+          stopped = true;  // a new state would exceed the bound
           break;
         }
-        const TransitionId t = batch_fire[k];
-        const auto [j, inserted] = store.insert(succ.data() + static_cast<std::size_t>(k) * padded, hashes[k]);
+        const auto [j, inserted] = store.insert(sw, hashes[k]);
         ++r.edges;
         if (options.liveness) targets.push_back(j);
         if (!inserted) continue;
@@ -645,6 +683,8 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
             index[w] = low[w] = next_index++;
             stack.push_back(w);
             call.emplace_back(w, offsets[w]);
+            // Visiting w will look at index[] of all its successors: fetch them together.
+            for (std::uint64_t f = offsets[w]; f < offsets[w + 1]; ++f) __builtin_prefetch(&index[targets[f]]);
           } else if (scc[w] == kNoState) {
             low[v] = std::min(low[v], index[w]);
           }
@@ -745,8 +785,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
     }
   }
 
-  r.graph_bytes = (parent.capacity() + via.capacity()) * sizeof(std::uint32_t) +
-                  offsets.capacity() * sizeof(std::uint64_t) + targets.capacity() * sizeof(std::uint32_t);
+  r.graph_bytes = parent.bytes() + via.bytes() + offsets.bytes() + targets.bytes();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return r;
 }

@@ -281,7 +281,8 @@ void write_pnml(const Net& net, std::ostream& out) {
   std::size_t arc_no = 0;
   auto arc = [&](const std::string& src, const std::string& dst, Tokens w, const char* kind) {
     auto e = page.append_child("arc");
-    e.append_attribute("id") = ("a" + std::to_string(arc_no++)).c_str();
+    const std::string id = std::string("a").append(std::to_string(arc_no++));
+    e.append_attribute("id") = id.c_str();
     e.append_attribute("source") = src.c_str();
     e.append_attribute("target") = dst.c_str();
     if (w != 1) e.append_child("inscription").append_child("text").text() = std::to_string(w).c_str();
@@ -302,14 +303,22 @@ void write_pnml(const Net& net, std::ostream& out) {
 }
 
 namespace {
-std::string dot_quote(std::string_view s) {
-  std::string q = "\"";
+// Escapes text for a DOT string (labels add their own "\\n" line breaks afterwards).
+std::string dot_escape(std::string_view s) {
+  std::string q;
   for (char c : s) {
     if (c == '"' || c == '\\') q += '\\';
     q += c;
   }
-  return q + "\"";
+  return q;
 }
+std::string in_quotes(const std::string& escaped) {
+  std::string q(1, '"');
+  q += escaped;
+  q += '"';
+  return q;
+}
+std::string dot_quote(std::string_view s) { return in_quotes(dot_escape(s)); }
 }  // namespace
 
 void write_dot(const Net& net, std::ostream& out, std::span<const Tokens> marking) {
@@ -318,18 +327,18 @@ void write_dot(const Net& net, std::ostream& out, std::span<const Tokens> markin
   for (PlaceId p = 0; p < net.place_count(); ++p) {
     const Place& pl = net.place(p);
     const Tokens m = marked ? marking[p] : pl.initial;
-    std::string label = pl.name.empty() ? pl.id : pl.name;
+    std::string label = dot_escape(pl.name.empty() ? pl.id : pl.name);
     if (m != 0) label += "\\n" + std::to_string(m);
-    out << "  " << dot_quote("p:" + pl.id) << " [shape=circle, label=" << dot_quote(label);
+    out << "  " << dot_quote("p:" + pl.id) << " [shape=circle, label=" << in_quotes(label);
     if (m != 0) out << ", style=filled, fillcolor=" << (marked ? "gold" : "lightgrey");
     out << "];\n";
   }
   for (const Transition& t : net.transitions()) {
-    std::string label = t.name.empty() ? t.id : t.name;
-    if (t.event != kNoLabel) label += "\\n?" + std::string(net.label(t.event));
-    if (t.guard != kNoLabel) label += "\\n[" + std::string(net.label(t.guard)) + "]";
+    std::string label = dot_escape(t.name.empty() ? t.id : t.name);
+    if (t.event != kNoLabel) label += "\\n?" + dot_escape(net.label(t.event));
+    if (t.guard != kNoLabel) label += "\\n[" + dot_escape(net.label(t.guard)) + "]";
     if (t.priority != 0) label += "\\nprio " + std::to_string(t.priority);
-    out << "  " << dot_quote("t:" + t.id) << " [shape=box, label=" << dot_quote(label) << "];\n";
+    out << "  " << dot_quote("t:" + t.id) << " [shape=box, label=" << in_quotes(label) << "];\n";
   }
   auto label = [](Tokens w) { return w == 1 ? std::string() : "label=\"" + std::to_string(w) + "\""; };
   auto with = [](std::string a, const std::string& b) { return b.empty() ? a : (a.empty() ? b : a + ", " + b); };
