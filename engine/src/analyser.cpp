@@ -445,6 +445,171 @@ struct FlatNet {
   }
 };
 
+
+/// The stored reachability graph: successors of state v are targets[offsets[v] .. offsets[v+1]).
+struct Graph {
+  const Column<std::uint64_t>& offsets;
+  const Column<std::uint32_t>& targets;
+  std::uint64_t n;
+};
+
+/// A bit per state.
+class Bits {
+ public:
+  explicit Bits(std::uint64_t n) : w_((n + 63) / 64, 0) {}
+  void set(std::uint64_t i) noexcept { w_[i >> 6] |= std::uint64_t{1} << (i & 63); }
+  [[nodiscard]] bool test(std::uint64_t i) const noexcept { return (w_[i >> 6] >> (i & 63)) & 1u; }
+  [[nodiscard]] std::uint64_t count() const noexcept {
+    std::uint64_t c = 0;
+    for (std::uint64_t x : w_) c += static_cast<std::uint64_t>(std::popcount(x));
+    return c;
+  }
+
+ private:
+  std::vector<std::uint64_t> w_;
+};
+
+/// Extends `reach` to every state that can reach a state in it, by chaotic iteration: sweeps
+/// over the successor lists, alternately ascending and descending state order, until a sweep
+/// changes nothing. States are numbered breadth first, so most paths back towards the initial
+/// state run through lower numbers and a couple of sweeps suffice; the bitset stays in cache.
+/// Returns false (reach then under-approximates) if `max_sweeps` sweeps did not converge.
+bool backward_closure_sweeps(const Graph& g, Bits& reach, int max_sweeps) {
+  auto relax = [&](std::uint64_t v) {
+    if (reach.test(v)) return false;
+    for (std::uint64_t e = g.offsets[v]; e < g.offsets[v + 1]; ++e) {
+      if (reach.test(g.targets[e])) {
+        reach.set(v);
+        return true;
+      }
+    }
+    return false;
+  };
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    bool changed = false;
+    if (sweep % 2 == 0) {
+      for (std::uint64_t v = 0; v < g.n; ++v) changed |= relax(v);
+    } else {
+      for (std::uint64_t v = g.n; v-- > 0;) changed |= relax(v);
+    }
+    if (!changed) return true;
+  }
+  return false;
+}
+
+/// Strongly connected components, numbered in completion order: a reverse topological order
+/// of the condensation (an edge leaving component c enters a component numbered below c).
+struct Components {
+  std::vector<std::uint32_t> of;  // component of each state
+  std::vector<bool> bottom;       // component never left
+  std::uint32_t count = 0;
+};
+
+/// Pearce's space-efficient variant of Tarjan's algorithm (one word per state), iterative.
+/// A component is bottom iff no member has an edge into an already completed component.
+Components strongly_connected_components(const Graph& g) {
+  const std::uint64_t n = g.n;
+  std::vector<std::uint32_t> rindex(n, 0);  // 0 unvisited; DFS index while active; then component id
+  std::vector<std::uint32_t> stack;
+  struct Frame {
+    std::uint32_t v;
+    bool root;
+    bool exits;
+    std::uint64_t e;
+  };
+  std::vector<Frame> call;
+  std::vector<bool> exits_of(n, false);
+  Components c;
+  std::uint32_t next_index = 1;
+  auto component_id = static_cast<std::uint32_t>(n - 1);  // counts down, always above live indices
+  auto completed = [&](std::uint32_t w) { return rindex[w] > component_id; };
+  auto visit = [&](std::uint32_t v) {
+    rindex[v] = next_index++;
+    call.push_back({v, true, false, g.offsets[v]});
+  };
+  auto edge = [&](Frame& fr, std::uint32_t w) {
+    if (completed(w)) {
+      fr.exits = true;
+    } else if (rindex[w] < rindex[fr.v]) {
+      rindex[fr.v] = rindex[w];
+      fr.root = false;
+    }
+  };
+  for (std::uint64_t root = 0; root < n; ++root) {
+    if (rindex[root] != 0) continue;
+    visit(static_cast<std::uint32_t>(root));
+    while (!call.empty()) {
+      Frame& fr = call.back();
+      if (fr.e < g.offsets[fr.v + 1]) {
+        const std::uint32_t w = g.targets[fr.e];
+        if (rindex[w] == 0) {
+          visit(w);  // this edge is examined when w returns
+          continue;
+        }
+        ++fr.e;
+        edge(fr, w);
+        continue;
+      }
+      const Frame done = fr;
+      call.pop_back();
+      if (done.root) {
+        bool exits = done.exits;
+        --next_index;
+        while (!stack.empty() && rindex[done.v] <= rindex[stack.back()]) {
+          const std::uint32_t w = stack.back();
+          stack.pop_back();
+          exits = exits || exits_of[w];
+          rindex[w] = component_id;
+          --next_index;
+        }
+        rindex[done.v] = component_id;
+        c.bottom.push_back(!exits);
+        --component_id;
+      } else {
+        exits_of[done.v] = done.exits;
+        stack.push_back(done.v);
+      }
+      if (!call.empty()) {
+        Frame& up = call.back();
+        edge(up, g.targets[up.e++]);
+      }
+    }
+  }
+  c.count = static_cast<std::uint32_t>(c.bottom.size());
+  for (std::uint64_t s = 0; s < n; ++s) rindex[s] = static_cast<std::uint32_t>(n - 1) - rindex[s];
+  c.of = std::move(rindex);
+  return c;
+}
+
+/// Exact EF closure over the condensation, in one pass in component order.
+void backward_closure_components(const Graph& g, const Components& c, Bits& reach) {
+  std::vector<bool> good(c.count, false);
+  for (std::uint64_t s = 0; s < g.n; ++s)
+    if (reach.test(s)) good[c.of[s]] = true;
+  // Members grouped by component, components in order.
+  std::vector<std::uint64_t> start(c.count + 1, 0);
+  for (std::uint64_t s = 0; s < g.n; ++s) ++start[c.of[s] + 1];
+  for (std::uint32_t k = 0; k < c.count; ++k) start[k + 1] += start[k];
+  std::vector<std::uint32_t> members(g.n);
+  {
+    std::vector<std::uint64_t> fill(start.begin(), start.end() - 1);
+    for (std::uint64_t s = 0; s < g.n; ++s) members[fill[c.of[s]]++] = static_cast<std::uint32_t>(s);
+  }
+  for (std::uint32_t k = 0; k < c.count; ++k) {
+    for (std::uint64_t m = start[k]; m < start[k + 1] && !good[k]; ++m) {
+      const std::uint32_t s = members[m];
+      for (std::uint64_t e = g.offsets[s]; e < g.offsets[s + 1]; ++e) {
+        if (good[c.of[g.targets[e]]]) {
+          good[k] = true;
+          break;
+        }
+      }
+    }
+  }
+  for (std::uint64_t s = 0; s < g.n; ++s)
+    if (good[c.of[s]]) reach.set(s);
+}
+
 template <typename Col>
 std::vector<TransitionId> trace_to(std::uint32_t s, const Col& parent, const Col& via) {
   std::vector<TransitionId> trace;
@@ -663,125 +828,72 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   }
 
   if (r.complete && options.liveness) {
-    const std::uint64_t n = r.states;
-    // Iterative Tarjan. SCCs are numbered in completion order, which is a reverse topological
-    // order of the condensation: every edge leaving SCC c goes to an SCC numbered below c.
-    std::vector<std::uint32_t> index(n, kNoState), low(n, 0), scc(n, kNoState);
-    std::vector<std::uint32_t> stack;
-    std::vector<std::pair<std::uint32_t, std::uint64_t>> call;
-    std::uint32_t next_index = 0, scc_count = 0;
-    for (std::uint64_t root = 0; root < n; ++root) {
-      if (index[root] != kNoState) continue;
-      call.emplace_back(static_cast<std::uint32_t>(root), offsets[root]);
-      index[root] = low[root] = next_index++;
-      stack.push_back(static_cast<std::uint32_t>(root));
-      while (!call.empty()) {
-        auto& [v, e] = call.back();
-        if (e < offsets[v + 1]) {
-          const std::uint32_t w = targets[e++];
-          if (index[w] == kNoState) {
-            index[w] = low[w] = next_index++;
-            stack.push_back(w);
-            call.emplace_back(w, offsets[w]);
-            // Visiting w will look at index[] of all its successors: fetch them together.
-            for (std::uint64_t f = offsets[w]; f < offsets[w + 1]; ++f) __builtin_prefetch(&index[targets[f]]);
-          } else if (scc[w] == kNoState) {
-            low[v] = std::min(low[v], index[w]);
-          }
-          continue;
-        }
-        const std::uint32_t done = v;
-        call.pop_back();
-        if (low[done] == index[done]) {
-          std::uint32_t w;
-          do {
-            w = stack.back();
-            stack.pop_back();
-            scc[w] = scc_count;
-          } while (w != done);
-          ++scc_count;
-        }
-        if (!call.empty()) low[call.back().first] = std::min(low[call.back().first], low[done]);
-      }
-    }
-    index.clear();
-    index.shrink_to_fit();
-    low.clear();
-    low.shrink_to_fit();
+    const Graph g{offsets, targets, r.states};
+    std::optional<Components> comps;
+    auto components = [&]() -> const Components& {
+      if (!comps) comps = strongly_connected_components(g);
+      return *comps;
+    };
+    // EF closure: cheap sweeps first (they converge in a few passes on most graphs), the exact
+    // component-based closure if they do not.
+    auto closure = [&](Bits& reach) {
+      if (!backward_closure_sweeps(g, reach, options.closure_sweeps)) backward_closure_components(g, components(), reach);
+    };
 
-    std::vector<bool> bottom(scc_count, true);
-    for (std::uint64_t s = 0; s < n; ++s)
-      for (std::uint64_t e = offsets[s]; e < offsets[s + 1]; ++e)
-        if (scc[targets[e]] != scc[s]) bottom[scc[s]] = false;
-
-    // Live: every transition can fire in every bottom SCC (a bottom SCC is never left, and
-    // every reachable marking reaches one).
+    // Live: every transition can fire in every bottom component (one is reached from every
+    // reachable marking and never left). If every state can return to the initial one, the
+    // graph is one component and liveness is quasi-liveness.
     if (r.deadlocks > 0 && nt > 0) {
       r.live = false;
     } else {
-      std::vector<std::uint32_t> bottom_index(scc_count, kNoState);
-      std::uint32_t bottoms = 0;
-      for (std::uint32_t c = 0; c < scc_count; ++c)
-        if (bottom[c]) bottom_index[c] = bottoms++;
-      const std::uint64_t words = (nt + 63) / 64;
-      if (static_cast<std::uint64_t>(bottoms) * words * 8 <= (std::uint64_t{256} << 20)) {
-        std::vector<std::uint64_t> seen(bottoms * words, 0);
-        for (std::uint64_t s = 0; s < n; ++s) {
-          const std::uint32_t b = bottom_index[scc[s]];
-          if (b == kNoState) continue;
-          store.decode(s, cur);
-          flat.firable(cur.data(), np, fire_list);
-          for (TransitionId t : fire_list) seen[b * words + t / 64] |= std::uint64_t{1} << (t % 64);
+      Bits home(r.states);
+      home.set(0);
+      closure(home);
+      if (home.count() == r.states) {
+        r.live = r.quasi_live;
+      } else {
+        const Components& c = components();
+        std::vector<std::uint32_t> bottom_index(c.count, kNoState);
+        std::uint32_t bottoms = 0;
+        for (std::uint32_t k = 0; k < c.count; ++k)
+          if (c.bottom[k]) bottom_index[k] = bottoms++;
+        const std::uint64_t words = (nt + 63) / 64;
+        if (static_cast<std::uint64_t>(bottoms) * words * 8 <= (std::uint64_t{256} << 20)) {
+          std::vector<std::uint64_t> seen(bottoms * words, 0);
+          for (std::uint64_t s = 0; s < r.states; ++s) {
+            const std::uint32_t b = bottom_index[c.of[s]];
+            if (b == kNoState) continue;
+            store.decode(s, cur);
+            flat.firable(cur.data(), np, fire_list);
+            for (TransitionId t : fire_list) seen[b * words + t / 64] |= std::uint64_t{1} << (t % 64);
+          }
+          bool live = true;
+          for (std::uint32_t b = 0; b < bottoms && live; ++b)
+            for (TransitionId t = 0; t < nt && live; ++t) live = (seen[b * words + t / 64] >> (t % 64)) & 1u;
+          r.live = live;
         }
-        bool live = true;
-        for (std::uint32_t b = 0; b < bottoms && live; ++b)
-          for (TransitionId t = 0; t < nt && live; ++t)
-            live = (seen[b * words + t / 64] >> (t % 64)) & 1u;
-        r.live = live;
       }
     }
 
-    if (!options.queries.empty()) {
-      // States grouped by SCC, in SCC order.
-      std::vector<std::uint64_t> start(scc_count + 1, 0);
-      for (std::uint64_t s = 0; s < n; ++s) ++start[scc[s] + 1];
-      for (std::uint32_t c = 0; c < scc_count; ++c) start[c + 1] += start[c];
-      std::vector<std::uint32_t> members(n);
-      {
-        std::vector<std::uint64_t> fill(start.begin(), start.end() - 1);
-        for (std::uint64_t s = 0; s < n; ++s) members[fill[scc[s]]++] = static_cast<std::uint32_t>(s);
+    for (std::size_t qi = 0; qi < options.queries.size(); ++qi) {
+      const ReachQuery& q = options.queries[qi];
+      ReachQueryResult& out = r.queries[qi];
+      Bits reach(r.states);
+      for (std::uint64_t s = 0; s < r.states; ++s) {
+        store.decode(s, cur);
+        if (q.to && q.to(cur)) reach.set(s);
       }
-      for (std::size_t qi = 0; qi < options.queries.size(); ++qi) {
-        const ReachQuery& q = options.queries[qi];
-        ReachQueryResult& out = r.queries[qi];
-        std::vector<bool> reach(scc_count, false);
-        for (std::uint64_t s = 0; s < n; ++s) {
-          if (reach[scc[s]]) continue;
-          store.decode(s, cur);
-          if (q.to && q.to(cur)) reach[scc[s]] = true;
-        }
-        for (std::uint32_t c = 0; c < scc_count; ++c) {
-          if (reach[c]) continue;
-          for (std::uint64_t k = start[c]; k < start[c + 1] && !reach[c]; ++k) {
-            const std::uint32_t s = members[k];
-            for (std::uint64_t e = offsets[s]; e < offsets[s + 1]; ++e)
-              if (reach[scc[targets[e]]]) {
-                reach[c] = true;
-                break;
-              }
-          }
-        }
-        std::uint32_t first = kNoState;
-        for (std::uint64_t s = 0; s < n; ++s) {
-          if (reach[scc[s]]) continue;
-          store.decode(s, cur);
-          if (q.from && !q.from(cur)) continue;
-          ++out.violations;
-          if (first == kNoState) first = static_cast<std::uint32_t>(s);
-        }
-        out.holds = out.violations == 0;
-        if (first != kNoState) out.trace = trace_to(first, parent, via);
+      closure(reach);
+      std::uint32_t first = kNoState;
+      for (std::uint64_t s = 0; s < r.states; ++s) {
+        if (reach.test(s)) continue;
+        store.decode(s, cur);
+        if (q.from && !q.from(cur)) continue;
+        ++out.violations;
+        if (first == kNoState) first = static_cast<std::uint32_t>(s);
       }
+      out.holds = out.violations == 0;
+      if (first != kNoState) out.trace = trace_to(first, parent, via);
     }
   }
 

@@ -213,6 +213,30 @@ TEST(Analyser, AlwaysEventuallyQueryFindsTrapsWithTrace) {
   EXPECT_EQ(r.live, std::optional<bool>(false));
 }
 
+TEST(Analyser, SweepsAndComponentsGiveTheSameVerdicts) {
+  // Liveness and queries via the fast backward sweeps and via strongly connected components
+  // must agree, on nets with and without traps.
+  for (std::uint32_t seed = 1; seed <= 150; ++seed) {
+    const Net net = testing::random_net(seed, 5, 6);
+    AnalysisOptions fast, exact;
+    fast.max_states = exact.max_states = 3000;
+    exact.closure_sweeps = 0;
+    for (AnalysisOptions* o : {&fast, &exact}) {
+      o->queries.push_back({"p0_marked", {}, [](std::span<const Tokens> m) { return m[0] > 0; }});
+      o->queries.push_back({"p1_empty", [](std::span<const Tokens> m) { return m[2] > 0; },
+                            [](std::span<const Tokens> m) { return m[1] == 0; }});
+    }
+    const AnalysisResult a = analyse(net, fast), b = analyse(net, exact);
+    ASSERT_EQ(a.complete, b.complete);
+    EXPECT_EQ(a.live, b.live) << "seed " << seed;
+    for (std::size_t q = 0; q < 2; ++q) {
+      EXPECT_EQ(a.queries[q].holds, b.queries[q].holds) << "seed " << seed;
+      EXPECT_EQ(a.queries[q].violations, b.queries[q].violations) << "seed " << seed;
+      EXPECT_EQ(a.queries[q].trace, b.queries[q].trace) << "seed " << seed;
+    }
+  }
+}
+
 TEST(Analyser, QueriesAreUnknownWithoutTheGraph) {
   AnalysisOptions options;
   options.liveness = false;

@@ -63,6 +63,14 @@ TEST_P(Mcc, ReproducesContestAnswers) {
   if (expected.contains("one_safe")) {
     EXPECT_EQ(r.one_safe, expected.at("one_safe").get<bool>());
   }
+#ifndef GANNET_MCC_LARGE
+  // Liveness again through strongly connected components only (no backward sweeps).
+  if (expected.contains("live")) {
+    AnalysisOptions exact;
+    exact.closure_sweeps = 0;
+    EXPECT_EQ(analyse(net, exact).live, std::optional<bool>(expected.at("live").get<bool>()));
+  }
+#endif
 
   // Every P-invariant found must hold on the initial marking's weighted sum by construction;
   // the structural bounds must be sound: never below an observed maximum.

@@ -42,6 +42,9 @@ struct AnalysisOptions {
   /// them are reported separately from the others.
   MarkingPredicate is_final;
   std::vector<ReachQuery> queries;
+  /// Liveness and queries first try this many cheap backward sweeps over the graph and fall
+  /// back to strongly connected components if they do not converge (0: components only).
+  int closure_sweeps = 12;
   /// Bound on intermediate rows of the invariant computation.
   std::size_t invariant_rows = 20000;
 };
