@@ -1,0 +1,25 @@
+# gannet::drivers: the simulated vehicle and sensors (real device drivers arrive later).
+# The built-in vehicle definitions are the JSON files in vehicles/, embedded at configure
+# time so that `--vehicle morvarid` works from any directory; users copy and edit the files.
+set(GANNET_VEHICLE_FILES morvarid delfim otter)
+set(GANNET_BUILTIN_VEHICLES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_vehicles.cpp)
+set(builtin_entries "")
+foreach(v IN LISTS GANNET_VEHICLE_FILES)
+  set(json_path ${CMAKE_CURRENT_SOURCE_DIR}/vehicles/${v}.json)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${json_path})
+  file(READ ${json_path} json_text)
+  string(APPEND builtin_entries
+    "    {\"${v}\", \"drivers/vehicles/${v}.json\", R\"gannet_json(${json_text})gannet_json\"},\n")
+endforeach()
+configure_file(src/builtin_vehicles.cpp.in ${GANNET_BUILTIN_VEHICLES_CPP} @ONLY)
+
+gannet_add_library(drivers
+  SOURCES
+    src/vehicle_definition.cpp
+    src/simulated_vehicle.cpp
+    src/simulated_sensors.cpp
+    ${GANNET_BUILTIN_VEHICLES_CPP}
+  PUBLIC_DEPS gannet::math
+  PRIVATE_DEPS nlohmann_json::nlohmann_json
+)
+target_include_directories(gannet_drivers PRIVATE src)

@@ -1,0 +1,65 @@
+#pragma once
+// A vehicle definition: the coefficients of the REFERENCE.md §2.1 model plus thruster
+// limits, read from a JSON file that users can copy and edit (drivers/vehicles/*.json).
+//
+// File format ("format": "gannet-vehicle-1"): every physical parameter is an object
+// {"value": <number>, "unit": "<unit>"} (optionally "note"); accepted units are listed per
+// field in vehicle_definition.cpp and converted to SI once, here. Loading validates every
+// field and returns all problems at once, each naming the file and the JSON pointer.
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "gannet/math/diagnostic.hpp"
+#include "gannet/math/maneuvering_model.hpp"
+
+namespace gannet::drivers {
+
+using ThrusterSpec = math::ThrusterSpec;
+
+/// A validated vehicle definition, SI units.
+struct VehicleDefinition {
+  std::string name;
+  std::string description;
+  std::string source;       ///< where the figures come from (required in the file)
+  double mass_kg = 0.0;
+  double length_m = 0.0;
+  double beam_m = 0.0;
+  double rated_max_speed_mps = 0.0;  ///< the builder's figure; informative only
+  math::HullCoefficients hull;
+  ThrusterSpec thrusters;
+
+  /// The model's own top speed: equilibrium surge speed at full forward thrust on both.
+  double model_max_speed_mps() const noexcept;
+};
+
+/// Result of loading: `vehicle` is set iff `diagnostics` is empty.
+struct VehicleLoadResult {
+  std::optional<VehicleDefinition> vehicle;
+  math::Diagnostics diagnostics;
+  bool ok() const noexcept { return vehicle.has_value(); }
+  /// All diagnostics, one per line.
+  std::string error_text() const;
+};
+
+/// Parses and validates a vehicle definition; `source` names the document in diagnostics.
+VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::string_view source);
+
+/// Reads and validates a vehicle file. A missing/unreadable file is a diagnostic too.
+VehicleLoadResult load_vehicle_file(const std::string& path);
+
+/// Names of the built-in definitions ("morvarid", "delfim", "otter").
+std::vector<std::string> builtin_vehicle_names();
+
+/// Loads a built-in definition by name (its source is "drivers/vehicles/<name>.json").
+VehicleLoadResult load_builtin_vehicle(std::string_view name);
+
+/// The built-in definition's JSON text, or empty if there is none by that name.
+std::string_view builtin_vehicle_json(std::string_view name);
+
+/// `NAME` of a built-in vehicle, else a path to a vehicle file (the CLI's --vehicle).
+VehicleLoadResult resolve_vehicle(const std::string& name_or_path);
+
+}  // namespace gannet::drivers

@@ -1,0 +1,149 @@
+#include "gannet/drivers/simulated_vehicle.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "gannet/math/angles.hpp"
+#include "gannet/math/frames.hpp"
+#include "gannet/math/maneuvering_model.hpp"
+
+namespace gannet::drivers {
+namespace {
+constexpr std::uint64_t kCurrentStream = 101;
+constexpr std::uint64_t kWaveStream = 102;
+}  // namespace
+
+SimulatedVehicle::SimulatedVehicle(const VehicleDefinition& vehicle, const SimulationConfig& config)
+    : vehicle_(vehicle), config_(config), current_rng_(config.seed, kCurrentStream) {
+  reset(math::Time{}, VehicleInitialState{});
+}
+
+void SimulatedVehicle::reset(math::Time t0, const VehicleInitialState& initial) noexcept {
+  t_ = t0;
+  t0_ = t0;
+  x_ << initial.pos_ned_m, initial.heading_rad, initial.nu_water, initial.thrust_n;
+  current_deviation_.setZero();
+  current_rng_ = math::Rng(config_.seed, kCurrentStream);
+  effectiveness_.setOnes();
+
+  math::Rng wave_rng(config_.seed, kWaveStream);
+  // Three components per axis with periods spread around the nominal one, so the sum is
+  // irregular but bounded by the sum of amplitudes.
+  constexpr std::array<double, 3> kPeriodFactor{0.7, 1.0, 1.45};
+  constexpr std::array<double, 3> kAmplitudeShare{0.3, 0.45, 0.25};
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto& w = waves_[axis][i];
+      const double period = config_.disturbance.period_s * kPeriodFactor[i] * wave_rng.uniform(0.9, 1.1);
+      w.omega_rps = math::kTwoPi / std::max(period, 1e-3);
+      w.phase_rad = wave_rng.uniform(0.0, math::kTwoPi);
+      w.amplitude = kAmplitudeShare[i] * std::abs(config_.disturbance.max_wrench[static_cast<Eigen::Index>(axis)]);
+    }
+  }
+  update_truth(initial.thrust_n);
+}
+
+void SimulatedVehicle::set_current_mean(const math::Vec2& mean_ned_mps) noexcept {
+  config_.current.mean_ned_mps = mean_ned_mps;
+  update_truth(truth_.thruster_state_n);
+}
+
+void SimulatedVehicle::set_thruster_effectiveness(double port, double stbd) noexcept {
+  effectiveness_ = {std::clamp(port, 0.0, 1.0), std::clamp(stbd, 0.0, 1.0)};
+}
+
+double SimulatedVehicle::saturate_thrust(double demand_n) const noexcept {
+  return vehicle_.thrusters.saturate(demand_n);
+}
+
+math::Vec3 SimulatedVehicle::disturbance_at(double t_s) const noexcept {
+  math::Vec3 tau = math::Vec3::Zero();
+  for (Eigen::Index axis = 0; axis < 3; ++axis) {
+    for (const auto& w : waves_[static_cast<std::size_t>(axis)]) {
+      tau[axis] += w.amplitude * std::sin(w.omega_rps * t_s + w.phase_rad);
+    }
+  }
+  return tau;
+}
+
+SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, double t_s,
+                                                     const math::Vec2& demand_n) const noexcept {
+  const double psi = x[2];
+  const math::Vec3 nu = x.segment<3>(3);
+  const math::Vec2 current = config_.current.mean_ned_mps + current_deviation_;
+  const double tc = vehicle_.thrusters.time_constant_s;
+  const math::Vec2 thrust = tc > 0.0 ? math::Vec2(x.segment<2>(6)) : demand_n;
+  const math::Vec2 delivered = thrust.cwiseProduct(effectiveness_);
+  const math::Vec3 tau = math::thrust_to_wrench(delivered.x(), delivered.y(),
+                                                vehicle_.hull.thruster_separation_m) +
+                         disturbance_at(t_s);
+  State dx;
+  dx.segment<2>(0) = math::body_to_ned(nu.head<2>(), psi) + current;
+  dx[2] = nu.z();
+  dx.segment<3>(3) = math::body_acceleration(vehicle_.hull, nu, tau);
+  if (tc > 0.0) {
+    dx.segment<2>(6) = (demand_n - thrust) / tc;
+  } else {
+    dx.segment<2>(6).setZero();
+  }
+  return dx;
+}
+
+void SimulatedVehicle::step(const math::ThrusterCommand& command, math::Duration dt) noexcept {
+  if (dt <= math::Duration::zero()) return;
+  const math::Vec2 demand{saturate_thrust(command.port_n), saturate_thrust(command.stbd_n)};
+  const auto max_sub = std::max(config_.max_substep, math::Duration{1});
+  const auto n = static_cast<int>((dt.count() + max_sub.count() - 1) / max_sub.count());
+  const double h = math::to_seconds(dt) / n;
+  double t_s = math::to_seconds(t_ - t0_);
+  if (vehicle_.thrusters.time_constant_s <= 0.0) x_.segment<2>(6) = demand;
+  for (int i = 0; i < n; ++i) {
+    const State k1 = derivative(x_, t_s, demand);
+    const State k2 = derivative(x_ + 0.5 * h * k1, t_s + 0.5 * h, demand);
+    const State k3 = derivative(x_ + 0.5 * h * k2, t_s + 0.5 * h, demand);
+    const State k4 = derivative(x_ + h * k3, t_s + h, demand);
+    x_ += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    t_s += h;
+  }
+  x_[2] = math::wrap_pi(x_[2]);
+  t_ += dt;
+
+  // The current deviation changes slowly (time constants of minutes), so it is held constant
+  // within a control period and advanced here with the exact Gauss–Markov discretisation.
+  const auto& cc = config_.current;
+  if (cc.walk_sigma_mps_per_sqrt_s > 0.0) {
+    const double dts = math::to_seconds(dt);
+    double decay = 1.0;
+    double sigma = cc.walk_sigma_mps_per_sqrt_s * std::sqrt(dts);
+    if (cc.walk_time_constant_s > 0.0) {
+      decay = std::exp(-dts / cc.walk_time_constant_s);
+      sigma = cc.walk_sigma_mps_per_sqrt_s *
+              std::sqrt(0.5 * cc.walk_time_constant_s * (1.0 - decay * decay));
+    }
+    for (Eigen::Index i = 0; i < 2; ++i) {
+      current_deviation_[i] = std::clamp(decay * current_deviation_[i] + sigma * current_rng_.normal(),
+                                         -cc.max_deviation_mps, cc.max_deviation_mps);
+    }
+  }
+  update_truth(demand);
+}
+
+void SimulatedVehicle::update_truth(const math::Vec2& demand_n) noexcept {
+  const double t_s = math::to_seconds(t_ - t0_);
+  const State dx = derivative(x_, t_s, demand_n);
+  truth_.stamp = t_;
+  truth_.pos_ned_m = x_.segment<2>(0);
+  truth_.heading_rad = math::wrap_pi(x_[2]);
+  truth_.nu_water = x_.segment<3>(3);
+  truth_.thruster_state_n = x_.segment<2>(6);
+  truth_.delivered_thrust_n = truth_.thruster_state_n.cwiseProduct(effectiveness_);
+  truth_.current_ned_mps = config_.current.mean_ned_mps + current_deviation_;
+  truth_.vel_ned_mps = dx.segment<2>(0);
+  // Earth-relative acceleration in body axes: d/dt(R ν_r + c) = R(ν̇_r + r × ν_r) for a
+  // current constant over the step (math/frames.hpp signs: r × (u, v) = (−r v, r u)).
+  const double r = x_[5];
+  truth_.accel_body_mps2 = {dx[3] - r * x_[4], dx[4] + r * x_[3]};
+  truth_.disturbance = disturbance_at(t_s);
+}
+
+}  // namespace gannet::drivers

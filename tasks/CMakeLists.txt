@@ -1,0 +1,11 @@
+# gannet::tasks: the system-task framework (SystemTask, ParamSchema) and the navigation
+# filters (EKF REFERENCE.md §2.2, DELFIM complementary KF §1.1, adaptive fading KF §4).
+gannet_add_library(tasks
+  SOURCES
+    src/param_schema.cpp
+    src/system_task.cpp
+    src/navigation_filter.cpp
+    src/nav_ekf.cpp
+    src/ekf_navigation_task.cpp
+  PUBLIC_DEPS gannet::math
+)

@@ -1,0 +1,55 @@
+#pragma once
+// The EKF of REFERENCE.md §2.2 as a system task: GPS + compass + IMU + thruster commands in,
+// NavState out, health and events for the scheduler.
+
+#include <optional>
+
+#include "gannet/tasks/nav_ekf.hpp"
+#include "gannet/tasks/navigation_filter.hpp"
+
+namespace gannet::tasks {
+
+/// System task "nav.ekf". Initialises from the first GPS fix and compass sample (velocities
+/// zero, wide covariance). Health: Degraded "ekf.position_uncertain" while the position
+/// σ exceeds max_position_sigma_m (e.g. a GPS outage), Degraded "ekf.gps_rejected" while the
+/// gate keeps rejecting fixes; after gps_reacquire_after consecutive rejections the position is
+/// reset to the GPS (the jump was real) and the event code is "ekf.gps_reacquired".
+class EkfNavigationTask final : public NavigationFilter {
+ public:
+  EkfNavigationTask(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters);
+
+  std::string_view name() const noexcept override { return "nav.ekf"; }
+  const ParamSchema& schema() const noexcept override;
+  static const ParamSchema& static_schema();
+
+  /// The filter core (valid after configure()).
+  const NavEkf& filter() const noexcept { return *ekf_; }
+  std::uint64_t gps_rejections() const noexcept { return gps_rejections_; }
+  std::uint64_t gps_reacquisitions() const noexcept { return gps_reacquisitions_; }
+
+ private:
+  void do_configure(const ParamSet& p) override;
+  void on_start(math::Time now) noexcept override;
+  void on_gps(const math::GpsFix& s) noexcept override;
+  void on_heading(const math::HeadingSample& s) noexcept override;
+  void on_imu(const math::ImuSample& s) noexcept override;
+  void on_thrust(const math::ThrusterCommand& s) noexcept override;
+  void on_advance(math::Time now) noexcept override;
+  void try_initialise() noexcept;
+
+  math::HullCoefficients hull_;
+  math::ThrusterSpec thrusters_;
+  std::optional<NavEkf> ekf_;
+  double max_position_sigma_m_ = 10.0;
+  std::int64_t reacquire_after_ = 20;
+  bool have_fix_ = false;
+  bool have_heading_ = false;
+  math::GpsFix first_fix_{};
+  math::HeadingSample first_heading_{};
+  math::ThrusterCommand last_command_{};
+  std::int64_t consecutive_rejections_ = 0;
+  std::uint64_t gps_rejections_ = 0;
+  std::uint64_t gps_reacquisitions_ = 0;
+};
+
+}  // namespace gannet::tasks

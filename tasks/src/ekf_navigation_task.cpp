@@ -1,0 +1,149 @@
+#include "gannet/tasks/ekf_navigation_task.hpp"
+
+#include <cmath>
+
+#include "gannet/math/angles.hpp"
+#include "gannet/math/frames.hpp"
+
+namespace gannet::tasks {
+
+const ParamSchema& EkfNavigationTask::static_schema() {
+  static const ParamSchema schema{
+      {"gps_sigma_m", ParamType::Real, "m", 1.5, 0.01, 100.0, "GPS 1-sigma per axis, used when a fix reports none"},
+      {"heading_sigma_rad", ParamType::Real, "rad", 0.0087, 1e-5, 0.5, "compass heading 1-sigma"},
+      {"compass_rate_sigma_rps", ParamType::Real, "rad/s", 0.002, 1e-6, 1.0, "attitude reference yaw-rate 1-sigma"},
+      {"gyro_sigma_rps", ParamType::Real, "rad/s", 0.002, 1e-6, 1.0, "IMU gyro 1-sigma"},
+      {"accel_sigma_mps2", ParamType::Real, "m/s^2", 0.045, 1e-4, 10.0,
+       "IMU acceleration 1-sigma including unmodelled forces"},
+      {"use_accelerometers", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
+       "fuse IMU accelerations through the model (else gyro only)"},
+      {"q_position_m2_per_s", ParamType::Real, "m^2/s", 1e-5, 0.0, 100.0, "position process noise intensity"},
+      {"q_heading_rad2_per_s", ParamType::Real, "rad^2/s", 1e-7, 0.0, 1.0, "heading process noise intensity"},
+      {"q_surge_m2_per_s3", ParamType::Real, "m^2/s^3", 1e-4, 0.0, 10.0, "surge acceleration noise intensity"},
+      {"q_sway_m2_per_s3", ParamType::Real, "m^2/s^3", 4e-5, 0.0, 10.0, "sway acceleration noise intensity"},
+      {"q_yaw_rad2_per_s3", ParamType::Real, "rad^2/s^3", 3e-6, 0.0, 10.0, "yaw acceleration noise intensity"},
+      {"gate_probability", ParamType::Real, "1", 0.999, 0.5, 0.9999999,
+       "innovation gate: reject samples whose NIS exceeds this chi-square quantile"},
+      {"gps_reacquire_after", ParamType::Integer, "1", std::int64_t{20}, 1.0, 10000.0,
+       "consecutive rejected fixes after which the position is reset to the GPS"},
+      {"max_position_sigma_m", ParamType::Real, "m", 10.0, 0.1, 1e4,
+       "position 1-sigma above which health is Degraded"},
+      {"max_predict_step_s", ParamType::Real, "s", 0.02, 1e-3, 0.5, "Euler prediction sub-step bound"},
+  };
+  return schema;
+}
+
+const ParamSchema& EkfNavigationTask::schema() const noexcept { return static_schema(); }
+
+EkfNavigationTask::EkfNavigationTask(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters)
+    : hull_(hull), thrusters_(thrusters) {}
+
+void EkfNavigationTask::do_configure(const ParamSet& p) {
+  NavEkfConfig c;
+  c.gps_sigma_m = param_real(p, "gps_sigma_m", c.gps_sigma_m);
+  c.heading_sigma_rad = param_real(p, "heading_sigma_rad", c.heading_sigma_rad);
+  c.compass_rate_sigma_rps = param_real(p, "compass_rate_sigma_rps", c.compass_rate_sigma_rps);
+  c.gyro_sigma_rps = param_real(p, "gyro_sigma_rps", c.gyro_sigma_rps);
+  c.accel_sigma_mps2 = param_real(p, "accel_sigma_mps2", c.accel_sigma_mps2);
+  c.use_accelerometers = param_bool(p, "use_accelerometers", c.use_accelerometers);
+  c.q_position_m2_per_s = param_real(p, "q_position_m2_per_s", c.q_position_m2_per_s);
+  c.q_heading_rad2_per_s = param_real(p, "q_heading_rad2_per_s", c.q_heading_rad2_per_s);
+  c.q_surge_m2_per_s3 = param_real(p, "q_surge_m2_per_s3", c.q_surge_m2_per_s3);
+  c.q_sway_m2_per_s3 = param_real(p, "q_sway_m2_per_s3", c.q_sway_m2_per_s3);
+  c.q_yaw_rad2_per_s3 = param_real(p, "q_yaw_rad2_per_s3", c.q_yaw_rad2_per_s3);
+  c.gate_probability = param_real(p, "gate_probability", c.gate_probability);
+  c.max_predict_step_s = param_real(p, "max_predict_step_s", c.max_predict_step_s);
+  reacquire_after_ = param_integer(p, "gps_reacquire_after", reacquire_after_);
+  max_position_sigma_m_ = param_real(p, "max_position_sigma_m", max_position_sigma_m_);
+  ekf_.emplace(hull_, thrusters_, c);
+}
+
+void EkfNavigationTask::on_start(math::Time now) noexcept {
+  ekf_.emplace(hull_, thrusters_, ekf_->config());
+  have_fix_ = have_heading_ = false;
+  last_command_ = math::ThrusterCommand{now, 0.0, 0.0};
+  consecutive_rejections_ = 0;
+  gps_rejections_ = gps_reacquisitions_ = 0;
+}
+
+void EkfNavigationTask::try_initialise() noexcept {
+  if (ekf_->initialised() || !have_fix_ || !have_heading_) return;
+  const math::Time t0 = std::max(first_fix_.stamp, first_heading_.stamp);
+  NavEkf::State x0;
+  x0 << first_fix_.pos_ned_m, math::wrap_pi(first_heading_.heading_rad), 0.0, 0.0, first_heading_.yaw_rate_rps;
+  const double gs = std::isfinite(first_fix_.sigma_m) ? first_fix_.sigma_m : ekf_->config().gps_sigma_m;
+  const double hs = ekf_->config().heading_sigma_rad;
+  NavEkf::Covariance p0 = NavEkf::Covariance::Zero();
+  // Velocities are unknown at start: 2 m/s and 0.1 rad/s 1-sigma cover any of the vehicles.
+  p0.diagonal() << gs * gs, gs * gs, hs * hs, 4.0, 4.0, 0.01;
+  ekf_->initialise(t0, x0, p0);
+  ekf_->set_command(last_command_);
+}
+
+void EkfNavigationTask::on_thrust(const math::ThrusterCommand& s) noexcept {
+  last_command_ = s;
+  if (ekf_->initialised()) ekf_->set_command(s);
+}
+
+void EkfNavigationTask::on_gps(const math::GpsFix& s) noexcept {
+  if (!ekf_->initialised()) {
+    first_fix_ = s;
+    have_fix_ = true;
+    try_initialise();
+    return;
+  }
+  const MeasurementResult r = ekf_->update_gps(s);
+  if (r == MeasurementResult::Rejected) {
+    ++gps_rejections_;
+    if (++consecutive_rejections_ >= reacquire_after_) {
+      const double gs = std::isfinite(s.sigma_m) ? s.sigma_m : ekf_->config().gps_sigma_m;
+      ekf_->reset_position(s.pos_ned_m, gs * gs);
+      consecutive_rejections_ = 0;
+      ++gps_reacquisitions_;
+      raise(TaskEventKind::Degraded, s.stamp, "ekf.gps_reacquired");
+    } else {
+      set_health(HealthLevel::Degraded, "ekf.gps_rejected", s.stamp);
+    }
+  } else if (r == MeasurementResult::Accepted) {
+    consecutive_rejections_ = 0;
+  }
+}
+
+void EkfNavigationTask::on_heading(const math::HeadingSample& s) noexcept {
+  if (!ekf_->initialised()) {
+    first_heading_ = s;
+    have_heading_ = true;
+    try_initialise();
+    return;
+  }
+  ekf_->update_heading(s);
+}
+
+void EkfNavigationTask::on_imu(const math::ImuSample& s) noexcept {
+  if (ekf_->initialised()) ekf_->update_imu(s);
+}
+
+void EkfNavigationTask::on_advance(math::Time now) noexcept {
+  if (!ekf_->initialised()) return;
+  ekf_->predict_to(now);
+  const auto& x = ekf_->state();
+  const auto& p = ekf_->covariance();
+  nav_.stamp = ekf_->time();
+  nav_.valid = true;
+  nav_.pos_ned_m = x.head<2>();
+  nav_.heading_rad = x[NavEkf::kPsi];
+  nav_.yaw_rate_rps = x[NavEkf::kR];
+  nav_.vel_water_body_mps = x.segment<2>(NavEkf::kU);
+  nav_.vel_ned_mps = math::body_to_ned(nav_.vel_water_body_mps, nav_.heading_rad);
+  nav_.current_valid = false;
+  nav_.pos_sigma_m = {std::sqrt(p(0, 0)), std::sqrt(p(1, 1))};
+  nav_.heading_sigma_rad = std::sqrt(p(2, 2));
+  if (consecutive_rejections_ > 0) return;  // stays Degraded "ekf.gps_rejected"
+  if (nav_.pos_sigma_m.maxCoeff() > max_position_sigma_m_) {
+    set_health(HealthLevel::Degraded, "ekf.position_uncertain", now);
+  } else {
+    set_health(HealthLevel::Ok, {}, now);
+  }
+}
+
+}  // namespace gannet::tasks

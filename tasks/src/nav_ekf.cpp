@@ -1,0 +1,190 @@
+#include "gannet/tasks/nav_ekf.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "gannet/math/angles.hpp"
+#include "gannet/math/frames.hpp"
+#include "gannet/math/statistics.hpp"
+
+namespace gannet::tasks {
+
+NavEkf::NavEkf(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters,
+               const NavEkfConfig& config) noexcept
+    : hull_(hull), thrusters_(thrusters), config_(config) {
+  gate1_ = math::chi_square_quantile(config_.gate_probability, 1.0);
+  gate2_ = math::chi_square_quantile(config_.gate_probability, 2.0);
+  gate3_ = math::chi_square_quantile(config_.gate_probability, 3.0);
+}
+
+void NavEkf::initialise(math::Time t, const State& x0, const Covariance& p0) noexcept {
+  t_ = t;
+  x_ = x0;
+  x_[kPsi] = math::wrap_pi(x_[kPsi]);
+  p_ = p0;
+  initialised_ = true;
+}
+
+void NavEkf::set_command(const math::ThrusterCommand& cmd) noexcept {
+  if (initialised_ && cmd.stamp > t_) predict_to(cmd.stamp);
+  demand_n_ = {cmd.port_n, cmd.stbd_n};
+}
+
+math::Vec3 NavEkf::wrench() const noexcept {
+  return math::thrust_to_wrench(thrust_n_.x(), thrust_n_.y(), hull_.thruster_separation_m);
+}
+
+NavEkf::State NavEkf::dynamics(const State& x, const math::Vec3& tau) const noexcept {
+  State f;
+  f.head<2>() = math::body_to_ned(x.segment<2>(kU), x[kPsi]);
+  f[kPsi] = x[kR];
+  f.tail<3>() = math::body_acceleration(hull_, x.tail<3>(), tau);
+  return f;
+}
+
+NavEkf::Covariance NavEkf::jacobian(const State& x) const noexcept {
+  const double c = std::cos(x[kPsi]);
+  const double s = std::sin(x[kPsi]);
+  const double u = x[kU];
+  const double v = x[kV];
+  Covariance j = Covariance::Zero();
+  j(kPosN, kPsi) = -u * s - v * c;
+  j(kPosN, kU) = c;
+  j(kPosN, kV) = -s;
+  j(kPosE, kPsi) = u * c - v * s;
+  j(kPosE, kU) = s;
+  j(kPosE, kV) = c;
+  j(kPsi, kR) = 1.0;
+  j.bottomRightCorner<3, 3>() = math::body_acceleration_jacobian(hull_, x.tail<3>());
+  return j;
+}
+
+void NavEkf::propagate(double dt_s) noexcept {
+  // The filter's thruster model advances with the state: thrust at the start of each
+  // sub-step drives it (REFERENCE.md §2.2, Euler).
+  const State f = dynamics(x_, wrench());
+  const Covariance fj = Covariance::Identity() + dt_s * jacobian(x_);
+  x_ += dt_s * f;
+  x_[kPsi] = math::wrap_pi(x_[kPsi]);
+  p_ = fj * p_ * fj.transpose();
+  const double q[6] = {config_.q_position_m2_per_s, config_.q_position_m2_per_s, config_.q_heading_rad2_per_s,
+                       config_.q_surge_m2_per_s3,   config_.q_sway_m2_per_s3,    config_.q_yaw_rad2_per_s3};
+  for (int i = 0; i < 6; ++i) p_(i, i) += q[i] * dt_s;
+  thrust_n_ = {thrusters_.respond(thrust_n_.x(), demand_n_.x(), dt_s),
+               thrusters_.respond(thrust_n_.y(), demand_n_.y(), dt_s)};
+}
+
+void NavEkf::predict_to(math::Time t) noexcept {
+  if (!initialised_ || t <= t_) return;
+  double remaining = math::to_seconds(t - t_);
+  const double max_step = std::max(config_.max_predict_step_s, 1e-4);
+  const int n = static_cast<int>(std::ceil(remaining / max_step - 1e-9));
+  const double h = remaining / std::max(n, 1);
+  for (int i = 0; i < n; ++i) propagate(h);
+  t_ = t;
+}
+
+double NavEkf::age_s(math::Time stamp) const noexcept { return math::to_seconds(t_ - stamp); }
+
+template <int M>
+MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<M, 6>& h,
+                                const math::Mat<M, M>& r, double gate, double& nis_out) noexcept {
+  const math::Mat<M, M> s = h * p_ * h.transpose() + r;
+  const Eigen::LDLT<math::Mat<M, M>> ldlt(s);
+  nis_out = innovation.dot(ldlt.solve(innovation));
+  if (!(nis_out <= gate)) return MeasurementResult::Rejected;
+  const math::Mat<6, M> k = ldlt.solve(h * p_).transpose();
+  x_ += k * innovation;
+  x_[kPsi] = math::wrap_pi(x_[kPsi]);
+  const Covariance ikh = Covariance::Identity() - k * h;
+  p_ = ikh * p_ * ikh.transpose() + k * r * k.transpose();  // Joseph form
+  p_ = 0.5 * (p_ + p_.transpose());
+  return MeasurementResult::Accepted;
+}
+
+MeasurementResult NavEkf::update_gps(const math::GpsFix& fix) noexcept {
+  if (!initialised_) return MeasurementResult::NotInitialised;
+  if (fix.stamp > t_) predict_to(fix.stamp);
+  const double age = std::max(0.0, age_s(fix.stamp));
+  if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
+  const double c = std::cos(x_[kPsi]);
+  const double s = std::sin(x_[kPsi]);
+  const double u = x_[kU];
+  const double v = x_[kV];
+  const math::Vec2 vel_ned{c * u - s * v, s * u + c * v};
+  const math::Vec2 predicted = x_.head<2>() - age * vel_ned;
+  math::Mat<2, 6> h = math::Mat<2, 6>::Zero();
+  h(0, kPosN) = 1.0;
+  h(1, kPosE) = 1.0;
+  h(0, kPsi) = -age * (-s * u - c * v);
+  h(1, kPsi) = -age * (c * u - s * v);
+  h(0, kU) = -age * c;
+  h(1, kU) = -age * s;
+  h(0, kV) = age * s;
+  h(1, kV) = -age * c;
+  const double sigma = std::isfinite(fix.sigma_m) && fix.sigma_m > 0.0 ? fix.sigma_m : config_.gps_sigma_m;
+  const math::Mat2 r = math::Mat2::Identity() * (sigma * sigma);
+  return apply<2>(fix.pos_ned_m - predicted, h, r, gate2_, last_gps_nis_);
+}
+
+MeasurementResult NavEkf::update_heading(const math::HeadingSample& sample) noexcept {
+  if (!initialised_) return MeasurementResult::NotInitialised;
+  if (sample.stamp > t_) predict_to(sample.stamp);
+  const double age = std::max(0.0, age_s(sample.stamp));
+  if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
+  math::Vec2 innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR]),
+                        sample.yaw_rate_rps - x_[kR]};
+  math::Mat<2, 6> h = math::Mat<2, 6>::Zero();
+  h(0, kPsi) = 1.0;
+  h(0, kR) = -age;
+  h(1, kR) = 1.0;
+  math::Mat2 r = math::Mat2::Zero();
+  r(0, 0) = config_.heading_sigma_rad * config_.heading_sigma_rad;
+  r(1, 1) = config_.compass_rate_sigma_rps * config_.compass_rate_sigma_rps;
+  return apply<2>(innovation, h, r, gate2_, last_heading_nis_);
+}
+
+MeasurementResult NavEkf::update_imu(const math::ImuSample& sample) noexcept {
+  if (!initialised_) return MeasurementResult::NotInitialised;
+  if (sample.stamp > t_) predict_to(sample.stamp);
+  const double age = std::max(0.0, age_s(sample.stamp));
+  if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
+  const double u = x_[kU];
+  const double v = x_[kV];
+  const double r = x_[kR];
+  if (!config_.use_accelerometers) {
+    math::Vec<1> innovation{sample.yaw_rate_rps - r};
+    math::Mat<1, 6> h = math::Mat<1, 6>::Zero();
+    h(0, kR) = 1.0;
+    math::Mat<1, 1> rr{config_.gyro_sigma_rps * config_.gyro_sigma_rps};
+    return apply<1>(innovation, h, rr, gate1_, last_imu_nis_);
+  }
+  // Earth-relative acceleration in body axes: (u̇ − r v, v̇ + r u) with ν̇ from the model.
+  const math::Vec3 nu_dot = math::body_acceleration(hull_, x_.tail<3>(), wrench());
+  const math::Mat3 jn = math::body_acceleration_jacobian(hull_, x_.tail<3>());
+  math::Vec3 innovation{sample.yaw_rate_rps - r, sample.accel_body_mps2.x() - (nu_dot.x() - r * v),
+                        sample.accel_body_mps2.y() - (nu_dot.y() + r * u)};
+  math::Mat<3, 6> h = math::Mat<3, 6>::Zero();
+  h(0, kR) = 1.0;
+  h.block<1, 3>(1, kU) = jn.row(0);
+  h(1, kV) -= r;
+  h(1, kR) -= v;
+  h.block<1, 3>(2, kU) = jn.row(1);
+  h(2, kU) += r;
+  h(2, kR) += u;
+  math::Mat3 rr = math::Mat3::Zero();
+  rr(0, 0) = config_.gyro_sigma_rps * config_.gyro_sigma_rps;
+  rr(1, 1) = rr(2, 2) = config_.accel_sigma_mps2 * config_.accel_sigma_mps2;
+  return apply<3>(innovation, h, rr, gate3_, last_imu_nis_);
+}
+
+void NavEkf::reset_position(const math::Vec2& pos, double var_m2) noexcept {
+  x_.head<2>() = pos;
+  p_.topRows<2>().setZero();
+  p_.leftCols<2>().setZero();
+  p_(0, 0) = p_(1, 1) = var_m2;
+}
+
+}  // namespace gannet::tasks

@@ -1,0 +1,191 @@
+#include "gannet/drivers/vehicle_definition.hpp"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace gannet::drivers {
+namespace {
+
+using nlohmann::json;
+
+json morvarid_json() { return json::parse(builtin_vehicle_json("morvarid")); }
+
+VehicleLoadResult parse(const json& j) { return parse_vehicle_definition(j.dump(), "test.json"); }
+
+/// The single diagnostic a broken file must produce (one rule per test).
+math::Diagnostic only(const VehicleLoadResult& r) {
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.diagnostics.size(), 1u) << r.error_text();
+  return r.diagnostics.empty() ? math::Diagnostic{} : r.diagnostics.front();
+}
+
+TEST(VehicleDefinition, BuiltinsLoadAndMatchReferenceFigures) {
+  for (const auto& name : builtin_vehicle_names()) {
+    const auto r = load_builtin_vehicle(name);
+    ASSERT_TRUE(r.ok()) << name << "\n" << r.error_text();
+    EXPECT_EQ(r.vehicle->name, name);
+    EXPECT_FALSE(r.vehicle->source.empty());
+  }
+  const auto m = load_builtin_vehicle("morvarid").vehicle.value();
+  EXPECT_DOUBLE_EQ(m.hull.m11_kg, 735.0);
+  EXPECT_DOUBLE_EQ(m.hull.m11_kg / m.hull.du, 10.0);  // REFERENCE.md §2.1 ratios
+  EXPECT_DOUBLE_EQ(m.hull.m22_kg / m.hull.dv, 5.0);
+  EXPECT_DOUBLE_EQ(m.hull.m33_kgm2 / m.hull.dr, 2.0);
+  EXPECT_NEAR(m.model_max_speed_mps(), 3.8, 0.01);
+}
+
+TEST(VehicleDefinition, DelfimTopSpeedIsFiveKnots) {
+  // The file's thrust limit is chosen so that the model reaches 5 kn (REFERENCE.md §1):
+  // 94 N was rounded from 94.03 N, which moves the speed by < 0.5 mm/s.
+  const auto d = load_builtin_vehicle("delfim").vehicle.value();
+  EXPECT_NEAR(d.model_max_speed_mps(), d.rated_max_speed_mps, 0.005);
+}
+
+TEST(VehicleDefinition, OtterTopSpeedIsSixKnots) {
+  // MSS defines Xu from Umax = 6 kn at full bollard thrust; 12.2 kgf reproduces it within 1 %.
+  const auto o = load_builtin_vehicle("otter").vehicle.value();
+  EXPECT_NEAR(o.model_max_speed_mps(), o.rated_max_speed_mps, 0.01 * o.rated_max_speed_mps);
+}
+
+TEST(VehicleDefinition, ConvertsUnitsOnce) {
+  json j = morvarid_json();
+  j["thrusters"]["max_forward"] = {{"value", 100}, {"unit", "lbf"}};
+  j["hull"]["rated_max_speed"] = {{"value", 5}, {"unit", "kn"}};
+  const auto r = parse(j);
+  ASSERT_TRUE(r.ok()) << r.error_text();
+  EXPECT_NEAR(r.vehicle->thrusters.max_forward_n, 444.822, 1e-3);
+  EXPECT_NEAR(r.vehicle->rated_max_speed_mps, 2.5722, 1e-4);
+}
+
+TEST(VehicleDefinition, RejectsMissingParameter) {
+  json j = morvarid_json();
+  j["inertia"].erase("m22");
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.missing_field");
+  EXPECT_EQ(d.pointer, "/inertia/m22");
+  EXPECT_EQ(d.source, "test.json");
+}
+
+TEST(VehicleDefinition, RejectsWrongUnit) {
+  json j = morvarid_json();
+  j["inertia"]["m11"]["unit"] = "lb";
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.unit");
+  EXPECT_EQ(d.pointer, "/inertia/m11/unit");
+  EXPECT_NE(d.message.find("\"kg\""), std::string::npos) << d.message;
+}
+
+TEST(VehicleDefinition, RejectsMissingUnit) {
+  json j = morvarid_json();
+  j["damping"]["du"].erase("unit");
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.missing_field");
+  EXPECT_EQ(d.pointer, "/damping/du/unit");
+}
+
+TEST(VehicleDefinition, RejectsNonNumericValue) {
+  json j = morvarid_json();
+  j["damping"]["dv"]["value"] = "290";
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.type");
+  EXPECT_EQ(d.pointer, "/damping/dv/value");
+}
+
+TEST(VehicleDefinition, RejectsOutOfRangeValue) {
+  json j = morvarid_json();
+  j["damping"]["dr"]["value"] = 0.0;  // no yaw equilibrium without linear damping
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.range");
+  EXPECT_EQ(d.pointer, "/damping/dr/value");
+}
+
+TEST(VehicleDefinition, RejectsNegativeQuadraticDamping) {
+  json j = morvarid_json();
+  j["damping"]["du2"]["value"] = -1.0;
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.range");
+  EXPECT_EQ(d.pointer, "/damping/du2/value");
+}
+
+TEST(VehicleDefinition, RejectsUnknownField) {
+  json j = morvarid_json();
+  j["thrusters"]["max_foward"] = j["thrusters"]["max_forward"];  // typo
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.unknown_field");
+  EXPECT_EQ(d.pointer, "/thrusters/max_foward");
+}
+
+TEST(VehicleDefinition, RejectsMassBelowHullMass) {
+  json j = morvarid_json();
+  j["inertia"]["m11"]["value"] = 600;  // below the 700 kg hull
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.inconsistent");
+  EXPECT_EQ(d.pointer, "/inertia/m11/value");
+}
+
+TEST(VehicleDefinition, RejectsThrustersWiderThanHull) {
+  json j = morvarid_json();
+  j["thrusters"]["separation"]["value"] = 3.0;
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.inconsistent");
+  EXPECT_EQ(d.pointer, "/thrusters/separation/value");
+}
+
+TEST(VehicleDefinition, RejectsMissingSource) {
+  json j = morvarid_json();
+  j.erase("source");
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.missing_field");
+  EXPECT_EQ(d.pointer, "/source");
+}
+
+TEST(VehicleDefinition, RejectsWrongFormat) {
+  json j = morvarid_json();
+  j["format"] = "gannet-vehicle-9";
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.format");
+}
+
+TEST(VehicleDefinition, RejectsBadJson) {
+  const auto r = parse_vehicle_definition("{\"name\": ", "bad.json");
+  const auto d = only(r);
+  EXPECT_EQ(d.code, "vehicle.syntax");
+  EXPECT_EQ(d.source, "bad.json");
+}
+
+TEST(VehicleDefinition, ReportsEveryProblemAtOnce) {
+  json j = morvarid_json();
+  j["inertia"].erase("m22");
+  j["damping"]["du"]["unit"] = "N";
+  j["thrusters"]["time_constant"]["value"] = -1;
+  const auto r = parse(j);
+  ASSERT_EQ(r.diagnostics.size(), 3u) << r.error_text();
+}
+
+TEST(VehicleDefinition, FileErrorsNameTheFile) {
+  const std::string path = ::testing::TempDir() + "gannet_bad_vehicle.json";
+  json j = morvarid_json();
+  j["hull"]["mass"]["value"] = -5;
+  std::ofstream(path) << j.dump(2);
+  const auto r = load_vehicle_file(path);
+  const auto d = only(r);
+  EXPECT_EQ(d.source, path);
+  EXPECT_NE(r.error_text().find(path + ": /hull/mass/value: "), std::string::npos) << r.error_text();
+
+  const auto missing = load_vehicle_file(path + ".nope");
+  EXPECT_EQ(only(missing).code, "vehicle.io");
+}
+
+TEST(VehicleDefinition, ResolvesNamesAndPaths) {
+  EXPECT_TRUE(resolve_vehicle("delfim").ok());
+  const auto unknown = resolve_vehicle("titanic");
+  EXPECT_EQ(only(unknown).code, "vehicle.unknown");
+  const std::string path = ::testing::TempDir() + "gannet_copy.json";
+  std::ofstream(path) << builtin_vehicle_json("otter");
+  EXPECT_TRUE(resolve_vehicle(path).ok());
+}
+
+}  // namespace
+}  // namespace gannet::drivers

@@ -1,0 +1,10 @@
+gannet_add_test(math_test
+  SOURCES
+    angles_test.cpp
+    frames_test.cpp
+    statistics_test.cpp
+    random_test.cpp
+    static_ring_test.cpp
+    maneuvering_model_test.cpp
+  DEPS gannet::math
+)

@@ -1,0 +1,6 @@
+gannet_add_test(tasks_test
+  SOURCES
+    param_schema_test.cpp
+    nav_ekf_test.cpp
+  DEPS gannet::tasks gannet::drivers gannet_test_support
+)

@@ -1,0 +1,268 @@
+#include "gannet/tasks/nav_ekf.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "gannet/math/angles.hpp"
+#include "gannet/math/statistics.hpp"
+#include "gannet/tasks/ekf_navigation_task.hpp"
+#include "sim_harness.hpp"
+
+namespace gannet::tasks {
+namespace {
+
+using testing::SimHarness;
+using testing::vehicle;
+
+/// Estimation error state − truth, heading wrapped (the truth has no current: u, v over the
+/// water equal those over the ground).
+NavEkf::State error_of(const NavEkf& ekf, const drivers::VehicleTruth& t) {
+  const auto& x = ekf.state();
+  NavEkf::State e;
+  e << x.head<2>() - t.pos_ned_m, math::angle_difference(x[2], t.heading_rad), x.tail<3>() - t.nu_water;
+  return e;
+}
+
+std::unique_ptr<EkfNavigationTask> make_ekf(const drivers::VehicleDefinition& def, const ParamSet& params = {}) {
+  auto ekf = std::make_unique<EkfNavigationTask>(def.hull, def.thrusters);
+  const auto diags = ekf->configure(params);
+  EXPECT_TRUE(diags.empty()) << (diags.empty() ? "" : diags.front().to_string());
+  return ekf;
+}
+
+drivers::SimulationConfig waves(std::uint64_t seed) {
+  drivers::SimulationConfig c;
+  // Moderate sea for a 700 kg boat: ≤ 15 N surge, 15 N sway, 10 N·m yaw.
+  c.disturbance.max_wrench = {15.0, 15.0, 10.0};
+  c.seed = seed;
+  return c;
+}
+
+drivers::SensorSuiteConfig sensors(std::uint64_t seed) {
+  drivers::SensorSuiteConfig c;
+  c.seed = seed;
+  return c;
+}
+
+/// A gentle manoeuvre: straight, then a turn, then straight.
+std::pair<double, double> thrust_at(double t) {
+  if (t < 40.0) return {60.0, 60.0};
+  if (t < 70.0) return {75.0, 45.0};
+  return {60.0, 60.0};
+}
+
+TEST(NavEkf, JacobianMatchesNumericalDifferences) {
+  const auto def = vehicle("morvarid");
+  NavEkf ekf(def.hull, def.thrusters);
+  math::Rng rng(11);
+  for (int trial = 0; trial < 30; ++trial) {
+    NavEkf::State x;
+    x << rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-3, 3), rng.uniform(-2, 3), rng.uniform(-1, 1),
+        rng.uniform(-0.4, 0.4);
+    const math::Vec3 tau{rng.uniform(-500, 800), 0.0, rng.uniform(-200, 200)};
+    const auto j = ekf.jacobian(x);
+    for (int k = 0; k < 6; ++k) {
+      NavEkf::State d = NavEkf::State::Zero();
+      d[k] = 1e-6;
+      const NavEkf::State num = (ekf.dynamics(x + d, tau) - ekf.dynamics(x - d, tau)) / 2e-6;
+      // Central-difference truncation error ~1e-12 × third derivative: 1e-6 is ample.
+      EXPECT_LT((j.col(k) - num).norm(), 1e-6) << "column " << k;
+    }
+  }
+}
+
+TEST(NavEkf, TracksTheSimulatedVehicleBetterThanGps) {
+  // GPS alone has 1.5 m per axis (2.1 m radial RMS). Fusing the model, compass and IMU must
+  // do clearly better; 1.0 m radial RMS is the bar (measured figure in docs/validation.md).
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, waves(1), sensors(1));
+  auto ekf_owner = make_ekf(def);
+  auto& ekf = *ekf_owner;
+  h.add(ekf);
+  h.start();
+  double sum_pos2 = 0.0;
+  double sum_psi2 = 0.0;
+  double sum_u2 = 0.0;
+  int n = 0;
+  while (h.t_s() < 120.0) {
+    const auto [p, s] = thrust_at(h.t_s());
+    h.step(p, s);
+    if (h.t_s() > 20.0) {  // after convergence from the zero-velocity start
+      const auto e = error_of(ekf.filter(), h.sim.truth());
+      sum_pos2 += e.head<2>().squaredNorm();
+      sum_psi2 += e[2] * e[2];
+      sum_u2 += e[3] * e[3];
+      ++n;
+    }
+  }
+  const double pos_rms = std::sqrt(sum_pos2 / n);
+  const double psi_rms_deg = math::rad_to_deg(std::sqrt(sum_psi2 / n));
+  const double u_rms = std::sqrt(sum_u2 / n);
+  std::cout << "[ measured ] EKF RMS error: position " << pos_rms << " m, heading " << psi_rms_deg
+            << " deg, surge " << u_rms << " m/s\n";
+  EXPECT_LT(pos_rms, 1.0);
+  EXPECT_LT(psi_rms_deg, 0.5);  // compass alone: 0.5 deg
+  EXPECT_LT(u_rms, 0.05);
+  EXPECT_EQ(ekf.health().level, HealthLevel::Ok);
+}
+
+TEST(NavEkf, GateRejectsFiftyMetreGpsJump) {
+  // A 50 m multipath jump lasting 3 s (six fixes): each has NIS ≈ (50 / 1.5)² ≫ the 13.8 gate.
+  // The estimate must not move towards it: error stays within 2 m (≈ the normal error
+  // envelope, see TracksTheSimulatedVehicleBetterThanGps) throughout.
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, waves(2), sensors(2));
+  auto ekf_owner = make_ekf(def);
+  auto& ekf = *ekf_owner;
+  h.add(ekf);
+  h.gps_hook = [&](math::GpsFix& g) {
+    const double t = math::seconds_since_epoch(g.stamp);
+    if (t >= 60.0 && t < 63.0) g.pos_ned_m.x() += 50.0;
+    return true;
+  };
+  h.start();
+  double worst_after_jump = 0.0;
+  bool degraded_seen = false;
+  std::uint64_t rejected_before = 0;
+  std::uint64_t rejected_in_window = 0;
+  while (h.t_s() < 90.0) {
+    h.step(60.0, 60.0);
+    if (h.t_s() <= 60.0) rejected_before = ekf.gps_rejections();
+    if (h.t_s() <= 63.2) rejected_in_window = ekf.gps_rejections() - rejected_before;
+    if (h.t_s() > 59.0) {
+      worst_after_jump = std::max(worst_after_jump, error_of(ekf.filter(), h.sim.truth()).head<2>().norm());
+    }
+    if (h.t_s() > 60.5 && h.t_s() < 63.0) degraded_seen = degraded_seen || ekf.health().level == HealthLevel::Degraded;
+  }
+  EXPECT_EQ(rejected_in_window, 6u);  // every jumped fix, and (latency 0.1 s) nothing else
+  EXPECT_LT(worst_after_jump, 2.0);
+  EXPECT_TRUE(degraded_seen);
+  EXPECT_EQ(ekf.health().level, HealthLevel::Ok);  // recovered when good fixes returned
+}
+
+TEST(NavEkf, ReacquiresAfterPersistentJump) {
+  // If the "jump" persists (e.g. a datum change) the filter must not ignore GPS forever:
+  // after gps_reacquire_after = 20 rejections (10 s) it resets the position to the GPS.
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, waves(3), sensors(3));
+  auto ekf_owner = make_ekf(def);
+  auto& ekf = *ekf_owner;
+  h.add(ekf);
+  h.gps_hook = [&](math::GpsFix& g) {
+    if (math::seconds_since_epoch(g.stamp) >= 60.0) g.pos_ned_m.x() += 50.0;
+    return true;
+  };
+  h.start();
+  while (h.t_s() < 80.0) h.step(60.0, 60.0);
+  EXPECT_EQ(ekf.gps_reacquisitions(), 1u);
+  const double offset = ekf.filter().state()[0] - h.sim.truth().pos_ned_m.x();
+  EXPECT_NEAR(offset, 50.0, 3.0);  // now following the (shifted) GPS
+  TaskEvent ev;
+  bool reacquired_event = false;
+  while (ekf.poll_event(ev)) reacquired_event = reacquired_event || ev.code == "ekf.gps_reacquired";
+  EXPECT_TRUE(reacquired_event);
+}
+
+TEST(NavEkf, GpsOutageDegradesHealth) {
+  // Without GPS the position covariance grows; past max_position_sigma_m health is Degraded,
+  // and it returns to Ok once fixes come back.
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, waves(4), sensors(4));
+  // Without a current state, the position process noise is what stands for an unknown current;
+  // 0.01 m²/s (≈ 1.6 m of drift σ after 270 s) is a user's setting for unknown water.
+  auto ekf_owner = make_ekf(def, {{"max_position_sigma_m", 1.0}, {"q_position_m2_per_s", 0.01}});
+  auto& ekf = *ekf_owner;
+  h.add(ekf);
+  h.gps_hook = [](math::GpsFix& g) {
+    const double t = math::seconds_since_epoch(g.stamp);
+    return t < 30.0 || t > 300.0;
+  };
+  h.start();
+  while (h.t_s() < 30.0) h.step(60.0, 60.0);
+  EXPECT_EQ(ekf.health().level, HealthLevel::Ok);
+  while (h.t_s() < 300.0) h.step(60.0, 60.0);
+  EXPECT_EQ(ekf.health().level, HealthLevel::Degraded);
+  EXPECT_EQ(ekf.health().reason, "ekf.position_uncertain");
+  while (h.t_s() < 330.0) h.step(60.0, 60.0);
+  EXPECT_EQ(ekf.health().level, HealthLevel::Ok);
+}
+
+TEST(NavEkf, UpdateDoesNotAllocate) {
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, waves(5), sensors(5));
+  auto ekf_owner = make_ekf(def);
+  auto& ekf = *ekf_owner;
+  h.add(ekf);
+  h.gps_hook = [](math::GpsFix& g) {
+    if (math::seconds_since_epoch(g.stamp) > 20.0 && math::seconds_since_epoch(g.stamp) < 22.0) g.pos_ned_m.x() += 50;
+    return true;
+  };
+  h.start();
+  for (int i = 0; i < 100; ++i) h.step(60.0, 60.0);  // initialise outside the count
+  test::AllocationCounter counter;
+  for (int i = 0; i < 2000; ++i) h.step(70.0, 50.0);  // includes rejections and events
+  EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(NavEkf, NeesWithinChiSquareBoundsOverMonteCarloRuns) {
+  // Bar-Shalom's consistency test: over N independent seeded runs the time-step average
+  // NEES ε̄_k satisfies N·ε̄_k ~ χ²(6N) if the filter is consistent. We use N = 40 runs of
+  // 100 s with waves on, and the two-sided 95 % interval of χ²(240)/40 = [4.98, 7.10].
+  // A consistent filter has ~95 % of steps inside. We require ≥ 75 % and the time-average of
+  // ε̄_k inside the interval: the wave forces are sums of sinusoids (coloured, and seen by the
+  // accelerometers as well as the dynamics), not the white noise the filter assumes, so some
+  // excursions on both sides are expected; the default noise parameters were tuned on seeds
+  // other than these (1..5 above) and then checked here (measured figures: docs/validation.md).
+  const auto def = vehicle("morvarid");
+  constexpr int kRuns = 40;
+  constexpr int kSteps = 5000;  // 100 s at 50 Hz
+  std::vector<double> nees_sum(kSteps, 0.0);
+  for (int run = 0; run < kRuns; ++run) {
+    const auto seed = static_cast<std::uint64_t>(1000 + run);
+    SimHarness h(def, waves(seed), sensors(seed));
+    auto ekf_owner = make_ekf(def);
+    auto& ekf = *ekf_owner;
+    h.add(ekf);
+    h.start();
+    for (int k = 0; k < kSteps; ++k) {
+      const auto [p, s] = thrust_at(h.t_s());
+      h.step(p, s);
+      if (!ekf.filter().initialised()) {
+        nees_sum[static_cast<std::size_t>(k)] += 6.0;
+        continue;
+      }
+      const auto e = error_of(ekf.filter(), h.sim.truth());
+      nees_sum[static_cast<std::size_t>(k)] += e.dot(ekf.filter().covariance().ldlt().solve(e));
+    }
+  }
+  const double lo = math::chi_square_quantile(0.025, 6.0 * kRuns) / kRuns;
+  const double hi = math::chi_square_quantile(0.975, 6.0 * kRuns) / kRuns;
+  int inside = 0;
+  int counted = 0;
+  double mean = 0.0;
+  int below = 0;
+  int above = 0;
+  for (int k = 250; k < kSteps; ++k) {  // skip the first 5 s (initialisation)
+    const double avg = nees_sum[static_cast<std::size_t>(k)] / kRuns;
+    inside += (avg >= lo && avg <= hi) ? 1 : 0;
+    below += avg < lo ? 1 : 0;
+    above += avg > hi ? 1 : 0;
+    mean += avg;
+    ++counted;
+  }
+  mean /= counted;
+  const double fraction = static_cast<double>(inside) / counted;
+  std::cout << "[ measured ] EKF NEES: time-average " << mean << " (bounds " << lo << ".." << hi << "), "
+            << 100.0 * fraction << " % of steps inside, " << below << " below, " << above << " above\n";
+  EXPECT_GE(fraction, 0.75);
+  EXPECT_GT(mean, lo);
+  EXPECT_LT(mean, hi);
+}
+
+}  // namespace
+}  // namespace gannet::tasks
