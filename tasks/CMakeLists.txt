@@ -7,5 +7,7 @@ gannet_add_library(tasks
     src/navigation_filter.cpp
     src/nav_ekf.cpp
     src/ekf_navigation_task.cpp
+    src/complementary_filter.cpp
+    src/complementary_navigation_task.cpp
   PUBLIC_DEPS gannet::math
 )

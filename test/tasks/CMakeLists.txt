@@ -2,5 +2,6 @@ gannet_add_test(tasks_test
   SOURCES
     param_schema_test.cpp
     nav_ekf_test.cpp
+    complementary_filter_test.cpp
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
