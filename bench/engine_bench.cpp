@@ -159,7 +159,7 @@ void BM_NaiveBaselineSwimmingPool(benchmark::State& state) {
     states = seen.size();
   }
   state.counters["states/s"] =
-      benchmark::Counter(static_cast<double>(states * state.iterations()), benchmark::Counter::kIsRate);
+      benchmark::Counter(static_cast<double>(states) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_NaiveBaselineSwimmingPool)->Unit(benchmark::kMillisecond);
 void BM_AnalyseSwimmingPool(benchmark::State& state) { run_analysis(state, "SwimmingPool-PT-01", false); }
