@@ -1,0 +1,113 @@
+// The `gannet` command line as a user runs it: exit codes, messages, JSON contracts.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+CliRun gannet(const std::string& args) {
+  const auto err_file = std::filesystem::temp_directory_path() / ("gannet_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(GANNET_BINARY) + " " + args + " 2>" + err_file.string();
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(err_file);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  std::filesystem::remove(err_file);
+  return r;
+}
+
+const std::string kModels = std::string(GANNET_SHARED_DIR) + "/mcc/models/";
+
+TEST(Cli, HelpDescribesEveryCommand) {
+  const CliRun r = gannet("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* cmd : {"net", "demo"}) EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
+  const CliRun n = gannet("net analyze --help");
+  EXPECT_EQ(n.exit_code, 0);
+  EXPECT_NE(n.out.find("--max-states"), std::string::npos);
+  EXPECT_NE(n.out.find("--json"), std::string::npos);
+}
+
+TEST(Cli, UnknownOptionIsOneClearLineAndNonZeroExit) {
+  const CliRun r = gannet("net analyze " + kModels + "ERK-PT-000001.pnml --frobnicate");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--frobnicate"), std::string::npos) << r.err;
+  EXPECT_LE(std::count(r.err.begin(), r.err.end(), '\n'), 2);
+}
+
+TEST(Cli, MissingFileIsOneClearLine) {
+  const CliRun r = gannet("net analyze /nonexistent/mission.pnml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "gannet: /nonexistent/mission.pnml: no such file\n");
+}
+
+TEST(Cli, MalformedPnmlNamesFileAndLine) {
+  const auto bad = std::filesystem::temp_directory_path() / "gannet_cli_bad.pnml";
+  std::ofstream(bad) << "<pnml>\n<net id='n'>\n<place id='p'>\n</net>\n";
+  const CliRun r = gannet("net analyze " + bad.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad.string() + ":4:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("malformed XML"), std::string::npos) << r.err;
+  std::filesystem::remove(bad);
+}
+
+TEST(Cli, AnalyzeJsonHasTheDocumentedFields) {
+  const CliRun r = gannet("net analyze " + kModels + "Philosophers-PT-000005.pnml --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"places", "transitions", "states", "edges", "deadlocks", "bounded", "max_tokens_place",
+                          "max_tokens_marking", "one_safe", "live", "quasi_live", "dead_transitions", "p_invariants",
+                          "complete", "seconds"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["states"], 243);
+  EXPECT_EQ(j["edges"], 945);
+  EXPECT_EQ(j["deadlocks"], 2);
+  EXPECT_EQ(j["complete"], true);
+  EXPECT_EQ(j["live"], false);
+  EXPECT_EQ(j["deadlock_trace"].size(), 5u);  // every philosopher takes the left fork
+  EXPECT_FALSE(j["p_invariants"].empty());
+}
+
+TEST(Cli, MaxStatesReportsIncomplete) {
+  const CliRun r = gannet("net analyze " + kModels + "Philosophers-PT-000010.pnml --json --max-states 1000");
+  ASSERT_EQ(r.exit_code, 0);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["complete"], false);
+  EXPECT_EQ(j["states"], 1000);
+  EXPECT_TRUE(j["live"].is_null());
+  EXPECT_TRUE(j["bounded"].is_null());
+}
+
+TEST(Cli, DotPrintsAGraph) {
+  const CliRun r = gannet("net dot " + kModels + "ERK-PT-000001.pnml");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out.rfind("digraph", 0), 0u);
+  EXPECT_NE(r.out.find("->"), std::string::npos);
+}
+
+TEST(Cli, DemoRunsTheEmbeddedDefault) {
+  const CliRun r = gannet("demo");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("deadlocks: 0"), std::string::npos) << r.out;
+}
+
+}  // namespace
