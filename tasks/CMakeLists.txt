@@ -9,5 +9,6 @@ gannet_add_library(tasks
     src/ekf_navigation_task.cpp
     src/complementary_filter.cpp
     src/complementary_navigation_task.cpp
+    src/fading_filter_task.cpp
   PUBLIC_DEPS gannet::math
 )

@@ -1,7 +1,9 @@
 gannet_add_test(tasks_test
   SOURCES
     param_schema_test.cpp
+    system_task_test.cpp
     nav_ekf_test.cpp
     complementary_filter_test.cpp
+    fading_filter_test.cpp
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
