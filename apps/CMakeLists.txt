@@ -2,9 +2,10 @@
 add_executable(gannet
   src/main.cpp
   src/net_commands.cpp
+  src/vehicle_commands.cpp
 )
 target_include_directories(gannet PRIVATE src)
 target_link_libraries(gannet PRIVATE
-  gannet::engine
+  gannet::engine gannet::drivers gannet::tasks
   CLI11::CLI11 nlohmann_json::nlohmann_json
   gannet_warnings gannet_sanitizers)
