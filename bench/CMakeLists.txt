@@ -1,1 +1,2 @@
 gannet_add_bench(engine_bench SOURCES engine_bench.cpp DEPS gannet::engine)
+gannet_add_bench(sim_bench SOURCES sim_bench.cpp DEPS gannet::drivers gannet::tasks)
