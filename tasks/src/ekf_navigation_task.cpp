@@ -8,27 +8,28 @@
 namespace gannet::tasks {
 
 const ParamSchema& EkfNavigationTask::static_schema() {
+  const NavEkfConfig d;  // the defaults live in one place
   static const ParamSchema schema{
-      {"gps_sigma_m", ParamType::Real, "m", 1.5, 0.01, 100.0, "GPS 1-sigma per axis, used when a fix reports none"},
-      {"heading_sigma_rad", ParamType::Real, "rad", 0.0087, 1e-5, 0.5, "compass heading 1-sigma"},
-      {"compass_rate_sigma_rps", ParamType::Real, "rad/s", 0.002, 1e-6, 1.0, "attitude reference yaw-rate 1-sigma"},
-      {"gyro_sigma_rps", ParamType::Real, "rad/s", 0.002, 1e-6, 1.0, "IMU gyro 1-sigma"},
-      {"accel_sigma_mps2", ParamType::Real, "m/s^2", 0.045, 1e-4, 10.0,
+      {"gps_sigma_m", ParamType::Real, "m", d.gps_sigma_m, 0.01, 100.0, "GPS 1-sigma per axis, used when a fix reports none"},
+      {"heading_sigma_rad", ParamType::Real, "rad", d.heading_sigma_rad, 1e-5, 0.5, "compass heading 1-sigma"},
+      {"compass_rate_sigma_rps", ParamType::Real, "rad/s", d.compass_rate_sigma_rps, 1e-6, 1.0, "attitude reference yaw-rate 1-sigma"},
+      {"gyro_sigma_rps", ParamType::Real, "rad/s", d.gyro_sigma_rps, 1e-6, 1.0, "IMU gyro 1-sigma"},
+      {"accel_sigma_mps2", ParamType::Real, "m/s^2", d.accel_sigma_mps2, 1e-4, 10.0,
        "IMU acceleration 1-sigma including unmodelled forces"},
-      {"use_accelerometers", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
+      {"use_accelerometers", ParamType::Boolean, "1", d.use_accelerometers, std::nullopt, std::nullopt,
        "fuse IMU accelerations through the model (else gyro only)"},
-      {"q_position_m2_per_s", ParamType::Real, "m^2/s", 1e-5, 0.0, 100.0, "position process noise intensity"},
-      {"q_heading_rad2_per_s", ParamType::Real, "rad^2/s", 1e-7, 0.0, 1.0, "heading process noise intensity"},
-      {"q_surge_m2_per_s3", ParamType::Real, "m^2/s^3", 1e-4, 0.0, 10.0, "surge acceleration noise intensity"},
-      {"q_sway_m2_per_s3", ParamType::Real, "m^2/s^3", 4e-5, 0.0, 10.0, "sway acceleration noise intensity"},
-      {"q_yaw_rad2_per_s3", ParamType::Real, "rad^2/s^3", 3e-6, 0.0, 10.0, "yaw acceleration noise intensity"},
-      {"gate_probability", ParamType::Real, "1", 0.999, 0.5, 0.9999999,
+      {"q_position_m2_per_s", ParamType::Real, "m^2/s", d.q_position_m2_per_s, 0.0, 100.0, "position process noise intensity"},
+      {"q_heading_rad2_per_s", ParamType::Real, "rad^2/s", d.q_heading_rad2_per_s, 0.0, 1.0, "heading process noise intensity"},
+      {"q_surge_m2_per_s3", ParamType::Real, "m^2/s^3", d.q_surge_m2_per_s3, 0.0, 10.0, "surge acceleration noise intensity"},
+      {"q_sway_m2_per_s3", ParamType::Real, "m^2/s^3", d.q_sway_m2_per_s3, 0.0, 10.0, "sway acceleration noise intensity"},
+      {"q_yaw_rad2_per_s3", ParamType::Real, "rad^2/s^3", d.q_yaw_rad2_per_s3, 0.0, 10.0, "yaw acceleration noise intensity"},
+      {"gate_probability", ParamType::Real, "1", d.gate_probability, 0.5, 0.9999999,
        "innovation gate: reject samples whose NIS exceeds this chi-square quantile"},
       {"gps_reacquire_after", ParamType::Integer, "1", std::int64_t{20}, 1.0, 10000.0,
        "consecutive rejected fixes after which the position is reset to the GPS"},
       {"max_position_sigma_m", ParamType::Real, "m", 10.0, 0.1, 1e4,
        "position 1-sigma above which health is Degraded"},
-      {"max_predict_step_s", ParamType::Real, "s", 0.02, 1e-3, 0.5, "Euler prediction sub-step bound"},
+      {"max_predict_step_s", ParamType::Real, "s", d.max_predict_step_s, 1e-3, 0.5, "Euler prediction sub-step bound"},
   };
   return schema;
 }

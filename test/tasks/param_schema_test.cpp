@@ -60,3 +60,25 @@ TEST(ParamSchema, BuiltinDefaultsSatisfyTheirOwnRanges) {
 
 }  // namespace
 }  // namespace gannet::tasks
+
+#include "gannet/tasks/complementary_navigation_task.hpp"
+#include "gannet/tasks/ekf_navigation_task.hpp"
+#include "gannet/tasks/fading_filter_task.hpp"
+
+namespace gannet::tasks {
+namespace {
+
+TEST(ParamSchema, EveryFilterDefaultSatisfiesItsOwnRange) {
+  for (const ParamSchema* s : {&EkfNavigationTask::static_schema(), &ComplementaryNavigationTask::static_schema(),
+                               &FadingFilterTask::static_schema()}) {
+    ParamSet defaults;
+    for (const auto& spec : s->specs()) {
+      defaults.emplace(spec.name, spec.default_value);
+      EXPECT_FALSE(spec.description.empty()) << spec.name;
+    }
+    EXPECT_TRUE(s->validate(defaults).empty());
+  }
+}
+
+}  // namespace
+}  // namespace gannet::tasks
