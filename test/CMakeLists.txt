@@ -4,6 +4,7 @@ target_include_directories(gannet_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(gannet_test_support PRIVATE gannet_warnings)
 
 add_subdirectory(engine)
+add_subdirectory(missions)
 add_subdirectory(math)
 add_subdirectory(drivers)
 add_subdirectory(tasks)

@@ -121,6 +121,12 @@ std::optional<TransitionId> NetBuilder::find_transition(std::string_view id) con
 
 NetBuilder::SubnetMap NetBuilder::add_subnet(const Net& sub, std::string_view prefix,
                                              const std::unordered_map<std::string, PlaceId>& fuse) {
+  return add_subnet(sub, prefix, fuse, [](std::string_view label) { return std::string(label); });
+}
+
+NetBuilder::SubnetMap NetBuilder::add_subnet(const Net& sub, std::string_view prefix,
+                                             const std::unordered_map<std::string, PlaceId>& fuse,
+                                             const std::function<std::string(std::string_view)>& rename_label) {
   auto qualify = [&](const std::string& id) {
     return prefix.empty() ? id : std::string(prefix) + "." + id;
   };
@@ -149,9 +155,9 @@ NetBuilder::SubnetMap NetBuilder::add_subnet(const Net& sub, std::string_view pr
     dst.outputs = remap(t.outputs);
     dst.reads = remap(t.reads);
     dst.inhibitors = remap(t.inhibitors);
-    if (t.event != kNoLabel) dst.event = intern(sub.label(t.event));
-    if (t.guard != kNoLabel) dst.guard = intern(sub.label(t.guard));
-    for (LabelId a : t.actions) dst.actions.push_back(intern(sub.label(a)));
+    if (t.event != kNoLabel) dst.event = intern(rename_label(sub.label(t.event)));
+    if (t.guard != kNoLabel) dst.guard = intern(rename_label(sub.label(t.guard)));
+    for (LabelId a : t.actions) dst.actions.push_back(intern(rename_label(sub.label(a))));
     map.transitions.push_back(nt);
   }
   return map;

@@ -4,6 +4,7 @@
 // build it with NetBuilder.
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <span>
@@ -155,6 +156,10 @@ class NetBuilder {
   /// place (place fusion); their initial markings add up. Labels are re-interned by name.
   SubnetMap add_subnet(const Net& sub, std::string_view prefix,
                        const std::unordered_map<std::string, PlaceId>& fuse = {});
+  /// Same, renaming every label (event, guard, action) of the subnet through `rename_label`
+  /// (e.g. the template's event "done" becomes "step3.done").
+  SubnetMap add_subnet(const Net& sub, std::string_view prefix, const std::unordered_map<std::string, PlaceId>& fuse,
+                       const std::function<std::string(std::string_view)>& rename_label);
 
   /// Finishes the net. Arcs to the same place of the same kind on one transition are merged
   /// (weights summed). The builder is left empty.

@@ -1,0 +1,182 @@
+// `gannet plan check|compile`: the operator's tools for mission plans.
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+#include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/engine/pnml.hpp"
+#include "gannet/missions/checker.hpp"
+
+namespace gannet::apps {
+
+namespace {
+
+using nlohmann::json;
+
+missions::VehicleLookup vehicle_lookup() {
+  return [](const std::string& name) -> std::optional<missions::VehicleLimits> {
+    const auto r = drivers::resolve_vehicle(name);
+    if (!r.ok()) return std::nullopt;
+    // Turning: the tightest circle a differential-thrust hull flies at cruise is about two
+    // hull lengths (REFERENCE.md §2.3 uses a search ball of 2 L for the same reason).
+    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
+  };
+}
+
+json diag_json(const math::Diagnostics& ds) {
+  json a = json::array();
+  for (const auto& d : ds) a.push_back({{"code", d.code}, {"pointer", d.pointer}, {"message", d.message}});
+  return a;
+}
+
+json report_json(const missions::CheckReport& r) {
+  const auto& v = r.verification;
+  json verification = nullptr;
+  if (v.ran) {
+    verification = {{"complete", v.complete},
+                    {"bounded", v.bounded},
+                    {"one_safe", v.one_safe},
+                    {"deadlock_free", v.deadlock_free},
+                    {"can_always_finish", v.can_always_finish},
+                    {"abort_always_reachable", v.abort_always_reachable},
+                    {"can_complete", v.can_complete},
+                    {"single_actuator_owner", v.single_actuator_owner},
+                    {"dead_steps", v.dead_steps},
+                    {"deadlock_trace", v.deadlock_trace},
+                    {"states", v.states},
+                    {"seconds", v.seconds},
+                    {"passed", v.passed()}};
+  }
+  json out = {{"plan", r.plan->name},
+              {"source", r.plan->source},
+              {"valid", r.valid()},
+              {"verified", r.verified()},
+              {"errors", diag_json(r.errors)},
+              {"warnings", diag_json(r.warnings)},
+              {"verification", verification},
+              {"stats",
+               {{"steps", r.stats.steps},
+                {"length_m", std::round(r.stats.length_m * 10) / 10},
+                {"duration_s", std::round(r.stats.duration_s)},
+                {"survey_lines", r.stats.survey_lines}}}};
+  if (r.mission) out["net"] = {{"places", r.mission->net.place_count()}, {"transitions", r.mission->net.transition_count()}};
+  return out;
+}
+
+bool read_file(const std::string& path, std::string& text) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  text = ss.str();
+  return true;
+}
+
+void print_text(const missions::CheckReport& r) {
+  for (const auto& d : r.errors) std::fprintf(stderr, "error: %s\n", d.to_string().c_str());
+  for (const auto& d : r.warnings) std::fprintf(stderr, "warning: %s\n", d.to_string().c_str());
+  std::printf("plan %s: %s\n", r.plan->name.c_str(),
+              !r.valid() ? "INVALID" : r.verified() ? "valid and verified" : "valid, VERIFICATION FAILED");
+  std::printf("  %zu steps, %.0f m, about %.0f s", r.stats.steps, r.stats.length_m, r.stats.duration_s);
+  if (r.stats.survey_lines > 0) std::printf(", %zu survey lines", r.stats.survey_lines);
+  std::printf("\n");
+  if (r.verification.ran) {
+    const auto& v = r.verification;
+    auto yn = [](bool b) { return b ? "yes" : "NO"; };
+    std::printf("  net: %zu places, %zu transitions, %llu reachable states (%.3f s)\n", r.mission->net.place_count(),
+                r.mission->net.transition_count(), static_cast<unsigned long long>(v.states), v.seconds);
+    std::printf("  bounded %s, one-safe %s, deadlock-free %s, can always finish %s, abort always reachable %s,\n"
+                "  can complete %s, one actuator owner %s, dead steps %zu\n",
+                yn(v.bounded), yn(v.one_safe), yn(v.deadlock_free), yn(v.can_always_finish), yn(v.abort_always_reachable),
+                yn(v.can_complete), yn(v.single_actuator_owner), v.dead_steps.size());
+  }
+}
+
+struct PlanArgs {
+  std::string file;
+  bool json = false;
+  std::uint64_t max_states = 2'000'000;
+  std::string output;
+  bool dot = false;
+};
+
+int load(const PlanArgs& a, std::unique_ptr<missions::CheckReport>& report) {
+  std::string text;
+  if (!std::filesystem::exists(a.file) || !read_file(a.file, text)) {
+    std::fprintf(stderr, "gannet: %s: no such file\n", a.file.c_str());
+    return 2;
+  }
+  missions::CheckOptions options;
+  options.max_states = a.max_states;
+  report = std::make_unique<missions::CheckReport>(missions::check_plan(text, a.file, vehicle_lookup(), options));
+  return 0;
+}
+
+}  // namespace
+
+void register_plan_commands(CLI::App& app, int& exit_code) {
+  auto* plan = app.add_subcommand("plan", "Mission plans: check, compile");
+  plan->require_subcommand(1);
+
+  auto check_args = std::make_shared<PlanArgs>();
+  auto* check = plan->add_subcommand("check", "Validate a plan, compile it to a Petri net and verify the net");
+  check->add_option("PLAN", check_args->file, "Plan file (JSON, format 1: docs/plans.md)")->required();
+  check->add_flag("--json", check_args->json, "Print one JSON object");
+  check->add_option("--max-states", check_args->max_states, "State budget of the verification")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  check->callback([check_args, &exit_code] {
+    std::unique_ptr<missions::CheckReport> r;
+    if ((exit_code = load(*check_args, r)) != 0) return;
+    if (check_args->json)
+      std::cout << report_json(*r).dump(2) << '\n';
+    else
+      print_text(*r);
+    exit_code = r->exit_code();
+  });
+
+  auto compile_args = std::make_shared<PlanArgs>();
+  auto* compile = plan->add_subcommand("compile", "Compile a plan and write its Petri net (PNML, or DOT with --dot)");
+  compile->add_option("PLAN", compile_args->file, "Plan file")->required();
+  compile->add_option("-o,--output", compile_args->output, "Output file (default: standard output)");
+  compile->add_flag("--dot", compile_args->dot, "Write Graphviz DOT instead of PNML");
+  compile->add_option("--max-states", compile_args->max_states, "State budget of the verification")
+      ->check(CLI::PositiveNumber);
+  compile->callback([compile_args, &exit_code] {
+    std::unique_ptr<missions::CheckReport> r;
+    if ((exit_code = load(*compile_args, r)) != 0) return;
+    if (!r->valid()) {
+      print_text(*r);
+      exit_code = r->exit_code();
+      return;
+    }
+    std::ofstream file;
+    if (!compile_args->output.empty()) {
+      file.open(compile_args->output);
+      if (!file) {
+        std::fprintf(stderr, "gannet: cannot write %s\n", compile_args->output.c_str());
+        exit_code = 1;
+        return;
+      }
+    }
+    std::ostream& out = compile_args->output.empty() ? std::cout : file;
+    if (compile_args->dot)
+      engine::write_dot(r->mission->net, out);
+    else
+      engine::write_pnml(r->mission->net, out);
+    if (!r->verified()) {
+      for (const auto& d : r->errors) std::fprintf(stderr, "error: %s\n", d.to_string().c_str());
+      std::fprintf(stderr, "gannet: the net was written, but verification failed\n");
+    }
+    exit_code = r->exit_code();
+  });
+}
+
+}  // namespace gannet::apps

@@ -1,0 +1,121 @@
+#pragma once
+// A mission plan (format 1, docs/plans.md) after parsing and validation: typed, in SI units
+// and local NED metres, every node knowing the JSON pointer it came from.
+
+#include <cstdint>
+#include <functional>
+#include <string_view>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "gannet/math/diagnostic.hpp"
+#include "gannet/missions/survey_grid.hpp"
+#include "gannet/primitives/primitive.hpp"
+
+namespace gannet::missions {
+
+using math::Diagnostic;
+using math::Diagnostics;
+
+/// A point in the plan's local NED frame, with where it was written.
+struct PlanPoint {
+  Point2 ned;
+  std::string pointer;
+};
+
+/// A moving target (mothership, vehicle to intercept): straight line at constant speed.
+struct PlanTarget {
+  std::string name;
+  PlanPoint start;
+  double heading_rad = 0;
+  double speed_mps = 0;
+  std::string pointer;
+};
+
+struct PlanObstacle {
+  PlanPoint center;
+  double radius_m = 0;
+  double vel_north_mps = 0;
+  double vel_east_mps = 0;
+  std::string pointer;
+};
+
+struct PlanLimits {
+  std::vector<PlanPoint> geofence;  ///< empty: none
+  std::optional<double> max_duration_s;
+  std::optional<double> max_speed_mps;
+};
+
+enum class OnFail : std::uint8_t { Abort, Continue, Retry };
+
+/// One step: a primitive, a fork/join of branches, or a repeated block.
+struct PlanStep {
+  enum class Type : std::uint8_t { Primitive, Parallel, Repeat };
+  Type type = Type::Primitive;
+  std::string id;
+  std::string pointer;  ///< JSON pointer of the step object
+
+  // Primitive
+  const primitives::PrimitiveKind* kind = nullptr;
+  std::map<std::string, double> numbers;               ///< Number/Integer params, plan units, defaults filled
+  std::map<std::string, std::string> texts;            ///< Text/Choice/TargetRef/SignalName params
+  std::map<std::string, std::vector<PlanPoint>> points;  ///< Point (one element) and PointList params
+  std::optional<double> timeout_s;
+  OnFail on_fail = OnFail::Abort;
+  int retries = 0;                                     ///< OnFail::Retry
+  std::optional<SurveyPath> survey;                    ///< survey_grid: the generated lawn-mower path
+
+  // Parallel
+  std::vector<std::vector<PlanStep>> branches;
+  // Repeat
+  int repeat = 0;
+  std::vector<PlanStep> body;
+
+  [[nodiscard]] double number(const std::string& name, double fallback = 0) const {
+    auto it = numbers.find(name);
+    return it == numbers.end() ? fallback : it->second;
+  }
+  [[nodiscard]] std::string text(const std::string& name) const {
+    auto it = texts.find(name);
+    return it == texts.end() ? std::string() : it->second;
+  }
+};
+
+/// A parsed plan. Usable for compilation only when its check found no errors.
+struct Plan {
+  std::string source;  ///< file name, for messages
+  std::string name;
+  std::string vehicle;
+  std::optional<double> origin_lat_deg, origin_lon_deg;
+  Point2 start;        ///< where the vehicle starts ("start", default the origin)
+  PlanLimits limits;
+  std::map<std::string, PlanTarget> targets;
+  std::vector<PlanObstacle> obstacles;
+  std::vector<PlanStep> steps;
+  std::vector<PlanStep> on_abort;
+};
+
+/// What the checker needs to know about a vehicle.
+struct VehicleLimits {
+  double max_speed_mps = 0;
+  double min_turn_radius_m = 5;
+};
+
+/// Resolves a plan's "vehicle" to its limits; nullopt if unknown.
+using VehicleLookup = std::function<std::optional<VehicleLimits>(const std::string&)>;
+
+/// Result of parsing: the plan (as far as it could be read) and every problem found.
+struct ParseResult {
+  Plan plan;
+  Diagnostics errors;
+  Diagnostics warnings;
+};
+
+/// Parses and validates a plan document: JSON syntax (line and column), structure, every
+/// primitive's parameters against its schema, ids, targets, signals, geofence, speeds, survey
+/// areas. Reports all problems at once; codes are listed in docs/plans.md.
+[[nodiscard]] ParseResult parse_plan(std::string_view text, std::string_view source, const VehicleLookup& vehicles);
+
+}  // namespace gannet::missions

@@ -1,0 +1,553 @@
+#include <GeographicLib/LocalCartesian.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <regex>
+#include <set>
+
+#include "gannet/missions/plan.hpp"
+
+namespace gannet::missions {
+
+namespace {
+
+using nlohmann::json;
+using primitives::ParamKind;
+using primitives::PrimitiveKind;
+using primitives::PrimitiveParam;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string type_name(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return "a boolean";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned: return "an integer";
+    case json::value_t::number_float: return "a number";
+    case json::value_t::string: return "a string";
+    case json::value_t::array: return "an array";
+    case json::value_t::object: return "an object";
+    default: return "a value";
+  }
+}
+
+std::string show(const json& j) {
+  std::string s = j.dump();
+  if (s.size() > 40) s = s.substr(0, 37) + "...";
+  return s;
+}
+
+std::string escape_token(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '~') out += "~0";
+    else if (c == '/') out += "~1";
+    else out += c;
+  }
+  return out;
+}
+
+class Parser {
+ public:
+  Parser(std::string_view source, const VehicleLookup& vehicles) : vehicles_(vehicles) { r_.plan.source = source; }
+
+  ParseResult run(std::string_view text) {
+    json doc;
+    try {
+      doc = json::parse(text.begin(), text.end());
+    } catch (const json::parse_error& e) {
+      // Locate the byte offset as line and column for the operator.
+      std::size_t line = 1, col = 1;
+      const std::size_t upto = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
+      for (std::size_t i = 0; i < upto; ++i) {
+        if (text[i] == '\n') {
+          ++line;
+          col = 1;
+        } else {
+          ++col;
+        }
+      }
+      std::string what = e.what();
+      if (auto p = what.find("syntax error "); p != std::string::npos) what = what.substr(p);
+      error("plan.json", "", "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(col) +
+                                 ": " + what);
+      return std::move(r_);
+    }
+    top(doc);
+    return std::move(r_);
+  }
+
+ private:
+  void error(std::string code, std::string pointer, std::string message) {
+    r_.errors.push_back({std::move(code), std::move(pointer), std::move(message), r_.plan.source});
+  }
+  void warning(std::string code, std::string pointer, std::string message) {
+    r_.warnings.push_back({std::move(code), std::move(pointer), std::move(message), r_.plan.source});
+  }
+
+  bool expect_type(const json& j, const std::string& ptr, json::value_t t, const char* what) {
+    const bool ok = (t == json::value_t::number_float) ? j.is_number() : j.type() == t;
+    if (!ok) error("plan.type", ptr, std::string("expected ") + what + ", found " + type_name(j) + " " + show(j));
+    return ok;
+  }
+
+  void check_keys(const json& obj, const std::string& ptr, const std::set<std::string>& allowed, const char* where) {
+    for (const auto& [k, v] : obj.items()) {
+      if (allowed.count(k) != 0) continue;
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      error("plan.unknown_field", ptr + "/" + escape_token(k),
+            "unknown field \"" + k + "\" in " + where + " (expected one of: " + list + ")");
+    }
+  }
+
+  std::optional<double> number_field(const json& obj, const std::string& ptr, const char* key, bool required,
+                                     std::optional<double> min, std::optional<double> max, const char* unit) {
+    const std::string p = ptr + "/" + key;
+    if (!obj.contains(key)) {
+      if (required) error("plan.missing_field", p, std::string("missing required field \"") + key + "\"");
+      return std::nullopt;
+    }
+    const json& v = obj.at(key);
+    if (!v.is_number()) {
+      error("plan.type", p, std::string("expected a number (") + unit + "), found " + type_name(v) + " " + show(v));
+      return std::nullopt;
+    }
+    const double x = v.get<double>();
+    if (!std::isfinite(x) || (min && x < *min) || (max && x > *max)) {
+      std::string range = min && max ? "[" + fmt(*min) + ", " + fmt(*max) + "]" : min ? ">= " + fmt(*min) : "<= " + fmt(*max);
+      error("param.range", p, std::string(key) + " must be in " + range + " " + unit + ", found " + fmt(x));
+      return std::nullopt;
+    }
+    return x;
+  }
+
+  static std::string fmt(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", x);
+    return buf;
+  }
+
+  // POINT = {"n": m, "e": m} | {"lat": deg, "lon": deg}
+  std::optional<PlanPoint> point(const json& j, const std::string& ptr) {
+    if (!j.is_object()) {
+      error("plan.type", ptr, "expected a point {\"n\": metres, \"e\": metres} or {\"lat\": deg, \"lon\": deg}, found " +
+                                  type_name(j) + " " + show(j));
+      return std::nullopt;
+    }
+    const bool ne = j.contains("n") || j.contains("e");
+    const bool ll = j.contains("lat") || j.contains("lon");
+    if (ne && ll) {
+      error("point.mixed", ptr, "a point is either {n, e} or {lat, lon}, not both");
+      return std::nullopt;
+    }
+    if (ll) {
+      check_keys(j, ptr, {"lat", "lon"}, "a point");
+      const auto lat = number_field(j, ptr, "lat", true, -90.0, 90.0, "deg");
+      const auto lon = number_field(j, ptr, "lon", true, -180.0, 180.0, "deg");
+      if (!lat || !lon) return std::nullopt;
+      if (!geo_) {
+        error("point.needs_origin", ptr, "a {lat, lon} point needs the plan's \"origin\" to place it in the local frame");
+        return std::nullopt;
+      }
+      double east = 0, north = 0, up = 0;
+      geo_->Forward(*lat, *lon, 0.0, east, north, up);
+      return PlanPoint{{north, east}, ptr};
+    }
+    check_keys(j, ptr, {"n", "e"}, "a point");
+    const auto n = number_field(j, ptr, "n", true, -1e6, 1e6, "m");
+    const auto e = number_field(j, ptr, "e", true, -1e6, 1e6, "m");
+    if (!n || !e) return std::nullopt;
+    return PlanPoint{{*n, *e}, ptr};
+  }
+
+  std::vector<PlanPoint> point_list(const json& j, const std::string& ptr, std::size_t min_items, const char* what) {
+    std::vector<PlanPoint> out;
+    if (!j.is_array()) {
+      error("plan.type", ptr, std::string("expected an array of points (") + what + "), found " + type_name(j));
+      return out;
+    }
+    if (j.size() < min_items) {
+      error("param.too_few_points", ptr,
+            std::string(what) + " needs at least " + std::to_string(min_items) + " points, found " + std::to_string(j.size()));
+    }
+    for (std::size_t i = 0; i < j.size(); ++i)
+      if (auto p = point(j[i], ptr + "/" + std::to_string(i))) out.push_back(*p);
+    return out;
+  }
+
+  void top(const json& doc) {
+    Plan& plan = r_.plan;
+    if (!doc.is_object()) {
+      error("plan.type", "", "a plan is a JSON object, found " + type_name(doc));
+      return;
+    }
+    check_keys(doc, "", {"gannet_plan", "name", "description", "vehicle", "origin", "start", "limits", "targets",
+                         "obstacles", "steps", "on_abort"},
+               "the plan");
+    if (!doc.contains("gannet_plan")) {
+      error("plan.missing_field", "/gannet_plan", "missing \"gannet_plan\": 1 (the plan format version)");
+    } else if (!doc["gannet_plan"].is_number_integer() || doc["gannet_plan"].get<long long>() != 1) {
+      error("plan.version", "/gannet_plan", "unsupported plan format " + show(doc["gannet_plan"]) + ": this Gannet reads format 1");
+    }
+    if (!doc.contains("name")) error("plan.missing_field", "/name", "missing required field \"name\"");
+    else if (expect_type(doc["name"], "/name", json::value_t::string, "a string")) plan.name = doc["name"];
+
+    std::optional<VehicleLimits> vehicle;
+    if (!doc.contains("vehicle")) {
+      error("plan.missing_field", "/vehicle", "missing required field \"vehicle\"");
+    } else if (expect_type(doc["vehicle"], "/vehicle", json::value_t::string, "a vehicle name")) {
+      plan.vehicle = doc["vehicle"];
+      if (vehicles_) vehicle = vehicles_(plan.vehicle);
+      if (!vehicle) error("plan.unknown_vehicle", "/vehicle", "unknown vehicle \"" + plan.vehicle + "\"");
+    }
+    vehicle_ = vehicle;
+
+    if (doc.contains("origin")) {
+      const json& o = doc["origin"];
+      if (expect_type(o, "/origin", json::value_t::object, "an object {\"lat\": deg, \"lon\": deg}")) {
+        check_keys(o, "/origin", {"lat", "lon"}, "the origin");
+        plan.origin_lat_deg = number_field(o, "/origin", "lat", true, -90.0, 90.0, "deg");
+        plan.origin_lon_deg = number_field(o, "/origin", "lon", true, -180.0, 180.0, "deg");
+        if (plan.origin_lat_deg && plan.origin_lon_deg)
+          geo_.emplace(*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0);
+      }
+    }
+    if (doc.contains("start"))
+      if (auto p = point(doc["start"], "/start")) plan.start = p->ned;
+
+    if (doc.contains("limits")) limits(doc["limits"]);
+    if (doc.contains("targets")) targets(doc["targets"]);
+    if (doc.contains("obstacles")) obstacles(doc["obstacles"]);
+
+    if (!doc.contains("steps")) {
+      error("plan.missing_field", "/steps", "missing required field \"steps\"");
+    } else {
+      plan.steps = step_list(doc["steps"], "/steps", false);
+      if (doc["steps"].is_array() && doc["steps"].empty()) error("plan.no_steps", "/steps", "a plan needs at least one step");
+    }
+    if (doc.contains("on_abort")) plan.on_abort = step_list(doc["on_abort"], "/on_abort", true);
+
+    cross_checks();
+  }
+
+  void limits(const json& l) {
+    if (!expect_type(l, "/limits", json::value_t::object, "an object")) return;
+    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps"}, "the limits");
+    PlanLimits& out = r_.plan.limits;
+    if (l.contains("geofence")) {
+      out.geofence = point_list(l["geofence"], "/limits/geofence", 3, "a geofence polygon");
+      if (out.geofence.size() >= 3) {
+        std::vector<Point2> poly;
+        for (const auto& p : out.geofence) poly.push_back(p.ned);
+        if (polygon_self_intersects(poly)) error("geofence.self_intersecting", "/limits/geofence", "the geofence polygon crosses itself");
+      }
+    }
+    out.max_duration_s = number_field(l, "/limits", "max_duration_s", false, 1.0, 1e7, "s");
+    out.max_speed_mps = number_field(l, "/limits", "max_speed_mps", false, 0.01, 100.0, "m/s");
+  }
+
+  void targets(const json& t) {
+    if (!expect_type(t, "/targets", json::value_t::object, "an object of named targets")) return;
+    for (const auto& [name, v] : t.items()) {
+      const std::string ptr = "/targets/" + escape_token(name);
+      if (!expect_type(v, ptr, json::value_t::object, "an object {start, heading_deg, speed_mps}")) continue;
+      check_keys(v, ptr, {"start", "heading_deg", "speed_mps"}, "a target");
+      PlanTarget target;
+      target.name = name;
+      target.pointer = ptr;
+      if (!v.contains("start")) error("plan.missing_field", ptr + "/start", "missing required field \"start\"");
+      else if (auto p = point(v["start"], ptr + "/start")) target.start = *p;
+      target.heading_rad = number_field(v, ptr, "heading_deg", false, 0.0, 360.0, "deg").value_or(0.0) * kDeg;
+      target.speed_mps = number_field(v, ptr, "speed_mps", false, 0.0, 50.0, "m/s").value_or(0.0);
+      r_.plan.targets[name] = target;
+    }
+  }
+
+  void obstacles(const json& o) {
+    if (!expect_type(o, "/obstacles", json::value_t::array, "an array")) return;
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      const std::string ptr = "/obstacles/" + std::to_string(i);
+      const json& v = o[i];
+      if (!expect_type(v, ptr, json::value_t::object, "an object {center, radius_m, velocity}")) continue;
+      check_keys(v, ptr, {"center", "radius_m", "velocity"}, "an obstacle");
+      PlanObstacle ob;
+      ob.pointer = ptr;
+      if (!v.contains("center")) error("plan.missing_field", ptr + "/center", "missing required field \"center\"");
+      else if (auto p = point(v["center"], ptr + "/center")) ob.center = *p;
+      ob.radius_m = number_field(v, ptr, "radius_m", true, 0.1, 1e5, "m").value_or(0.0);
+      if (v.contains("velocity")) {
+        const json& vel = v["velocity"];
+        if (expect_type(vel, ptr + "/velocity", json::value_t::object, "an object {n, e} in m/s")) {
+          check_keys(vel, ptr + "/velocity", {"n", "e"}, "a velocity");
+          ob.vel_north_mps = number_field(vel, ptr + "/velocity", "n", true, -50.0, 50.0, "m/s").value_or(0.0);
+          ob.vel_east_mps = number_field(vel, ptr + "/velocity", "e", true, -50.0, 50.0, "m/s").value_or(0.0);
+        }
+      }
+      r_.plan.obstacles.push_back(ob);
+    }
+  }
+
+  std::vector<PlanStep> step_list(const json& arr, const std::string& ptr, bool in_abort) {
+    std::vector<PlanStep> out;
+    if (!expect_type(arr, ptr, json::value_t::array, "an array of steps")) return out;
+    for (std::size_t i = 0; i < arr.size(); ++i)
+      if (auto s = step(arr[i], ptr + "/" + std::to_string(i), in_abort)) out.push_back(std::move(*s));
+    return out;
+  }
+
+  std::optional<PlanStep> step(const json& j, const std::string& ptr, bool in_abort) {
+    if (!expect_type(j, ptr, json::value_t::object, "a step object")) return std::nullopt;
+    PlanStep s;
+    s.pointer = ptr;
+    if (!j.contains("id")) {
+      error("plan.missing_field", ptr + "/id", "missing required field \"id\"");
+    } else if (expect_type(j["id"], ptr + "/id", json::value_t::string, "a string")) {
+      s.id = j["id"];
+      static const std::regex kId("[A-Za-z][A-Za-z0-9_-]{0,63}");
+      if (!std::regex_match(s.id, kId)) {
+        error("step.bad_id", ptr + "/id",
+              "step id \"" + s.id + "\" must start with a letter and use only letters, digits, '_' and '-' (at most 64)");
+      } else if (auto [it, fresh] = ids_.emplace(s.id, ptr); !fresh) {
+        error("step.duplicate_id", ptr + "/id", "duplicate step id \"" + s.id + "\" (first used at " + it->second + ")");
+      }
+    }
+    const int forms = static_cast<int>(j.contains("do")) + static_cast<int>(j.contains("parallel")) +
+                      static_cast<int>(j.contains("repeat"));
+    if (forms != 1) {
+      error("step.form", ptr, forms == 0 ? "a step needs one of \"do\", \"parallel\" or \"repeat\""
+                                         : "a step has exactly one of \"do\", \"parallel\" or \"repeat\"");
+      return std::nullopt;
+    }
+    if (j.contains("parallel")) {
+      s.type = PlanStep::Type::Parallel;
+      check_keys(j, ptr, {"id", "parallel", "description"}, "a parallel step");
+      const json& br = j["parallel"];
+      if (!expect_type(br, ptr + "/parallel", json::value_t::array, "an array of branches (arrays of steps)")) return s;
+      if (br.size() < 2) error("step.parallel_branches", ptr + "/parallel", "a parallel step needs at least 2 branches, found " + std::to_string(br.size()));
+      for (std::size_t b = 0; b < br.size(); ++b) {
+        const std::string bp = ptr + "/parallel/" + std::to_string(b);
+        auto steps = step_list(br[b], bp, in_abort);
+        if (br[b].is_array() && br[b].empty()) error("step.empty_branch", bp, "branch " + std::to_string(b) + " has no steps");
+        s.branches.push_back(std::move(steps));
+      }
+      return s;
+    }
+    if (j.contains("repeat")) {
+      s.type = PlanStep::Type::Repeat;
+      check_keys(j, ptr, {"id", "repeat", "steps", "description"}, "a repeat step");
+      const json& n = j["repeat"];
+      if (!n.is_number_integer() || n.get<long long>() < 1 || n.get<long long>() > 1000) {
+        error("step.bad_repeat", ptr + "/repeat", "repeat must be an integer in [1, 1000], found " + show(n));
+      } else {
+        s.repeat = static_cast<int>(n.get<long long>());
+      }
+      if (!j.contains("steps")) error("plan.missing_field", ptr + "/steps", "missing required field \"steps\"");
+      else s.body = step_list(j["steps"], ptr + "/steps", in_abort);
+      if (j.contains("steps") && j["steps"].is_array() && j["steps"].empty())
+        error("step.empty_body", ptr + "/steps", "a repeat step needs at least one step to repeat");
+      return s;
+    }
+    // A primitive.
+    s.type = PlanStep::Type::Primitive;
+    const json& kind = j["do"];
+    if (!expect_type(kind, ptr + "/do", json::value_t::string, "a primitive name")) return std::nullopt;
+    const auto& registry = primitives::PrimitiveRegistry::builtin();
+    s.kind = registry.find(kind.get<std::string>());
+    if (s.kind == nullptr) {
+      error("step.unknown_kind", ptr + "/do", "unknown primitive \"" + kind.get<std::string>() + "\" (known: " + registry.names() + ")");
+      return std::nullopt;
+    }
+    std::set<std::string> allowed{"id", "do", "timeout_s", "on_fail", "description"};
+    for (const PrimitiveParam& p : s.kind->params) allowed.insert(p.name);
+    check_keys(j, ptr, allowed, ("a " + s.kind->name + " step").c_str());
+    for (const PrimitiveParam& p : s.kind->params) param(j, ptr, p, s);
+    s.timeout_s = number_field(j, ptr, "timeout_s", false, 0.0, 1e7, "s");
+    if (s.timeout_s && *s.timeout_s <= 0) error("param.range", ptr + "/timeout_s", "timeout_s must be > 0 s");
+    if (j.contains("on_fail")) on_fail(j["on_fail"], ptr + "/on_fail", s);
+    (void)in_abort;
+    return s;
+  }
+
+  void on_fail(const json& v, const std::string& ptr, PlanStep& s) {
+    static const std::regex kRetry("retry:([0-9]{1,3})");
+    std::smatch m;
+    const std::string text = v.is_string() ? v.get<std::string>() : std::string();
+    if (text == "abort") {
+      s.on_fail = OnFail::Abort;
+    } else if (text == "continue") {
+      s.on_fail = OnFail::Continue;
+    } else if (std::regex_match(text, m, kRetry) && std::stoi(m[1]) >= 1 && std::stoi(m[1]) <= 100) {
+      s.on_fail = OnFail::Retry;
+      s.retries = std::stoi(m[1]);
+    } else {
+      error("step.bad_on_fail", ptr, "on_fail must be \"abort\", \"continue\" or \"retry:N\" with N in [1, 100], found " + show(v));
+    }
+  }
+
+  void param(const json& j, const std::string& ptr, const PrimitiveParam& p, PlanStep& s) {
+    const std::string pp = ptr + "/" + p.name;
+    if (!j.contains(p.name)) {
+      if (p.required) {
+        error("plan.missing_field", pp, "missing required parameter \"" + p.name + "\" of " + s.kind->name +
+                                            (p.unit.empty() ? "" : " (" + p.unit + ")"));
+      } else if (p.default_number) {
+        s.numbers[p.name] = *p.default_number;
+      } else if (p.default_text) {
+        s.texts[p.name] = *p.default_text;
+      }
+      return;
+    }
+    const json& v = j[p.name];
+    switch (p.kind) {
+      case ParamKind::Number:
+      case ParamKind::Integer: {
+        if (!v.is_number() || (p.kind == ParamKind::Integer && !v.is_number_integer())) {
+          error("plan.type", pp, "expected " + std::string(p.kind == ParamKind::Integer ? "an integer" : "a number") +
+                                     (p.unit.empty() ? "" : " (" + p.unit + ")") + ", found " + type_name(v) + " " + show(v));
+          return;
+        }
+        const double x = v.get<double>();
+        const bool low = p.min && (p.exclusive_min ? x <= *p.min : x < *p.min);
+        const bool high = p.max && x > *p.max;
+        if (!std::isfinite(x) || low || high) {
+          std::string range = p.exclusive_min ? "(" + fmt(p.min.value_or(0)) : "[" + fmt(p.min.value_or(-INFINITY));
+          range += ", " + fmt(p.max.value_or(INFINITY)) + "]";
+          error("param.range", pp, p.name + " must be in " + range + " " + p.unit + ", found " + fmt(x));
+          return;
+        }
+        s.numbers[p.name] = x;
+        return;
+      }
+      case ParamKind::Text:
+      case ParamKind::TargetRef:
+      case ParamKind::SignalName:
+      case ParamKind::Choice: {
+        if (!v.is_string() || v.get<std::string>().empty()) {
+          error("plan.type", pp, "expected a non-empty string, found " + type_name(v) + " " + show(v));
+          return;
+        }
+        const std::string text = v;
+        if (p.kind == ParamKind::Choice &&
+            std::find(p.choices.begin(), p.choices.end(), text) == p.choices.end()) {
+          std::string list;
+          for (const auto& c : p.choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
+          error("param.choice", pp, p.name + " must be one of " + list + ", found \"" + text + "\"");
+          return;
+        }
+        if (p.kind == ParamKind::SignalName) {
+          static const std::regex kSignal("[A-Za-z0-9_.-]{1,64}");
+          if (!std::regex_match(text, kSignal)) {
+            error("param.signal_name", pp, "signal names use letters, digits, '_', '-', '.', found \"" + text + "\"");
+            return;
+          }
+        }
+        s.texts[p.name] = text;
+        return;
+      }
+      case ParamKind::Point:
+        if (auto pt = point(v, pp)) s.points[p.name] = {*pt};
+        return;
+      case ParamKind::PointList:
+        s.points[p.name] = point_list(v, pp, p.min_items, p.name.c_str());
+        return;
+    }
+  }
+
+  // Checks that need the whole plan.
+  void cross_checks() {
+    Plan& plan = r_.plan;
+    std::map<std::string, std::vector<std::string>> raised, waited;  // signal -> step pointers
+    std::vector<Point2> fence;
+    for (const auto& p : plan.limits.geofence) fence.push_back(p.ned);
+    const bool fenced = fence.size() >= 3;
+
+    auto inside = [&](const PlanPoint& p, const std::string& what) {
+      if (fenced && !point_in_polygon(p.ned, fence))
+        error("point.outside_geofence", p.pointer,
+              what + " (n " + fmt(std::round(p.ned.north_m * 10) / 10) + " m, e " + fmt(std::round(p.ned.east_m * 10) / 10) +
+                  " m) is outside the geofence");
+    };
+    if (fenced) {
+      PlanPoint start{plan.start, "/start"};
+      inside(start, "the start point");
+    }
+
+    std::function<void(std::vector<PlanStep>&)> walk = [&](std::vector<PlanStep>& steps) {
+      for (PlanStep& s : steps) {
+        for (auto& b : s.branches) walk(b);
+        walk(s.body);
+        if (s.type != PlanStep::Type::Primitive || s.kind == nullptr) continue;
+        const std::string& k = s.kind->name;
+        for (const auto& [name, pts] : s.points)
+          for (const auto& p : pts) inside(p, "point of step \"" + s.id + "\"");
+        if (auto it = s.numbers.find("speed_mps"); it != s.numbers.end()) {
+          if (vehicle_ && it->second > vehicle_->max_speed_mps + 1e-9)
+            error("speed.above_vehicle_max", s.pointer + "/speed_mps",
+                  "speed " + fmt(it->second) + " m/s is above " + plan.vehicle + "'s maximum of " +
+                      fmt(std::round(vehicle_->max_speed_mps * 100) / 100) + " m/s");
+          if (plan.limits.max_speed_mps && it->second > *plan.limits.max_speed_mps + 1e-9)
+            error("speed.above_limit", s.pointer + "/speed_mps",
+                  "speed " + fmt(it->second) + " m/s is above the plan's max_speed_mps of " + fmt(*plan.limits.max_speed_mps));
+        }
+        if (k == "dock" || k == "intercept") {
+          const std::string t = s.text("target");
+          if (!t.empty() && plan.targets.count(t) == 0) {
+            std::string known;
+            for (const auto& [n, v] : plan.targets) known += (known.empty() ? "" : ", ") + n;
+            error("step.unknown_target", s.pointer + "/target",
+                  "unknown target \"" + t + "\"" + (known.empty() ? " (the plan has no \"targets\")" : " (known: " + known + ")"));
+          }
+        }
+        if (k == "signal") raised[s.text("name")].push_back(s.pointer);
+        if (k == "wait_signal") waited[s.text("name")].push_back(s.pointer);
+        if (k == "survey_grid") survey(s);
+      }
+    };
+    walk(plan.steps);
+    walk(plan.on_abort);
+
+    for (const auto& [name, ptrs] : waited)
+      if (!name.empty() && raised.count(name) == 0)
+        for (const auto& p : ptrs)
+          error("signal.never_raised", p + "/name", "waits for signal \"" + name + "\", which no step raises");
+    for (const auto& [name, ptrs] : raised)
+      if (!name.empty() && waited.count(name) == 0)
+        for (const auto& p : ptrs) warning("signal.unused", p + "/name", "raises signal \"" + name + "\", which no step waits for");
+  }
+
+  void survey(PlanStep& s) {
+    const auto it = s.points.find("area");
+    if (it == s.points.end() || it->second.size() < 3) return;  // reported already
+    std::vector<Point2> poly;
+    for (const auto& p : it->second) poly.push_back(p.ned);
+    SurveyOptions opt;
+    opt.spacing_m = s.number("spacing_m", 0);
+    if (opt.spacing_m <= 0) return;
+    if (s.numbers.count("heading_deg")) opt.heading_rad = s.number("heading_deg") * kDeg;
+    if (vehicle_) opt.min_turn_radius_m = vehicle_->min_turn_radius_m;
+    SurveyResult res = plan_survey(poly, opt);
+    if (!res.path) {
+      for (const std::string& m : res.messages) error("survey.degenerate_area", s.pointer + "/area", m);
+      if (res.messages.empty()) error("survey.degenerate_area", s.pointer + "/area", "the survey area cannot be covered");
+      return;
+    }
+    s.survey = std::move(res.path);
+  }
+
+  ParseResult r_;
+  const VehicleLookup& vehicles_;
+  std::optional<VehicleLimits> vehicle_;
+  std::optional<GeographicLib::LocalCartesian> geo_;
+  std::map<std::string, std::string> ids_;  // id -> first pointer
+};
+
+}  // namespace
+
+ParseResult parse_plan(std::string_view text, std::string_view source, const VehicleLookup& vehicles) {
+  return Parser(source, vehicles).run(text);
+}
+
+}  // namespace gannet::missions

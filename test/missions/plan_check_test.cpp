@@ -1,0 +1,388 @@
+#include "gannet/missions/checker.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "gannet/engine/analyser.hpp"
+#include "gannet/engine/executor.hpp"
+
+namespace gannet::missions {
+namespace {
+
+using nlohmann::json;
+
+// Test vehicles: a 2 m/s boat; anything else is unknown.
+const VehicleLookup kVehicles = [](const std::string& name) -> std::optional<VehicleLimits> {
+  if (name == "testboat") return VehicleLimits{2.0, 5.0};
+  return std::nullopt;
+};
+
+json base_plan() {
+  return json::parse(R"({
+    "gannet_plan": 1, "name": "t", "vehicle": "testboat",
+    "steps": [{"id": "go", "do": "goto", "to": {"n": 100, "e": 0}, "speed_mps": 1.0}]
+  })");
+}
+
+CheckReport check(const json& plan) { return check_plan(plan.dump(), "plan.json", kVehicles); }
+
+/// Expects exactly one error with `code` at `pointer` (other errors allowed only if listed).
+void expect_error(const json& plan, const std::string& code, const std::string& pointer) {
+  const CheckReport r = check(plan);
+  bool found = false;
+  std::string all;
+  for (const auto& d : r.errors) {
+    all += d.to_string() + "\n";
+    found |= d.code == code && d.pointer == pointer;
+  }
+  EXPECT_TRUE(found) << "expected " << code << " at " << pointer << ", got:\n" << all;
+  EXPECT_FALSE(r.valid() && code.rfind("verify.", 0) != 0);
+}
+
+TEST(PlanCheck, MinimalPlanIsValidAndVerified) {
+  const CheckReport r = check(base_plan());
+  EXPECT_TRUE(r.valid());
+  EXPECT_TRUE(r.verified());
+  EXPECT_EQ(r.exit_code(), 0);
+  EXPECT_TRUE(r.errors.empty());
+  EXPECT_EQ(r.stats.steps, 1u);
+  EXPECT_NEAR(r.stats.length_m, 100.0, 1e-9);
+  EXPECT_NEAR(r.stats.duration_s, 100.0, 1e-9);
+}
+
+TEST(PlanCheckErrors, MalformedJsonNamesLineAndColumn) {
+  const CheckReport r = check_plan("{\n  \"gannet_plan\": 1,\n  \"name\": \"x\",,\n}", "bad.json", kVehicles);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].code, "plan.json");
+  EXPECT_NE(r.errors[0].message.find("line 3, column 15"), std::string::npos) << r.errors[0].message;
+  EXPECT_EQ(r.exit_code(), 2);
+}
+
+TEST(PlanCheckErrors, MissingTopLevelFields) {
+  expect_error(json::object(), "plan.missing_field", "/gannet_plan");
+  expect_error(json::object(), "plan.missing_field", "/steps");
+  json p = base_plan();
+  p.erase("vehicle");
+  expect_error(p, "plan.missing_field", "/vehicle");
+}
+
+TEST(PlanCheckErrors, UnsupportedVersion) {
+  json p = base_plan();
+  p["gannet_plan"] = 2;
+  expect_error(p, "plan.version", "/gannet_plan");
+}
+
+TEST(PlanCheckErrors, UnknownFields) {
+  json p = base_plan();
+  p["colour"] = "red";
+  p["steps"][0]["sped_mps"] = 1.0;
+  const CheckReport r = check(p);
+  ASSERT_EQ(r.errors.size(), 2u);
+  EXPECT_EQ(r.errors[0].code, "plan.unknown_field");
+  EXPECT_EQ(r.errors[0].pointer, "/colour");
+  EXPECT_EQ(r.errors[1].pointer, "/steps/0/sped_mps");
+  EXPECT_NE(r.errors[1].message.find("speed_mps"), std::string::npos);  // lists what is expected
+}
+
+TEST(PlanCheckErrors, UnknownVehicle) {
+  json p = base_plan();
+  p["vehicle"] = "titanic";
+  expect_error(p, "plan.unknown_vehicle", "/vehicle");
+}
+
+TEST(PlanCheckErrors, NoSteps) {
+  json p = base_plan();
+  p["steps"] = json::array();
+  expect_error(p, "plan.no_steps", "/steps");
+}
+
+TEST(PlanCheckErrors, WrongTypes) {
+  json p = base_plan();
+  p["steps"][0]["speed_mps"] = "fast";
+  expect_error(p, "plan.type", "/steps/0/speed_mps");
+  p = base_plan();
+  p["steps"][0]["to"] = 5;
+  expect_error(p, "plan.type", "/steps/0/to");
+}
+
+TEST(PlanCheckErrors, MissingParameter) {
+  json p = base_plan();
+  p["steps"][0].erase("to");
+  expect_error(p, "plan.missing_field", "/steps/0/to");
+}
+
+TEST(PlanCheckErrors, ParameterOutOfRange) {
+  json p = base_plan();
+  p["steps"][0]["radius_m"] = -3;
+  expect_error(p, "param.range", "/steps/0/radius_m");
+  p = base_plan();
+  p["steps"][0]["speed_mps"] = 0;  // speeds are > 0
+  expect_error(p, "param.range", "/steps/0/speed_mps");
+}
+
+TEST(PlanCheckErrors, BadChoice) {
+  json p = base_plan();
+  p["targets"] = {{"ship", {{"start", {{"n", 0}, {"e", 0}}}}}};
+  p["steps"][0] = {{"id", "d"}, {"do", "dock"}, {"target", "ship"}, {"side", "bow"}};
+  expect_error(p, "param.choice", "/steps/0/side");
+}
+
+TEST(PlanCheckErrors, UnknownPrimitive) {
+  json p = base_plan();
+  p["steps"][0]["do"] = "fly";
+  expect_error(p, "step.unknown_kind", "/steps/0/do");
+}
+
+TEST(PlanCheckErrors, StepNeedsExactlyOneForm) {
+  json p = base_plan();
+  p["steps"][0]["repeat"] = 2;
+  expect_error(p, "step.form", "/steps/0");
+}
+
+TEST(PlanCheckErrors, DuplicateAndBadIds) {
+  json p = base_plan();
+  p["steps"].push_back(p["steps"][0]);
+  const CheckReport r = check(p);
+  ASSERT_FALSE(r.errors.empty());
+  EXPECT_EQ(r.errors[0].code, "step.duplicate_id");
+  EXPECT_EQ(r.errors[0].pointer, "/steps/1/id");
+  EXPECT_NE(r.errors[0].message.find("/steps/0"), std::string::npos);
+  p = base_plan();
+  p["steps"][0]["id"] = "two words";
+  expect_error(p, "step.bad_id", "/steps/0/id");
+}
+
+TEST(PlanCheckErrors, BadOnFail) {
+  json p = base_plan();
+  p["steps"][0]["on_fail"] = "retry:0";
+  expect_error(p, "step.bad_on_fail", "/steps/0/on_fail");
+}
+
+TEST(PlanCheckErrors, UnknownTarget) {
+  json p = base_plan();
+  p["steps"][0] = {{"id", "i"}, {"do", "intercept"}, {"target", "ghost"}};
+  expect_error(p, "step.unknown_target", "/steps/0/target");
+}
+
+TEST(PlanCheckErrors, SignalWaitedForButNeverRaised) {
+  json p = base_plan();
+  p["steps"].push_back({{"id", "w"}, {"do", "wait_signal"}, {"name", "ready"}});
+  expect_error(p, "signal.never_raised", "/steps/1/name");
+}
+
+TEST(PlanCheckWarnings, SignalRaisedButNeverWaitedFor) {
+  json p = base_plan();
+  p["steps"].push_back({{"id", "s"}, {"do", "signal"}, {"name", "ready"}});
+  const CheckReport r = check(p);
+  EXPECT_TRUE(r.valid());
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_EQ(r.warnings[0].code, "signal.unused");
+}
+
+TEST(PlanCheckErrors, PointOutsideGeofence) {
+  json p = base_plan();
+  p["limits"] = {{"geofence", json::array({{{"n", -10}, {"e", -10}}, {{"n", -10}, {"e", 10}}, {{"n", 50}, {"e", 10}}, {{"n", 50}, {"e", -10}}})}};
+  expect_error(p, "point.outside_geofence", "/steps/0/to");
+}
+
+TEST(PlanCheckErrors, LatLonNeedsOrigin) {
+  json p = base_plan();
+  p["steps"][0]["to"] = {{"lat", 38.5}, {"lon", -28.6}};
+  expect_error(p, "point.needs_origin", "/steps/0/to");
+}
+
+TEST(PlanCheck, LatLonPointsArePlacedAboutTheOrigin) {
+  json p = base_plan();
+  p["origin"] = {{"lat", 38.53}, {"lon", -28.63}};
+  // 0.001 deg of latitude north of the origin is about 111 m (WGS-84 at 38.5 deg: 111.0 km/deg).
+  p["steps"][0]["to"] = {{"lat", 38.531}, {"lon", -28.63}};
+  const CheckReport r = check(p);
+  ASSERT_TRUE(r.valid());
+  EXPECT_NEAR(r.stats.length_m, 111.0, 0.5);
+}
+
+TEST(PlanCheckErrors, SpeedAboveVehicleAndPlanLimits) {
+  json p = base_plan();
+  p["steps"][0]["speed_mps"] = 3.0;
+  expect_error(p, "speed.above_vehicle_max", "/steps/0/speed_mps");
+  p = base_plan();
+  p["limits"] = {{"max_speed_mps", 0.5}};
+  expect_error(p, "speed.above_limit", "/steps/0/speed_mps");
+}
+
+TEST(PlanCheckErrors, DegenerateSurveyArea) {
+  json p = base_plan();
+  p["steps"][0] = {{"id", "s"}, {"do", "survey_grid"}, {"spacing_m", 10}, {"speed_mps", 1},
+                   {"area", json::array({{{"n", 0}, {"e", 0}}, {{"n", 100}, {"e", 0}}, {{"n", 200}, {"e", 0}}})}};
+  expect_error(p, "survey.degenerate_area", "/steps/0/area");
+}
+
+TEST(PlanCheckErrors, TooFewPoints) {
+  json p = base_plan();
+  p["steps"][0] = {{"id", "f"}, {"do", "follow_path"}, {"speed_mps", 1}, {"path", json::array({{{"n", 0}, {"e", 0}}})}};
+  expect_error(p, "param.too_few_points", "/steps/0/path");
+}
+
+TEST(PlanCheckErrors, PlanTooLongForMaxDuration) {
+  json p = base_plan();
+  p["limits"] = {{"max_duration_s", 50}};  // 100 m at 1 m/s needs 100 s
+  expect_error(p, "plan.too_long", "/limits/max_duration_s");
+}
+
+TEST(PlanCheckErrors, ParallelAndRepeatStructure) {
+  json p = base_plan();
+  p["steps"][0] = {{"id", "p"}, {"parallel", json::array({json::array({{{"id", "a"}, {"do", "wait"}, {"duration_s", 1}}})})}};
+  expect_error(p, "step.parallel_branches", "/steps/0/parallel");
+  p["steps"][0] = {{"id", "r"}, {"repeat", 0}, {"steps", json::array({{{"id", "a"}, {"do", "wait"}, {"duration_s", 1}}})}};
+  expect_error(p, "step.bad_repeat", "/steps/0/repeat");
+}
+
+TEST(PlanCheck, ReportsEveryProblemAtOnce) {
+  json p = base_plan();
+  p["colour"] = "red";
+  p["steps"][0]["speed_mps"] = -1;
+  p["steps"].push_back({{"id", "go"}, {"do", "wait"}, {"duration_s", 1}});
+  const CheckReport r = check(p);
+  EXPECT_EQ(r.errors.size(), 3u);
+}
+
+// --- verification ------------------------------------------------------------------------------
+
+TEST(PlanVerification, CrossedSignalsDeadlockIsExplainedInPlanTerms) {
+  const json p = json::parse(R"({"gannet_plan": 1, "name": "x", "vehicle": "testboat",
+    "steps": [{"id": "p", "parallel": [
+      [{"id": "a1", "do": "wait_signal", "name": "s1"}, {"id": "a2", "do": "signal", "name": "s2"}],
+      [{"id": "b1", "do": "wait_signal", "name": "s2"}, {"id": "b2", "do": "signal", "name": "s1"}]]}]})");
+  const CheckReport r = check(p);
+  EXPECT_TRUE(r.valid());
+  EXPECT_FALSE(r.verified());
+  EXPECT_EQ(r.exit_code(), 3);
+  EXPECT_FALSE(r.verification.deadlock_free);
+  EXPECT_FALSE(r.verification.can_complete);
+  ASSERT_FALSE(r.errors.empty());
+  EXPECT_EQ(r.errors[0].code, "verify.deadlock");
+  const std::string& m = r.errors[0].message;
+  EXPECT_NE(m.find("step `a1` waits for signal `s1`, which only step `b2` raises, after `b1`"), std::string::npos) << m;
+  EXPECT_NE(m.find("step `b1` waits for signal `s2`, which only step `a2` raises, after `a1`"), std::string::npos) << m;
+  EXPECT_EQ(r.verification.deadlock_trace, (std::vector<std::string>{"mission.start", "p.fork"}));
+  EXPECT_EQ(r.verification.dead_steps, (std::vector<std::string>{"a1", "a2", "b1", "b2"}));
+}
+
+TEST(PlanVerification, SignalsInTheRightOrderVerify) {
+  const json p = json::parse(R"({"gannet_plan": 1, "name": "x", "vehicle": "testboat",
+    "steps": [{"id": "p", "parallel": [
+      [{"id": "a1", "do": "signal", "name": "s1"}, {"id": "a2", "do": "wait_signal", "name": "s2"}],
+      [{"id": "b1", "do": "wait_signal", "name": "s1"}, {"id": "b2", "do": "signal", "name": "s2"}]]}]})");
+  const CheckReport r = check(p);
+  EXPECT_TRUE(r.verified()) << (r.errors.empty() ? "" : r.errors[0].to_string());
+}
+
+TEST(PlanVerification, AbortSequenceThatCanHangIsCaught) {
+  // on_abort waits for a signal only the main mission raises: once aborted it may never finish.
+  json p = base_plan();
+  p["steps"].push_back({{"id", "s"}, {"do", "signal"}, {"name", "cleared"}});
+  p["on_abort"] = json::array({{{"id", "w"}, {"do", "wait_signal"}, {"name", "cleared"}}});
+  const CheckReport r = check(p);
+  EXPECT_TRUE(r.valid());
+  EXPECT_FALSE(r.verification.can_always_finish);
+  EXPECT_FALSE(r.verified());
+  bool found = false;
+  for (const auto& d : r.errors) found |= d.code == "verify.cannot_finish";
+  EXPECT_TRUE(found);
+}
+
+TEST(PlanVerification, SequentialStateSpaceGrowsLinearly) {
+  auto states = [](int n) {
+    json p = base_plan();
+    p["steps"] = json::array();
+    for (int i = 0; i < n; ++i) p["steps"].push_back({{"id", "w" + std::to_string(i)}, {"do", "wait"}, {"duration_s", 1}});
+    return check(p).verification.states;
+  };
+  const auto s10 = states(10), s20 = states(20), s40 = states(40);
+  EXPECT_EQ(s40 - s20, 2 * (s20 - s10));  // exactly linear in the number of steps
+}
+
+TEST(PlanVerification, OneMotionStepOwnsTheActuatorsInParallelBranches) {
+  const json p = json::parse(R"({"gannet_plan": 1, "name": "x", "vehicle": "testboat",
+    "steps": [{"id": "p", "parallel": [
+      [{"id": "a", "do": "goto", "to": {"n": 10, "e": 0}, "speed_mps": 1}],
+      [{"id": "b", "do": "goto", "to": {"n": 0, "e": 10}, "speed_mps": 1}]]}]})");
+  const CheckReport r = check(p);
+  ASSERT_TRUE(r.verified());
+  EXPECT_TRUE(r.verification.single_actuator_owner);
+  // And really: no reachable marking has both running.
+  const auto& m = *r.mission;
+  const auto ra = *m.step_by_id("a")->running, rb = *m.step_by_id("b")->running;
+  engine::AnalysisOptions o;
+  o.queries.push_back({"never_both", [&](std::span<const engine::Tokens> mk) { return mk[ra] > 0 && mk[rb] > 0; },
+                       [](std::span<const engine::Tokens>) { return false; }});
+  EXPECT_EQ(engine::analyse(m.net, o).queries[0].violations, 0u);
+}
+
+TEST(PlanVerification, CompiledNetRunsOnTheExecutor) {
+  // Drive the compiled mission with the events the runtime would raise.
+  json p = base_plan();
+  p["steps"].push_back({{"id", "pause_here"}, {"do", "wait"}, {"duration_s", 5}, {"on_fail", "retry:1"}});
+  const CheckReport r = check(p);
+  ASSERT_TRUE(r.verified());
+  const engine::Net& net = r.mission->net;
+  engine::Executor ex(net);
+  auto post = [&](const char* e) {
+    ASSERT_TRUE(ex.post(*net.find_label(e))) << e;
+    ex.step();
+  };
+  post("start");
+  EXPECT_EQ(ex.tokens(*r.mission->step_by_id("go")->running), 1u);
+  post("go.done");
+  post("pause_here.failed");  // retried once
+  EXPECT_EQ(ex.tokens(*r.mission->step_by_id("pause_here")->running), 1u);
+  post("pause");
+  post("pause_here.done");
+  post("resume");
+  EXPECT_EQ(ex.tokens(r.mission->places.completed), 1u);
+  EXPECT_EQ(ex.tokens(r.mission->places.actuators), 1u);
+}
+
+TEST(PlanVerification, AbortPreemptsAndRunsOnAbort) {
+  json p = base_plan();
+  p["on_abort"] = json::array({{{"id", "hold"}, {"do", "station_keep"}, {"at", {{"n", 0}, {"e", 0}}}, {"duration_s", 10}}});
+  const CheckReport r = check(p);
+  ASSERT_TRUE(r.verified());
+  const engine::Net& net = r.mission->net;
+  engine::Executor ex(net);
+  ex.post(*net.find_label("start"));
+  ex.step();
+  ex.post(*net.find_label("geofence.breach"));
+  ex.step();
+  EXPECT_EQ(ex.tokens(*r.mission->step_by_id("go")->running), 0u);
+  EXPECT_EQ(ex.tokens(*r.mission->step_by_id("hold")->running), 1u);
+  ex.post(*net.find_label("abort"));  // idempotent: already aborting
+  ex.step();
+  ex.post(*net.find_label("hold.done"));
+  ex.step();
+  EXPECT_EQ(ex.tokens(r.mission->places.aborted), 1u);
+}
+
+TEST(PlanExamples, EveryShippedExampleIsValidAndVerified) {
+  const auto dir = std::filesystem::path(GANNET_SOURCE_DIR) / "missions" / "examples";
+  // The shipped examples name built-in vehicles; give them plausible limits here.
+  const VehicleLookup any = [](const std::string&) { return std::optional<VehicleLimits>(VehicleLimits{2.6, 7.0}); };
+  std::size_t n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".json") continue;
+    std::ifstream in(e.path());
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const CheckReport r = check_plan(ss.str(), e.path().string(), any);
+    EXPECT_TRUE(r.verified()) << e.path() << ": " << (r.errors.empty() ? "" : r.errors[0].to_string());
+    ++n;
+  }
+  EXPECT_GE(n, 4u);
+}
+
+}  // namespace
+}  // namespace gannet::missions
