@@ -10,5 +10,12 @@ gannet_add_library(tasks
     src/complementary_filter.cpp
     src/complementary_navigation_task.cpp
     src/fading_filter_task.cpp
+    # guidance and control (issue 4)
+    src/heading_controller.cpp
+    src/speed_controller.cpp
+    src/thrust_allocation.cpp
+    src/path.cpp
+    src/path_follower.cpp
+    src/los_guidance.cpp
   PUBLIC_DEPS gannet::math
 )

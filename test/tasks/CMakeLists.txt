@@ -7,3 +7,12 @@ gannet_add_test(tasks_test
     fading_filter_test.cpp
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
+# Guidance and control (issue 4): unit tests, then seeded closed-loop scenarios.
+gannet_add_test(control_test
+  SOURCES control_test.cpp
+  DEPS gannet::tasks gannet::drivers gannet_test_support
+)
+gannet_add_test(guidance_test
+  SOURCES guidance_test.cpp
+  DEPS gannet::tasks gannet::drivers gannet_test_support
+)

@@ -1,0 +1,43 @@
+#pragma once
+// Integral line-of-sight path following (issue 4, "Path following").
+
+#include "gannet/tasks/path_follower.hpp"
+
+namespace gannet::tasks {
+
+/// System task "guidance.ilos": integral LOS (Børhaug, Pavlov & Pettersen 2008; Fossen 2011
+/// §10.3.2) over the shared path base.
+///
+///   ψ_d = χ_p − atan((e + σ y_int) / Δ),   ẏ_int = Δ e / (Δ² + (e + σ y_int)²)
+///
+/// e the cross-track error (positive to starboard), χ_p the path angle, Δ the look-ahead.
+/// The integral removes the steady offset a current or a sideslip would leave. It is kept as
+/// a vector in NED (its component normal to the active segment is y_int): a current is fixed
+/// in NED, so when the path turns — a U-turn reverses the line — the crab angle it needs turns
+/// with it instead of having to be learnt again. It holds while |e| > freeze_cross_track_m
+/// (obstacle detours, path capture) and is bounded by |σ y_int| ≤ integral_limit_m.
+/// Curves: yaw-rate feedforward κ·U from the path's sampled curvature.
+class LosGuidance final : public PathFollower {
+ public:
+  std::string_view name() const noexcept override { return "guidance.ilos"; }
+  const ParamSchema& schema() const noexcept override { return static_schema(); }
+  static const ParamSchema& static_schema();
+
+  /// The integral state's cross-track equivalent σ·y_int on the active segment (m).
+  double integral_offset_m() const noexcept { return integral_offset_; }
+
+ private:
+  GuidanceCommand guide(const math::NavState& nav, const PathProgress& p, double dt_s) noexcept override;
+  void configure_law(const ParamSet& p) override;
+  void start_law(math::Time now) noexcept override;
+
+  double lookahead_m_ = 8.0;
+  double sigma_ = 0.25;
+  double limit_m_ = 20.0;
+  double freeze_m_ = 15.0;
+  bool curvature_ff_ = true;
+  math::Vec2 integral_ned_ = math::Vec2::Zero();
+  double integral_offset_ = 0.0;
+};
+
+}  // namespace gannet::tasks

@@ -1,0 +1,71 @@
+#pragma once
+// The shared base of the path-following laws (STYLE.md: each guidance law tiny over a shared
+// path-tracking base, as DUNE's PurePursuit over PathController).
+
+#include "gannet/math/signals.hpp"
+#include "gannet/tasks/guidance_signals.hpp"
+#include "gannet/tasks/path.hpp"
+#include "gannet/tasks/system_task.hpp"
+
+namespace gannet::tasks {
+
+/// Base of every path-following system task. It owns the path, the progress tracker, the
+/// lifecycle and the end-of-path behaviour; a law implements guide() (one period's command
+/// from the navigation state and the progress) and its own parameters.
+///
+/// Runtime contract: set_path() before start() (refused while Running: returns false);
+/// set_nav() each period before update(); read command() after it.
+///  * invalid NavState → command Idle, health Degraded "path.nav_invalid";
+///  * empty path → command Stop, event Failed "path.empty" (once);
+///  * end reached (past the last point, or within `arrival_radius_m` of it) → event Done
+///    "path.complete" (once) and command Stop (zero thrust: the vehicle coasts to rest instead
+///    of hunting for a goal that is behind it), unless the law handles the end itself.
+/// update() is noexcept and allocation-free.
+class PathFollower : public SystemTask {
+ public:
+  /// Replaces the path (allocates). False while Running or if the path is invalid.
+  bool set_path(Path path);
+  const Path& path() const noexcept { return path_; }
+
+  void set_nav(const math::NavState& nav) noexcept { nav_ = nav; }
+  const GuidanceCommand& command() const noexcept { return cmd_; }
+  const PathProgress& progress() const noexcept { return progress_; }
+  bool finished() const noexcept { return done_; }
+
+ protected:
+  PathFollower() = default;
+
+  /// Parameters every path follower accepts; list them first in a law's schema.
+  static ParamSpec switch_distance_spec();
+  static ParamSpec arrival_radius_spec();
+  static ParamSpec speed_spec();
+
+  /// The speed to command: the `speed_mps` parameter if set (> 0), else the path profile.
+  double speed_ref(const PathProgress& p) const noexcept { return speed_override_ > 0.0 ? speed_override_ : p.speed_ref_mps; }
+  const math::NavState& nav() const noexcept { return nav_; }
+
+ private:
+  /// One period's command. `dt_s` is zero on the first update after start().
+  virtual GuidanceCommand guide(const math::NavState& nav, const PathProgress& progress, double dt_s) noexcept = 0;
+  virtual void configure_law(const ParamSet& p) = 0;
+  virtual void start_law(math::Time now) noexcept = 0;
+  /// True if the law wants guide() called after the end (to reproduce a published behaviour).
+  virtual bool law_handles_end() const noexcept { return false; }
+
+  void do_configure(const ParamSet& p) final;
+  void do_start(math::Time now) noexcept final;
+  void do_update(math::Time now, math::Duration dt) noexcept final;
+
+  Path path_;
+  PathTracker tracker_;
+  math::NavState nav_{};
+  GuidanceCommand cmd_{};
+  PathProgress progress_{};
+  double switch_distance_m_ = 0.0;
+  double arrival_radius_m_ = 2.0;
+  double speed_override_ = 0.0;
+  bool done_ = false;
+  bool failed_ = false;
+};
+
+}  // namespace gannet::tasks

@@ -1,0 +1,61 @@
+#include "gannet/tasks/los_guidance.hpp"
+
+#include <cmath>
+
+#include "gannet/math/angles.hpp"
+
+namespace gannet::tasks {
+
+const ParamSchema& LosGuidance::static_schema() {
+  static const ParamSchema schema{
+      switch_distance_spec(),
+      arrival_radius_spec(),
+      speed_spec(),
+      {"lookahead_m", ParamType::Real, "m", 8.0, 0.5, 500.0, "look-ahead distance Delta"},
+      {"integral_gain", ParamType::Real, "1", 0.25, 0.0, 5.0, "sigma: weight of the integral state (0 = plain LOS)"},
+      {"integral_limit_m", ParamType::Real, "m", 20.0, 0.0, 500.0, "bound on sigma * y_int"},
+      {"freeze_cross_track_m", ParamType::Real, "m", 15.0, 0.1, 1e4, "the integral holds beyond this cross-track error"},
+      {"curvature_feedforward", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
+       "feed the path curvature times speed forward as a yaw rate"},
+  };
+  return schema;
+}
+
+void LosGuidance::configure_law(const ParamSet& p) {
+  lookahead_m_ = param_real(p, "lookahead_m", lookahead_m_);
+  sigma_ = param_real(p, "integral_gain", sigma_);
+  limit_m_ = param_real(p, "integral_limit_m", limit_m_);
+  freeze_m_ = param_real(p, "freeze_cross_track_m", freeze_m_);
+  curvature_ff_ = param_bool(p, "curvature_feedforward", curvature_ff_);
+}
+
+void LosGuidance::start_law(math::Time) noexcept {
+  integral_ned_.setZero();
+  integral_offset_ = 0.0;
+}
+
+GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress& p, double dt_s) noexcept {
+  const math::Vec2 normal{-std::sin(p.path_angle_rad), std::cos(p.path_angle_rad)};  // starboard of the path
+  const double e = p.cross_track_m;
+  double y_int = normal.dot(integral_ned_);
+  double e_eff = e + sigma_ * y_int;
+  if (sigma_ > 0.0 && dt_s > 0.0 && std::abs(e) <= freeze_m_) {
+    const double y_dot = lookahead_m_ * e / (lookahead_m_ * lookahead_m_ + e_eff * e_eff);
+    double y_new = y_int + y_dot * dt_s;
+    const double bound = limit_m_ / sigma_;
+    y_new = y_new > bound ? bound : (y_new < -bound ? -bound : y_new);
+    integral_ned_ += (y_new - y_int) * normal;
+    y_int = y_new;
+    e_eff = e + sigma_ * y_int;
+  }
+  integral_offset_ = sigma_ * y_int;
+  GuidanceCommand c;
+  c.mode = GuidanceCommand::Mode::Setpoint;
+  c.heading_rad = math::wrap_pi(p.path_angle_rad - std::atan(e_eff / lookahead_m_));
+  c.speed_mps = speed_ref(p);
+  const double ground_speed = nav.vel_ned_mps.norm() > 0.05 ? nav.vel_ned_mps.norm() : c.speed_mps;
+  c.yaw_rate_ff_rps = curvature_ff_ ? p.curvature_1pm * ground_speed : 0.0;
+  return c;
+}
+
+}  // namespace gannet::tasks

@@ -1,0 +1,72 @@
+#include "gannet/tasks/speed_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gannet::tasks {
+
+const ParamSchema& SpeedController::static_schema() {
+  static const ParamSchema schema{
+      {"bandwidth_rps", ParamType::Real, "rad/s", 0.3, 0.01, 10.0, "closed-loop bandwidth of the speed loop"},
+      {"integral_time_s", ParamType::Real, "s", 20.0, 0.5, 1e4, "integral time Ti (ki = kp / Ti)"},
+      {"max_accel_mps2", ParamType::Real, "m/s^2", 0.2, 0.001, 10.0, "slew limit of the speed reference"},
+      {"integral_limit_n", ParamType::Real, "N", 100.0, 0.0, 1e5, "bound on the integral term's force"},
+  };
+  return schema;
+}
+
+SpeedController::SpeedController(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters) noexcept
+    : hull_(hull), thrusters_(thrusters) {}
+
+void SpeedController::do_configure(const ParamSet& p) {
+  w_ = param_real(p, "bandwidth_rps", w_);
+  ti_s_ = param_real(p, "integral_time_s", ti_s_);
+  max_accel_ = param_real(p, "max_accel_mps2", max_accel_);
+  int_limit_n_ = param_real(p, "integral_limit_n", int_limit_n_);
+}
+
+void SpeedController::do_start(math::Time now) noexcept {
+  integral_ = 0.0;
+  ref_init_ = false;
+  u_ref_ = 0.0;
+  saturated_ = false;
+  out_ = {now, 0.0, 0.0};
+}
+
+void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
+  out_ = {now, 0.0, 0.0};
+  saturated_ = false;
+  const bool setpoint = cmd_.mode == GuidanceCommand::Mode::Setpoint;
+  if (!setpoint || !nav_.valid) {
+    integral_ = 0.0;
+    ref_init_ = false;
+    set_health(setpoint ? HealthLevel::Degraded : HealthLevel::Ok, setpoint ? "control.nav_invalid" : "", now);
+    return;
+  }
+  set_health(HealthLevel::Ok, "", now);
+  const double dt_s = math::to_seconds(dt);
+  const double u = nav_.vel_water_body_mps.x();
+  if (!ref_init_) {
+    u_ref_ = u;  // bumpless start from the present speed
+    ref_init_ = true;
+  }
+  const double step = std::clamp(cmd_.speed_mps - u_ref_, -max_accel_ * dt_s, max_accel_ * dt_s);
+  u_ref_ += step;
+  const double accel_ref = dt_s > 0.0 ? step / dt_s : 0.0;
+  const double kp = std::max(0.0, hull_.m11_kg * w_ - hull_.du);
+  const double ki = kp / ti_s_;
+  const double e = u_ref_ - u;
+  const double x_ff = math::axis_damping(hull_.du, hull_.du2, hull_.du3, u_ref_) + hull_.m11_kg * accel_ref;
+  const double x_max = 2.0 * thrusters_.max_forward_n;
+  const double x_min = -2.0 * thrusters_.max_reverse_n;
+  const double x_unsat = x_ff + kp * e + ki * integral_;
+  const bool pushing_limit = (x_unsat >= x_max && e > 0.0) || (x_unsat <= x_min && e < 0.0);
+  if (!pushing_limit && dt_s > 0.0 && ki > 0.0) {
+    integral_ = std::clamp(integral_ + e * dt_s, -int_limit_n_ / ki, int_limit_n_ / ki);
+  }
+  const double x = x_ff + kp * e + ki * integral_;
+  out_.surge_n = std::clamp(x, x_min, x_max);
+  saturated_ = out_.surge_n != x;
+}
+
+}  // namespace gannet::tasks

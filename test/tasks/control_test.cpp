@@ -1,0 +1,278 @@
+#include "gannet/tasks/thrust_allocation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "alloc_counter.hpp"
+#include "gannet/math/angles.hpp"
+#include "gannet/math/random.hpp"
+#include "gannet/tasks/heading_controller.hpp"
+#include "gannet/tasks/speed_controller.hpp"
+#include "guidance_harness.hpp"
+
+namespace gannet::tasks {
+namespace {
+
+using testing::ControlLoop;
+using testing::setpoint;
+
+constexpr double kB = 1.2;     // Morvarid thruster separation (REFERENCE.md §2.1)
+constexpr double kMax = 445.0;  // per-thruster limit ahead and astern
+
+TEST(ThrustAllocation, InvertsTheReferenceThrustModelInsideLimits) {
+  const AllocationResult r = allocate_differential(200.0, 60.0, kB, kMax, kMax);
+  const math::Vec3 w = math::thrust_to_wrench(r.port_n, r.stbd_n, kB);
+  EXPECT_NEAR(w.x(), 200.0, 1e-9);
+  EXPECT_NEAR(w.z(), 60.0, 1e-9);
+  EXPECT_FALSE(r.yaw_limited);
+  EXPECT_FALSE(r.surge_limited);
+}
+
+TEST(ThrustAllocation, PositiveYawMomentPushesPortHarderToTurnToStarboard) {
+  const AllocationResult r = allocate_differential(0.0, 100.0, kB, kMax, kMax);
+  EXPECT_GT(r.port_n, 0.0);
+  EXPECT_LT(r.stbd_n, 0.0);
+}
+
+TEST(ThrustAllocation, KeepsYawMomentAndGivesUpSurgeWhenAThrusterSaturates) {
+  // 800 N ahead plus 200 N·m: port would need 566.7 N. Yaw priority keeps the full difference.
+  const AllocationResult p = allocate_differential(800.0, 200.0, kB, kMax, kMax, true);
+  const math::Vec3 wp = math::thrust_to_wrench(p.port_n, p.stbd_n, kB);
+  EXPECT_NEAR(wp.z(), 200.0, 1e-9);
+  EXPECT_NEAR(p.port_n, kMax, 1e-9);
+  EXPECT_TRUE(p.surge_limited);
+  EXPECT_FALSE(p.yaw_limited);
+  // Clipping each thruster instead loses most of the moment.
+  const AllocationResult n = allocate_differential(800.0, 200.0, kB, kMax, kMax, false);
+  EXPECT_LT(math::thrust_to_wrench(n.port_n, n.stbd_n, kB).z(), 0.7 * 200.0);
+}
+
+TEST(ThrustAllocation, RandomDemandsStayInLimitsAndAreBestFeasible) {
+  math::Rng rng(7);
+  for (int i = 0; i < 2000; ++i) {
+    const double x = rng.uniform(-1200.0, 1200.0);
+    const double n = rng.uniform(-700.0, 700.0);
+    const double fwd = rng.uniform(100.0, 500.0);
+    const double rev = rng.uniform(0.0, 500.0);
+    const AllocationResult r = allocate_differential(x, n, kB, fwd, rev);
+    ASSERT_LE(r.port_n, fwd + 1e-9);
+    ASSERT_GE(r.port_n, -rev - 1e-9);
+    ASSERT_LE(r.stbd_n, fwd + 1e-9);
+    ASSERT_GE(r.stbd_n, -rev - 1e-9);
+    const math::Vec3 w = math::thrust_to_wrench(r.port_n, r.stbd_n, kB);
+    const double max_yaw = 0.5 * (fwd + rev) * kB;
+    // Yaw: exact when feasible, else the largest of the right sign.
+    ASSERT_NEAR(w.z(), std::clamp(n, -max_yaw, max_yaw), 1e-6);
+    // Surge: no feasible pair with that yaw moment is closer to the demand (brute force).
+    const double h = w.z() / kB;
+    double best = 1e18;
+    for (int k = 0; k <= 4000; ++k) {
+      const double c = -rev + (fwd + rev) * k / 4000.0;
+      if (c + h > fwd || c + h < -rev || c - h > fwd || c - h < -rev) continue;
+      best = std::min(best, std::abs(2.0 * c - x));
+    }
+    ASSERT_LE(std::abs(w.x() - x), best + 1e-6) << x << " " << n;
+  }
+}
+
+TEST(ThrustAllocation, TaskSaturatesDirectThrustAndStopsOnStop) {
+  const auto def = testing::morvarid();
+  ThrustAllocation a(def.hull, def.thrusters);
+  ASSERT_TRUE(a.configure({{"max_forward_n", 150.0}}).empty());
+  a.start(math::Time{});
+  GuidanceCommand g;
+  g.mode = GuidanceCommand::Mode::Thrust;
+  g.port_n = 300.0;
+  g.stbd_n = -600.0;
+  a.set_demand(g, {});
+  a.update(math::Time{}, {});
+  EXPECT_DOUBLE_EQ(a.command().port_n, 150.0);  // the seed's runs limit thrust to 150 N
+  EXPECT_DOUBLE_EQ(a.command().stbd_n, -445.0);
+  g.mode = GuidanceCommand::Mode::Stop;
+  a.set_demand(g, {});
+  a.update(math::Time{}, {});
+  EXPECT_EQ(a.command().port_n, 0.0);
+  EXPECT_EQ(a.command().stbd_n, 0.0);
+}
+
+TEST(HeadingController, ErrorToStarboardGivesPositiveMomentAndSaturates) {
+  const auto def = testing::morvarid();
+  HeadingController h(def.hull, def.thrusters);
+  // A reference model as fast as the period, so one update sees the whole step.
+  ASSERT_TRUE(h.configure({{"max_turn_rate_rps", 5.0}, {"reference_bandwidth_rps", 10.0}}).empty());
+  const math::Duration period = std::chrono::seconds(1);
+  auto moment_for = [&](double heading, double desired) {
+    h.stop(math::Time{});
+    h.start(math::Time{});
+    math::NavState n;
+    n.valid = true;
+    n.heading_rad = heading;
+    n.vel_water_body_mps = {1.0, 0.0};
+    h.set_nav(n);
+    h.set_command(setpoint(desired, 1.0));
+    h.update(math::Time{}, period);
+    return h.wrench().yaw_nm;
+  };
+  EXPECT_GT(moment_for(0.0, 0.05), 0.0);
+  EXPECT_FALSE(h.saturated());
+  EXPECT_LT(moment_for(0.0, -0.05), 0.0);
+  // Across ±π the short way round: from 179° to −179° is 2° to starboard.
+  EXPECT_GT(moment_for(math::deg_to_rad(179.0), math::deg_to_rad(-179.0)), 0.0);
+  EXPECT_DOUBLE_EQ(moment_for(0.0, 3.0), h.max_yaw_moment_nm());
+  EXPECT_TRUE(h.saturated());
+  EXPECT_NEAR(h.max_yaw_moment_nm(), 445.0 * 1.2, 1e-9);  // (445 + 445) · B / 2
+}
+
+TEST(HeadingController, ReferenceTurnsAtTheRateLimit) {
+  const auto def = testing::morvarid();
+  HeadingController h(def.hull, def.thrusters);
+  ASSERT_TRUE(h.configure({}).empty());
+  h.start(math::Time{});
+  math::NavState n;
+  n.valid = true;
+  h.set_nav(n);
+  h.set_command(setpoint(2.0, 1.0));
+  for (int i = 0; i < 50; ++i) h.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
+  EXPECT_NEAR(h.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s
+}
+
+TEST(HeadingController, GainsAreScheduledOnSpeed) {
+  const auto def = testing::morvarid();
+  HeadingController h(def.hull, def.thrusters);
+  ASSERT_TRUE(h.configure({}).empty());
+  const auto rest = h.gains_at(0.0);
+  const auto fast = h.gains_at(3.0);
+  EXPECT_GT(fast.kp, rest.kp);
+  EXPECT_GE(fast.kd, rest.kd);
+  // At rest the sway–yaw coupling vanishes and the design is the decoupled one: kp = m33 ω².
+  EXPECT_NEAR(rest.kp, def.hull.m33_kgm2 * 0.25 * 0.25, 1e-9);
+  // At speed the placed closed loop must be stable: Routh–Hurwitz on the sway–yaw model.
+  for (double u : {0.5, 1.0, 2.0, 3.5}) {
+    const auto g = h.gains_at(u);
+    const auto& m = def.hull;
+    const double alpha = m.dv / m.m22_kg;
+    const double cpl = m.m11_kg * (m.m22_kg - m.m11_kg) * u * u / (m.m22_kg * m.m33_kgm2);
+    const double c0 = g.kp / m.m33_kgm2;
+    const double c1 = (m.dr + g.kd) / m.m33_kgm2;
+    const double a2 = c1 + alpha;
+    const double a1 = c0 + alpha * c1 - cpl;
+    const double a0 = alpha * c0;
+    EXPECT_GT(a1, 0.0) << u;
+    EXPECT_GT(a2 * a1, a0) << u;
+  }
+  EXPECT_FALSE(h.configure({{"bandwidth_low_rps", 1.0}, {"bandwidth_high_rps", 0.5}}).empty());
+}
+
+TEST(HeadingController, NinetyDegreeStepSettlesWithSmallOvershoot) {
+  ControlLoop loop;
+  loop.start({{0, 0}, 0.0, {1.0, 0, 0}});
+  const double target = math::deg_to_rad(90.0);
+  double max_heading = -10.0;
+  double settle_t = -1.0;
+  for (int i = 0; i < 3000; ++i) {  // 60 s
+    loop.step(setpoint(target, 1.0));
+    const double h = loop.sim.truth().heading_rad;
+    max_heading = std::max(max_heading, h);
+    const bool inside = std::abs(math::angle_difference(h, target)) < math::deg_to_rad(2.0);
+    if (!inside) settle_t = -1.0;
+    else if (settle_t < 0.0) settle_t = loop.t_s();
+  }
+  // ω ≈ 0.4 rad/s, ζ = 0.9 on the linear model; the model's quadratic yaw damping and the
+  // rate limit of saturation make it slower: 25 s to ±2° and ≤ 5° overshoot is the honest bound.
+  ASSERT_GT(settle_t, 0.0);
+  EXPECT_LT(settle_t, 25.0);
+  EXPECT_LT(math::rad_to_deg(max_heading - target), 5.0);
+}
+
+TEST(HeadingController, IntegralRemovesSteadyErrorFromAWeakThruster) {
+  drivers::SimulationConfig cfg;
+  ControlLoop loop(cfg);
+  loop.start({{0, 0}, 0.0, {1.0, 0, 0}});
+  loop.sim.set_thruster_effectiveness(1.0, 0.7);  // a constant turning moment to starboard
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i < 15000; ++i) {  // 300 s; integral time 30 s
+    loop.step(setpoint(0.0, 1.0));
+    if (loop.t_s() > 200.0) {
+      sum += math::angle_difference(loop.sim.truth().heading_rad, 0.0);
+      ++count;
+    }
+  }
+  // Without the integral the steady error would be N_fault / kp ≈ 9 N·m / 165 N·m/rad ≈ 3°.
+  EXPECT_LT(std::abs(math::rad_to_deg(sum / count)), 0.3);
+}
+
+TEST(HeadingController, AntiWindupLimitsOvershootAfterLongSaturation) {
+  ControlLoop loop;
+  loop.start({{0, 0}, 0.0, {1.0, 0, 0}});
+  double max_heading = -10.0;
+  const double target = math::deg_to_rad(179.0);
+  for (int i = 0; i < 4000; ++i) {
+    loop.step(setpoint(target, 1.0));
+    max_heading = std::max(max_heading, loop.sim.truth().heading_rad);
+  }
+  // A wound-up integral (179° × ~10 s saturated) would carry the heading far past the target
+  // and across ±π; with conditional integration it stays within a few degrees.
+  EXPECT_LT(math::rad_to_deg(max_heading - target), 5.0);
+  EXPECT_LT(std::abs(math::rad_to_deg(math::angle_difference(loop.sim.truth().heading_rad, target))), 1.0);
+}
+
+TEST(SpeedController, StepToOnePointFiveTracksWithoutOvershoot) {
+  ControlLoop loop;
+  loop.start();
+  double max_u = 0.0;
+  double u_at_20 = 0.0;
+  for (int i = 0; i < 3000; ++i) {
+    loop.step(setpoint(0.0, 1.5));
+    max_u = std::max(max_u, loop.sim.truth().nu_water.x());
+    if (i == 999) u_at_20 = loop.sim.truth().nu_water.x();
+  }
+  // Slew 0.2 m/s² → the reference reaches 1.5 m/s at 7.5 s; loop bandwidth 0.3 rad/s.
+  EXPECT_NEAR(u_at_20, 1.5, 0.05);
+  EXPECT_LT(max_u, 1.55);
+  EXPECT_NEAR(loop.sim.truth().nu_water.x(), 1.5, 0.01);
+}
+
+TEST(SpeedController, IntegralRemovesErrorFromWeakThrusters) {
+  ControlLoop loop;
+  loop.start();
+  loop.sim.set_thruster_effectiveness(0.8, 0.8);
+  for (int i = 0; i < 6000; ++i) loop.step(setpoint(0.0, 1.0));
+  // Pure feedforward + P would settle ≈ 0.05 m/s low; the integral (Ti = 20 s) removes it.
+  EXPECT_NEAR(loop.sim.truth().nu_water.x(), 1.0, 0.01);
+}
+
+TEST(Controllers, StopAndInvalidNavigationGiveZeroOutput) {
+  const auto def = testing::morvarid();
+  HeadingController h(def.hull, def.thrusters);
+  SpeedController s(def.hull, def.thrusters);
+  ASSERT_TRUE(h.configure({}).empty());
+  ASSERT_TRUE(s.configure({}).empty());
+  h.start(math::Time{});
+  s.start(math::Time{});
+  math::NavState n;  // valid = false
+  h.set_nav(n);
+  s.set_nav(n);
+  h.set_command(setpoint(1.0, 1.0));
+  s.set_command(setpoint(1.0, 1.0));
+  h.update(math::Time{}, {});
+  s.update(math::Time{}, {});
+  EXPECT_EQ(h.wrench().yaw_nm, 0.0);
+  EXPECT_EQ(s.wrench().surge_n, 0.0);
+  EXPECT_EQ(h.health().level, HealthLevel::Degraded);
+  EXPECT_EQ(h.health().reason, "control.nav_invalid");
+}
+
+TEST(Controllers, UpdatesAllocateNothing) {
+  ControlLoop loop;
+  loop.start({{0, 0}, 0.0, {1.0, 0, 0}});
+  loop.step(setpoint(0.5, 1.0));
+  test::AllocationCounter counter;
+  for (int i = 0; i < 500; ++i) loop.step(setpoint(0.5, 1.0));
+  EXPECT_EQ(counter.count(), 0u);
+}
+
+}  // namespace
+}  // namespace gannet::tasks
