@@ -40,13 +40,15 @@ std::string fmt(double x) {
   return buf.data();
 }
 
-double distance_to_segment(Point2 p, Point2 a, Point2 b) {
+double squared_distance_to_segment(Point2 p, Point2 a, Point2 b) {
   const Point2 ab = b - a;
   const double len2 = dot(ab, ab);
-  if (len2 <= 0.0) return distance(p, a);
-  const double t = std::clamp(dot(p - a, ab) / len2, 0.0, 1.0);
-  return distance(p, a + t * ab);
+  const double t = len2 > 0.0 ? std::clamp(dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+  const Point2 d = p - (a + t * ab);
+  return dot(d, d);
 }
+
+double distance_to_segment(Point2 p, Point2 a, Point2 b) { return std::sqrt(squared_distance_to_segment(p, a, b)); }
 
 int orientation(Point2 a, Point2 b, Point2 c) {
   const double o = cross(b - a, c - a);
@@ -577,8 +579,10 @@ bool point_in_polygon(Point2 p, std::span<const Point2> polygon) {
 double polygon_distance_m(Point2 p, std::span<const Point2> polygon) {
   double best = std::numeric_limits<double>::infinity();
   const std::size_t n = polygon.size();
-  for (std::size_t i = 0; i < n; ++i) best = std::min(best, distance_to_segment(p, polygon[i], polygon[(i + 1) % n]));
-  return best;
+  for (std::size_t i = 0; i < n; ++i) {
+    best = std::min(best, squared_distance_to_segment(p, polygon[i], polygon[(i + 1) % n]));
+  }
+  return std::sqrt(best);
 }
 
 SurveyResult plan_survey(std::span<const Point2> polygon, const SurveyOptions& options) {

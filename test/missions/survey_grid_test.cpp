@@ -140,9 +140,11 @@ double distance_to_transects(Point2 q, const SurveyPath& p) {
 
 // Coverage: a point at least one spacing inside the polygon is within spacing/2 of a transect
 // (its nearest sweep line is within spacing/2 across, and meets the polygon there).
-void expect_covered(const SurveyPath& p, const Polygon& poly, double spacing) {
-  const auto samples = interior_samples(poly, spacing, spacing / 3.0);
-  ASSERT_FALSE(samples.empty());
+void expect_covered(const SurveyPath& p, const Polygon& poly, double spacing, double sample_step = 0) {
+  const auto samples = interior_samples(poly, spacing, sample_step > 0 ? sample_step : spacing / 3.0);
+  if (sample_step == 0) {
+    ASSERT_FALSE(samples.empty());  // the fixed shapes have an interior; a random sliver may not
+  }
   for (const Point2 q : samples) {
     ASSERT_LE(distance_to_transects(q, p), spacing / 2.0 + kTol_m) << "uncovered at " << q.north_m << ", " << q.east_m;
   }
@@ -302,6 +304,26 @@ TEST(SurveyGrid, UShapeOrderAvoidsCrossingTheNotchWhenItCan) {
   EXPECT_LE(p.max_outside_m, 5.0 + kTol_m);
 }
 
+TEST(SurveyGrid, CombWithManyCellsIsCoveredToothByTooth) {
+  // Four 20 m teeth pointing north, 20 m gaps; transects running east cut one cell per tooth.
+  Polygon comb{{0, 0}};
+  for (int k = 0; k < 4; ++k) {
+    const double e = 40.0 * k;
+    comb.insert(comb.end(), {{80, e}, {80, e + 20}, {20, e + 20}, {20, e + 40}});
+  }
+  comb.back() = {0, 140};
+  ASSERT_FALSE(polygon_self_intersects(comb));
+  SurveyOptions o{.spacing_m = 4, .min_turn_radius_m = 2};
+  o.heading_rad = kPi / 2;
+  const SurveyPath p = plan_ok(comb, o);
+  EXPECT_EQ(p.cell_count, 5U);  // base + 4 teeth
+  expect_transects_inside(p, comb);
+  expect_covered(p, comb, 4);
+  expect_turns_flyable(p, 2, 2);
+  // Transits are routed inside the comb; only U-turns (R = 2 beyond the teeth) leave it.
+  EXPECT_LE(p.max_outside_m, 2.0 + kTol_m);
+}
+
 TEST(SurveyGrid, CoverageRatioOfConcaveShapesIsCloseToOne) {
   // Σ length × spacing estimates the area by the midpoint rule per strip: exact for edges along
   // or across the transects, off by O(spacing²) per boundary crossing otherwise.
@@ -411,6 +433,33 @@ TEST(SurveyGrid, RandomConvexPolygonsHaveInsideTransectsSpacedExactly) {
     const std::vector<double> v(offsets.begin(), offsets.end());
     for (std::size_t i = 1; i < v.size(); ++i) ASSERT_NEAR(v[i] - v[i - 1], o.spacing_m, 1e-6);
     expect_turns_flyable(p, o.min_turn_radius_m, o.turn_step_m);
+  }
+}
+
+TEST(SurveyGrid, RandomStarShapedPolygonsAreCoveredInsideWithFlyableTurns) {
+  // Star-shaped (random radius at sorted angles): simple, usually concave, many cells.
+  math::Rng rng(77);
+  for (int trial = 0; trial < 40; ++trial) {
+    const auto n = static_cast<std::size_t>(5 + rng.uniform() * 20);
+    std::vector<double> ang(n);
+    for (double& a : ang) a = rng.uniform(0, 2 * kPi);
+    std::sort(ang.begin(), ang.end());
+    Polygon poly;
+    for (const double a : ang) {
+      const double r = rng.uniform(30, 200);
+      poly.push_back({r * std::cos(a), r * std::sin(a)});
+    }
+    if (polygon_self_intersects(poly) || polygon_area_m2(poly) < 1000.0) continue;
+    SurveyOptions o{.spacing_m = rng.uniform(3, 15)};
+    o.heading_rad = rng.uniform(-kPi, kPi);
+    const SurveyPath p = plan_ok(poly, o);
+    expect_transects_inside(p, poly);
+    expect_covered(p, poly, o.spacing_m, 1.3 * o.spacing_m);  // coarse grid: 40 polygons
+    expect_turns_flyable(p, o.min_turn_radius_m, o.turn_step_m);
+    EXPECT_EQ(p.transits.size(), p.cell_count - 1);
+    const double ratio = p.covered_area_m2 / polygon_area_m2(poly);
+    EXPECT_GT(ratio, 0.8);
+    EXPECT_LT(ratio, 1.2);
   }
 }
 

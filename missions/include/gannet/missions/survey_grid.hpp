@@ -45,8 +45,19 @@ struct SurveyOptions {
 ///
 /// `waypoints` is one polyline: straight transects (two waypoints each), turns between
 /// consecutive transects of a cell, and transits between cells, all sampled every
-/// `turn_step_m` or less along arcs of radius `min_turn_radius_m` (Dubins paths: arcs and
-/// straights, tangent-continuous, never curving tighter than the minimum radius).
+/// `turn_step_m` or less along arcs of radius `min_turn_radius_m` (shortest Dubins paths: arcs
+/// and straights, tangent-continuous, never curving tighter than the minimum radius R).
+///
+/// How far the path leaves the polygon (s = spacing; beyond the farther end of the two
+/// transects, along them):
+/// - s ≥ 2R: U-turn (quarter arc, straight s − 2R, quarter arc), at most R outside.
+/// - s < 2R: Ω (bulb) turn, swinging away first: up to R + √(4R² − (s/2 + R)²) ≤ (1 + √3) R
+///   outside, and R − s/2 sideways beyond the outer transect of a cell.
+/// - Ends of consecutive transects offset along the heading (slanted edges) turn as the shortest
+///   Dubins path between the two ends, which may cut inside or swing out a little further.
+/// - Transits follow the shortest route inside the polygon (through its vertices), flown as
+///   Dubins legs that pass each vertex along the bisector: corners are rounded by about R.
+/// `max_outside_m` gives the actual figure for this path.
 struct SurveyPath {
   /// The full path; the first point is the start of the first transect, the last point the end
   /// of the last transect.
@@ -101,8 +112,11 @@ struct SurveyResult {
 /// at most spacing/2 otherwise), giving ceil(width / spacing) lines. Each line is clipped to the
 /// polygon; a concave polygon is cut into boustrophedon cells (intervals of consecutive lines
 /// that overlap, without a split or merge between them), each covered back and forth, and cells
-/// are joined by transits. Vertex and edge indices in messages are 0-based positions in
-/// `polygon`; edge i runs from vertex i to the next one.
+/// are joined by transits. The cell order is greedy nearest-next over routed distances, tried
+/// from every cell corner (up to 40 cells), keeping the one with the shortest transits. Vertex
+/// and edge indices in messages are 0-based positions in `polygon`; edge i runs from vertex i
+/// to the next one. Cost: O(lines × edges) for the sweep, plus O((edges + 4·cells)³) for
+/// routing when there are several cells; a 1 km square at 5 m spacing takes under 1 ms.
 SurveyResult plan_survey(std::span<const Point2> polygon, const SurveyOptions& options);
 
 /// Signed area, m² (shoelace in the (north, east) plane): positive when the vertices run
