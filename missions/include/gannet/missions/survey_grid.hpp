@@ -75,7 +75,8 @@ struct SurveyPath {
   /// rectangles, close to 1 otherwise; the grid is centred so every point of the polygon lies
   /// within spacing/2 across the transects of a sweep line).
   double covered_area_m2 = 0;
-  /// The transect direction used, radians from north in (-π, π].
+  /// The transect direction used, radians from north in [-π, π]; the first transect flies along it
+  /// or against it.
   double heading_rad = 0;
   /// Number of boustrophedon cells the polygon was cut into (1 for a convex polygon).
   std::size_t cell_count = 0;
