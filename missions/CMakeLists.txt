@@ -7,6 +7,7 @@ gannet_add_library(missions
     src/survey_grid.cpp
     src/plan_parser.cpp
     src/compiler.cpp
+    src/skeleton.cpp
     src/checker.cpp
   PUBLIC_DEPS gannet::engine gannet::primitives gannet::math
   PRIVATE_DEPS nlohmann_json::nlohmann_json ${GeographicLib_LIBRARIES}

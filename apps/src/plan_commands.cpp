@@ -40,7 +40,8 @@ json report_json(const missions::CheckReport& r) {
   const auto& v = r.verification;
   json verification = nullptr;
   if (v.ran) {
-    verification = {{"complete", v.complete},
+    verification = {{"method", v.method},
+                    {"complete", v.complete},
                     {"bounded", v.bounded},
                     {"one_safe", v.one_safe},
                     {"deadlock_free", v.deadlock_free},
@@ -90,8 +91,8 @@ void print_text(const missions::CheckReport& r) {
   if (r.verification.ran) {
     const auto& v = r.verification;
     auto yn = [](bool b) { return b ? "yes" : "NO"; };
-    std::printf("  net: %zu places, %zu transitions, %llu reachable states (%.3f s)\n", r.mission->net.place_count(),
-                r.mission->net.transition_count(), static_cast<unsigned long long>(v.states), v.seconds);
+    std::printf("  net: %zu places, %zu transitions; %s verification, %llu states (%.3f s)\n", r.mission->net.place_count(),
+                r.mission->net.transition_count(), v.method.c_str(), static_cast<unsigned long long>(v.states), v.seconds);
     std::printf("  bounded %s, one-safe %s, deadlock-free %s, can always finish %s, abort always reachable %s,\n"
                 "  can complete %s, one actuator owner %s, dead steps %zu\n",
                 yn(v.bounded), yn(v.one_safe), yn(v.deadlock_free), yn(v.can_always_finish), yn(v.abort_always_reachable),
@@ -103,6 +104,7 @@ struct PlanArgs {
   std::string file;
   bool json = false;
   std::uint64_t max_states = 2'000'000;
+  std::string method = "auto";
   std::string output;
   bool dot = false;
 };
@@ -115,6 +117,9 @@ int load(const PlanArgs& a, std::unique_ptr<missions::CheckReport>& report) {
   }
   missions::CheckOptions options;
   options.max_states = a.max_states;
+  options.method = a.method == "exhaustive"      ? missions::CheckOptions::Method::Exhaustive
+                   : a.method == "compositional" ? missions::CheckOptions::Method::Compositional
+                                                 : missions::CheckOptions::Method::Auto;
   report = std::make_unique<missions::CheckReport>(missions::check_plan(text, a.file, vehicle_lookup(), options));
   return 0;
 }
@@ -131,6 +136,11 @@ void register_plan_commands(CLI::App& app, int& exit_code) {
   check->add_flag("--json", check_args->json, "Print one JSON object");
   check->add_option("--max-states", check_args->max_states, "State budget of the verification")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  check->add_option("--method", check_args->method,
+                    "Verification: exhaustive (every marking of the net), compositional (the plan's "
+                    "synchronisation skeleton), or auto (exhaustive while small)")
+      ->check(CLI::IsMember({"auto", "exhaustive", "compositional"}))
       ->capture_default_str();
   check->callback([check_args, &exit_code] {
     std::unique_ptr<missions::CheckReport> r;

@@ -659,6 +659,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   via.push_back(0);
   {
     UInt128 sum = 0;
+    r.place_max = m0;
     for (Tokens v : m0) {
       sum += v;
       r.max_tokens_place = std::max(r.max_tokens_place, v);
@@ -776,7 +777,10 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
         const auto& f = flat.t[t];
         for (std::uint32_t c = f.ch_b; c < f.ch_e; ++c) {
           const auto& ch = flat.changes[c];
-          if (ch.increase) r.max_tokens_place = std::max(r.max_tokens_place, m[ch.place] + ch.amount);
+          if (!ch.increase) continue;
+          Tokens& pm = r.place_max[ch.place];
+          pm = std::max(pm, m[ch.place] + ch.amount);
+          r.max_tokens_place = std::max(r.max_tokens_place, pm);
         }
         const auto sum = static_cast<UInt128>(static_cast<Int128>(batch_sum[b]) + f.sum_delta);
         r.max_tokens_marking = std::max(

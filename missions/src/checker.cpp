@@ -6,6 +6,7 @@
 #include <set>
 
 #include "gannet/engine/analyser.hpp"
+#include "gannet/missions/skeleton.hpp"
 
 namespace gannet::missions {
 
@@ -162,17 +163,27 @@ class Verifier {
 
     // 1. The net as it runs, operator and supervisors free to act at any time.
     engine::AnalysisOptions full;
-    full.max_states = options_.max_states;
+    full.max_states = options_.method == CheckOptions::Method::Exhaustive ? options_.max_states
+                                                                          : std::min(options_.max_states, options_.exhaustive_states);
+    if (options_.method == CheckOptions::Method::Compositional) {
+      compositional(started);
+      return;
+    }
     full.is_final = final;
     full.queries.push_back({"can_always_finish", {}, final});
     full.queries.push_back({"abort_always_reachable", [=](std::span<const Tokens> mk) { return mk[active] > 0; },
                             [=](std::span<const Tokens> mk) { return mk[aborted] > 0; }});
     const engine::AnalysisResult r = engine::analyse(m_.net, full);
+    if (!r.complete && options_.method == CheckOptions::Method::Auto) {
+      compositional(started);
+      return;
+    }
+    v.method = "exhaustive";
     v.complete = r.complete;
     v.states = r.states;
     if (!r.complete) {
       error("verify.state_space_too_large", "",
-            "the compiled net has more than " + std::to_string(options_.max_states) +
+            "the compiled net has more than " + std::to_string(full.max_states) +
                 " reachable markings; verification is incomplete (reduce parallel branches or raise --max-states)");
       finish(started);
       return;
@@ -190,12 +201,11 @@ class Verifier {
       error("verify.abort_unreachable", pointer_of_trace(r.queries[1].trace),
             "abort cannot be reached from some running state" + trace_text(m_.net, r.queries[1].trace));
 
-    std::set<TransitionId> dead(r.dead_transitions.begin(), r.dead_transitions.end());
+    // A step is dead when it can never be reached (its entry place is never marked).
     Diagnostics dead_errors;
     for (const CompiledStep& s : m_.steps) {
-      if (s.starts.empty()) continue;
-      const bool never = std::all_of(s.starts.begin(), s.starts.end(), [&](TransitionId t) { return dead.count(t) != 0; });
-      if (never) {
+      if (!s.ready || s.plan->type != PlanStep::Type::Primitive) continue;
+      if (r.place_max[*s.ready] == 0) {
         v.dead_steps.push_back(s.id);
         dead_errors.push_back({"verify.dead_step", s.pointer, "step " + quote(s.id) + " can never start", report_.plan->source});
       }
@@ -224,20 +234,95 @@ class Verifier {
 
     report_.errors.insert(report_.errors.end(), dead_errors.begin(), dead_errors.end());
 
-    // 3. One motion primitive owns the actuators at a time: actuators + Σ running(motion) = 1
-    // must be one of the net's P-invariants.
-    std::vector<std::pair<PlaceId, std::uint64_t>> expected{{g.actuators, 1}};
-    for (const CompiledStep& s : m_.steps)
-      if (s.running && s.plan->kind != nullptr && s.plan->kind->motion) expected.emplace_back(*s.running, 1);
-    std::sort(expected.begin(), expected.end());
-    v.single_actuator_owner = std::any_of(r.invariants.invariants.begin(), r.invariants.invariants.end(),
-                                          [&](const engine::PInvariant& inv) { return inv.weights == expected && inv.value == 1; });
-    if (!v.single_actuator_owner)
-      error("verify.actuator_invariant", "", "the compiled net does not keep 'one motion step owns the actuators' as a P-invariant");
+    // 3. One motion primitive owns the actuators at a time: a P-invariant of the net.
+    actuator_invariant();
     finish(started);
   }
 
  private:
+  // Exhaustive exploration of the plan's synchronisation skeletons (main mission and
+  // on_abort) instead of the full net; see skeleton.hpp for why the verdicts carry over.
+  void compositional(std::chrono::steady_clock::time_point started) {
+    Verification& v = report_.verification;
+    v.method = "compositional";
+    const Plan& plan = *m_.plan;
+    const Skeleton main = build_skeleton(plan);
+    Plan abort_plan;
+    abort_plan.name = plan.name + ".on_abort";
+    abort_plan.steps = plan.on_abort;  // copies: the skeleton keeps pointers into abort_plan only briefly
+    const Skeleton abort = build_skeleton(abort_plan);
+
+    auto explore = [&](const Skeleton& sk) {
+      engine::AnalysisOptions o;
+      o.max_states = options_.max_states;
+      const PlaceId done = sk.completed;
+      o.is_final = [done](std::span<const Tokens> mk) { return mk[done] > 0; };
+      return engine::analyse(sk.net, o);
+    };
+    const engine::AnalysisResult rm = explore(main);
+    const engine::AnalysisResult ra = explore(abort);
+    v.complete = rm.complete && ra.complete;
+    v.states = rm.states + ra.states;
+    if (!v.complete) {
+      error("verify.state_space_too_large", "",
+            "even the plan's synchronisation skeleton has more than " + std::to_string(options_.max_states) +
+                " reachable markings; verification is incomplete (reduce parallel branches or raise --max-states)");
+      finish(started);
+      return;
+    }
+    v.bounded = rm.bounded == true && ra.bounded == true;
+    v.one_safe = rm.one_safe && ra.one_safe;  // templates are one-safe (verified per primitive in tests)
+    const bool main_ok = rm.deadlocks == rm.final_deadlocks;
+    const bool abort_ok = ra.deadlocks == ra.final_deadlocks;
+    v.deadlock_free = main_ok && abort_ok;
+    v.can_complete = main_ok && rm.final_deadlocks > 0;
+    // While the mission runs, abort is always enabled (it needs only `active`) and drains the
+    // main mission; so finishing and aborting are always possible iff on_abort always ends.
+    v.abort_always_reachable = abort_ok;
+    v.can_always_finish = abort_ok;
+    if (!main_ok) {
+      for (TransitionId t : rm.deadlock_trace) v.deadlock_trace.push_back(main.net.transition(t).id);
+      error("verify.deadlock", "", "deadlock: " + explain_waits(main, replay(main.net, rm.deadlock_trace)));
+    } else if (!v.can_complete) {
+      error("verify.cannot_complete", "", "the mission can never complete");
+    }
+    if (!abort_ok)
+      error("verify.cannot_finish", "", "on_abort can get stuck, so an aborted mission may never finish: " +
+                                            explain_waits(abort, replay(abort.net, ra.deadlock_trace)));
+    for (const auto& [step, place] : main.positions) {
+      if (rm.place_max[place] == 0) {
+        v.dead_steps.push_back(step->id);
+        error("verify.dead_step", step->pointer, "step " + quote(step->id) + " can never start");
+      }
+    }
+    actuator_invariant();
+    finish(started);
+  }
+
+  std::string explain_waits(const Skeleton& sk, const std::vector<Tokens>& mk) const {
+    std::vector<const PlanStep*> waiting;
+    for (const auto& [step, place] : sk.waits)
+      if (mk[place] > 0) waiting.push_back(step);
+    std::vector<const CompiledStep*> compiled;
+    for (const PlanStep* w : waiting)
+      if (const CompiledStep* c = m_.step_by_id(w->id)) compiled.push_back(c);
+    return describe_waits(compiled);
+  }
+
+  void actuator_invariant() {
+    Verification& v = report_.verification;
+    const auto inv = engine::compute_p_invariants(m_.net);
+    std::vector<std::pair<PlaceId, std::uint64_t>> expected{{m_.places.actuators, 1}};
+    for (const CompiledStep& s : m_.steps)
+      if (s.running && s.plan->kind != nullptr && s.plan->kind->motion) expected.emplace_back(*s.running, 1);
+    std::sort(expected.begin(), expected.end());
+    v.single_actuator_owner = std::any_of(inv.invariants.begin(), inv.invariants.end(), [&](const engine::PInvariant& i) {
+      return i.weights == expected && i.value == 1;
+    });
+    if (!v.single_actuator_owner)
+      error("verify.actuator_invariant", "", "the compiled net does not keep 'one motion step owns the actuators' as a P-invariant");
+  }
+
   void finish(std::chrono::steady_clock::time_point started) {
     report_.verification.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }
@@ -282,6 +367,11 @@ class Verifier {
         if (mk[p] > 0) marked += (marked.empty() ? "" : ", ") + m_.net.place(p).id;
       return "the net stops with tokens in " + marked;
     }
+    return describe_waits(waiting);
+  }
+
+  // "step `a1` waits for signal `s1`, which only step `b2` raises, after `b1`, while ..."
+  std::string describe_waits(const std::vector<const CompiledStep*>& waiting) const {
     std::string out;
     for (const CompiledStep* w : waiting) {
       const std::string sig = w->plan->text("name");

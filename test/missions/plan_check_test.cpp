@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "gannet/engine/analyser.hpp"
@@ -269,7 +270,8 @@ TEST(PlanVerification, CrossedSignalsDeadlockIsExplainedInPlanTerms) {
   EXPECT_NE(m.find("step `a1` waits for signal `s1`, which only step `b2` raises, after `b1`"), std::string::npos) << m;
   EXPECT_NE(m.find("step `b1` waits for signal `s2`, which only step `a2` raises, after `a1`"), std::string::npos) << m;
   EXPECT_EQ(r.verification.deadlock_trace, (std::vector<std::string>{"mission.start", "p.fork"}));
-  EXPECT_EQ(r.verification.dead_steps, (std::vector<std::string>{"a1", "a2", "b1", "b2"}));
+  // a1 and b1 are reached (and block); what comes after them never starts.
+  EXPECT_EQ(r.verification.dead_steps, (std::vector<std::string>{"a2", "b2"}));
 }
 
 TEST(PlanVerification, SignalsInTheRightOrderVerify) {
@@ -382,6 +384,75 @@ TEST(PlanExamples, EveryShippedExampleIsValidAndVerified) {
     ++n;
   }
   EXPECT_GE(n, 4u);
+}
+
+}  // namespace
+}  // namespace gannet::missions
+
+namespace gannet::missions {
+namespace {
+
+// A random plan: parallel branches of waits, gotos, signals and waits for signals, some in
+// repeats, with random failure routing.
+nlohmann::json random_plan(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  auto pick = [&](int n) { return static_cast<int>(rng() % static_cast<unsigned>(n)); };
+  const int branches = 2 + pick(2);
+  const int signals = 1 + pick(3);
+  nlohmann::json par = nlohmann::json::array();
+  int id = 0;
+  for (int b = 0; b < branches; ++b) {
+    nlohmann::json br = nlohmann::json::array();
+    const int n = 2 + pick(4);
+    for (int k = 0; k < n; ++k) {
+      const std::string sid = "s" + std::to_string(id++);
+      const std::string sig = "sig" + std::to_string(pick(signals));
+      switch (pick(5)) {
+        case 0: br.push_back({{"id", sid}, {"do", "signal"}, {"name", sig}}); break;
+        case 1: br.push_back({{"id", sid}, {"do", "wait_signal"}, {"name", sig}}); break;
+        case 2: br.push_back({{"id", sid}, {"do", "goto"}, {"to", {{"n", 10}, {"e", 0}}}, {"speed_mps", 1}}); break;
+        case 3:
+          br.push_back({{"id", sid},
+                        {"repeat", 2},
+                        {"steps", nlohmann::json::array({{{"id", sid + "w"}, {"do", "wait"}, {"duration_s", 1}, {"on_fail", "continue"}}})}});
+          break;
+        default: br.push_back({{"id", sid}, {"do", "wait"}, {"duration_s", 1}, {"on_fail", pick(2) ? "retry:1" : "abort"}}); break;
+      }
+    }
+    par.push_back(br);
+  }
+  nlohmann::json plan = {{"gannet_plan", 1}, {"name", "random"}, {"vehicle", "testboat"},
+                         {"steps", nlohmann::json::array({{{"id", "p"}, {"parallel", par}}})}};
+  if (pick(2)) plan["on_abort"] = nlohmann::json::array({{{"id", "hold"}, {"do", "wait"}, {"duration_s", 1}}});
+  return plan;
+}
+
+TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnRandomPlans) {
+  int compared = 0, deadlocking = 0;
+  for (std::uint32_t seed = 1; seed <= 120; ++seed) {
+    const std::string text = random_plan(seed).dump();
+    CheckOptions ex, co;
+    ex.method = CheckOptions::Method::Exhaustive;
+    co.method = CheckOptions::Method::Compositional;
+    const CheckReport a = check_plan(text, "random.json", kVehicles, ex);
+    const CheckReport b = check_plan(text, "random.json", kVehicles, co);
+    if (!a.valid()) continue;  // e.g. a signal waited for but never raised
+    ASSERT_TRUE(a.verification.complete) << seed;
+    ASSERT_TRUE(b.verification.complete) << seed;
+    ++compared;
+    deadlocking += a.verification.deadlock_free ? 0 : 1;
+    EXPECT_EQ(a.verification.deadlock_free, b.verification.deadlock_free) << "seed " << seed << "\n" << text;
+    EXPECT_EQ(a.verification.can_complete, b.verification.can_complete) << "seed " << seed;
+    EXPECT_EQ(a.verification.can_always_finish, b.verification.can_always_finish) << "seed " << seed;
+    EXPECT_EQ(a.verification.abort_always_reachable, b.verification.abort_always_reachable) << "seed " << seed;
+    EXPECT_EQ(a.verification.one_safe, b.verification.one_safe) << "seed " << seed;
+    EXPECT_EQ(a.verification.dead_steps, b.verification.dead_steps) << "seed " << seed << "\n" << text;
+    EXPECT_EQ(a.verified(), b.verified()) << "seed " << seed;
+  }
+  // The comparison must cover both verdicts.
+  EXPECT_GT(compared, 60);
+  EXPECT_GT(deadlocking, 5);
+  EXPECT_LT(deadlocking, compared - 5);
 }
 
 }  // namespace

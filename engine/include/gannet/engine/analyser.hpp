@@ -64,6 +64,7 @@ struct AnalysisResult {
   std::vector<TransitionId> unbounded_trace; ///< sequence to a marking covering an ancestor
   Tokens max_tokens_place = 0;
   Tokens max_tokens_marking = 0;
+  std::vector<Tokens> place_max;      ///< per place: most tokens seen in a reachable marking
   bool one_safe = false;
   std::optional<bool> live;
   std::optional<bool> quasi_live;

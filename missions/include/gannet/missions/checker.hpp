@@ -16,6 +16,10 @@ namespace gannet::missions {
 /// The verdicts of the analyser on the compiled net (docs/plans.md, "Verification").
 struct Verification {
   bool ran = false;                 ///< false when the plan had errors (nothing to verify)
+  /// "exhaustive": every reachable marking of the compiled net was explored;
+  /// "compositional": the net was too large, so the plan's synchronisation skeleton (main
+  /// mission and on_abort, docs/plans.md) was explored exhaustively instead.
+  std::string method;
   bool complete = false;            ///< the whole state space was explored
   std::uint64_t states = 0;         ///< reachable markings of the compiled net
   bool bounded = false;
@@ -44,6 +48,11 @@ struct PlanStats {
 };
 
 struct CheckOptions {
+  enum class Method : std::uint8_t { Auto, Exhaustive, Compositional };
+  /// Auto: exhaustive up to `exhaustive_states`, compositional beyond.
+  Method method = Method::Auto;
+  std::uint64_t exhaustive_states = 20'000;
+  /// Bound for any single exploration (exhaustive when forced, or a skeleton).
   std::uint64_t max_states = 2'000'000;
 };
 
