@@ -457,3 +457,82 @@ TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnRandomPlans) {
 
 }  // namespace
 }  // namespace gannet::missions
+
+namespace gannet::missions {
+namespace {
+
+TEST(PlanVerification, EveryPrimitiveTemplateVerifiesAloneAndInParallel) {
+  // The compositional method relies on each template being one-safe and well-behaved.
+  const std::map<std::string, nlohmann::json> steps = {
+      {"goto", {{"to", {{"n", 10}, {"e", 0}}}, {"speed_mps", 1}}},
+      {"hold_heading", {{"heading_deg", 90}, {"speed_mps", 1}, {"duration_s", 10}}},
+      {"follow_path", {{"path", nlohmann::json::array({{{"n", 0}, {"e", 0}}, {{"n", 10}, {"e", 0}}})}, {"speed_mps", 1}}},
+      {"survey_grid",
+       {{"area", nlohmann::json::array({{{"n", 0}, {"e", 0}}, {{"n", 0}, {"e", 100}}, {{"n", 100}, {"e", 100}}, {{"n", 100}, {"e", 0}}})},
+        {"spacing_m", 20},
+        {"speed_mps", 1}}},
+      {"station_keep", {{"at", {{"n", 0}, {"e", 0}}}, {"duration_s", 10}}},
+      {"dock", {{"target", "ship"}, {"side", "port"}}},
+      {"intercept", {{"target", "ship"}}},
+      {"wait", {{"duration_s", 5}}},
+  };
+  for (const auto& kind : primitives::PrimitiveRegistry::builtin().kinds()) {
+    if (kind.name == "signal" || kind.name == "wait_signal") continue;  // covered by the signal tests
+    ASSERT_TRUE(steps.count(kind.name)) << "add a test step for " << kind.name;
+    for (const char* fail : {"abort", "continue", "retry:2"}) {
+      nlohmann::json step = steps.at(kind.name);
+      step["id"] = "a";
+      step["do"] = kind.name;
+      step["on_fail"] = fail;
+      nlohmann::json other = step;
+      other["id"] = "b";
+      nlohmann::json plan = {{"gannet_plan", 1},
+                             {"name", "t"},
+                             {"vehicle", "testboat"},
+                             {"targets", {{"ship", {{"start", {{"n", 100}, {"e", 0}}}, {"speed_mps", 0.5}}}}},
+                             {"steps", nlohmann::json::array({{{"id", "p"}, {"parallel", {{step}, {other}}}}})},
+                             {"on_abort", nlohmann::json::array({{{"id", "h"}, {"do", "wait"}, {"duration_s", 1}}})}};
+      CheckOptions ex;
+      ex.method = CheckOptions::Method::Exhaustive;
+      const CheckReport r = check_plan(plan.dump(), "t.json", kVehicles, ex);
+      EXPECT_TRUE(r.verified()) << kind.name << " on_fail " << fail << ": "
+                                << (r.errors.empty() ? "" : r.errors[0].to_string());
+      EXPECT_TRUE(r.verification.one_safe) << kind.name;
+    }
+  }
+}
+
+TEST(PlanParser, MutatedPlansNeverCrashAndAlwaysExplain) {
+  // Byte-level mutations of a real plan: each result is either valid or has diagnostics.
+  std::ifstream in(std::filesystem::path(GANNET_SOURCE_DIR) / "missions/examples/parallel_signals.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string base = ss.str();
+  base.replace(base.find("\"otter\""), 7, "\"testboat\"");
+  ASSERT_TRUE(check_plan(base, "base.json", kVehicles).verified());
+  std::mt19937 rng(7);
+  const std::string alphabet = "{}[]\",:0123456789.-eE truefalsnul\\/abc";
+  int invalid = 0;
+  for (int i = 0; i < 400; ++i) {
+    std::string text = base;
+    for (int k = 0; k < 1 + static_cast<int>(rng() % 4); ++k) {
+      const std::size_t at = rng() % text.size();
+      switch (rng() % 3) {
+        case 0: text[at] = alphabet[rng() % alphabet.size()]; break;
+        case 1: text.erase(at, 1 + rng() % 8); break;
+        default: text.insert(at, 1, alphabet[rng() % alphabet.size()]); break;
+      }
+    }
+    const CheckReport r = check_plan(text, "mutated.json", kVehicles);
+    if (!r.valid()) {
+      ++invalid;
+      EXPECT_FALSE(r.errors.empty());
+      for (const auto& d : r.errors) EXPECT_FALSE(d.code.empty() || d.message.empty());
+    }
+  }
+  EXPECT_GT(invalid, 200);  // most mutations break something, and are reported
+  EXPECT_LT(invalid, 400);  // some (inside strings, numbers) leave a valid plan
+}
+
+}  // namespace
+}  // namespace gannet::missions

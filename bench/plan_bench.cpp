@@ -1,0 +1,84 @@
+// Plan checking benchmarks: parse + validate + expand + compile + verify (docs/performance.md).
+#include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "gannet/missions/checker.hpp"
+
+namespace gannet::missions {
+namespace {
+
+const VehicleLookup kVehicles = [](const std::string&) { return std::optional<VehicleLimits>(VehicleLimits{2.5, 6.0}); };
+
+std::string long_path_plan(int waypoints) {
+  nlohmann::json path = nlohmann::json::array();
+  for (int i = 0; i < waypoints; ++i) path.push_back({{"n", 2.0 * i}, {"e", (i % 2) * 5.0}});
+  return nlohmann::json{{"gannet_plan", 1},
+                        {"name", "long-path"},
+                        {"vehicle", "boat"},
+                        {"steps", nlohmann::json::array({{{"id", "path"}, {"do", "follow_path"}, {"speed_mps", 1.0}, {"path", path}}})}}
+      .dump();
+}
+
+// 8 branches of 20 steps; each branch raises a signal the next one waits for, mid-branch.
+std::string parallel_plan(int branches, int steps) {
+  nlohmann::json par = nlohmann::json::array();
+  for (int b = 0; b < branches; ++b) {
+    nlohmann::json br = nlohmann::json::array();
+    for (int k = 0; k < steps; ++k) {
+      const std::string id = "b" + std::to_string(b) + "s" + std::to_string(k);
+      if (k == steps / 2 && b > 0)
+        br.push_back({{"id", id}, {"do", "wait_signal"}, {"name", "go" + std::to_string(b - 1)}});
+      else if (k == steps / 2 - 1 && b < branches - 1)
+        br.push_back({{"id", id}, {"do", "signal"}, {"name", "go" + std::to_string(b)}});
+      else if (k % 3 == 0)
+        br.push_back({{"id", id}, {"do", "goto"}, {"to", {{"n", 10.0 * b}, {"e", 10.0 * k}}}, {"speed_mps", 1.0}});
+      else
+        br.push_back({{"id", id}, {"do", "wait"}, {"duration_s", 10}});
+    }
+    par.push_back(br);
+  }
+  return nlohmann::json{{"gannet_plan", 1},
+                        {"name", "parallel"},
+                        {"vehicle", "boat"},
+                        {"steps", nlohmann::json::array({{{"id", "p"}, {"parallel", par}}})}}
+      .dump();
+}
+
+void run(benchmark::State& state, const std::string& text) {
+  bool ok = true;
+  for (auto _ : state) {
+    const CheckReport r = check_plan(text, "bench.json", kVehicles);
+    ok = ok && r.verified();
+    benchmark::DoNotOptimize(r.verification.states);
+  }
+  if (!ok) state.SkipWithError("plan did not verify");
+}
+
+void BM_CheckPath10kWaypoints(benchmark::State& state) { run(state, long_path_plan(10'000)); }
+BENCHMARK(BM_CheckPath10kWaypoints)->Unit(benchmark::kMillisecond);
+
+void BM_CheckParallel8x20Signals(benchmark::State& state) { run(state, parallel_plan(8, 20)); }
+BENCHMARK(BM_CheckParallel8x20Signals)->Unit(benchmark::kMillisecond);
+
+// The same plan verified exhaustively where that is still feasible, for the ratio.
+void BM_CheckParallel2x20Exhaustive(benchmark::State& state) {
+  const std::string text = parallel_plan(2, 20);
+  CheckOptions o;
+  o.method = CheckOptions::Method::Exhaustive;
+  for (auto _ : state) benchmark::DoNotOptimize(check_plan(text, "bench.json", kVehicles, o).verification.states);
+}
+BENCHMARK(BM_CheckParallel2x20Exhaustive)->Unit(benchmark::kMillisecond);
+void BM_CheckParallel2x20Compositional(benchmark::State& state) {
+  const std::string text = parallel_plan(2, 20);
+  CheckOptions o;
+  o.method = CheckOptions::Method::Compositional;
+  for (auto _ : state) benchmark::DoNotOptimize(check_plan(text, "bench.json", kVehicles, o).verification.states);
+}
+BENCHMARK(BM_CheckParallel2x20Compositional)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace gannet::missions
+
+BENCHMARK_MAIN();
