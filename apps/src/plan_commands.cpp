@@ -36,6 +36,42 @@ json diag_json(const math::Diagnostics& ds) {
   return a;
 }
 
+// The plan as expanded: every step with its kind and pointer; survey grids with their generated
+// lawn-mower path (so an operator or the UI can see what the vehicle will fly).
+json steps_json(const std::vector<missions::PlanStep>& steps) {
+  json out = json::array();
+  for (const auto& s : steps) {
+    json j = {{"id", s.id}, {"pointer", s.pointer}};
+    switch (s.type) {
+      case missions::PlanStep::Type::Primitive:
+        j["do"] = s.kind != nullptr ? s.kind->name : "";
+        if (s.survey) {
+          json wp = json::array();
+          for (const auto& p : s.survey->waypoints) wp.push_back({std::round(p.north_m * 100) / 100, std::round(p.east_m * 100) / 100});
+          j["survey"] = {{"transects", s.survey->transects.size()},
+                         {"cells", s.survey->cell_count},
+                         {"length_m", std::round(s.survey->length_m * 10) / 10},
+                         {"heading_deg", std::round(s.survey->heading_rad * 1800 / 3.14159265358979323846) / 10},
+                         {"max_outside_m", std::round(s.survey->max_outside_m * 10) / 10},
+                         {"waypoints", wp}};
+        }
+        break;
+      case missions::PlanStep::Type::Parallel: {
+        json branches = json::array();
+        for (const auto& b : s.branches) branches.push_back(steps_json(b));
+        j["parallel"] = branches;
+        break;
+      }
+      case missions::PlanStep::Type::Repeat:
+        j["repeat"] = s.repeat;
+        j["steps"] = steps_json(s.body);
+        break;
+    }
+    out.push_back(j);
+  }
+  return out;
+}
+
 json report_json(const missions::CheckReport& r) {
   const auto& v = r.verification;
   json verification = nullptr;
@@ -68,6 +104,8 @@ json report_json(const missions::CheckReport& r) {
                 {"duration_s", std::round(r.stats.duration_s)},
                 {"survey_lines", r.stats.survey_lines}}}};
   if (r.mission) out["net"] = {{"places", r.mission->net.place_count()}, {"transitions", r.mission->net.transition_count()}};
+  out["steps"] = steps_json(r.plan->steps);
+  out["on_abort"] = steps_json(r.plan->on_abort);
   return out;
 }
 

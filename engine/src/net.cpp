@@ -39,6 +39,7 @@ NetBuilder::NetBuilder(std::string net_name) { net_.name_ = std::move(net_name);
 PlaceId NetBuilder::add_place(std::string id, Tokens initial, std::string name) {
   if (id.empty()) throw NetError("place id must not be empty");
   const auto pid = static_cast<PlaceId>(net_.places_.size());
+  if (net_.transition_index_.count(id) != 0) throw NetError("place id '" + id + "' is already a transition id");
   auto [it, inserted] = net_.place_index_.emplace(id, pid);
   if (!inserted) throw NetError("duplicate place id '" + id + "'");
   net_.places_.push_back(Place{std::move(id), std::move(name), initial});
@@ -48,6 +49,7 @@ PlaceId NetBuilder::add_place(std::string id, Tokens initial, std::string name) 
 TransitionId NetBuilder::add_transition(std::string id, std::int32_t priority, std::string name) {
   if (id.empty()) throw NetError("transition id must not be empty");
   const auto tid = static_cast<TransitionId>(net_.transitions_.size());
+  if (net_.place_index_.count(id) != 0) throw NetError("transition id '" + id + "' is already a place id");
   auto [it, inserted] = net_.transition_index_.emplace(id, tid);
   if (!inserted) throw NetError("duplicate transition id '" + id + "'");
   Transition t;

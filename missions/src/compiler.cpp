@@ -88,7 +88,7 @@ class Compiler {
     b_.add_input(begin, g.abort_requested);
     b_.add_output(begin, abort_entry);
     const PlaceId abort_exit = sequence(plan_.on_abort, abort_entry, true);
-    const TransitionId aborted = mission_transition("mission.aborted");
+    const TransitionId aborted = mission_transition("mission.abort_end");
     b_.add_input(aborted, abort_exit);
     b_.add_output(aborted, g.aborted);
 

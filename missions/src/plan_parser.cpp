@@ -534,6 +534,19 @@ class Parser {
       if (res.messages.empty()) error("survey.degenerate_area", s.pointer + "/area", "the survey area cannot be covered");
       return;
     }
+    // Turns run outside the area: they must stay inside the geofence.
+    std::vector<Point2> fence;
+    for (const auto& p : r_.plan.limits.geofence) fence.push_back(p.ned);
+    if (fence.size() >= 3) {
+      for (const Point2& w : res.path->waypoints) {
+        if (point_in_polygon(w, fence)) continue;
+        error("survey.outside_geofence", s.pointer + "/area",
+              "the generated survey path leaves the geofence near (n " + fmt(std::round(w.north_m)) + " m, e " +
+                  fmt(std::round(w.east_m)) + " m); its turns reach " + fmt(std::round(res.path->max_outside_m * 10) / 10) +
+                  " m outside the area");
+        break;
+      }
+    }
     s.survey = std::move(res.path);
   }
 

@@ -104,6 +104,60 @@ TEST(Cli, DotPrintsAGraph) {
   EXPECT_NE(r.out.find("->"), std::string::npos);
 }
 
+const std::string kExamples = std::string(GANNET_SOURCE_DIR) + "/missions/examples/";
+
+TEST(Cli, PlanCheckJsonHasTheDocumentedFields) {
+  const CliRun r = gannet("plan check " + kExamples + "harbour_survey.json --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["valid"], true);
+  EXPECT_TRUE(j["errors"].empty());
+  EXPECT_TRUE(j["warnings"].is_array());
+  for (const char* key : {"bounded", "one_safe", "deadlock_free", "can_always_finish", "dead_steps", "states"})
+    EXPECT_TRUE(j["verification"].contains(key)) << key;
+  for (const char* key : {"steps", "length_m", "duration_s", "survey_lines"}) EXPECT_TRUE(j["stats"].contains(key)) << key;
+  EXPECT_EQ(j["stats"]["survey_lines"], 3);
+  EXPECT_EQ(j["steps"][1]["survey"]["transects"], 3);  // the generated path is visible
+}
+
+TEST(Cli, PlanCheckExitCodes) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto invalid = dir / "gannet_cli_invalid.json";
+  std::ofstream(invalid) << R"({"gannet_plan": 1, "name": "x", "vehicle": "morvarid", "steps": [{"id": "a", "do": "fly"}]})";
+  CliRun r = gannet("plan check " + invalid.string() + " --json");
+  EXPECT_EQ(r.exit_code, 2);
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["valid"], false);
+  EXPECT_EQ(j["errors"][0]["code"], "step.unknown_kind");
+  EXPECT_EQ(j["errors"][0]["pointer"], "/steps/0/do");
+
+  const auto deadlock = dir / "gannet_cli_deadlock.json";
+  std::ofstream(deadlock) << R"({"gannet_plan": 1, "name": "x", "vehicle": "morvarid", "steps": [{"id": "p", "parallel": [
+      [{"id": "a1", "do": "wait_signal", "name": "s1"}, {"id": "a2", "do": "signal", "name": "s2"}],
+      [{"id": "b1", "do": "wait_signal", "name": "s2"}, {"id": "b2", "do": "signal", "name": "s1"}]]}]})";
+  r = gannet("plan check " + deadlock.string() + " --json");
+  EXPECT_EQ(r.exit_code, 3);
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["valid"], true);
+  EXPECT_EQ(j["verification"]["deadlock_free"], false);
+  std::filesystem::remove(invalid);
+  std::filesystem::remove(deadlock);
+}
+
+TEST(Cli, PlanCompileWritesPnmlThatAnalyses) {
+  const auto out = std::filesystem::temp_directory_path() / ("gannet_cli_net_" + std::to_string(::getpid()) + ".pnml");
+  const CliRun c = gannet("plan compile " + kExamples + "dock_mothership.json -o " + out.string());
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const CliRun a = gannet("net analyze " + out.string() + " --json");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const auto j = nlohmann::json::parse(a.out);
+  EXPECT_EQ(j["complete"], true);
+  EXPECT_EQ(j["one_safe"], true);
+  const CliRun d = gannet("plan compile " + kExamples + "dock_mothership.json --dot");
+  EXPECT_EQ(d.out.rfind("digraph", 0), 0u);
+  std::filesystem::remove(out);
+}
+
 TEST(Cli, DemoRunsTheEmbeddedDefault) {
   const CliRun r = gannet("demo");
   EXPECT_EQ(r.exit_code, 0) << r.err;

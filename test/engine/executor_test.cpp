@@ -210,11 +210,11 @@ TEST(Executor, FalseGuardLetsTheNextTransitionFire) {
   NetBuilder b;
   const PlaceId p = b.add_place("p", 1);
   const PlaceId left = b.add_place("left"), right = b.add_place("right");
-  const TransitionId tl = b.add_transition("left", 1);
+  const TransitionId tl = b.add_transition("go_left", 1);
   b.add_input(tl, p);
   b.add_output(tl, left);
   b.set_guard(tl, "battery_ok");
-  const TransitionId tr = b.add_transition("right", 0);
+  const TransitionId tr = b.add_transition("go_right", 0);
   b.add_input(tr, p);
   b.add_output(tr, right);
   const Net net = b.build();

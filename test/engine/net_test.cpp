@@ -12,8 +12,9 @@ TEST(NetBuilder, RejectsDuplicateAndEmptyIds) {
   EXPECT_THROW(b.add_place(""), NetError);
   b.add_transition("t");
   EXPECT_THROW(b.add_transition("t"), NetError);
-  // A place and a transition may share an id: they live in separate name spaces.
-  EXPECT_NO_THROW(b.add_transition("p"));
+  // Ids are unique across places and transitions, as PNML requires.
+  EXPECT_THROW(b.add_transition("p"), NetError);
+  EXPECT_THROW(b.add_place("t"), NetError);
 }
 
 TEST(NetBuilder, RejectsArcsToUnknownNodes) {

@@ -222,6 +222,15 @@ TEST(PlanCheckErrors, DegenerateSurveyArea) {
   expect_error(p, "survey.degenerate_area", "/steps/0/area");
 }
 
+TEST(PlanCheckErrors, SurveyTurnsOutsideGeofence) {
+  // The area fills the geofence exactly: the turns at the transect ends must leave it.
+  json p = base_plan();
+  const json square = json::array({{{"n", 0}, {"e", 0}}, {{"n", 0}, {"e", 200}}, {{"n", 200}, {"e", 200}}, {{"n", 200}, {"e", 0}}});
+  p["limits"] = {{"geofence", square}};
+  p["steps"][0] = {{"id", "s"}, {"do", "survey_grid"}, {"spacing_m", 20}, {"speed_mps", 1}, {"area", square}};
+  expect_error(p, "survey.outside_geofence", "/steps/0/area");
+}
+
 TEST(PlanCheckErrors, TooFewPoints) {
   json p = base_plan();
   p["steps"][0] = {{"id", "f"}, {"do", "follow_path"}, {"speed_mps", 1}, {"path", json::array({{{"n", 0}, {"e", 0}}})}};

@@ -112,7 +112,7 @@ class NetError : public std::runtime_error {
 
 /// Builds a Net incrementally and composes nets from templates.
 ///
-/// Ids must be unique among places and among transitions. Subnets are added under a
+/// Ids must be unique among all nodes (a place and a transition cannot share one, as in PNML). Subnets are added under a
 /// prefix ("step3" + "." + id) with optional place fusion, so a template net can be
 /// instantiated many times and glued to places that already exist.
 class NetBuilder {
