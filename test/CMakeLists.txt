@@ -9,3 +9,8 @@ add_subdirectory(math)
 add_subdirectory(drivers)
 add_subdirectory(tasks)
 add_subdirectory(apps)
+
+# Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 20 s each.
+add_test(NAME Fuzz.PnmlReaderAndPlanChecker COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)
+set_tests_properties(Fuzz.PnmlReaderAndPlanChecker PROPERTIES LABELS fuzz TIMEOUT 900
+  ENVIRONMENT "GANNET_SHARED_DIR=${GANNET_SHARED_DIR}")

@@ -74,6 +74,12 @@ class Parser {
       error("plan.json", "", "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(col) +
                                  ": " + what);
       return std::move(r_);
+    } catch (const json::exception& e) {
+      // e.g. a number too large for a double ("1e999"): found by fuzzing.
+      std::string what = e.what();
+      if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+      error("plan.json", "", "malformed JSON: " + what);
+      return std::move(r_);
     }
     top(doc);
     return std::move(r_);

@@ -63,6 +63,14 @@ TEST(PlanCheckErrors, MalformedJsonNamesLineAndColumn) {
   EXPECT_EQ(r.exit_code(), 2);
 }
 
+TEST(PlanCheckErrors, NumberTooLargeIsAJsonErrorNotACrash) {
+  // Found by fuzz/plan_fuzz.cpp: nlohmann::json reports this as out_of_range, not parse_error.
+  const CheckReport r = check_plan("3E3333333333333333333333333", "big.json", kVehicles);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_EQ(r.errors[0].code, "plan.json");
+  EXPECT_NE(r.errors[0].message.find("number overflow"), std::string::npos) << r.errors[0].message;
+}
+
 TEST(PlanCheckErrors, MissingTopLevelFields) {
   expect_error(json::object(), "plan.missing_field", "/gannet_plan");
   expect_error(json::object(), "plan.missing_field", "/steps");
