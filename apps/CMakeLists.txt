@@ -4,9 +4,16 @@ add_executable(gannet
   src/net_commands.cpp
   src/vehicle_commands.cpp
   src/plan_commands.cpp
+  src/study_commands.cpp
 )
 target_include_directories(gannet PRIVATE src)
 target_link_libraries(gannet PRIVATE
   gannet::engine gannet::drivers gannet::tasks gannet::missions
   CLI11::CLI11 nlohmann_json::nlohmann_json
   gannet_warnings gannet_sanitizers)
+# The guidance studies of issue 4 (intercept, docking, survey), shared by the CLI and the
+# scenario tests in test/tasks.
+add_library(gannet_studies STATIC src/intercept_study.cpp src/dock_study.cpp)
+target_include_directories(gannet_studies PUBLIC src)
+target_link_libraries(gannet_studies PUBLIC gannet::tasks gannet::drivers PRIVATE gannet_warnings)
+target_link_libraries(gannet PRIVATE gannet_studies)

@@ -17,5 +17,8 @@ gannet_add_library(tasks
     src/path.cpp
     src/path_follower.cpp
     src/los_guidance.cpp
+    src/target_tracker.cpp
+    src/intercept_guidance.cpp
+    src/docking_guidance.cpp
   PUBLIC_DEPS gannet::math
 )

@@ -14,6 +14,7 @@ inline constexpr int kExitUsage = 64;    ///< bad command line (CLI11 parse erro
 void register_net_commands(CLI::App& app, int& exit_code);
 void register_demo_command(CLI::App& app, int& exit_code);
 void register_vehicle_commands(CLI::App& app, int& exit_code);
+void register_study_commands(CLI::App& app, int& exit_code);
 void register_plan_commands(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps

@@ -16,3 +16,12 @@ gannet_add_test(guidance_test
   SOURCES guidance_test.cpp
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
+gannet_add_test(intercept_test
+  SOURCES intercept_test.cpp
+  DEPS gannet::tasks gannet_test_support
+)
+gannet_add_test(guidance_scenario_test
+  SOURCES guidance_scenario_test.cpp
+  DEPS gannet_studies
+  LABELS scenario
+)

@@ -1,0 +1,97 @@
+#pragma once
+// Three-stage LQR docking to a moving platform (REFERENCE.md §3, seed 002 ch. V).
+
+#include "gannet/math/kinematic_vehicle_3d.hpp"
+#include "gannet/tasks/intercept_guidance.hpp"
+#include "gannet/tasks/system_task.hpp"
+
+namespace gannet::tasks {
+
+/// System task "guidance.dock": brings the kinematic 3-D vehicle to the platform's docking
+/// point and holds it there, with the stages and weights of seed 002 ch. V. Goal points are in
+/// the platform's frame (its course from its estimated velocity); e = goal − own position,
+/// ė = v_platform − v_own; accelerations a = K_stage [C e; C ė] in body axes (C: NED → body);
+/// turn rates a_y / u, −a_z / u, saturated to |(q, r)| ≤ max_turn_rate_rps.
+///
+/// Stages and the explicit switching conditions (estimated quantities; thresholds are params):
+///   1 Approach:  goal `astern_m` behind and `approach_lateral_m` to `side`; Q = 500·diag(1,1,1,1,1,1)
+///                (position : velocity = 1 : 1); speed ≤ platform + 2 m/s.
+///                → 2 when |e| < approach_switch_m (3 m, the thesis's code).
+///   2 Alongside: goal abeam, `alongside_m` to the side; same weights; speed ≤ platform + 1 m/s.
+///                → 3 when |e| < alongside_switch_m (1 m).
+///   3 Final:     goal = the docking point; Q = diag(10·I, 500·I) (1 : 50); speed ≤ platform + 0.1.
+///                → 4 when |e| < dock_radius_m (0.2 m) and |ė| < dock_relative_speed_mps.
+///   4 Docked:    Q = diag(1·I, 500·I) (1 : 500); event Done "dock.docked" (once);
+///                back to 3 (health Degraded "dock.lost") if |e| > undock_distance_m.
+///   From 2 or 3 back to 1 (Degraded "dock.retry") if |e| > retry_distance_m: the platform
+///   turned away or the estimate jumped.
+/// R = control_weight·I, discrete design period lqr_period_s (seed 002: Ts = 1 s, R = 0.1 I).
+///
+/// Speed: speed_law "thesis" commands exactly the stage speed (platform + margin), steering
+/// with the LQR's lateral and vertical accelerations only, as the thesis's code does; "lqr"
+/// (default) also uses the LQR's surge acceleration, u_d = u + a_x / k (k the vehicle's speed
+/// lag), clamped to [min_speed, platform + margin]: the stage speed becomes the approach
+/// speed limit, and the vehicle can wait for the platform instead of overrunning the goal.
+/// noexcept and allocation-free after configure().
+class DockingGuidance final : public SystemTask {
+ public:
+  enum class Stage : std::uint8_t { Approach = 1, Alongside = 2, Final = 3, Docked = 4 };
+
+  std::string_view name() const noexcept override { return "guidance.dock"; }
+  const ParamSchema& schema() const noexcept override { return static_schema(); }
+  static const ParamSchema& static_schema();
+
+  void set_own(const math::KinematicState3D& own) noexcept { own_ = own; }
+  /// Platform position and velocity (NED, absolute): true, or the tracker's estimate.
+  void set_platform(const math::Vec3& pos_ned_m, const math::Vec3& vel_ned_mps) noexcept {
+    platform_pos_ = pos_ned_m;
+    platform_vel_ = vel_ned_mps;
+    have_platform_ = true;
+  }
+  const TurnRateCommand& command() const noexcept { return cmd_; }
+  Stage stage() const noexcept { return stage_; }
+  /// The docking point for a platform state (for scoring against truth).
+  math::Vec3 docking_point(const math::Vec3& platform_pos, const math::Vec3& platform_vel) const noexcept;
+  /// Goal of the current stage minus own position, at the last update.
+  const math::Vec3& goal_error() const noexcept { return err_; }
+  int retries() const noexcept { return retries_; }
+
+ private:
+  math::Diagnostics do_validate(const ParamSet& p) const override;
+  void do_configure(const ParamSet& p) override;
+  void do_start(math::Time now) noexcept override;
+  void do_update(math::Time now, math::Duration dt) noexcept override;
+  math::Vec3 goal_for(Stage s, const math::Vec3& pos, double course) const noexcept;
+  double course_of(const math::Vec3& vel) const noexcept;
+
+  double side_ = 1.0;  // +1 starboard of the platform, −1 port
+  double astern_m_ = 10.0;
+  double lateral1_m_ = 20.0;
+  double lateral2_m_ = 5.0;
+  double contact_m_ = 0.0;
+  double margin_[4] = {2.0, 1.0, 0.1, 0.1};
+  double switch1_m_ = 3.0;
+  double switch2_m_ = 1.0;
+  double dock_radius_m_ = 0.2;
+  double dock_speed_mps_ = 0.2;
+  double undock_m_ = 2.0;
+  double retry_m_ = 40.0;
+  double max_rate_ = 0.5;
+  double max_speed_ = 5.0;
+  double min_speed_ = 0.3;
+  double lag_ = 0.5;
+  bool thesis_speed_ = false;
+  math::Mat<3, 6> k_[4];
+  math::KinematicState3D own_{};
+  math::Vec3 platform_pos_ = math::Vec3::Zero();
+  math::Vec3 platform_vel_ = math::Vec3::Zero();
+  bool have_platform_ = false;
+  mutable double last_course_ = 0.0;
+  Stage stage_ = Stage::Approach;
+  math::Vec3 err_ = math::Vec3::Zero();
+  bool done_raised_ = false;
+  int retries_ = 0;
+  TurnRateCommand cmd_{};
+};
+
+}  // namespace gannet::tasks

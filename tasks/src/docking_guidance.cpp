@@ -1,0 +1,183 @@
+#include "gannet/tasks/docking_guidance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "gannet/tasks/dlqr.hpp"
+
+namespace gannet::tasks {
+
+const ParamSchema& DockingGuidance::static_schema() {
+  static const ParamSchema schema{
+      {"side", ParamType::Text, "", std::string("starboard"), std::nullopt, std::nullopt,
+       "side of the platform to dock on: port or starboard"},
+      {"speed_law", ParamType::Text, "", std::string("lqr"), std::nullopt, std::nullopt,
+       "lqr (surge acceleration from the LQR, stage speed as a limit) or thesis (stage speed held)"},
+      {"astern_m", ParamType::Real, "m", 10.0, 0.0, 1000.0, "stage 1 goal: distance astern of the platform"},
+      {"approach_lateral_m", ParamType::Real, "m", 20.0, 0.0, 1000.0, "stage 1 goal: lateral offset"},
+      {"alongside_m", ParamType::Real, "m", 5.0, 0.0, 1000.0, "stage 2 goal: lateral offset abeam"},
+      {"contact_lateral_m", ParamType::Real, "m", 0.0, 0.0, 100.0, "docking point: lateral offset abeam (0 = the tracked point)"},
+      {"approach_speed_margin_mps", ParamType::Real, "m/s", 2.0, 0.0, 20.0, "stage 1 speed above the platform's"},
+      {"alongside_speed_margin_mps", ParamType::Real, "m/s", 1.0, 0.0, 20.0, "stage 2 speed above the platform's"},
+      {"final_speed_margin_mps", ParamType::Real, "m/s", 0.1, 0.0, 20.0, "stage 3 speed above the platform's"},
+      {"approach_switch_m", ParamType::Real, "m", 3.0, 0.01, 100.0, "stage 1 → 2 when the goal error is below this"},
+      {"alongside_switch_m", ParamType::Real, "m", 1.0, 0.01, 100.0, "stage 2 → 3 when the goal error is below this"},
+      {"dock_radius_m", ParamType::Real, "m", 0.2, 0.01, 10.0, "stage 3 → docked inside this distance of the docking point"},
+      {"dock_relative_speed_mps", ParamType::Real, "m/s", 0.2, 0.01, 10.0, "... and below this relative speed"},
+      {"undock_distance_m", ParamType::Real, "m", 2.0, 0.05, 100.0, "docked → stage 3 beyond this distance"},
+      {"retry_distance_m", ParamType::Real, "m", 40.0, 1.0, 1e4,
+       "stage 2/3 → stage 1 beyond this goal error (above the 18 m jump of the goal at the stage 1 → 2 switch)"},
+      {"max_turn_rate_rps", ParamType::Real, "rad/s", 0.5, 0.01, 10.0, "bound on |(q, r)|"},
+      {"max_speed_mps", ParamType::Real, "m/s", 5.0, 0.1, 50.0, "the docking vehicle's top speed"},
+      {"min_speed_mps", ParamType::Real, "m/s", 0.3, 0.0, 50.0, "lowest speed demand (steerage)"},
+      {"speed_lag_per_s", ParamType::Real, "1/s", 0.5, 0.01, 100.0, "k of the vehicle's speed response u' = k (u_d - u)"},
+      {"lqr_period_s", ParamType::Real, "s", 1.0, 0.01, 100.0, "discretisation period of the LQR design"},
+      {"control_weight", ParamType::Real, "1", 0.1, 1e-6, 1e6, "R = weight * I (seed 002: 0.1)"},
+  };
+  return schema;
+}
+
+math::Diagnostics DockingGuidance::do_validate(const ParamSet& p) const {
+  math::Diagnostics d;
+  const std::string side = param_text(p, "side", "starboard");
+  if (side != "port" && side != "starboard") {
+    d.push_back({"dock.side", "/side", "side must be port or starboard, not \"" + side + "\"", {}});
+  }
+  const std::string law = param_text(p, "speed_law", "lqr");
+  if (law != "lqr" && law != "thesis") {
+    d.push_back({"dock.speed_law", "/speed_law", "speed_law must be lqr or thesis, not \"" + law + "\"", {}});
+  }
+  if (param_real(p, "min_speed_mps", 0.3) > param_real(p, "max_speed_mps", 5.0)) {
+    d.push_back({"dock.speed_range", "/min_speed_mps", "min_speed_mps exceeds max_speed_mps", {}});
+  }
+  return d;
+}
+
+void DockingGuidance::do_configure(const ParamSet& p) {
+  side_ = param_text(p, "side", "starboard") == "port" ? -1.0 : 1.0;
+  thesis_speed_ = param_text(p, "speed_law", "lqr") == "thesis";
+  astern_m_ = param_real(p, "astern_m", astern_m_);
+  lateral1_m_ = param_real(p, "approach_lateral_m", lateral1_m_);
+  lateral2_m_ = param_real(p, "alongside_m", lateral2_m_);
+  contact_m_ = param_real(p, "contact_lateral_m", contact_m_);
+  margin_[0] = param_real(p, "approach_speed_margin_mps", margin_[0]);
+  margin_[1] = param_real(p, "alongside_speed_margin_mps", margin_[1]);
+  margin_[2] = margin_[3] = param_real(p, "final_speed_margin_mps", margin_[2]);
+  switch1_m_ = param_real(p, "approach_switch_m", switch1_m_);
+  switch2_m_ = param_real(p, "alongside_switch_m", switch2_m_);
+  dock_radius_m_ = param_real(p, "dock_radius_m", dock_radius_m_);
+  dock_speed_mps_ = param_real(p, "dock_relative_speed_mps", dock_speed_mps_);
+  undock_m_ = param_real(p, "undock_distance_m", undock_m_);
+  retry_m_ = param_real(p, "retry_distance_m", retry_m_);
+  max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
+  max_speed_ = param_real(p, "max_speed_mps", max_speed_);
+  min_speed_ = param_real(p, "min_speed_mps", min_speed_);
+  lag_ = param_real(p, "speed_lag_per_s", lag_);
+  math::Mat<6, 6> f;
+  math::Mat<6, 3> h;
+  double_integrator_3d(param_real(p, "lqr_period_s", 1.0), f, h);
+  const math::Mat3 r = param_real(p, "control_weight", 0.1) * math::Mat3::Identity();
+  // Position : velocity weights of seed 002 ch. V: 1 : 1 (×500), 1 : 50, 1 : 500.
+  const double pos_w[4] = {500.0, 500.0, 10.0, 1.0};
+  for (int s = 0; s < 4; ++s) {
+    math::Vec<6> q;
+    q << pos_w[s], pos_w[s], pos_w[s], 500.0, 500.0, 500.0;
+    k_[s] = solve_dlqr<6, 3>(f, h, q.asDiagonal(), r).gain;
+  }
+}
+
+void DockingGuidance::do_start(math::Time now) noexcept {
+  stage_ = Stage::Approach;
+  have_platform_ = false;
+  done_raised_ = false;
+  retries_ = 0;
+  err_.setZero();
+  cmd_ = {now};
+}
+
+double DockingGuidance::course_of(const math::Vec3& vel) const noexcept {
+  // A platform barely moving gives no usable course: keep the last one.
+  if (vel.head<2>().norm() > 0.05) last_course_ = std::atan2(vel.y(), vel.x());
+  return last_course_;
+}
+
+math::Vec3 DockingGuidance::goal_for(Stage s, const math::Vec3& pos, double course) const noexcept {
+  const math::Vec3 ahead{std::cos(course), std::sin(course), 0.0};
+  const math::Vec3 right{-std::sin(course), std::cos(course), 0.0};
+  switch (s) {
+    case Stage::Approach:
+      return pos - astern_m_ * ahead + side_ * lateral1_m_ * right;
+    case Stage::Alongside:
+      return pos + side_ * lateral2_m_ * right;
+    case Stage::Final:
+    case Stage::Docked:
+      break;
+  }
+  return pos + side_ * contact_m_ * right;
+}
+
+math::Vec3 DockingGuidance::docking_point(const math::Vec3& platform_pos, const math::Vec3& platform_vel) const noexcept {
+  const double saved = last_course_;
+  const math::Vec3 p = goal_for(Stage::Final, platform_pos, course_of(platform_vel));
+  last_course_ = saved;
+  return p;
+}
+
+void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept {
+  cmd_ = {now};
+  if (!have_platform_) {
+    set_health(HealthLevel::Degraded, "dock.no_platform", now);
+    return;
+  }
+  const double course = course_of(platform_vel_);
+  const math::Vec3 own_vel = own_.speed_mps * math::body_x_ned(own_.heading_rad, own_.pitch_rad);
+  const math::Vec3 ev = platform_vel_ - own_vel;
+  err_ = goal_for(stage_, platform_pos_, course) - own_.pos_ned_m;
+  // Explicit stage switching (see the class comment); at most one transition per period.
+  const Stage before = stage_;
+  const double dist = err_.norm();
+  switch (stage_) {
+    case Stage::Approach:
+      if (dist < switch1_m_) stage_ = Stage::Alongside;
+      break;
+    case Stage::Alongside:
+      if (dist < switch2_m_) stage_ = Stage::Final;
+      else if (dist > retry_m_) stage_ = Stage::Approach;
+      break;
+    case Stage::Final:
+      if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_) stage_ = Stage::Docked;
+      else if (dist > retry_m_) stage_ = Stage::Approach;
+      break;
+    case Stage::Docked:
+      if (dist > undock_m_) stage_ = Stage::Final;
+      break;
+  }
+  if (stage_ != before) err_ = goal_for(stage_, platform_pos_, course) - own_.pos_ned_m;
+  if (stage_ == Stage::Approach && before != Stage::Approach) {
+    ++retries_;
+    set_health(HealthLevel::Degraded, "dock.retry", now);
+  } else if (stage_ == Stage::Final && before == Stage::Docked) {
+    set_health(HealthLevel::Degraded, "dock.lost", now);
+  } else if (stage_ == Stage::Docked) {
+    set_health(HealthLevel::Ok, "", now);
+  }
+  if (stage_ == Stage::Docked && !done_raised_) {
+    done_raised_ = true;
+    raise(TaskEventKind::Done, now, "dock.docked");
+  }
+
+  const int si = static_cast<int>(stage_) - 1;
+  const math::Mat3 c = math::ned_to_body_3d(own_.heading_rad, own_.pitch_rad);
+  double ax = 0.0;
+  const double v = std::max(own_.speed_mps, std::max(min_speed_, 0.1));
+  const math::Vec2 u = intercept::lqr(k_[si], c * err_, c * ev, v, max_rate_, &ax);
+  const double platform_speed = platform_vel_.norm();
+  const double cap = std::min(max_speed_, platform_speed + margin_[si]);
+  cmd_.valid = true;
+  cmd_.yaw_rate_rps = u.x();
+  cmd_.pitch_rate_rps = -u.y();
+  cmd_.speed_mps = thesis_speed_ ? cap : std::clamp(own_.speed_mps + ax / lag_, std::min(min_speed_, cap), cap);
+}
+
+}  // namespace gannet::tasks

@@ -1,0 +1,175 @@
+#include "gannet/tasks/target_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/LU>
+
+#include "gannet/math/angles.hpp"
+
+namespace gannet::tasks {
+
+math::Vec3 line_of_sight(double bearing_rad, double elevation_rad) noexcept {
+  const double cb = std::cos(elevation_rad);
+  return {cb * std::cos(bearing_rad), cb * std::sin(bearing_rad), -std::sin(elevation_rad)};
+}
+
+TargetObservation observe(const math::Vec3& own, const math::Vec3& target, math::Time stamp) noexcept {
+  const math::Vec3 d = target - own;
+  TargetObservation o;
+  o.stamp = stamp;
+  o.range_m = d.norm();
+  o.bearing_rad = std::atan2(d.y(), d.x());
+  o.elevation_rad = std::atan2(-d.z(), d.head<2>().norm());
+  o.own_pos_ned_m = own;
+  return o;
+}
+
+const ParamSchema& TargetTracker::static_schema() {
+  static const ParamSchema schema{
+      {"mode", ParamType::Text, "", std::string("range-angle"), std::nullopt, std::nullopt,
+       "range-angle (6-state position/velocity filter) or angle (4-state angle/rate filter)"},
+      {"range_sigma_m", ParamType::Real, "m", 10.0, 0.01, 1e4, "range 1-sigma, sigma_r"},
+      {"angle_sigma_rad", ParamType::Real, "rad", 0.0174533, 1e-6, 1.0, "bearing and elevation 1-sigma"},
+      {"range_sigma_fraction", ParamType::Real, "1", 0.0577, 0.0, 1.0,
+       "range sigma is at most this fraction of the estimated range (0 = no bound)"},
+      {"process_intensity", ParamType::Real, "m/s^1.5", 1.0, 1e-4, 1e3, "q of the constant-velocity model"},
+      {"initial_variance", ParamType::Real, "m^2", 1e5, 1.0, 1e10, "P0 = initial_variance * I"},
+      {"rate_variance", ParamType::Real, "rad^2/s^2", 5.0, 1e-6, 1e4,
+       "variance of the differentiated-angle pseudo-measurements (angle mode)"},
+  };
+  return schema;
+}
+
+math::Diagnostics TargetTracker::do_validate(const ParamSet& p) const {
+  const std::string m = param_text(p, "mode", "range-angle");
+  if (m != "range-angle" && m != "angle") {
+    return {{"tracker.mode", "/mode", "mode must be \"range-angle\" or \"angle\", not \"" + m + "\"", {}}};
+  }
+  return {};
+}
+
+void TargetTracker::do_configure(const ParamSet& p) {
+  mode_ = param_text(p, "mode", "range-angle") == "angle" ? Mode::AngleOnly : Mode::RangeAngle;
+  sigma_r_ = param_real(p, "range_sigma_m", sigma_r_);
+  sigma_a_ = param_real(p, "angle_sigma_rad", sigma_a_);
+  range_fraction_ = param_real(p, "range_sigma_fraction", range_fraction_);
+  q_ = param_real(p, "process_intensity", q_);
+  p0_ = param_real(p, "initial_variance", p0_);
+  rate_var_ = param_real(p, "rate_variance", rate_var_);
+}
+
+void TargetTracker::do_start(math::Time now) noexcept {
+  queue_.clear();
+  initialised_ = false;
+  have_last_angles_ = false;
+  t_ = now;
+}
+
+void TargetTracker::predict_to(math::Time t) noexcept {
+  const double dt = math::to_seconds(t - t_);
+  if (dt <= 0.0) return;
+  t_ = t;
+  const double q2 = q_ * q_;
+  const double s11 = q2 * dt * dt * dt / 3.0;
+  const double s12 = q2 * dt * dt / 2.0;
+  const double s22 = q2 * dt;
+  if (mode_ == Mode::RangeAngle) {
+    math::Mat<6, 6> f = math::Mat<6, 6>::Identity();
+    f.topRightCorner<3, 3>() = dt * math::Mat3::Identity();
+    x_ = f * x_;
+    math::Mat<6, 6> q = math::Mat<6, 6>::Zero();
+    for (int i = 0; i < 3; ++i) {
+      q(i, i) = s11;
+      q(i, i + 3) = q(i + 3, i) = s12;
+      q(i + 3, i + 3) = s22;
+    }
+    p_ = f * p_ * f.transpose() + q;
+  } else {
+    math::Mat4 f = math::Mat4::Identity();
+    f(0, 2) = f(1, 3) = dt;
+    a_ = f * a_;
+    a_[0] = math::wrap_pi(a_[0]);
+    math::Mat4 q = math::Mat4::Zero();
+    for (int i = 0; i < 2; ++i) {
+      q(i, i) = s11;
+      q(i, i + 2) = q(i + 2, i) = s12;
+      q(i + 2, i + 2) = s22;
+    }
+    pa_ = f * pa_ * f.transpose() + q;
+  }
+}
+
+void TargetTracker::update_cartesian(const TargetObservation& o) noexcept {
+  if (!std::isfinite(o.range_m)) return;  // a passive fix carries no range: nothing to convert
+  const double r = o.range_m, al = o.bearing_rad, be = o.elevation_rad;
+  const math::Vec3 z = o.own_pos_ned_m + r * line_of_sight(al, be);
+  double sr = sigma_r_;
+  if (initialised_ && range_fraction_ > 0.0) {
+    const double r_hat = (x_.head<3>() - o.own_pos_ned_m).norm();
+    sr = std::max(1e-3, std::min(sr, range_fraction_ * r_hat));
+  }
+  if (!initialised_) {
+    x_ << z, math::Vec3::Zero();
+    p_ = p0_ * math::Mat<6, 6>::Identity();
+    initialised_ = true;
+    t_ = o.stamp;
+  }
+  // G = ∂p/∂(r, α, β) (seed 002 eq. 2.10, here for the NED line of sight).
+  const double ca = std::cos(al), sa = std::sin(al), cb = std::cos(be), sb = std::sin(be);
+  math::Mat3 g;
+  g << cb * ca, -r * cb * sa, -r * sb * ca,  //
+      cb * sa, r * cb * ca, -r * sb * sa,     //
+      -sb, 0.0, -r * cb;
+  const math::Vec3 rstar{sr * sr, sigma_a_ * sigma_a_, sigma_a_ * sigma_a_};
+  const math::Mat3 rk = g * rstar.asDiagonal() * g.transpose();
+  const math::Mat3 s = p_.topLeftCorner<3, 3>() + rk;
+  const math::Mat<6, 3> k = p_.leftCols<3>() * s.inverse();
+  x_ += k * (z - x_.head<3>());
+  math::Mat<6, 6> ikh = math::Mat<6, 6>::Identity();
+  ikh.leftCols<3>() -= k;
+  p_ = ikh * p_ * ikh.transpose() + k * rk * k.transpose();
+}
+
+void TargetTracker::update_angles(const TargetObservation& o) noexcept {
+  if (!initialised_) {
+    a_ << o.bearing_rad, o.elevation_rad, 0.0, 0.0;
+    pa_ = p0_ * math::Mat4::Identity();
+    initialised_ = true;
+    t_ = o.stamp;
+    last_obs_ = o;
+    have_last_angles_ = true;
+    return;
+  }
+  const double dt = math::to_seconds(o.stamp - last_obs_.stamp);
+  math::Vec4 y;
+  y << o.bearing_rad, o.elevation_rad, 0.0, 0.0;
+  if (have_last_angles_ && dt > 0.0) {
+    y[2] = math::angle_difference(o.bearing_rad, last_obs_.bearing_rad) / dt;
+    y[3] = (o.elevation_rad - last_obs_.elevation_rad) / dt;
+  }
+  math::Vec4 innov = y - a_;
+  innov[0] = math::angle_difference(y[0], a_[0]);  // asin(sin(·)) in the thesis's code
+  const math::Vec4 rdiag{sigma_a_ * sigma_a_, sigma_a_ * sigma_a_, rate_var_, rate_var_};
+  const math::Mat4 s = pa_ + math::Mat4(rdiag.asDiagonal());
+  const math::Mat4 k = pa_ * s.inverse();
+  a_ += k * innov;
+  a_[0] = math::wrap_pi(a_[0]);
+  const math::Mat4 ikh = math::Mat4::Identity() - k;
+  pa_ = ikh * pa_ * ikh.transpose() + k * rdiag.asDiagonal() * k.transpose();
+  last_obs_ = o;
+}
+
+void TargetTracker::do_update(math::Time now, math::Duration /*dt*/) noexcept {
+  while (!queue_.empty()) {
+    const TargetObservation o = queue_.front();
+    queue_.pop();
+    if (initialised_) predict_to(o.stamp);
+    if (mode_ == Mode::RangeAngle) update_cartesian(o);
+    else update_angles(o);
+  }
+  if (initialised_) predict_to(now);
+  set_health(initialised_ ? HealthLevel::Ok : HealthLevel::Degraded, initialised_ ? "" : "tracker.no_contact", now);
+}
+
+}  // namespace gannet::tasks

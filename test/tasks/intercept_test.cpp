@@ -1,0 +1,230 @@
+#include "gannet/tasks/dlqr.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "alloc_counter.hpp"
+#include "gannet/math/angles.hpp"
+#include "gannet/math/random.hpp"
+#include "gannet/tasks/docking_guidance.hpp"
+#include "gannet/tasks/intercept_guidance.hpp"
+#include "gannet/tasks/target_tracker.hpp"
+
+namespace gannet::tasks {
+namespace {
+
+using math::Vec3;
+
+TEST(Dlqr, ScalarCaseMatchesTheClosedForm) {
+  // x' = x + u, q = r = 1: P² − P − 1 = 0 → P = golden ratio, K = P / (1 + P).
+  const auto res = solve_dlqr<1, 1>(math::Mat<1, 1>::Constant(1.0), math::Mat<1, 1>::Constant(1.0),
+                                    math::Mat<1, 1>::Constant(1.0), math::Mat<1, 1>::Constant(1.0));
+  ASSERT_TRUE(res.converged);
+  const double phi = 0.5 * (1.0 + std::sqrt(5.0));
+  EXPECT_NEAR(res.riccati(0, 0), phi, 1e-12);
+  EXPECT_NEAR(res.gain(0, 0), phi / (1.0 + phi), 1e-12);
+}
+
+TEST(Dlqr, DoubleIntegratorAgreesWithRiccatiIterationAndStabilises) {
+  math::Mat<6, 6> f;
+  math::Mat<6, 3> h;
+  double_integrator_3d(1.0, f, h);
+  math::Vec<6> qd;
+  qd << 500, 500, 500, 0, 0, 0;  // seed 002 intercept weights
+  const math::Mat<6, 6> q = qd.asDiagonal();
+  const math::Mat3 r = math::Mat3::Identity();
+  const auto res = solve_dlqr<6, 3>(f, h, q, r);
+  ASSERT_TRUE(res.converged);
+  EXPECT_LT(res.residual, 1e-10);
+  // Independent check: iterate the Riccati difference equation to its fixed point.
+  math::Mat<6, 6> p = q;
+  for (int i = 0; i < 5000; ++i) {
+    const math::Mat<3, 6> k = (r + h.transpose() * p * h).inverse() * h.transpose() * p * f;
+    p = f.transpose() * p * f - f.transpose() * p * h * k + q;
+  }
+  const math::Mat<3, 6> k_iter = (r + h.transpose() * p * h).inverse() * h.transpose() * p * f;
+  EXPECT_LT((k_iter - res.gain).norm(), 1e-8 * k_iter.norm());
+  // Closed loop F − H K has every eigenvalue inside the unit circle.
+  const Eigen::Matrix<std::complex<double>, 6, 1> ev = (f - h * res.gain).eigenvalues();
+  for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(ev[i]), 1.0);
+  // Decoupled axes: K = [k1 I, k2 I].
+  EXPECT_NEAR(res.gain(0, 0), res.gain(1, 1), 1e-9);
+  EXPECT_NEAR(res.gain(0, 1), 0.0, 1e-9);
+  EXPECT_GT(res.gain(0, 3), 0.0);
+}
+
+TEST(InterceptLaws, PursuitTurnsTowardsTheTargetAndSaturates) {
+  const math::Vec2 right = intercept::pursuit({100.0, 10.0, 0.0}, 3.0, 0.5);
+  EXPECT_GT(right.x(), 0.0);                    // target to starboard → yaw to starboard
+  EXPECT_NEAR(right.x(), 3.0 * std::atan2(10.0, std::hypot(100.0, 10.0)), 1e-12);
+  const math::Vec2 below = intercept::pursuit({100.0, 0.0, 10.0}, 3.0, 0.5);
+  EXPECT_GT(below.y(), 0.0);                    // body z down: turn downwards
+  const math::Vec2 big = intercept::pursuit({10.0, 50.0, 50.0}, 3.0, 0.5);
+  EXPECT_NEAR(big.norm(), 0.5, 1e-12);          // |(q, r)| ≤ 0.5 rad/s, direction kept
+  EXPECT_NEAR(big.x(), big.y(), 1e-12);
+}
+
+TEST(InterceptLaws, ProportionalNavigationNullsTheLineOfSightRate) {
+  // Target ahead drifting to starboard: LOS rotates to starboard → turn to starboard.
+  const math::Vec2 u = intercept::proportional_navigation({200.0, 0.0, 0.0}, {-40.0, 5.0, 0.0}, 20.0, 4.0, 0.5);
+  // |ω| = 5/200, magnitude 4·|vb|·|ω|/20.
+  EXPECT_NEAR(u.x(), 4.0 * std::hypot(40.0, 5.0) * (5.0 / 200.0) / 20.0, 1e-12);
+  EXPECT_NEAR(u.y(), 0.0, 1e-12);
+  // Collision course: relative velocity along the line of sight → no command.
+  const math::Vec2 z = intercept::proportional_navigation({200.0, 30.0, -10.0}, {-40.0, -6.0, 2.0}, 20.0, 4.0, 0.5);
+  EXPECT_NEAR(z.norm(), 0.0, 1e-12);
+}
+
+TEST(InterceptGuidance, RejectsUnknownLawAndFaultsLqrWithoutRange) {
+  InterceptGuidance g;
+  const auto d = g.configure({{"law", std::string("magic")}});
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].code, "intercept.law");
+  ASSERT_TRUE(g.configure({{"law", std::string("lqr")}}).empty());
+  g.start(math::Time{});
+  math::KinematicState3D own;
+  own.speed_mps = 20.0;
+  g.set_own(own);
+  g.set_target_angles({0.1, 0.0, 0.01, 0.0});
+  g.update(math::Time{}, {});
+  EXPECT_FALSE(g.command().valid);
+  EXPECT_EQ(g.health().level, HealthLevel::Fault);
+  EXPECT_EQ(g.health().reason, "intercept.lqr_needs_range");
+}
+
+TEST(InterceptGuidance, PitchesDownForATargetBelowAndAllocatesNothing) {
+  InterceptGuidance g;
+  ASSERT_TRUE(g.configure({{"law", std::string("pursuit")}}).empty());
+  g.start(math::Time{});
+  math::KinematicState3D own;
+  own.heading_rad = math::kPi / 2;
+  own.speed_mps = 20.0;
+  g.set_own(own);
+  g.set_target({0.0, 500.0, 80.0}, {0.0, -40.0, 0.0});  // ahead (east) and 80 m deeper
+  g.update(math::Time{}, {});
+  ASSERT_TRUE(g.command().valid);
+  EXPECT_LT(g.command().pitch_rate_rps, 0.0);
+  EXPECT_NEAR(g.command().yaw_rate_rps, 0.0, 1e-12);
+  test::AllocationCounter counter;
+  for (int i = 0; i < 100; ++i) g.update(math::time_at(0.1 * i), std::chrono::milliseconds(100));
+  EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(TargetTracker, NoiseFreeObservationsConvergeToTheTrueTrack) {
+  TargetTracker t;
+  ASSERT_TRUE(t.configure({}).empty());
+  t.start(math::Time{});
+  const Vec3 p0{800.0, -300.0, 50.0};
+  const Vec3 v{-3.0, 4.0, 0.5};
+  for (int k = 0; k <= 600; ++k) {
+    const math::Time now = math::time_at(0.1 * k);
+    const Vec3 own{2.0 * k * 0.1, 0.0, 10.0};
+    t.push(observe(own, p0 + 0.1 * k * v, now));
+    t.update(now, std::chrono::milliseconds(100));
+  }
+  EXPECT_LT((t.position_ned_m() - (p0 + 60.0 * v)).norm(), 0.01);
+  EXPECT_LT((t.velocity_ned_mps() - v).norm(), 0.01);
+}
+
+TEST(TargetTracker, RangeAngleFilterIsConsistent) {
+  // Average NEES over 200 seeded runs at t = 60 s, with a process intensity near zero to match
+  // the constant-velocity target (q = 1 would model manoeuvres that never come and make the
+  // filter conservative: NEES ≈ 3). The filter is then exact but for the linearised
+  // conversion of (r, α, β) to position (1° at ≥ 400 m keeps it small), so the mean NEES
+  // should be that of χ²(6), 6; the 95 % band of a 200-sample mean is 6 ± 0.5. A wider band,
+  // [5, 7], allows for the conversion's second-order bias and no more.
+  double nees = 0.0;
+  const int runs = 200;
+  for (int run = 0; run < runs; ++run) {
+    math::Rng rng(11, static_cast<std::uint64_t>(run));
+    TargetTracker t;
+    ASSERT_TRUE(t.configure({{"process_intensity", 1e-3}}).empty());
+    t.start(math::Time{});
+    const Vec3 p0{1500.0, 400.0, 80.0};
+    const Vec3 v{-10.0, 3.0, 0.0};
+    for (int k = 0; k <= 600; ++k) {
+      const math::Time now = math::time_at(0.1 * k);
+      TargetObservation o = observe(Vec3::Zero(), p0 + 0.1 * k * v, now);
+      o.range_m += 10.0 * rng.normal();
+      o.bearing_rad += math::deg_to_rad(1.0) * rng.normal();
+      o.elevation_rad += math::deg_to_rad(1.0) * rng.normal();
+      t.push(o);
+      t.update(now, std::chrono::milliseconds(100));
+    }
+    math::Vec<6> e;
+    e << t.position_ned_m() - (p0 + 60.0 * v), t.velocity_ned_mps() - v;
+    nees += e.dot(t.covariance().ldlt().solve(e));
+  }
+  nees /= runs;
+  EXPECT_GT(nees, 5.0);
+  EXPECT_LT(nees, 7.0);
+}
+
+TEST(TargetTracker, AngleOnlyFilterEstimatesTheLineOfSightRate) {
+  TargetTracker t;
+  ASSERT_TRUE(t.configure({{"mode", std::string("angle")}}).empty());
+  t.start(math::Time{});
+  for (int k = 0; k <= 300; ++k) {
+    const math::Time now = math::time_at(0.1 * k);
+    TargetObservation o;
+    o.stamp = now;
+    o.bearing_rad = 0.2 + 0.01 * 0.1 * k;  // 0.01 rad/s
+    o.elevation_rad = -0.1 - 0.002 * 0.1 * k;
+    t.push(o);
+    t.update(now, std::chrono::milliseconds(100));
+  }
+  EXPECT_NEAR(t.angles()[2], 0.01, 1e-4);
+  EXPECT_NEAR(t.angles()[3], -0.002, 1e-4);
+  EXPECT_FALSE(t.configure({{"mode", std::string("sonar")}}).empty());
+}
+
+TEST(DockingGuidance, SwitchesStagesOnTheStatedConditions) {
+  DockingGuidance d;
+  ASSERT_TRUE(d.configure({{"side", std::string("port")}}).empty());
+  d.start(math::Time{});
+  const Vec3 pp{100.0, 0.0, 0.0};
+  const Vec3 pv{1.0, 0.0, 0.0};  // platform going north at 1 m/s
+  math::KinematicState3D own;
+  own.heading_rad = 0.0;
+  own.speed_mps = 1.0;
+  // Stage 1 goal: 10 m astern, 20 m to port (west) → (90, −20).
+  own.pos_ned_m = {90.0, -16.0, 0.0};  // 4 m away: not yet
+  d.set_own(own);
+  d.set_platform(pp, pv);
+  d.update(math::Time{}, {});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Approach);
+  EXPECT_NEAR(d.goal_error().y(), -4.0, 1e-9);
+  own.pos_ned_m = {90.0, -17.5, 0.0};  // 2.5 m < 3 m
+  d.set_own(own);
+  d.update(math::Time{}, {});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Alongside);
+  own.pos_ned_m = {100.5, -5.5, 0.0};  // 0.7 m from (100, −5) < 1 m
+  d.set_own(own);
+  d.update(math::Time{}, {});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Final);
+  own.pos_ned_m = {100.1, -0.1, 0.0};  // 0.14 m, same velocity as the platform
+  d.set_own(own);
+  d.update(math::Time{}, {});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Docked);
+  TaskEvent ev;
+  bool done = false;
+  while (d.poll_event(ev)) done = done || (ev.kind == TaskEventKind::Done && ev.code == "dock.docked");
+  EXPECT_TRUE(done);
+  own.pos_ned_m = {103.0, 0.0, 0.0};  // pushed 3 m off: back to the final approach
+  d.set_own(own);
+  d.update(math::Time{}, {});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Final);
+  EXPECT_EQ(d.health().reason, "dock.lost");
+}
+
+TEST(DockingGuidance, ValidatesSideAndSpeedLaw) {
+  DockingGuidance d;
+  const auto diags = d.configure({{"side", std::string("up")}, {"speed_law", std::string("fast")}});
+  ASSERT_EQ(diags.size(), 2u);
+  EXPECT_EQ(diags[0].code, "dock.side");
+  EXPECT_EQ(diags[1].code, "dock.speed_law");
+}
+
+}  // namespace
+}  // namespace gannet::tasks
