@@ -5,6 +5,7 @@ target_link_libraries(gannet_test_support PRIVATE gannet_warnings)
 
 add_subdirectory(engine)
 add_subdirectory(missions)
+add_subdirectory(runtime)
 add_subdirectory(math)
 add_subdirectory(drivers)
 add_subdirectory(tasks)

@@ -26,6 +26,31 @@ struct Estimator {
   VehicleLimits vehicle;
   PlanStats stats;
   Point2 pos;
+  Diagnostics* warnings = nullptr;
+  const PlanStep* current = nullptr;
+  std::set<std::pair<const PlanStep*, std::size_t>> warned;
+
+  // A straight leg from `a` to `b` that passes through a (static) obstacle is worth a warning:
+  // the vehicle's obstacle avoidance will have to detour.
+  void leg(Point2 a, Point2 b) {
+    if (warnings == nullptr || current == nullptr) return;
+    for (std::size_t k = 0; k < plan.obstacles.size(); ++k) {
+      const PlanObstacle& ob = plan.obstacles[k];
+      const double dn = b.north_m - a.north_m, de = b.east_m - a.east_m, len2 = dn * dn + de * de;
+      double t = len2 > 0 ? ((ob.center.ned.north_m - a.north_m) * dn + (ob.center.ned.east_m - a.east_m) * de) / len2 : 0;
+      t = std::clamp(t, 0.0, 1.0);
+      const double d = std::hypot(a.north_m + t * dn - ob.center.ned.north_m, a.east_m + t * de - ob.center.ned.east_m);
+      if (d < ob.radius_m && warned.insert({current, k}).second)
+        warnings->push_back({"step.crosses_obstacle", current->pointer,
+                             "step \"" + current->id + "\" runs through obstacle " + std::to_string(k) + " (" + ob.pointer +
+                                 "); the vehicle will have to detour",
+                             plan.source});
+    }
+  }
+  void move(Point2 to) {
+    leg(pos, to);
+    pos = to;
+  }
 
   double transit_speed() const { return std::max(0.1, 0.8 * vehicle.max_speed_mps); }
 
@@ -42,6 +67,7 @@ struct Estimator {
 
   std::pair<double, double> step(const PlanStep& s, std::vector<std::pair<const PlanStep*, double>>* durations) {
     ++stats.steps;
+    current = &s;
     double len = 0, dur = 0, motion_dur = 0;
     switch (s.type) {
       case PlanStep::Type::Parallel: {
@@ -74,7 +100,7 @@ struct Estimator {
         };
         if (k == "goto") {
           const auto to = pts("to");
-          if (!to.empty()) len = dist(pos, to[0]), pos = to[0];
+          if (!to.empty()) len = dist(pos, to[0]), move(to[0]);
           dur = len / speed;
         } else if (k == "follow_path" || k == "survey_grid") {
           std::vector<Point2> path = k == "follow_path" ? pts("path") : std::vector<Point2>{};
@@ -82,7 +108,7 @@ struct Estimator {
             path = s.survey->waypoints;
             stats.survey_lines += s.survey->transects.size();
           }
-          for (const Point2& p : path) len += dist(pos, p), pos = p;
+          for (const Point2& p : path) len += dist(pos, p), move(p);
           dur = len / speed;
         } else if (k == "hold_heading") {
           const double h = s.number("heading_deg") * kDeg;
@@ -92,7 +118,7 @@ struct Estimator {
           dur = s.number("duration_s");
         } else if (k == "station_keep") {
           const auto at = pts("at");
-          if (!at.empty()) len = dist(pos, at[0]), pos = at[0];
+          if (!at.empty()) len = dist(pos, at[0]), move(at[0]);
           dur = len / transit_speed() + s.number("duration_s");
         } else if (k == "dock" || k == "intercept") {
           if (auto it = plan.targets.find(s.text("target")); it != plan.targets.end()) {
@@ -450,7 +476,7 @@ CheckReport check_plan(std::string_view text, std::string_view source, const Veh
 
   // Estimates (also for invalid plans, as far as they go).
   std::optional<VehicleLimits> vehicle = vehicles ? vehicles(report.plan->vehicle) : std::nullopt;
-  Estimator est{*report.plan, vehicle.value_or(VehicleLimits{1.0, 5.0}), {}, report.plan->start};
+  Estimator est{*report.plan, vehicle.value_or(VehicleLimits{1.0, 5.0}), {}, report.plan->start, &report.warnings, nullptr, {}};
   std::vector<std::pair<const PlanStep*, double>> durations;
   auto [len, dur] = est.sequence(report.plan->steps, &durations);
   report.stats = est.stats;

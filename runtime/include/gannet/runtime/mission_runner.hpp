@@ -1,0 +1,190 @@
+#pragma once
+// The onboard runtime: one control loop that senses, estimates, steps the mission net, guides,
+// controls and actuates (ARCHITECTURE.md, "onboard loop"). The compiled mission's transitions
+// start and stop the primitives' behaviours; their outcomes come back as net events.
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "gannet/drivers/simulated_sensors.hpp"
+#include "gannet/drivers/simulated_vehicle.hpp"
+#include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/engine/executor.hpp"
+#include "gannet/missions/compiler.hpp"
+#include "gannet/tasks/complementary_navigation_task.hpp"
+#include "gannet/tasks/ekf_navigation_task.hpp"
+#include "gannet/tasks/heading_controller.hpp"
+#include "gannet/tasks/speed_controller.hpp"
+#include "gannet/tasks/thrust_allocation.hpp"
+
+namespace gannet::runtime {
+
+class StepBehaviour;
+
+/// Simulation set-up of a run.
+struct SimOptions {
+  std::uint64_t seed = 1;
+  math::Vec2 current_ned_mps = math::Vec2::Zero();  ///< water current (flowing towards)
+  double control_rate_hz = 50.0;
+  /// Stop the simulation (outcome "failed") after this much mission time; 0: four times the
+  /// plan's estimate plus ten minutes, or its max_duration_s plus ten minutes if it has one.
+  double time_limit_s = 0.0;
+  /// The plan's estimates (CheckReport::stats), for progress and ETA.
+  double planned_length_m = 0;
+  double planned_duration_s = 0;
+  /// Operator events to inject at mission times (e.g. {600, "pause"}), for tests and demos.
+  std::vector<std::pair<double, std::string>> scripted_events;
+};
+
+/// One entry of the run's event log (firings and events, in order).
+struct LogEntry {
+  std::uint64_t seq = 0;
+  double t_s = 0;
+  std::string kind;  ///< "fired" (a transition), "event" (posted to the net), "dropped" (not used)
+  std::string name;  ///< transition id or event name
+  std::string step;  ///< step id, if any
+};
+
+/// Per-step outcome for the report.
+struct StepRecord {
+  std::string id;
+  std::string state = "pending";  ///< pending | running | done | failed | skipped
+  double t_start = -1;
+  double t_end = -1;
+};
+
+/// What `gannet sim --report` writes.
+struct RunReport {
+  std::string outcome;  ///< completed | aborted | failed
+  double sim_time_s = 0;
+  double wall_time_s = 0;
+  std::vector<StepRecord> steps;
+  double track_length_m = 0;
+  double cross_track_rms_m = 0;  ///< over path-following steps (goto, follow_path, survey_grid)
+  double cross_track_max_m = 0;
+  double nav_error_rms_m = 0;
+  std::optional<double> min_obstacle_distance_m;
+  int geofence_breaches = 0;
+  std::optional<bool> docked;
+  std::optional<double> dock_rel_speed_mps;
+  std::optional<double> miss_distance_m;
+  std::uint64_t cycles = 0;
+};
+
+/// A sample of the loop for progress display and telemetry.
+struct LoopSnapshot {
+  double t_s = 0;
+  math::Vec2 true_pos = math::Vec2::Zero();
+  double true_heading_rad = 0;
+  math::Vec2 est_pos = math::Vec2::Zero();
+  double est_heading_rad = 0;
+  double speed_mps = 0;
+  double cmd_port_n = 0, cmd_stbd_n = 0;
+  double cross_track_m = 0;
+  std::string step;         ///< current step ("" when none)
+  double progress = 0;      ///< 0..1 of the planned length
+  double eta_s = 0;         ///< estimated mission time left
+  bool paused = false;
+};
+
+/// Runs a compiled mission against the simulated vehicle, faster than real time (the caller
+/// paces it for real time). One thread; cycle() is the loop body.
+class MissionRunner final : public engine::ExecutorHost, public engine::ExecutorObserver {
+ public:
+  MissionRunner(const missions::CompiledMission& mission, const drivers::VehicleDefinition& vehicle, SimOptions options);
+  ~MissionRunner() override;
+  MissionRunner(const MissionRunner&) = delete;
+  MissionRunner& operator=(const MissionRunner&) = delete;
+
+  /// Queues an operator event ("start", "pause", "resume", "abort"); read at the next cycle.
+  void post(std::string event);
+  /// One control period. Returns false once the mission has ended (or the time limit hit).
+  bool cycle();
+  /// Runs cycles until the end; `progress` (if set) is called every `every_cycles` cycles.
+  RunReport run(const std::function<void(const LoopSnapshot&)>& progress = {}, std::uint64_t every_cycles = 500);
+
+  [[nodiscard]] const LoopSnapshot& snapshot() const noexcept { return snap_; }
+  [[nodiscard]] RunReport report() const;
+  [[nodiscard]] const std::vector<LogEntry>& log() const noexcept { return log_; }
+  /// True track and estimated track, one point a second.
+  [[nodiscard]] const std::vector<math::Vec2>& true_track() const noexcept { return true_track_; }
+  [[nodiscard]] const std::vector<math::Vec2>& est_track() const noexcept { return est_track_; }
+  [[nodiscard]] double time_s() const noexcept { return t_s_; }
+  [[nodiscard]] bool finished() const noexcept { return finished_; }
+  [[nodiscard]] const engine::Executor& executor() const noexcept { return *executor_; }
+
+ private:
+  // ExecutorHost
+  bool guard(engine::LabelId, engine::TransitionId) override { return true; }
+  void action(engine::LabelId action, engine::TransitionId t) override;
+  // ExecutorObserver
+  void on_fired(engine::TransitionId t, std::uint64_t seq) noexcept override;
+  void on_event_dropped(engine::LabelId e) noexcept override;
+
+  void post_now(const std::string& event);
+  void sense_and_estimate();
+  void supervise();
+  void guide_control_actuate();
+  void account();
+  int step_of(engine::TransitionId t) const;
+
+  const missions::CompiledMission& mission_;
+  const missions::Plan& plan_;
+  drivers::VehicleDefinition vehicle_;
+  SimOptions options_;
+  math::Duration dt_;
+  double dt_s_ = 0.02;
+  double t_s_ = 0;
+  double time_limit_s_ = 0;
+  double planned_length_m_ = 1;
+  double planned_duration_s_ = 1;
+
+  drivers::SimulatedVehicle sim_;
+  drivers::SimulatedSensorSuite sensors_;
+  tasks::EkfNavigationTask ekf_;
+  tasks::ComplementaryNavigationTask cf_;
+  tasks::HeadingController heading_;
+  tasks::SpeedController speed_;
+  tasks::ThrustAllocation allocation_;
+  std::unique_ptr<engine::Executor> executor_;
+
+  std::vector<std::unique_ptr<StepBehaviour>> behaviours_;  ///< by compiled step index; null when not running
+  std::vector<StepRecord> records_;
+  std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
+  std::deque<std::string> operator_events_;
+  std::vector<std::string> pending_events_;                 ///< from behaviours, posted next cycle
+  std::size_t scripted_next_ = 0;
+  std::vector<LogEntry> log_;
+  std::uint64_t seq_ = 0;
+  math::ThrusterCommand command_{};
+  math::NavState nav_{};
+  LoopSnapshot snap_;
+  bool finished_ = false;
+  bool geofence_reported_ = false;
+  bool time_reported_ = false;
+  bool was_outside_ = false;
+  std::optional<math::Vec2> hold_point_;  ///< while paused or after the end: station to hold
+
+  // Report accumulators
+  double track_length_ = 0;
+  double xt_sum2_ = 0, xt_max_ = 0;
+  std::uint64_t xt_n_ = 0;
+  double nav_sum2_ = 0;
+  std::uint64_t nav_n_ = 0;
+  std::optional<double> min_obstacle_;
+  int breaches_ = 0;
+  std::uint64_t cycles_ = 0;
+  double wall_s_ = 0;
+  std::optional<bool> docked_;
+  std::optional<double> dock_rel_speed_, miss_distance_;
+  std::vector<math::Vec2> true_track_, est_track_;
+  double last_track_t_ = -1;
+  math::Vec2 last_pos_ = math::Vec2::Zero();
+};
+
+}  // namespace gannet::runtime
