@@ -8,6 +8,7 @@ add_subdirectory(missions)
 add_subdirectory(math)
 add_subdirectory(drivers)
 add_subdirectory(tasks)
+add_subdirectory(storage)
 add_subdirectory(apps)
 
 # Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 20 s each.
