@@ -5,6 +5,7 @@
 #include <exception>
 #include <iterator>
 #include <mutex>
+#include <pthread.h>
 #include <span>
 #include <thread>
 #include <utility>
@@ -13,6 +14,29 @@
 namespace gannet::storage {
 
 namespace {
+
+// The control loop may run at real-time priority and the writer below it: with a plain mutex,
+// a writer preempted while holding it (for a buffer swap) would stall the loop behind
+// medium-priority threads. This one lends the waiter's priority to the holder.
+class PriorityInheritingMutex {
+ public:
+  PriorityInheritingMutex() noexcept {
+    pthread_mutexattr_t attr;
+    pthread_mutexattr_init(&attr);
+    pthread_mutexattr_setprotocol(&attr, PTHREAD_PRIO_INHERIT);
+    pthread_mutex_init(&mutex_, &attr);
+    pthread_mutexattr_destroy(&attr);
+  }
+  ~PriorityInheritingMutex() { pthread_mutex_destroy(&mutex_); }
+  PriorityInheritingMutex(const PriorityInheritingMutex&) = delete;
+  PriorityInheritingMutex& operator=(const PriorityInheritingMutex&) = delete;
+  void lock() noexcept { pthread_mutex_lock(&mutex_); }
+  void unlock() noexcept { pthread_mutex_unlock(&mutex_); }
+  bool try_lock() noexcept { return pthread_mutex_trylock(&mutex_) == 0; }
+
+ private:
+  pthread_mutex_t mutex_;
+};
 
 // Records in push order, split into the two record kinds, with the latest checkpoint and where
 // it fell. Only the latest matters: the writer commits everything up to the last checkpoint it
@@ -62,9 +86,9 @@ struct LogWriter::State {
   std::int64_t run;
   Options options;
 
-  mutable std::mutex mutex;
-  std::condition_variable wake;  // the writer waits on it
-  std::condition_variable done;  // the constructor and flushers wait on it
+  mutable PriorityInheritingMutex mutex;
+  std::condition_variable_any wake;  // the writer waits on it
+  std::condition_variable_any done;  // the constructor and flushers wait on it
   // Guarded by mutex:
   Buffer front;
   std::size_t held_records = 0;  // events + telemetry swapped out but not committed
