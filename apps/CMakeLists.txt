@@ -4,6 +4,7 @@ add_executable(gannet
   src/net_commands.cpp
   src/vehicle_commands.cpp
   src/plan_commands.cpp
+  src/driver_commands.cpp
   src/study_commands.cpp
 )
 target_include_directories(gannet PRIVATE src)

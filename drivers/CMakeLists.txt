@@ -19,6 +19,8 @@ gannet_add_library(drivers
     src/simulated_vehicle.cpp
     src/simulated_sensors.cpp
     ${GANNET_BUILTIN_VEHICLES_CPP}
+    # real device drivers (issue 7)
+    src/nmea_decoder.cpp
   PUBLIC_DEPS gannet::math
   PRIVATE_DEPS nlohmann_json::nlohmann_json
 )

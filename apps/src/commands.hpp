@@ -16,5 +16,6 @@ void register_demo_command(CLI::App& app, int& exit_code);
 void register_vehicle_commands(CLI::App& app, int& exit_code);
 void register_study_commands(CLI::App& app, int& exit_code);
 void register_plan_commands(CLI::App& app, int& exit_code);
+void register_driver_commands(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps

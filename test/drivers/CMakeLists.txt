@@ -14,3 +14,22 @@ set_tests_properties(cli.vehicle_test.reaches_equilibrium PROPERTIES
   LABELS unit PASS_REGULAR_EXPRESSION "\"surge_mps\": 1\\.18[45]")
 add_test(NAME cli.vehicle_test.rejects_bad_thrust COMMAND gannet vehicle-test --thrust 60)
 set_tests_properties(cli.vehicle_test.rejects_bad_thrust PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# Real device drivers (issue 7). Integration tests run real peers (gpsd via gpsfake, python-can
+# slcan) on loopback and skip with a message when a peer is not installed.
+gannet_add_test(drivers_nmea_test
+  SOURCES nmea_decoder_test.cpp
+  DEPS gannet::drivers gannet_test_support nlohmann_json::nlohmann_json
+)
+
+# `gannet nmea decode` end to end on a receiver log (counts written by hand in the .expected.json).
+add_test(NAME cli.nmea_decode.summary
+  COMMAND gannet nmea decode --json ${CMAKE_CURRENT_SOURCE_DIR}/data/doppler_vbw.nmea)
+set_tests_properties(cli.nmea_decode.summary PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
+  "\"summary\":{\"accepted\":7,\"rejected_checksum\":3,\"malformed\":3,\"unsupported\":1,")
+add_test(NAME cli.nmea_decode.first_sentence
+  COMMAND gannet nmea decode --json ${CMAKE_CURRENT_SOURCE_DIR}/data/trimble_heading.nmea)
+set_tests_properties(cli.nmea_decode.first_sentence PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
+  "^{\"line\":1,\"type\":\"GGA\",\"talker\":\"GP\",\"time\":\"10:15:44.000\",\"lat_deg\":59.956529722,\"lon_deg\":10.726370278,\"fix_quality\":4,")
+add_test(NAME cli.nmea_decode.missing_file COMMAND gannet nmea decode /nonexistent.nmea)
+set_tests_properties(cli.nmea_decode.missing_file PROPERTIES LABELS unit WILL_FAIL TRUE)
