@@ -8,3 +8,4 @@ gannet_add_test(math_test
     maneuvering_model_test.cpp
   DEPS gannet::math
 )
+gannet_add_test(math_geodesy_test SOURCES geodesy_test.cpp DEPS gannet::math)
