@@ -14,7 +14,7 @@ target_link_libraries(gannet PRIVATE
   gannet_warnings gannet_sanitizers)
 # The guidance studies of issue 4 (intercept, docking, survey), shared by the CLI and the
 # scenario tests in test/tasks.
-add_library(gannet_studies STATIC src/intercept_study.cpp src/dock_study.cpp)
+add_library(gannet_studies STATIC src/intercept_study.cpp src/dock_study.cpp src/survey_study.cpp)
 target_include_directories(gannet_studies PUBLIC src)
 target_link_libraries(gannet_studies PUBLIC gannet::tasks gannet::drivers PRIVATE gannet_warnings)
 target_link_libraries(gannet PRIVATE gannet_studies)

@@ -20,5 +20,9 @@ gannet_add_library(tasks
     src/target_tracker.cpp
     src/intercept_guidance.cpp
     src/docking_guidance.cpp
+    src/search_ball_guidance.cpp
+    src/serret_frenet_guidance.cpp
+    src/obstacle_avoidance.cpp
+    src/station_keeping.cpp
   PUBLIC_DEPS gannet::math
 )

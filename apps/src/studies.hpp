@@ -102,6 +102,7 @@ struct SurveyConfig {
   std::uint64_t seed = 1;
   double speed_mps = 1.0;
   double time_limit_s = 6000.0;
+  bool faithful_end = false;           ///< search-ball only: reproduce the published end oscillation
 };
 
 struct SurveyResult {
@@ -113,6 +114,7 @@ struct SurveyResult {
   double min_obstacle_clearance_m = 0.0;         ///< hull (radius L/2) to obstacle edge; +inf without obstacles
   double mean_speed_mps = 0.0;
   double end_drift_m = 0.0;                      ///< distance travelled in the 60 s after the end was reached
+  double end_mean_thrust_n = 0.0;                ///< mean |T_port| + |T_stbd| over those 60 s
   bool emergency_stop = false;
 };
 

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -135,6 +136,106 @@ int run_dock(const DockOptions& o) {
   return kExitOk;
 }
 
+struct SurveyOptions {
+  std::string law = "all";
+  std::string current = "0.2@0";
+  std::string obstacles = "true";
+  double gps_sigma_m = 1.5;
+  std::uint64_t seed = 1;
+  bool faithful_end = false;
+  bool json = false;
+};
+
+bool parse_current(const std::string& text, double& speed, double& dir_deg) {
+  const auto at = text.find('@');
+  if (at == std::string::npos) return false;
+  try {
+    std::size_t ua = 0;
+    std::size_t ub = 0;
+    const std::string a = text.substr(0, at);
+    const std::string b = text.substr(at + 1);
+    speed = std::stod(a, &ua);
+    dir_deg = std::stod(b, &ub);
+    return ua == a.size() && ub == b.size() && std::isfinite(speed) && std::isfinite(dir_deg) && speed >= 0.0 &&
+           speed <= 2.0;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+int run_survey(const SurveyOptions& o) {
+  double cur = 0.0;
+  double dir = 0.0;
+  if (!parse_current(o.current, cur, dir)) {
+    std::fprintf(stderr,
+                 "gannet survey-study: --current expects SPEED@DIR_DEG (m/s in [0, 2], flowing towards DIR from "
+                 "north), e.g. 0.2@0 (got \"%s\")\n",
+                 o.current.c_str());
+    return kExitUsage;
+  }
+  std::vector<std::string> laws;
+  if (o.law == "all") laws = {"ilos", "serret-frenet", "search-ball"};
+  else laws = {o.law};
+  nlohmann::json out = nlohmann::json::array();
+  if (!o.json) {
+    std::printf("survey (REFERENCE.md 2.3): Morvarid, 3 x 800 m lines 150 m apart, U-turns, 1 m/s; current %.2f m/s "
+                "towards %.0f deg; obstacles %s; GPS sigma %.2f m; seed %llu\n",
+                cur, dir, o.obstacles.c_str(), o.gps_sigma_m, static_cast<unsigned long long>(o.seed));
+    std::printf("%-14s %9s %9s %9s %9s %11s %13s %8s %9s %10s\n", "law", "line rms", "line max", "turn rms", "turn max",
+                "detour max", "min clearance", "time", "complete", "end drift");
+  }
+  for (const std::string& law : laws) {
+    SurveyConfig c;
+    c.law = law;
+    c.current_speed_mps = cur;
+    c.current_towards_rad = math::deg_to_rad(dir);
+    c.obstacles = o.obstacles == "true";
+    c.gps_sigma_m = o.gps_sigma_m;
+    c.seed = o.seed;
+    c.faithful_end = o.faithful_end;
+    const SurveyResult r = run_survey_study(c);
+    const double clearance = std::isfinite(r.min_obstacle_clearance_m) ? r.min_obstacle_clearance_m : -1.0;
+    if (o.json) {
+      out.push_back({{"law", law},
+                     {"completed", r.completed},
+                     {"time_s", r.time_s},
+                     {"line_rms_m", r.line_rms_m},
+                     {"line_max_m", r.line_max_m},
+                     {"turn_rms_m", r.turn_rms_m},
+                     {"turn_max_m", r.turn_max_m},
+                     {"obstacle_zone_max_m", r.obstacle_zone_max_m},
+                     {"min_obstacle_clearance_m", std::isfinite(r.min_obstacle_clearance_m)
+                                                      ? nlohmann::json(r.min_obstacle_clearance_m)
+                                                      : nlohmann::json(nullptr)},
+                     {"mean_speed_mps", r.mean_speed_mps},
+                     {"end_drift_m", r.end_drift_m},
+                     {"end_mean_thrust_n", r.end_mean_thrust_n},
+                     {"emergency_stop", r.emergency_stop}});
+      continue;
+    }
+    std::printf("%-14s %7.2f m %7.2f m %7.2f m %7.2f m %9.1f m %11.1f m %6.0f s %9s %8.1f m\n", law.c_str(),
+                r.line_rms_m, r.line_max_m, r.turn_rms_m, r.turn_max_m, r.obstacle_zone_max_m, clearance, r.time_s,
+                r.completed ? "yes" : "NO", r.end_drift_m);
+  }
+  if (o.json) {
+    nlohmann::json j;
+    j["current_mps"] = cur;
+    j["current_towards_deg"] = dir;
+    j["obstacles"] = o.obstacles == "true";
+    j["gps_sigma_m"] = o.gps_sigma_m;
+    j["seed"] = o.seed;
+    j["faithful_end"] = o.faithful_end;
+    j["laws"] = out;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::printf("line figures exclude the first %d m of line 1 (capture of the 10 m start offset) and the obstacle "
+                "zones (edge + 80 m either side); clearance is hull (radius 1.9 m) to obstacle edge; end drift is the "
+                "distance run in the 60 s after the path was complete.\n",
+                100);
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void register_study_commands(CLI::App& app, int& exit_code) {
@@ -178,6 +279,26 @@ void register_study_commands(CLI::App& app, int& exit_code) {
         ->capture_default_str();
     cmd->add_flag("--json", o->json, "print the result as JSON");
     cmd->callback([o, &exit_code] { exit_code = run_dock(*o); });
+  }
+  {
+    auto o = std::make_shared<SurveyOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "survey-study", "Morvarid survey of REFERENCE.md 2.3 (lines, U-turns, obstacles, cross current) per path-following law");
+    cmd->add_option("--law", o->law, "ilos, serret-frenet, search-ball or all")
+        ->check(CLI::IsMember({"ilos", "serret-frenet", "search-ball", "all"}))
+        ->capture_default_str();
+    cmd->add_option("--current", o->current, "water current SPEED@DIR_DEG (m/s, flowing towards DIR from north)")
+        ->capture_default_str();
+    cmd->add_option("--obstacles", o->obstacles, "true or false: the 70 m and 100 m obstacles on lines 1 and 2")
+        ->check(CLI::IsMember({"true", "false"}))
+        ->capture_default_str();
+    cmd->add_option("--gps-sigma", o->gps_sigma_m, "GPS noise per axis, 1 sigma (m)")
+        ->check(CLI::Range(0.0, 50.0))
+        ->capture_default_str();
+    cmd->add_option("--seed", o->seed, "seed of sensor noise and waves")->capture_default_str();
+    cmd->add_flag("--faithful-end", o->faithful_end, "search-ball: reproduce the published end-of-path oscillation");
+    cmd->add_flag("--json", o->json, "print the result as JSON");
+    cmd->callback([o, &exit_code] { exit_code = run_survey(*o); });
   }
 }
 

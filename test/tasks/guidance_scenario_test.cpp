@@ -78,5 +78,52 @@ TEST(DockStudy, TheThesisFixedSpeedLawOverrunsTheGoal) {
   EXPECT_LT(run_dock_study(c).success_rate, 0.5);
 }
 
+
+SurveyConfig survey(const std::string& law, double current_mps, bool obstacles) {
+  SurveyConfig c;
+  c.law = law;
+  c.current_speed_mps = current_mps;  // towards north: across the east-going lines
+  c.obstacles = obstacles;
+  c.gps_sigma_m = 1.5;
+  c.seed = 1;
+  return c;
+}
+
+TEST(SurveyStudy, IlosMeetsTheCrossTrackAndClearanceTargetsInCrossCurrentWithGpsNoise) {
+  // Issue 4 targets for the best law: line RMS ≤ 1 m under 0.2 m/s cross current with
+  // GPS σ = 1.5 m, no obstacle closer than 10 m to the hull. Measured (seed 1): 0.39 m RMS,
+  // 12.1 m clearance. The clearance margin (15 m planned, 12 m reached) is the overshoot of
+  // the turn onto the tangent; the RMS margin covers other seeds (the GPS noise reaches the
+  // path through the complementary filter).
+  const SurveyResult r = run_survey_study(survey("ilos", 0.2, true));
+  ASSERT_TRUE(r.completed);
+  EXPECT_LE(r.line_rms_m, 1.0);
+  EXPECT_GE(r.min_obstacle_clearance_m, 10.0);
+  EXPECT_FALSE(r.emergency_stop);
+  EXPECT_LT(r.turn_max_m, 3.0);  // U-turns at 0.8 m/s with curvature feedforward: 1.1 m measured
+  EXPECT_EQ(r.end_mean_thrust_n, 0.0);  // stops at the end instead of hunting
+}
+
+TEST(SurveyStudy, SerretFrenetAlsoMeetsTheTargets) {
+  const SurveyResult r = run_survey_study(survey("serret-frenet", 0.2, true));
+  ASSERT_TRUE(r.completed);
+  EXPECT_LE(r.line_rms_m, 1.0);  // 0.38 m measured
+  EXPECT_GE(r.min_obstacle_clearance_m, 10.0);
+}
+
+TEST(SurveyStudy, SearchBallFollowsInStillWaterButNotInCurrentOrAroundObstacles) {
+  // Documented behaviour of the published law as implemented here (docs/validation.md): it
+  // completes the survey in still water (1.2 m RMS, weaving), is carried ~10 m down-current
+  // (no integral action), and stalls in front of an obstacle centred on the line (the
+  // potential-field local minimum). These are findings, asserted so that a change shows.
+  const SurveyResult still = run_survey_study(survey("search-ball", 0.0, false));
+  ASSERT_TRUE(still.completed);
+  EXPECT_LT(still.line_rms_m, 2.0);
+  EXPECT_EQ(still.end_mean_thrust_n, 0.0);
+  const SurveyResult current = run_survey_study(survey("search-ball", 0.2, false));
+  EXPECT_GT(current.line_rms_m, 3.0);
+  const SurveyResult blocked = run_survey_study(survey("search-ball", 0.0, true));
+  EXPECT_FALSE(blocked.completed);
+}
 }  // namespace
 }  // namespace gannet::apps

@@ -1,0 +1,46 @@
+#pragma once
+// Station keeping with minimal thrust (issue 4, "Controllers and allocation").
+
+#include "gannet/math/signals.hpp"
+#include "gannet/tasks/guidance_signals.hpp"
+#include "gannet/tasks/system_task.hpp"
+
+namespace gannet::tasks {
+
+/// System task "guidance.station_keep": holds the vehicle within `radius_m` of a point by
+/// drifting with the thrusters off and, whenever the drift reaches the radius, motoring back.
+/// Two states with hysteresis: Drifting (command Stop) until the distance exceeds radius_m;
+/// Returning (Setpoint: heading to the aim point, speed min(approach_speed, gain·distance),
+/// at least min_speed) until it is within return_fraction·radius_m. With a valid current
+/// estimate the aim point is moved up-current by the drift expected while slowing down, so the
+/// drift carries the vehicle back across the centre. Health Degraded "station.outside" beyond
+/// 1.5·radius_m (current too strong for the duty cycle). noexcept, allocation-free.
+class StationKeeping final : public SystemTask {
+ public:
+  std::string_view name() const noexcept override { return "guidance.station_keep"; }
+  const ParamSchema& schema() const noexcept override { return static_schema(); }
+  static const ParamSchema& static_schema();
+
+  void set_nav(const math::NavState& nav) noexcept { nav_ = nav; }
+  const GuidanceCommand& command() const noexcept { return out_; }
+  bool returning() const noexcept { return returning_; }
+  const math::Vec2& point_ned_m() const noexcept { return point_; }
+
+ private:
+  void do_configure(const ParamSet& p) override;
+  void do_start(math::Time now) noexcept override;
+  void do_update(math::Time now, math::Duration dt) noexcept override;
+
+  math::Vec2 point_ = math::Vec2::Zero();
+  double radius_m_ = 10.0;
+  double return_fraction_ = 0.3;
+  double approach_speed_ = 1.0;
+  double min_speed_ = 0.25;
+  double gain_ = 0.08;
+  double lead_s_ = 10.0;
+  math::NavState nav_{};
+  GuidanceCommand out_{};
+  bool returning_ = false;
+};
+
+}  // namespace gannet::tasks

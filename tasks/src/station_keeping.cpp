@@ -1,0 +1,68 @@
+#include "gannet/tasks/station_keeping.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "gannet/math/frames.hpp"
+
+namespace gannet::tasks {
+
+const ParamSchema& StationKeeping::static_schema() {
+  static const ParamSchema schema{
+      {"north_m", ParamType::Real, "m", 0.0, -1e7, 1e7, "station, north in the local NED frame"},
+      {"east_m", ParamType::Real, "m", 0.0, -1e7, 1e7, "station, east in the local NED frame"},
+      {"radius_m", ParamType::Real, "m", 10.0, 0.5, 1e4, "hold radius: motor back when the drift reaches it"},
+      {"return_fraction", ParamType::Real, "1", 0.3, 0.0, 0.95, "stop motoring within this fraction of the radius"},
+      {"approach_speed_mps", ParamType::Real, "m/s", 1.0, 0.05, 20.0, "top speed when returning"},
+      {"min_speed_mps", ParamType::Real, "m/s", 0.25, 0.0, 20.0, "lowest speed when returning (steerage)"},
+      {"slow_gain", ParamType::Real, "1/s", 0.08, 0.001, 10.0, "speed = gain * distance near the station"},
+      {"current_lead_s", ParamType::Real, "s", 10.0, 0.0, 600.0, "aim up-current by this many seconds of drift"},
+  };
+  return schema;
+}
+
+void StationKeeping::do_configure(const ParamSet& p) {
+  point_ = {param_real(p, "north_m", 0.0), param_real(p, "east_m", 0.0)};
+  radius_m_ = param_real(p, "radius_m", radius_m_);
+  return_fraction_ = param_real(p, "return_fraction", return_fraction_);
+  approach_speed_ = param_real(p, "approach_speed_mps", approach_speed_);
+  min_speed_ = std::min(approach_speed_, param_real(p, "min_speed_mps", min_speed_));
+  gain_ = param_real(p, "slow_gain", gain_);
+  lead_s_ = param_real(p, "current_lead_s", lead_s_);
+}
+
+void StationKeeping::do_start(math::Time now) noexcept {
+  returning_ = true;
+  out_ = {now};
+}
+
+void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
+  out_ = {now};
+  if (!nav_.valid) {
+    set_health(HealthLevel::Degraded, "station.nav_invalid", now);
+    return;
+  }
+  math::Vec2 aim = point_;
+  if (nav_.current_valid) {
+    // Up-current lead, at most half the return radius so the aim stays inside the circle.
+    math::Vec2 lead = -lead_s_ * nav_.current_ned_mps;
+    const double max_lead = 0.5 * return_fraction_ * radius_m_;
+    if (lead.norm() > max_lead) lead *= max_lead / lead.norm();
+    aim += lead;
+  }
+  const double d_station = (nav_.pos_ned_m - point_).norm();
+  const double d_aim = (aim - nav_.pos_ned_m).norm();
+  if (returning_ && d_aim < return_fraction_ * radius_m_) returning_ = false;
+  else if (!returning_ && d_station > radius_m_) returning_ = true;
+  if (returning_) {
+    out_.mode = GuidanceCommand::Mode::Setpoint;
+    out_.heading_rad = math::bearing_of(aim - nav_.pos_ned_m);
+    out_.speed_mps = std::clamp(gain_ * d_aim, min_speed_, approach_speed_);
+  } else {
+    out_.mode = GuidanceCommand::Mode::Stop;
+  }
+  const bool outside = d_station > 1.5 * radius_m_;
+  set_health(outside ? HealthLevel::Degraded : HealthLevel::Ok, outside ? "station.outside" : "", now);
+}
+
+}  // namespace gannet::tasks
