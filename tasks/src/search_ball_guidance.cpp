@@ -58,7 +58,11 @@ GuidanceCommand SearchBallGuidance::guide(const math::NavState& nav, const PathP
     const bool last_pass = pass == 6;
     const double radius = last_pass ? std::numeric_limits<double>::infinity() : ball_m_ * static_cast<double>(1 << pass);
     ball_used_ = radius;
+    // "The nearest path line, then the goals on it": along the path from the active segment,
+    // up to where the path distance exceeds what the ball can reach on that line.
+    const double reach = pr.along_path_m + radius + std::abs(pr.cross_track_m);
     for (std::size_t i = first; i < last; ++i) {
+      if (!hunting && !last_pass && path.distance_at(i) > reach) break;
       const math::Vec2 rel = path.point(i).pos_ned_m - pos;
       const double d = rel.norm();
       if (d >= radius || (!hunting && !last_pass && rel.dot(fwd) <= 0.0)) continue;  // half-disc ahead only
