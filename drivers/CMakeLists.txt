@@ -1,6 +1,8 @@
 # gannet::drivers: the simulated vehicle and sensors (real device drivers arrive later).
 # The built-in vehicle definitions are the JSON files in vehicles/, embedded at configure
 # time so that `--vehicle morvarid` works from any directory; users copy and edit the files.
+find_package(Boost 1.81 REQUIRED)
+find_package(Threads REQUIRED)
 set(GANNET_VEHICLE_FILES morvarid delfim otter)
 set(GANNET_BUILTIN_VEHICLES_CPP ${CMAKE_CURRENT_BINARY_DIR}/builtin_vehicles.cpp)
 set(builtin_entries "")
@@ -21,7 +23,16 @@ gannet_add_library(drivers
     ${GANNET_BUILTIN_VEHICLES_CPP}
     # real device drivers (issue 7)
     src/nmea_decoder.cpp
-  PUBLIC_DEPS gannet::math
-  PRIVATE_DEPS nlohmann_json::nlohmann_json
+    src/device_uri.cpp
+    src/driver_io.cpp
+    src/can_bus.cpp
+    src/slcan.cpp
+    src/socketcan.cpp
+    src/actuator_protocol.cpp
+    src/thruster_node.cpp
+    src/actuator_task.cpp
+  # Real drivers are system tasks (tasks/system_task.hpp): drivers -> tasks (math only), no cycle.
+  PUBLIC_DEPS gannet::math gannet::tasks
+  PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads
 )
 target_include_directories(gannet_drivers PRIVATE src)

@@ -33,3 +33,12 @@ set_tests_properties(cli.nmea_decode.first_sentence PROPERTIES LABELS unit PASS_
   "^{\"line\":1,\"type\":\"GGA\",\"talker\":\"GP\",\"time\":\"10:15:44.000\",\"lat_deg\":59.956529722,\"lon_deg\":10.726370278,\"fix_quality\":4,")
 add_test(NAME cli.nmea_decode.missing_file COMMAND gannet nmea decode /nonexistent.nmea)
 set_tests_properties(cli.nmea_decode.missing_file PROPERTIES LABELS unit WILL_FAIL TRUE)
+gannet_add_test(drivers_can_test
+  SOURCES can_bus_test.cpp
+  DEPS gannet::drivers gannet_test_support
+)
+gannet_add_test(drivers_can_integration_test
+  SOURCES can_integration_test.cpp
+  DEPS gannet::drivers nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 120
+)
