@@ -42,3 +42,7 @@ gannet_add_test(drivers_can_integration_test
   DEPS gannet::drivers nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 120
 )
+gannet_add_test(drivers_actuator_test
+  SOURCES actuator_protocol_test.cpp thruster_node_test.cpp
+  DEPS gannet::drivers gannet_test_support
+)
