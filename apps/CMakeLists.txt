@@ -10,7 +10,7 @@ add_executable(gannet
 )
 target_include_directories(gannet PRIVATE src)
 target_link_libraries(gannet PRIVATE
-  gannet::engine gannet::drivers gannet::tasks gannet::missions gannet::runtime
+  gannet::engine gannet::drivers gannet::tasks gannet::missions gannet::runtime gannet::storage
   CLI11::CLI11 nlohmann_json::nlohmann_json
   gannet_warnings gannet_sanitizers)
 # The guidance studies of issue 4 (intercept, docking, survey), shared by the CLI and the

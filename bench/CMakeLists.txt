@@ -3,3 +3,5 @@ gannet_add_bench(sim_bench SOURCES sim_bench.cpp DEPS gannet::drivers gannet::ta
 gannet_add_bench(plan_bench SOURCES plan_bench.cpp DEPS gannet::missions nlohmann_json::nlohmann_json)
 gannet_add_bench(storage_bench SOURCES storage_bench.cpp DEPS gannet::storage)
 gannet_add_bench(guidance_bench SOURCES guidance_bench.cpp DEPS gannet::tasks gannet::drivers)
+gannet_add_bench(runtime_bench SOURCES runtime_bench.cpp DEPS gannet::runtime)
+target_compile_definitions(runtime_bench PRIVATE GANNET_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -18,7 +18,10 @@
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
 #include "gannet/missions/checker.hpp"
+#include "gannet/engine/pnml.hpp"
 #include "gannet/runtime/mission_runner.hpp"
+#include "gannet/storage/database.hpp"
+#include "gannet/storage/log_writer.hpp"
 
 namespace gannet::apps {
 
@@ -163,10 +166,6 @@ int run_sim(const SimArgs& a) {
     std::fprintf(stderr, "gannet sim: give either --realtime or --speedup X (X > 0)\n");
     return kExitUsage;
   }
-  if (!a.db.empty()) {
-    std::fprintf(stderr, "gannet sim: --db is not available in this build yet (the run log lands with issue 6's storage)\n");
-    return kExitFailure;
-  }
 
   // The vehicle: --vehicle overrides the plan's.
   std::optional<drivers::VehicleDefinition> vehicle;
@@ -191,6 +190,62 @@ int run_sim(const SimArgs& a) {
   options.planned_length_m = check.stats.length_m;
   options.planned_duration_s = check.stats.duration_s;
   runtime::MissionRunner runner(*check.mission, *vehicle, options);
+
+  // The run log: plan and compiled net, the run, then events, telemetry (1 Hz) and checkpoints
+  // (every 10 s of mission time) through the writer thread; the loop never waits on disk.
+  std::unique_ptr<storage::LogWriter> writer;
+  std::int64_t run_id = 0;
+  std::optional<storage::Database> db;
+  const auto wall_ms = [] {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  };
+  if (!a.db.empty()) {
+    try {
+      db.emplace(storage::Database::open(a.db));
+      std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the plan text: the plan's content hash
+      for (const char c : ss.str()) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+      char hash[17];
+      std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(h));
+      std::ostringstream pnml;
+      engine::write_pnml(check.mission->net, pnml);
+      db->put_plan({hash, check.plan->name, ss.str(), pnml.str(), wall_ms()});
+      storage::RunRecord run;
+      run.plan_hash = hash;
+      run.vehicle = vehicle->name;
+      run.config_json = json{{"seed", a.seed}, {"current", a.current}, {"plan", a.plan}}.dump();
+      run.seed = a.seed;
+      run.started_wall_ms = wall_ms();
+      run_id = db->begin_run(run);
+      writer = std::make_unique<storage::LogWriter>(a.db, run_id);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gannet sim: run log %s: %s\n", a.db.c_str(), e.what());
+      return kExitFailure;
+    }
+  }
+  std::size_t logged = 0;
+  double next_telemetry = 0, next_checkpoint = 10;
+  auto log_cycle = [&] {
+    if (!writer) return;
+    const auto& log = runner.log();
+    for (; logged < log.size(); ++logged) {
+      const auto& e = log[logged];
+      if (!writer->push(storage::EventRecord{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, "{}"}))
+        std::fprintf(stderr, "gannet sim: run log queue full at event %llu\n", static_cast<unsigned long long>(e.seq));
+    }
+    const auto& s = runner.snapshot();
+    if (s.t_s >= next_telemetry) {
+      next_telemetry += 1.0;
+      writer->push(storage::TelemetryRecord{s.t_s, s.true_pos.x(), s.true_pos.y(), s.true_heading_rad, s.speed_mps,
+                                            s.est_pos.x(), s.est_pos.y(), s.est_heading_rad, s.speed_mps, s.cmd_port_n,
+                                            s.cmd_stbd_n, s.cross_track_m, s.step});
+    }
+    if (s.t_s >= next_checkpoint || runner.finished()) {
+      next_checkpoint += 10.0;
+      const auto snap = runner.executor().snapshot();
+      json state = {{"marking", snap.marking}, {"latched", snap.latched_events}, {"firings", snap.firings}, {"t_s", s.t_s}};
+      writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, state.dump()});
+    }
+  };
 
   const bool tty = ::isatty(2) != 0 && !a.quiet;
   int last_decile = -1;
@@ -219,6 +274,7 @@ int run_sim(const SimArgs& a) {
     const auto wall0 = std::chrono::steady_clock::now();
     while (runner.cycle()) {
       ++n;
+      log_cycle();
       if (n % 25 == 0) progress(runner.snapshot());
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                 std::chrono::duration<double>(static_cast<double>(n) * dt / pace)));
@@ -226,7 +282,22 @@ int run_sim(const SimArgs& a) {
     report = runner.report();
     report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   } else {
-    report = runner.run(progress, 2000);
+    const auto wall0 = std::chrono::steady_clock::now();
+    std::uint64_t n = 0;
+    while (runner.cycle()) {
+      log_cycle();
+      if (++n % 2000 == 0) progress(runner.snapshot());
+    }
+    log_cycle();
+    report = runner.report();
+    report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  }
+  if (writer) {
+    log_cycle();
+    writer->flush();
+    if (auto err = writer->error()) std::fprintf(stderr, "gannet sim: run log: %s\n", err->c_str());
+    writer.reset();
+    db->end_run(run_id, report.outcome, wall_ms());
   }
   if (tty) std::fprintf(stderr, "\n");
 

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <string>
 
+#include "gannet/storage/database.hpp"
+
 namespace {
 
 struct CliRun {
@@ -156,6 +158,54 @@ TEST(Cli, PlanCompileWritesPnmlThatAnalyses) {
   const CliRun d = gannet("plan compile " + kExamples + "dock_mothership.json --dot");
   EXPECT_EQ(d.out.rfind("digraph", 0), 0u);
   std::filesystem::remove(out);
+}
+
+TEST(Cli, SimRunsTheHarbourSurveyAndLogsIt) {
+  const auto dir = std::filesystem::temp_directory_path() / ("gannet_cli_sim_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto report = dir / "report.json", db = dir / "run.db", svg = dir / "track.svg";
+  const CliRun r = gannet("sim " + kExamples + "harbour_survey.json --quiet --seed 3 --current 0.2@90 --report " + report.string() +
+                          " --db " + db.string() + " --svg " + svg.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(report);
+  const auto j = nlohmann::json::parse(in);
+  for (const char* key : {"outcome", "sim_time_s", "wall_time_s", "steps", "track_length_m", "cross_track_rms_m",
+                          "cross_track_max_m", "nav_error_rms_m", "min_obstacle_distance_m", "geofence_breaches", "docked",
+                          "dock_rel_speed_mps", "miss_distance_m"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["outcome"], "completed");
+  EXPECT_EQ(j["steps"].size(), 4u);
+  EXPECT_EQ(j["steps"][1]["id"], "survey");
+  EXPECT_EQ(j["steps"][1]["state"], "done");
+  EXPECT_GT(j["sim_time_s"].get<double>(), 3000.0);
+  std::ifstream s(svg);
+  std::string first;
+  std::getline(s, first);
+  EXPECT_EQ(first.rfind("<svg", 0), 0u);
+
+  const auto database = gannet::storage::Database::open(db.string());
+  const auto runs = database.runs();
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0].outcome, "completed");
+  EXPECT_EQ(runs[0].seed, 3u);
+  const auto events = database.events_after(runs[0].id, 0, 10000);
+  ASSERT_GT(events.size(), 10u);
+  for (std::size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].seq, i + 1);  // contiguous, no duplicates
+  EXPECT_EQ(events.back().name, "mission.complete");
+  EXPECT_GT(database.telemetry(runs[0].id, 0, 1e9, 100000).size(), 3000u);  // 1 Hz
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Cli, SimRefusesAnInvalidPlanWithTheCheckersErrors) {
+  const auto bad = std::filesystem::temp_directory_path() / "gannet_cli_sim_bad.json";
+  std::ofstream(bad) << R"({"gannet_plan": 1, "name": "x", "vehicle": "morvarid", "steps": [{"id": "a", "do": "goto"}]})";
+  const CliRun r = gannet("sim " + bad.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing required parameter \"to\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("refusing to run"), std::string::npos);
+  const CliRun c = gannet("sim " + bad.string() + " --current fast");
+  EXPECT_NE(c.exit_code, 0);
+  std::filesystem::remove(bad);
 }
 
 TEST(Cli, DemoRunsTheEmbeddedDefault) {
