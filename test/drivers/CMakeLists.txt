@@ -46,3 +46,12 @@ gannet_add_test(drivers_actuator_test
   SOURCES actuator_protocol_test.cpp thruster_node_test.cpp
   DEPS gannet::drivers gannet_test_support
 )
+gannet_add_test(drivers_nav_test
+  SOURCES nmea_samples_test.cpp
+  DEPS gannet::drivers
+)
+gannet_add_test(drivers_nav_integration_test
+  SOURCES nav_integration_test.cpp
+  DEPS gannet::drivers
+  LABELS integration TIMEOUT 120
+)

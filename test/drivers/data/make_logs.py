@@ -109,3 +109,23 @@ write("doppler_vbw.nmea", [
     b"$VDVBW," + b"3.1" * 60 + b"*00\r\n",
     line("VDVBW,3.08,-0.11,A,3.00,0.08,A", end="\n"),
 ])
+
+# 1 Hz tracks for the replay, TCP and gpsd (gpsfake) tests: a GP talker receiver moving at about
+# 1.5 m/s north-east from 38°44.6' N 9°09.3' W. gpsd skips the first epochs while it identifies
+# the device, so its log is longer.
+def track(epochs):
+    out = []
+    for k in range(epochs):
+        lat_min = 44.60000 + k * 0.000573   # 0.000573' of latitude ≈ 1.06 m
+        lon_min = 9.30000 - k * 0.000735    # ≈ 1.06 m east (longitude W decreasing)
+        t = "1200%02d.00" % k
+        lat = "38%08.5f" % lat_min
+        lon = "009%08.5f" % lon_min
+        out.append("GPRMC,%s,A,%s,N,%s,W,2.92,45.0,150623,,,A" % (t, lat, lon))
+        out.append("GPGGA,%s,%s,N,%s,W,1,09,0.9,12.0,M,51.9,M,," % (t, lat, lon))
+        out.append("GPGSA,A,3,02,05,13,15,18,20,23,24,29,,,,1.6,0.9,1.3")
+    return out
+
+
+write("track_12s.nmea", track(12))
+write("gpsd_track_40s.nmea", track(40))

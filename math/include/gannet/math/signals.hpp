@@ -36,6 +36,8 @@ struct HeadingSample {
   Time stamp{};
   double heading_rad = 0.0;   ///< from north, clockwise, any range (consumers wrap)
   double yaw_rate_rps = 0.0;  ///< positive to starboard
+  /// False when the source gives heading only (e.g. NMEA HDT without ROT): ignore yaw_rate_rps.
+  bool yaw_rate_valid = true;
 };
 
 /// Horizontal IMU output of a levelled unit: yaw rate and body-frame acceleration

@@ -1,0 +1,71 @@
+#pragma once
+// What a navigation-sensor driver (NMEA source, gpsd client) hands to the control loop:
+// bounded lock-free queues of samples (every sample reaches the filters, in order; a full
+// queue drops the newest and counts it) and a status snapshot for supervision and display.
+
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include "gannet/drivers/mailbox.hpp"
+#include "gannet/math/signals.hpp"
+
+namespace gannet::drivers {
+
+/// Connection state of a driver.
+enum class LinkState : std::uint8_t { Connecting, Connected, Backoff, Finished, Failed };
+std::string_view link_state_name(LinkState s) noexcept;
+
+/// Status of a navigation-sensor driver (copied out under a mutex; not for the real-time path).
+struct NavSensorStatus {
+  LinkState state = LinkState::Connecting;
+  std::uint64_t bytes = 0;
+  std::uint64_t accepted = 0;       ///< sentences / reports decoded
+  std::uint64_t rejected = 0;       ///< checksum, malformed, unparseable
+  std::uint64_t gps_fixes = 0;
+  std::uint64_t headings = 0;
+  std::uint64_t dopplers = 0;
+  std::uint64_t reconnects = 0;
+  std::uint64_t queue_overruns = 0;
+  double last_lat_deg = 0.0;        ///< of the last fix, for display
+  double last_lon_deg = 0.0;
+  double last_heading_deg = 0.0;
+  math::Time last_sample{};         ///< mission time of the last sample of any kind
+  std::string last_error;
+};
+
+/// The outputs of a navigation-sensor driver. Producer: the driver's I/O thread. Consumer:
+/// the control loop (pop_* are noexcept, allocation-free, wait-free).
+class NavSensorChannels {
+ public:
+  static constexpr std::size_t kQueueSize = 64;
+
+  bool pop(math::GpsFix& out) noexcept { return gps_.pop(out); }
+  bool pop(math::HeadingSample& out) noexcept { return heading_.pop(out); }
+  bool pop(math::DopplerSample& out) noexcept { return doppler_.pop(out); }
+  NavSensorStatus status() const {
+    std::lock_guard lock(mutex_);
+    NavSensorStatus s = status_;
+    s.queue_overruns = gps_.overruns() + heading_.overruns() + doppler_.overruns();
+    return s;
+  }
+
+  // Producer side.
+  void push(const math::GpsFix& s) noexcept { (void)gps_.push(s); }
+  void push(const math::HeadingSample& s) noexcept { (void)heading_.push(s); }
+  void push(const math::DopplerSample& s) noexcept { (void)doppler_.push(s); }
+  template <class F>
+  void update_status(F&& f) {
+    std::lock_guard lock(mutex_);
+    f(status_);
+  }
+
+ private:
+  SpscQueue<math::GpsFix, kQueueSize> gps_;
+  SpscQueue<math::HeadingSample, kQueueSize> heading_;
+  SpscQueue<math::DopplerSample, kQueueSize> doppler_;
+  mutable std::mutex mutex_;
+  NavSensorStatus status_;
+};
+
+}  // namespace gannet::drivers
