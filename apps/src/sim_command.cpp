@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -265,6 +266,7 @@ int run_sim(const SimArgs& a) {
   };
 
   runtime::RunReport report;
+  json timing = nullptr;  // paced runs: loop period jitter and compute time
   const double pace = a.realtime ? 1.0 : a.speedup;
   if (pace > 0) {
     // Paced on absolute deadlines so the loop does not drift.
@@ -272,15 +274,34 @@ int run_sim(const SimArgs& a) {
     const double dt = 1.0 / options.control_rate_hz;
     std::uint64_t n = 0;
     const auto wall0 = std::chrono::steady_clock::now();
-    while (runner.cycle()) {
+    std::vector<double> late_ms, compute_us;  // wake-up lateness and per-cycle compute
+    auto deadline = start;
+    while (true) {
+      const auto woke = std::chrono::steady_clock::now();
+      if (n > 0) late_ms.push_back(std::chrono::duration<double, std::milli>(woke - deadline).count());
+      const bool more = runner.cycle();
+      compute_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - woke).count());
+      if (!more) break;
       ++n;
       log_cycle();
       if (n % 25 == 0) progress(runner.snapshot());
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(static_cast<double>(n) * dt / pace)));
+      deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                             std::chrono::duration<double>(static_cast<double>(n) * dt / pace));
+      std::this_thread::sleep_until(deadline);
     }
     report = runner.report();
     report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    auto pct = [](std::vector<double> v, double q) {
+      if (v.empty()) return 0.0;
+      std::sort(v.begin(), v.end());
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+    };
+    timing = json{{"cycles", compute_us.size()},
+                  {"jitter_ms", {{"p50", pct(late_ms, 0.5)}, {"p99", pct(late_ms, 0.99)}, {"max", pct(late_ms, 1.0)}}},
+                  {"compute_us", {{"p50", pct(compute_us, 0.5)}, {"p99", pct(compute_us, 0.99)}, {"max", pct(compute_us, 1.0)}}}};
+    if (!a.quiet)
+      std::fprintf(stderr, "\nloop: jitter p50 %.3f ms, p99 %.3f ms, max %.3f ms; compute p50 %.1f us, p99 %.1f us\n",
+                   pct(late_ms, 0.5), pct(late_ms, 0.99), pct(late_ms, 1.0), pct(compute_us, 0.5), pct(compute_us, 0.99));
   } else {
     const auto wall0 = std::chrono::steady_clock::now();
     std::uint64_t n = 0;
@@ -307,7 +328,9 @@ int run_sim(const SimArgs& a) {
       std::fprintf(stderr, "gannet sim: cannot write %s\n", a.report.c_str());
       return kExitFailure;
     }
-    out << report_json(report).dump(2) << '\n';
+    json j = report_json(report);
+    if (!timing.is_null()) j["loop"] = timing;
+    out << j.dump(2) << '\n';
   }
   if (!a.svg.empty()) write_svg(a.svg, *check.plan, runner);
   if (!a.quiet) {
