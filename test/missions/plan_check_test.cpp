@@ -10,6 +10,7 @@
 
 #include "gannet/engine/analyser.hpp"
 #include "gannet/engine/executor.hpp"
+#include "gannet/engine/pnml.hpp"
 
 namespace gannet::missions {
 namespace {
@@ -384,6 +385,36 @@ TEST(PlanVerification, AbortPreemptsAndRunsOnAbort) {
   ex.post(*net.find_label("hold.done"));
   ex.step();
   EXPECT_EQ(ex.tokens(r.mission->places.aborted), 1u);
+}
+
+TEST(PlanExamples, EveryExampleRoundTripsThroughPnml) {
+  // compile -> PNML -> read back: the same net, the same state space.
+  const auto dir = std::filesystem::path(GANNET_SOURCE_DIR) / "missions" / "examples";
+  const VehicleLookup any = [](const std::string&) { return std::optional<VehicleLimits>(VehicleLimits{2.6, 7.0}); };
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".json") continue;
+    std::ifstream in(e.path());
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const CheckReport r = check_plan(ss.str(), e.path().string(), any);
+    ASSERT_TRUE(r.mission) << e.path();
+    std::ostringstream pnml;
+    engine::write_pnml(r.mission->net, pnml);
+    const engine::Net back = engine::read_pnml_string(pnml.str(), e.path().string());
+    ASSERT_EQ(back.place_count(), r.mission->net.place_count());
+    ASSERT_EQ(back.transition_count(), r.mission->net.transition_count());
+    for (engine::TransitionId t = 0; t < back.transition_count(); ++t) {
+      const auto& a = r.mission->net.transition(t);
+      const auto& b = back.transition(t);
+      EXPECT_EQ(a.id, b.id);
+      EXPECT_EQ(a.priority, b.priority);
+      EXPECT_EQ(a.inputs, b.inputs);
+      EXPECT_EQ(a.outputs, b.outputs);
+      EXPECT_EQ(a.reads, b.reads);
+      EXPECT_EQ(a.inhibitors, b.inhibitors);
+    }
+    EXPECT_EQ(engine::analyse(back).states, engine::analyse(r.mission->net).states) << e.path();
+  }
 }
 
 TEST(PlanExamples, EveryShippedExampleIsValidAndVerified) {
