@@ -11,6 +11,9 @@
 #include "gannet/tasks/search_ball_guidance.hpp"
 #include "gannet/tasks/serret_frenet_guidance.hpp"
 #include "gannet/tasks/station_keeping.hpp"
+#include "gannet/tasks/docking_guidance.hpp"
+#include "gannet/tasks/intercept_guidance.hpp"
+#include "gannet/tasks/target_tracker.hpp"
 #include "guidance_harness.hpp"
 
 namespace gannet::tasks {
@@ -441,6 +444,39 @@ TEST(Guidance, EveryLawAndTheAvoidanceUpdateWithoutAllocating) {
     sk.update(t, std::chrono::milliseconds(20));
   }
   EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(Guidance, EverySchemaIsCompleteAndItsDefaultsConfigure) {
+  const auto def = testing::morvarid();
+  HeadingController heading(def.hull, def.thrusters);
+  SpeedController speed(def.hull, def.thrusters);
+  ThrustAllocation allocation(def.hull, def.thrusters);
+  LosGuidance ilos;
+  SearchBallGuidance sb;
+  SerretFrenetGuidance sf;
+  ObstacleAvoidance avoid;
+  StationKeeping sk;
+  TargetTracker tracker;
+  InterceptGuidance intercept;
+  DockingGuidance dock;
+  for (SystemTask* t : std::initializer_list<SystemTask*>{&heading, &speed, &allocation, &ilos, &sb, &sf, &avoid, &sk,
+                                                          &tracker, &intercept, &dock}) {
+    EXPECT_TRUE(t->configure({}).empty()) << t->name();
+    for (const ParamSpec& p : t->schema().specs()) {
+      EXPECT_FALSE(p.description.empty()) << t->name() << "/" << p.name;
+      if (p.type == ParamType::Real || p.type == ParamType::Integer) {
+        EXPECT_FALSE(p.unit.empty()) << t->name() << "/" << p.name;
+        ASSERT_TRUE(p.min && p.max) << t->name() << "/" << p.name;
+      }
+    }
+    // Out-of-range values are refused with the schema's code.
+    const ParamSpec& first = t->schema().specs().front();
+    if (first.type == ParamType::Real && first.max) {
+      const auto d = t->configure({{first.name, *first.max * 2.0 + 1.0}});
+      ASSERT_FALSE(d.empty()) << t->name();
+      EXPECT_EQ(d[0].code, "param.range");
+    }
+  }
 }
 
 }  // namespace

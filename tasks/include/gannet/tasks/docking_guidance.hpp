@@ -40,6 +40,8 @@ class DockingGuidance final : public SystemTask {
   std::string_view name() const noexcept override { return "guidance.dock"; }
   const ParamSchema& schema() const noexcept override { return static_schema(); }
   static const ParamSchema& static_schema();
+  /// The thesis's 0.1 s control period.
+  TaskTiming timing() const noexcept override { return {std::chrono::milliseconds(100), std::chrono::microseconds(20)}; }
 
   void set_own(const math::KinematicState3D& own) noexcept { own_ = own; }
   /// Platform position and velocity (NED, absolute): true, or the tracker's estimate.

@@ -51,6 +51,8 @@ class InterceptGuidance final : public SystemTask {
   std::string_view name() const noexcept override { return "guidance.intercept"; }
   const ParamSchema& schema() const noexcept override { return static_schema(); }
   static const ParamSchema& static_schema();
+  /// The thesis's 0.1 s control period.
+  TaskTiming timing() const noexcept override { return {std::chrono::milliseconds(100), std::chrono::microseconds(20)}; }
 
   void set_own(const math::KinematicState3D& own) noexcept { own_ = own; }
   void set_target(const math::Vec3& rel_pos_ned_m, const math::Vec3& rel_vel_ned_mps) noexcept {

@@ -47,6 +47,8 @@ class TargetTracker final : public SystemTask {
   std::string_view name() const noexcept override { return "track.target"; }
   const ParamSchema& schema() const noexcept override { return static_schema(); }
   static const ParamSchema& static_schema();
+  /// The thesis's 0.1 s control period.
+  TaskTiming timing() const noexcept override { return {std::chrono::milliseconds(100), std::chrono::microseconds(20)}; }
 
   bool push(const TargetObservation& obs) noexcept { return queue_.push(obs); }
 
