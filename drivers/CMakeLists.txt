@@ -33,6 +33,7 @@ gannet_add_library(drivers
     src/actuator_task.cpp
     src/nmea_samples.cpp
     src/nav_source.cpp
+    src/driver_set.cpp
   # Real drivers are system tasks (tasks/system_task.hpp): drivers -> tasks (math only), no cycle.
   PUBLIC_DEPS gannet::math gannet::tasks
   PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads

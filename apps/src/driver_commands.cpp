@@ -1,14 +1,22 @@
 // `gannet nmea decode FILE [--json]`: decode an NMEA 0183 log the way the vehicle's driver
 // would, printing each accepted sentence and a summary of what was rejected and why.
+// `gannet drivers --config VEHICLE.json [--duration S] [--json]`: list the vehicle's real
+// drivers, connect to each and show live status (rates, last value, health), for bench checks.
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "gannet/drivers/driver_set.hpp"
 #include "gannet/drivers/nmea_decoder.hpp"
 
 namespace gannet::apps {
@@ -120,6 +128,179 @@ int run_nmea_decode(const NmeaDecodeOptions& o) {
   return kExitOk;
 }
 
+struct DriversOptions {
+  std::string config;
+  double duration_s = 60.0;
+  bool json = false;
+};
+
+std::string_view health_name(tasks::HealthLevel l) {
+  switch (l) {
+    case tasks::HealthLevel::Ok: return "ok";
+    case tasks::HealthLevel::Degraded: return "degraded";
+    case tasks::HealthLevel::Fault: return "fault";
+    case tasks::HealthLevel::Stopped: return "stopped";
+  }
+  return "?";
+}
+
+int run_drivers(const DriversOptions& o) {
+  std::ifstream in(o.config, std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "gannet drivers: cannot open %s\n", o.config.c_str());
+    return kExitFailure;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  const auto parsed = drivers::parse_driver_config(text.str(), o.config);
+  if (!parsed.config) {
+    for (const auto& d : parsed.diagnostics) std::fprintf(stderr, "%s\n", d.to_string().c_str());
+    return kExitUsage;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  auto opened = drivers::open_drivers(*parsed.config, [start] {
+    return math::Time{std::chrono::duration_cast<math::Duration>(std::chrono::steady_clock::now() - start)};
+  });
+  if (!opened.drivers) {
+    for (const auto& d : opened.diagnostics) std::fprintf(stderr, "%s\n", d.to_string().c_str());
+    return kExitUsage;
+  }
+  auto& set = *opened.drivers;
+  if (!o.json) {
+    std::cout << "drivers from " << o.config << ":\n";
+    for (const auto& d : parsed.config->drivers)
+      std::cout << "  " << d.name << "  " << d.kind << "  " << d.uri << (d.simulated_nodes ? "  (simulated nodes)" : "")
+                << "\n";
+    std::cout << "bench mode: thruster setpoints are 0 N\n";
+  }
+  for (auto& a : set.actuators()) a.task->start(set.io().now());
+
+  struct Counts {
+    std::uint64_t fixes = 0, headings = 0, dopplers = 0;
+  };
+  std::vector<Counts> last(set.nav().size());
+  const auto period = std::chrono::milliseconds(20);
+  const auto end = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                               std::chrono::duration<double>(o.duration_s));
+  auto next_report = start + std::chrono::seconds(1);
+  auto next = start;
+  math::Time prev = set.io().now();
+  math::Time last_report = prev;
+  bool final_report = false;
+  while (!final_report) {
+    next += period;
+    std::this_thread::sleep_until(next);  // absolute deadlines: no drift
+    const math::Time now = set.io().now();
+    for (auto& a : set.actuators()) {
+      a.task->set_command({now, 0.0, 0.0});
+      a.task->update(now, now - prev);
+      tasks::TaskEvent e;
+      while (a.task->poll_event(e))
+        if (!o.json && !e.code.empty())
+          std::cout << "  [" << a.name << "] event " << e.code << " at " << math::seconds_since_epoch(e.time) << " s\n";
+    }
+    set.step_simulated_nodes(now);
+    // Samples would go to the filters; here they are only counted (the status does it).
+    for (auto& n : set.nav()) {
+      math::GpsFix g;
+      math::HeadingSample h;
+      math::DopplerSample d;
+      while (n.source->channels().pop(g)) {
+      }
+      while (n.source->channels().pop(h)) {
+      }
+      while (n.source->channels().pop(d)) {
+      }
+    }
+    prev = now;
+    const auto wall = std::chrono::steady_clock::now();
+    final_report = wall >= end;
+    if (wall < next_report && !final_report) continue;
+    next_report += std::chrono::seconds(1);
+    Json report;
+    report["t_s"] = std::round(math::seconds_since_epoch(now) * 1000.0) / 1000.0;
+    report["final"] = final_report;
+    Json list = Json::array();
+    for (std::size_t i = 0; i < set.nav().size(); ++i) {
+      const auto& n = set.nav()[i];
+      const auto st = n.source->status();
+      Json j;
+      j["name"] = n.name;
+      j["kind"] = "nav";
+      j["uri"] = n.source->uri();
+      j["state"] = std::string(drivers::link_state_name(st.state));
+      j["fixes"] = st.gps_fixes;
+      j["headings"] = st.headings;
+      j["dopplers"] = st.dopplers;
+      const double interval_s = std::max(1e-3, math::to_seconds(now - last_report));
+      auto rate = [interval_s](std::uint64_t d) { return std::round(static_cast<double>(d) / interval_s * 10.0) / 10.0; };
+      j["fix_rate_hz"] = rate(st.gps_fixes - last[i].fixes);
+      j["heading_rate_hz"] = rate(st.headings - last[i].headings);
+      j["doppler_rate_hz"] = rate(st.dopplers - last[i].dopplers);
+      last[i] = {st.gps_fixes, st.headings, st.dopplers};
+      j["accepted"] = st.accepted;
+      j["rejected"] = st.rejected;
+      if (st.gps_fixes > 0) {
+        j["last_lat_deg"] = st.last_lat_deg;
+        j["last_lon_deg"] = st.last_lon_deg;
+      }
+      if (st.headings > 0) j["last_heading_deg"] = st.last_heading_deg;
+      j["reconnects"] = st.reconnects;
+      j["error"] = st.last_error;
+      list.push_back(j);
+    }
+    for (const auto& a : set.actuators()) {
+      const auto bs = a.bus->status();
+      Json j;
+      j["name"] = a.name;
+      j["kind"] = "can_actuators";
+      j["uri"] = a.bus->uri();
+      j["state"] = std::string(drivers::can_bus_state_name(bs.state));
+      j["health"] = std::string(health_name(a.task->health().level));
+      j["reason"] = std::string(a.task->health().reason);
+      j["tx_frames"] = bs.tx_frames;
+      j["rx_frames"] = bs.rx_frames;
+      j["setpoints_sent"] = a.task->setpoints_sent();
+      for (std::size_t k = 0; k < 2; ++k) {
+        const auto& s = a.task->status(k);
+        const char* side = k == 0 ? "port" : "stbd";
+        if (!s) {
+          j[side] = nullptr;
+          continue;
+        }
+        j[side] = {{"thrust_n", s->thrust_n}, {"rpm", s->speed_rpm}, {"current_a", s->current_a},
+                   {"temperature_c", s->temperature_c}, {"faults", s->faults},
+                   {"age_s", math::to_seconds(now - a.task->status_time(k))}};
+      }
+      j["error"] = bs.last_error;
+      list.push_back(j);
+    }
+    report["drivers"] = list;
+    last_report = now;
+    if (o.json) {
+      std::cout << report.dump() << std::endl;
+    } else {
+      std::cout << "t=" << report["t_s"].dump() << " s\n";
+      for (const auto& j : list) {
+        std::cout << "  " << j["name"].get<std::string>() << ": " << j["state"].get<std::string>();
+        if (j["kind"] == "nav") {
+          std::cout << "  fix " << j["fix_rate_hz"] << " Hz, heading " << j["heading_rate_hz"] << " Hz, doppler "
+                    << j["doppler_rate_hz"] << " Hz";
+          if (j.contains("last_lat_deg")) std::cout << "  last " << j["last_lat_deg"] << ", " << j["last_lon_deg"];
+          if (j.contains("last_heading_deg")) std::cout << "  hdg " << j["last_heading_deg"];
+        } else {
+          std::cout << "  health " << j["health"].get<std::string>() << " " << j["reason"].get<std::string>()
+                    << "  tx " << j["tx_frames"] << " rx " << j["rx_frames"];
+        }
+        if (!j["error"].get<std::string>().empty()) std::cout << "  (" << j["error"].get<std::string>() << ")";
+        std::cout << "\n";
+      }
+      std::cout.flush();
+    }
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void register_driver_commands(CLI::App& app, int& exit_code) {
@@ -131,6 +312,13 @@ void register_driver_commands(CLI::App& app, int& exit_code) {
   decode->add_option("FILE", opts->file, "NMEA log file (raw bytes as received)")->required();
   decode->add_flag("--json", opts->json, "one JSON object per accepted sentence, then {\"summary\":...}");
   decode->callback([opts, &exit_code] { exit_code = run_nmea_decode(*opts); });
+
+  auto dopts = std::make_shared<DriversOptions>();
+  auto* drv = app.add_subcommand("drivers", "Connect to a vehicle's real drivers and show live status (bench check)");
+  drv->add_option("--config", dopts->config, "vehicle config JSON with a \"drivers\" section")->required();
+  drv->add_option("--duration", dopts->duration_s, "seconds to run (default 60)")->check(CLI::Range(0.1, 86400.0));
+  drv->add_flag("--json", dopts->json, "one JSON status object per second");
+  drv->callback([dopts, &exit_code] { exit_code = run_drivers(*dopts); });
 }
 
 }  // namespace gannet::apps

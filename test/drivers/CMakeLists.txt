@@ -55,3 +55,19 @@ gannet_add_test(drivers_nav_integration_test
   DEPS gannet::drivers
   LABELS integration TIMEOUT 120
 )
+
+# `gannet drivers` end to end on a bench config: two replayed NMEA logs and the actuator bus with
+# simulated thruster nodes (loopback). The final status must show every fix of the 12 s track,
+# the 7 Doppler samples of the log, and healthy actuators with status from both nodes.
+set(GANNET_DRIVERS_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+configure_file(data/bench_config.json.in ${CMAKE_CURRENT_BINARY_DIR}/bench_config.json @ONLY)
+add_test(NAME cli.drivers.bench_config
+  COMMAND gannet drivers --config ${CMAKE_CURRENT_BINARY_DIR}/bench_config.json --duration 2.5 --json)
+set_tests_properties(cli.drivers.bench_config PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION
+  "\"final\":true.*\"name\":\"gnss\".*\"state\":\"finished\",\"fixes\":12,.*\"name\":\"dvl\".*\"dopplers\":7,.*\"name\":\"thrusters\".*\"state\":\"active\",\"health\":\"ok\"")
+add_test(NAME cli.drivers.bad_config COMMAND gannet drivers --config ${CMAKE_CURRENT_SOURCE_DIR}/data/ublox_m8n.expected.json)
+set_tests_properties(cli.drivers.bad_config PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# Fuzz smoke run of the NMEA and slcan decoders (fuzz/nmea_fuzz.cpp, clang+libFuzzer+ASan+UBSan), 20 s.
+add_test(NAME Fuzz.NmeaAndSlcanDecoders COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_nmea_fuzz.sh 20)
+set_tests_properties(Fuzz.NmeaAndSlcanDecoders PROPERTIES LABELS fuzz TIMEOUT 900)
