@@ -47,7 +47,7 @@ gannet_add_test(drivers_actuator_test
   DEPS gannet::drivers gannet_test_support
 )
 gannet_add_test(drivers_nav_test
-  SOURCES nmea_samples_test.cpp
+  SOURCES nmea_samples_test.cpp driver_set_test.cpp
   DEPS gannet::drivers
 )
 gannet_add_test(drivers_nav_integration_test

@@ -215,10 +215,19 @@ class NmeaDecoder {
   NmeaSentence sentence_{};
 };
 
+namespace detail {
+/// Printable characters other than the sentence delimiters '$', '!' and '*'.
+inline constexpr auto kNmeaBodyChar = [] {
+  std::array<bool, 256> t{};
+  for (int i = 0x20; i < 0x7f; ++i) t[static_cast<std::size_t>(i)] = i != '$' && i != '!' && i != '*';
+  return t;
+}();
+}  // namespace detail
+
 inline NmeaFeed NmeaDecoder::feed(char c) noexcept {
   const auto u = static_cast<unsigned char>(c);
-  // The hot path: a printable body character.
-  if (state_ == State::Body && u >= 0x20 && u < 0x7f && c != '*' && c != '$' && c != '!') {
+  // The hot path: a printable body character (one table lookup).
+  if (state_ == State::Body && detail::kNmeaBodyChar[u]) {
     if (len_ == kMaxBody) return reject(NmeaReject::BadFraming);
     buf_[len_++] = c;
     sum_ = static_cast<std::uint8_t>(sum_ ^ u);
