@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libboost1.81-dev libsqlite3-dev sqlite3 libgeographiclib-dev
   python3 python3-jsonschema
+  python3-can gpsd gpsd-clients
 )
 
 missing=()
