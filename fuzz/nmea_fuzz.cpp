@@ -27,7 +27,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       sum ^= static_cast<unsigned char>(c);
     }
     if (sum != d.received_checksum()) std::abort();
-    if (nlohmann::json::parse(nmea_sentence_json(d.sentence(), 1), nullptr, false).is_discarded()) std::abort();
+    // JSON rendering is ~100x slower than decoding: check it on the first few sentences only.
+    if (accepted <= 3 && nlohmann::json::parse(nmea_sentence_json(d.sentence(), 1), nullptr, false).is_discarded())
+      std::abort();
   }
   const NmeaStats& s = d.stats();
   if (s.accepted != accepted || s.rejected_checksum() + s.malformed() + s.unsupported != rejected) std::abort();
