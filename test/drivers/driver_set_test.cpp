@@ -1,5 +1,8 @@
 #include "gannet/drivers/driver_set.hpp"
 
+#include <atomic>
+#include <memory>
+
 #include <gtest/gtest.h>
 
 namespace gannet::drivers {
@@ -9,7 +12,7 @@ const char* kGood = R"({
   "format": "gannet-vehicle-config-1",
   "origin": {"lat_deg": 38.7433, "lon_deg": -9.155},
   "drivers": [
-    {"name": "gnss", "kind": "nav", "uri": "gpsd://127.0.0.1:2947"},
+    {"name": "gnss", "kind": "nav", "uri": "file:///dev/null?speed=0"},
     {"name": "thrusters", "kind": "can_actuators", "uri": "loopback://cfg", "simulated_nodes": true,
      "params": {"period_s": 0.02, "enable": false}}
   ]})";
@@ -56,7 +59,7 @@ TEST(DriverConfig, RejectsUnknownKind) {
 }
 
 TEST(DriverConfig, RejectsUriWithoutScheme) {
-  const auto d = only(parse_driver_config(with("gpsd://127.0.0.1:2947", "/dev/ttyUSB0"), "v.json"));
+  const auto d = only(parse_driver_config(with("file:///dev/null?speed=0", "/dev/ttyUSB0"), "v.json"));
   EXPECT_EQ(d.code, "config.driver.uri");
   EXPECT_EQ(d.pointer, "/drivers/0/uri");
 }
@@ -85,13 +88,15 @@ TEST(DriverConfig, ActuatorParamsAreValidatedByTheTaskSchema) {
 TEST(DriverConfig, OpensAndDrivesSimulatedNodes) {
   const auto r = parse_driver_config(kGood, "v.json");
   ASSERT_TRUE(r.config);
+  // The clock is read by the I/O thread too: share it through an atomic.
+  auto ticks = std::make_shared<std::atomic<std::int64_t>>(0);
   math::Time t{};
-  auto opened = open_drivers(*r.config, [&t] { return t; });
+  auto opened = open_drivers(*r.config, [ticks] { return math::Time{math::Duration{ticks->load()}}; });
   ASSERT_TRUE(opened.drivers);
   auto& a = opened.drivers->actuators().at(0);
   ASSERT_EQ(a.nodes.size(), 2u);
   ASSERT_TRUE(a.task->start(t));
-  for (int k = 0; k < 20; ++k, t += std::chrono::milliseconds(20)) {
+  for (int k = 0; k < 20; ++k, t += std::chrono::milliseconds(20), ticks->store(t.time_since_epoch().count())) {
     a.task->update(t, std::chrono::milliseconds(20));
     opened.drivers->step_simulated_nodes(t);
   }
