@@ -1,5 +1,7 @@
 #include "gannet/drivers/actuator_task.hpp"
 
+#include <algorithm>
+
 namespace gannet::drivers {
 
 using tasks::HealthLevel;
