@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_run.hpp"
+
 #include <sys/wait.h>
 
 #include <array>
@@ -14,28 +16,9 @@
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using gannet::test::CliRun;
 
-CliRun gannet(const std::string& args) {
-  const auto err_file = std::filesystem::temp_directory_path() / ("gannet_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(GANNET_BINARY) + " " + args + " 2>" + err_file.string();
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(e), {});
-  std::filesystem::remove(err_file);
-  return r;
-}
+CliRun gannet(const std::string& args) { return gannet::test::run_command(GANNET_BINARY, args, "gannet_cli"); }
 
 const std::string kModels = std::string(GANNET_SHARED_DIR) + "/mcc/models/";
 

@@ -25,6 +25,6 @@ gannet_add_test(guidance_scenario_test
   DEPS gannet_studies
   LABELS scenario
 )
-gannet_add_test(study_cli_test SOURCES study_cli_test.cpp DEPS nlohmann_json::nlohmann_json)
+gannet_add_test(study_cli_test SOURCES study_cli_test.cpp DEPS nlohmann_json::nlohmann_json gannet_test_support)
 add_dependencies(study_cli_test gannet)
 target_compile_definitions(study_cli_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_run.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,28 +16,9 @@
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using gannet::test::CliRun;
 
-CliRun gannet(const std::string& args) {
-  const auto err_file = std::filesystem::temp_directory_path() / ("gannet_study_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(GANNET_BINARY) + " " + args + " 2>" + err_file.string();
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(e), {});
-  std::filesystem::remove(err_file);
-  return r;
-}
+CliRun gannet(const std::string& args) { return gannet::test::run_command(GANNET_BINARY, args, "gannet_study"); }
 
 TEST(StudyCli, InterceptStudyPrintsJsonWithOneMissPerRun) {
   const CliRun r = gannet("intercept-study --guidance pn --target straight --info range-angle --runs 3 --seed 2 --json");
