@@ -1,0 +1,150 @@
+#pragma once
+// The onboard process as a service: a plan store, one mission at a time run by a MissionRunner
+// on its own control thread, its run log in SQLite, and a live view for the vehicle API
+// (docs/api.md). `gannet sim`, `gannet sim --serve` and `gannet run` all drive a vehicle
+// through this class; the web server (web/) only translates HTTP to these calls.
+//
+// Threads: every public method is thread-safe. The control thread never waits on a reader:
+// it publishes a status copy and appends events under one short mutex per cycle (ARCHITECTURE
+// "observers"), and readers poll. Disk I/O happens on the LogWriter thread and on the callers'
+// threads (plan upload, history queries), never on the control thread.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/missions/checker.hpp"
+#include "gannet/runtime/mission_runner.hpp"
+#include "gannet/storage/records.hpp"
+
+namespace gannet::runtime {
+
+struct VehicleOptions {
+  drivers::VehicleDefinition vehicle;
+  /// Run log. Required: plans, runs, events and telemetry history live here, and a run left
+  /// unfinished in it (kill -9, power loss) is resumed by the constructor.
+  std::string db_path;
+  SimOptions sim;  ///< seed, current, control rate (planned_* and scripted_events are per start)
+  /// Pace: 0 runs as fast as the CPU allows; 1 is real time; X > 1 is X times real time.
+  double speedup = 1.0;
+  double log_telemetry_hz = 1.0;     ///< telemetry rows in the run log
+  double checkpoint_period_s = 10.0; ///< mission time between checkpoints
+  /// In-memory live event history kept for readers (older ones come from the database).
+  std::size_t live_events = 4096;
+};
+
+/// A task's health, for status.
+struct TaskHealth {
+  std::string name;
+  std::string state;  ///< "running" | "stopped" | "faulted"
+  double rate_hz = 0;
+  double exec_us_p99 = 0;
+  double budget_us = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t faults = 0;
+};
+
+struct Alarm {
+  double t_s = 0;
+  std::string name;
+  std::string message;
+};
+
+/// What GET /api/status shows: a copy published by the control thread.
+struct VehicleStatus {
+  std::string vehicle;
+  std::string state = "idle";  ///< idle | running | paused | completed | aborted | failed
+  std::optional<std::int64_t> run;
+  std::string plan_id;
+  std::string plan_name;
+  LoopSnapshot loop;  ///< position, heading, step, progress, ETA, commands
+  std::uint64_t last_seq = 0;
+  std::vector<StepRecord> steps;
+  std::vector<TaskHealth> tasks;
+  std::vector<Alarm> alarms;
+  bool simulated = true;
+  std::uint64_t generation = 0;  ///< bumps on every publication (readers poll for change)
+};
+
+/// Result of a command: ok, or an HTTP-like failure with a message.
+struct CommandResult {
+  enum class Code { Ok, NotFound, Conflict, Invalid };
+  Code code = Code::Ok;
+  std::string message;
+  std::optional<std::int64_t> run;
+  std::string state;
+  [[nodiscard]] bool ok() const noexcept { return code == Code::Ok; }
+};
+
+/// A plan upload's outcome.
+struct UploadResult {
+  std::string plan_id;  ///< content hash (set when stored)
+  missions::CheckReport report;
+  [[nodiscard]] bool accepted() const noexcept { return report.valid() && report.verified(); }
+};
+
+/// The compiled net of the current (or last) run and its marking.
+struct NetView {
+  std::int64_t run = 0;
+  std::string plan_id;
+  std::shared_ptr<const missions::CompiledMission> mission;
+  std::vector<engine::Tokens> marking;
+};
+
+class Vehicle {
+ public:
+  /// Opens the run log; if it holds an unfinished run, resumes it from its last checkpoint
+  /// (a `resumed` event is logged) and starts the control thread. Throws std::runtime_error
+  /// (storage::StorageError) if the database cannot be opened.
+  explicit Vehicle(VehicleOptions options);
+  /// Stops the control thread; a running mission stays "running" in the log (so that a
+  /// restart resumes it) unless stop_and_fail() was called.
+  ~Vehicle();
+  Vehicle(const Vehicle&) = delete;
+  Vehicle& operator=(const Vehicle&) = delete;
+
+  [[nodiscard]] const std::string& name() const noexcept;
+  [[nodiscard]] const drivers::VehicleDefinition& definition() const noexcept;
+
+  /// Checks and verifies a plan; stores it when accepted. `source` names it in diagnostics.
+  UploadResult upload_plan(std::string_view text, std::string_view source);
+  [[nodiscard]] std::vector<storage::PlanRecord> plans() const;
+  [[nodiscard]] std::optional<storage::PlanRecord> plan(const std::string& plan_id) const;
+  /// The checked plan (parsed and expanded) for geometry; nullopt if unknown.
+  [[nodiscard]] std::shared_ptr<const missions::Plan> parsed_plan(const std::string& plan_id) const;
+
+  /// Starts a stored plan as a new run. Conflict while a mission is running or paused.
+  CommandResult start(const std::string& plan_id, std::vector<std::pair<double, std::string>> scripted_events = {});
+  /// "pause" | "resume" | "abort": queued for the next cycle. Idempotent. Conflict with no
+  /// mission running or paused; Invalid for another name.
+  CommandResult command(std::string_view name);
+
+  /// The latest published status (a copy; cheap).
+  [[nodiscard]] VehicleStatus status() const;
+  /// Live events of run `run` with seq > after_seq, from memory if still there, else from the
+  /// database. `limit` caps the count.
+  [[nodiscard]] std::vector<storage::EventRecord> events_after(std::int64_t run, std::uint64_t after_seq,
+                                                               std::size_t limit) const;
+  [[nodiscard]] std::vector<storage::TelemetryRecord> telemetry(std::int64_t run, double from_s, double to_s,
+                                                                std::size_t limit) const;
+  [[nodiscard]] std::vector<storage::RunRecord> runs() const;
+  [[nodiscard]] std::optional<NetView> net() const;
+
+  /// Blocks until the current mission has ended (or `timeout_s` of wall time passed; <0 waits
+  /// forever). Returns its report, or nullopt when none ran / timed out.
+  std::optional<RunReport> wait(double timeout_s = -1);
+  /// The report of the last ended run (or the running one so far), with its true/est track.
+  [[nodiscard]] std::optional<RunReport> last_report() const;
+  [[nodiscard]] std::vector<math::Vec2> true_track() const;
+  [[nodiscard]] std::vector<math::Vec2> est_track() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gannet::runtime
