@@ -9,7 +9,8 @@ gannet_add_library(missions
     src/compiler.cpp
     src/skeleton.cpp
     src/checker.cpp
-  PUBLIC_DEPS gannet::engine gannet::primitives gannet::math
-  PRIVATE_DEPS nlohmann_json::nlohmann_json ${GeographicLib_LIBRARIES}
+    src/report_json.cpp
+  PUBLIC_DEPS gannet::engine gannet::primitives gannet::math nlohmann_json::nlohmann_json
+  PRIVATE_DEPS ${GeographicLib_LIBRARIES}
 )
 target_include_directories(gannet_missions PRIVATE ${GeographicLib_INCLUDE_DIRS})

@@ -1,7 +1,11 @@
-# gannet::runtime — the onboard loop: sense, estimate, step the mission net, guide, control, actuate.
+# gannet::runtime — the onboard loop: sense, estimate, step the mission net, guide, control,
+# actuate (MissionRunner), and the onboard process as a service (Vehicle: plan store, control
+# thread, run log, resume after a restart, live view for the API).
 gannet_add_library(runtime
   SOURCES
     src/step_behaviour.cpp
     src/mission_runner.cpp
-  PUBLIC_DEPS gannet::missions gannet::primitives gannet::tasks gannet::drivers gannet::engine
+    src/vehicle.cpp
+  PUBLIC_DEPS gannet::missions gannet::primitives gannet::tasks gannet::drivers gannet::engine gannet::storage
+  PRIVATE_DEPS nlohmann_json::nlohmann_json
 )

@@ -13,6 +13,7 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/engine/pnml.hpp"
 #include "gannet/missions/checker.hpp"
+#include "gannet/missions/report_json.hpp"
 
 namespace gannet::apps {
 
@@ -28,85 +29,6 @@ missions::VehicleLookup vehicle_lookup() {
     // hull lengths (REFERENCE.md §2.3 uses a search ball of 2 L for the same reason).
     return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
   };
-}
-
-json diag_json(const math::Diagnostics& ds) {
-  json a = json::array();
-  for (const auto& d : ds) a.push_back({{"code", d.code}, {"pointer", d.pointer}, {"message", d.message}});
-  return a;
-}
-
-// The plan as expanded: every step with its kind and pointer; survey grids with their generated
-// lawn-mower path (so an operator or the UI can see what the vehicle will fly).
-json steps_json(const std::vector<missions::PlanStep>& steps) {
-  json out = json::array();
-  for (const auto& s : steps) {
-    json j = {{"id", s.id}, {"pointer", s.pointer}};
-    switch (s.type) {
-      case missions::PlanStep::Type::Primitive:
-        j["do"] = s.kind != nullptr ? s.kind->name : "";
-        if (s.survey) {
-          json wp = json::array();
-          for (const auto& p : s.survey->waypoints) wp.push_back({std::round(p.north_m * 100) / 100, std::round(p.east_m * 100) / 100});
-          j["survey"] = {{"transects", s.survey->transects.size()},
-                         {"cells", s.survey->cell_count},
-                         {"length_m", std::round(s.survey->length_m * 10) / 10},
-                         {"heading_deg", std::round(s.survey->heading_rad * 1800 / 3.14159265358979323846) / 10},
-                         {"max_outside_m", std::round(s.survey->max_outside_m * 10) / 10},
-                         {"waypoints", wp}};
-        }
-        break;
-      case missions::PlanStep::Type::Parallel: {
-        json branches = json::array();
-        for (const auto& b : s.branches) branches.push_back(steps_json(b));
-        j["parallel"] = branches;
-        break;
-      }
-      case missions::PlanStep::Type::Repeat:
-        j["repeat"] = s.repeat;
-        j["steps"] = steps_json(s.body);
-        break;
-    }
-    out.push_back(j);
-  }
-  return out;
-}
-
-json report_json(const missions::CheckReport& r) {
-  const auto& v = r.verification;
-  json verification = nullptr;
-  if (v.ran) {
-    verification = {{"method", v.method},
-                    {"complete", v.complete},
-                    {"bounded", v.bounded},
-                    {"one_safe", v.one_safe},
-                    {"deadlock_free", v.deadlock_free},
-                    {"can_always_finish", v.can_always_finish},
-                    {"abort_always_reachable", v.abort_always_reachable},
-                    {"can_complete", v.can_complete},
-                    {"single_actuator_owner", v.single_actuator_owner},
-                    {"dead_steps", v.dead_steps},
-                    {"deadlock_trace", v.deadlock_trace},
-                    {"states", v.states},
-                    {"seconds", v.seconds},
-                    {"passed", v.passed()}};
-  }
-  json out = {{"plan", r.plan->name},
-              {"source", r.plan->source},
-              {"valid", r.valid()},
-              {"verified", r.verified()},
-              {"errors", diag_json(r.errors)},
-              {"warnings", diag_json(r.warnings)},
-              {"verification", verification},
-              {"stats",
-               {{"steps", r.stats.steps},
-                {"length_m", std::round(r.stats.length_m * 10) / 10},
-                {"duration_s", std::round(r.stats.duration_s)},
-                {"survey_lines", r.stats.survey_lines}}}};
-  if (r.mission) out["net"] = {{"places", r.mission->net.place_count()}, {"transitions", r.mission->net.transition_count()}};
-  out["steps"] = steps_json(r.plan->steps);
-  out["on_abort"] = steps_json(r.plan->on_abort);
-  return out;
 }
 
 bool read_file(const std::string& path, std::string& text) {
@@ -184,7 +106,7 @@ void register_plan_commands(CLI::App& app, int& exit_code) {
     std::unique_ptr<missions::CheckReport> r;
     if ((exit_code = load(*check_args, r)) != 0) return;
     if (check_args->json)
-      std::cout << report_json(*r).dump(2) << '\n';
+      std::cout << missions::check_report_json(*r).dump(2) << '\n';
     else
       print_text(*r);
     exit_code = r->exit_code();

@@ -19,10 +19,7 @@
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
 #include "gannet/missions/checker.hpp"
-#include "gannet/engine/pnml.hpp"
-#include "gannet/runtime/mission_runner.hpp"
-#include "gannet/storage/database.hpp"
-#include "gannet/storage/log_writer.hpp"
+#include "gannet/runtime/vehicle.hpp"
 
 namespace gannet::apps {
 
@@ -83,7 +80,8 @@ json report_json(const runtime::RunReport& r) {
 }
 
 /// Plan geometry and tracks as SVG, north up, 1 px per metre scaled to fit 1000 px.
-void write_svg(const std::string& path, const missions::Plan& plan, const runtime::MissionRunner& runner) {
+void write_svg(const std::string& path, const missions::Plan& plan, const std::vector<math::Vec2>& true_track,
+               const std::vector<math::Vec2>& est_track) {
   std::vector<math::Vec2> all;
   std::vector<std::vector<math::Vec2>> plan_lines;
   std::function<void(const std::vector<missions::PlanStep>&)> walk = [&](const std::vector<missions::PlanStep>& steps) {
@@ -102,7 +100,7 @@ void write_svg(const std::string& path, const missions::Plan& plan, const runtim
   walk(plan.steps);
   for (const auto& l : plan_lines) all.insert(all.end(), l.begin(), l.end());
   for (const auto& p : plan.limits.geofence) all.emplace_back(p.ned.north_m, p.ned.east_m);
-  all.insert(all.end(), runner.true_track().begin(), runner.true_track().end());
+  all.insert(all.end(), true_track.begin(), true_track.end());
   if (all.empty()) all.emplace_back(0, 0);
   double n0 = 1e18, n1 = -1e18, e0 = 1e18, e1 = -1e18;
   for (const auto& p : all) n0 = std::min(n0, p.x()), n1 = std::max(n1, p.x()), e0 = std::min(e0, p.y()), e1 = std::max(e1, p.y());
@@ -137,8 +135,8 @@ void write_svg(const std::string& path, const missions::Plan& plan, const runtim
     out << buf;
   }
   for (const auto& l : plan_lines) polyline(l, "stroke=\"#95a5a6\" stroke-width=\"1.5\"");
-  polyline(runner.est_track(), "stroke=\"#e67e22\" stroke-width=\"1\"");
-  polyline(runner.true_track(), "stroke=\"#2471a3\" stroke-width=\"1.5\"");
+  polyline(est_track, "stroke=\"#e67e22\" stroke-width=\"1\"");
+  polyline(true_track, "stroke=\"#2471a3\" stroke-width=\"1.5\"");
   out << "</svg>\n";
 }
 
@@ -185,68 +183,32 @@ int run_sim(const SimArgs& a) {
     return check.exit_code();
   }
 
-  runtime::SimOptions options;
-  options.seed = a.seed;
-  options.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
-  options.planned_length_m = check.stats.length_m;
-  options.planned_duration_s = check.stats.duration_s;
-  runtime::MissionRunner runner(*check.mission, *vehicle, options);
-
-  // The run log: plan and compiled net, the run, then events, telemetry (1 Hz) and checkpoints
-  // (every 10 s of mission time) through the writer thread; the loop never waits on disk.
-  std::unique_ptr<storage::LogWriter> writer;
-  std::int64_t run_id = 0;
-  std::optional<storage::Database> db;
-  const auto wall_ms = [] {
-    return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  };
-  if (!a.db.empty()) {
-    try {
-      db.emplace(storage::Database::open(a.db));
-      std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the plan text: the plan's content hash
-      for (const char c : ss.str()) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-      char hash[17];
-      std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(h));
-      std::ostringstream pnml;
-      engine::write_pnml(check.mission->net, pnml);
-      db->put_plan({hash, check.plan->name, ss.str(), pnml.str(), wall_ms()});
-      storage::RunRecord run;
-      run.plan_hash = hash;
-      run.vehicle = vehicle->name;
-      run.config_json = json{{"seed", a.seed}, {"current", a.current}, {"plan", a.plan}}.dump();
-      run.seed = a.seed;
-      run.started_wall_ms = wall_ms();
-      run_id = db->begin_run(run);
-      writer = std::make_unique<storage::LogWriter>(a.db, run_id);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "gannet sim: run log %s: %s\n", a.db.c_str(), e.what());
-      return kExitFailure;
-    }
+  runtime::VehicleOptions vo;
+  vo.vehicle = *vehicle;
+  vo.db_path = a.db;
+  vo.sim.seed = a.seed;
+  vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
+  vo.speedup = a.realtime ? 1.0 : a.speedup;
+  std::optional<runtime::Vehicle> car;
+  try {
+    car.emplace(vo);  // resumes a run left unfinished in --db (kill -9, power loss)
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gannet sim: run log %s: %s\n", a.db.c_str(), e.what());
+    return kExitFailure;
   }
-  std::size_t logged = 0;
-  double next_telemetry = 0, next_checkpoint = 10;
-  auto log_cycle = [&] {
-    if (!writer) return;
-    const auto& log = runner.log();
-    for (; logged < log.size(); ++logged) {
-      const auto& e = log[logged];
-      if (!writer->push(storage::EventRecord{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, "{}"}))
-        std::fprintf(stderr, "gannet sim: run log queue full at event %llu\n", static_cast<unsigned long long>(e.seq));
+  const auto upload = car->upload_plan(ss.str(), a.plan);
+  const runtime::VehicleStatus resumed = car->status();
+  if (resumed.run && resumed.state != "idle") {
+    if (resumed.plan_id != upload.plan_id) {
+      std::fprintf(stderr,
+                   "gannet sim: %s holds unfinished run %lld of another plan (%s), resumed first; run this plan again "
+                   "after it\n",
+                   a.db.c_str(), static_cast<long long>(*resumed.run), resumed.plan_name.c_str());
     }
-    const auto& s = runner.snapshot();
-    if (s.t_s >= next_telemetry) {
-      next_telemetry += 1.0;
-      writer->push(storage::TelemetryRecord{s.t_s, s.true_pos.x(), s.true_pos.y(), s.true_heading_rad, s.speed_mps,
-                                            s.est_pos.x(), s.est_pos.y(), s.est_heading_rad, s.speed_mps, s.cmd_port_n,
-                                            s.cmd_stbd_n, s.cross_track_m, s.step});
-    }
-    if (s.t_s >= next_checkpoint || runner.finished()) {
-      next_checkpoint += 10.0;
-      const auto snap = runner.executor().snapshot();
-      json state = {{"marking", snap.marking}, {"latched", snap.latched_events}, {"firings", snap.firings}, {"t_s", s.t_s}};
-      writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, state.dump()});
-    }
-  };
+  } else if (auto started = car->start(upload.plan_id); !started.ok()) {
+    std::fprintf(stderr, "gannet sim: cannot start %s: %s\n", a.plan.c_str(), started.message.c_str());
+    return kExitFailure;
+  }
 
   const bool tty = ::isatty(2) != 0 && !a.quiet;
   int last_decile = -1;
@@ -264,61 +226,17 @@ int run_sim(const SimArgs& a) {
                    clock_text(s.eta_s).c_str());
     }
   };
-
-  runtime::RunReport report;
-  json timing = nullptr;  // paced runs: loop period jitter and compute time
-  const double pace = a.realtime ? 1.0 : a.speedup;
-  if (pace > 0) {
-    // Paced on absolute deadlines so the loop does not drift.
-    const auto start = std::chrono::steady_clock::now();
-    const double dt = 1.0 / options.control_rate_hz;
-    std::uint64_t n = 0;
-    const auto wall0 = std::chrono::steady_clock::now();
-    std::vector<double> late_ms, compute_us;  // wake-up lateness and per-cycle compute
-    auto deadline = start;
-    while (true) {
-      const auto woke = std::chrono::steady_clock::now();
-      if (n > 0) late_ms.push_back(std::chrono::duration<double, std::milli>(woke - deadline).count());
-      const bool more = runner.cycle();
-      compute_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - woke).count());
-      if (!more) break;
-      ++n;
-      log_cycle();
-      if (n % 25 == 0) progress(runner.snapshot());
-      deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                             std::chrono::duration<double>(static_cast<double>(n) * dt / pace));
-      std::this_thread::sleep_until(deadline);
-    }
-    report = runner.report();
-    report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    auto pct = [](std::vector<double> v, double q) {
-      if (v.empty()) return 0.0;
-      std::sort(v.begin(), v.end());
-      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-    };
-    timing = json{{"cycles", compute_us.size()},
-                  {"jitter_ms", {{"p50", pct(late_ms, 0.5)}, {"p99", pct(late_ms, 0.99)}, {"max", pct(late_ms, 1.0)}}},
-                  {"compute_us", {{"p50", pct(compute_us, 0.5)}, {"p99", pct(compute_us, 0.99)}, {"max", pct(compute_us, 1.0)}}}};
+  std::optional<runtime::RunReport> done;
+  while (!(done = car->wait(0.1))) progress(car->status().loop);
+  const runtime::RunReport report = *done;
+  json timing = nullptr;
+  if (auto t = car->loop_timing()) {
+    timing = json{{"cycles", t->cycles},
+                  {"jitter_ms", {{"p50", t->jitter_p50_ms}, {"p99", t->jitter_p99_ms}, {"max", t->jitter_max_ms}}},
+                  {"compute_us", {{"p50", t->compute_p50_us}, {"p99", t->compute_p99_us}, {"max", t->compute_max_us}}}};
     if (!a.quiet)
       std::fprintf(stderr, "\nloop: jitter p50 %.3f ms, p99 %.3f ms, max %.3f ms; compute p50 %.1f us, p99 %.1f us\n",
-                   pct(late_ms, 0.5), pct(late_ms, 0.99), pct(late_ms, 1.0), pct(compute_us, 0.5), pct(compute_us, 0.99));
-  } else {
-    const auto wall0 = std::chrono::steady_clock::now();
-    std::uint64_t n = 0;
-    while (runner.cycle()) {
-      log_cycle();
-      if (++n % 2000 == 0) progress(runner.snapshot());
-    }
-    log_cycle();
-    report = runner.report();
-    report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  }
-  if (writer) {
-    log_cycle();
-    writer->flush();
-    if (auto err = writer->error()) std::fprintf(stderr, "gannet sim: run log: %s\n", err->c_str());
-    writer.reset();
-    db->end_run(run_id, report.outcome, wall_ms());
+                   t->jitter_p50_ms, t->jitter_p99_ms, t->jitter_max_ms, t->compute_p50_us, t->compute_p99_us);
   }
   if (tty) std::fprintf(stderr, "\n");
 
@@ -332,7 +250,7 @@ int run_sim(const SimArgs& a) {
     if (!timing.is_null()) j["loop"] = timing;
     out << j.dump(2) << '\n';
   }
-  if (!a.svg.empty()) write_svg(a.svg, *check.plan, runner);
+  if (!a.svg.empty()) write_svg(a.svg, *check.plan, car->true_track(), car->est_track());
   if (!a.quiet) {
     std::printf("%s: %s after %s of mission time (%.2f s wall, %.0fx real time)\n", check.plan->name.c_str(),
                 report.outcome.c_str(), clock_text(report.sim_time_s).c_str(), report.wall_time_s,

@@ -67,7 +67,11 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
 
 MissionRunner::~MissionRunner() = default;
 
-void MissionRunner::post(std::string event) { operator_events_.push_back(std::move(event)); }
+void MissionRunner::post(std::string event) { posted_.push_back(std::move(event)); }
+
+void MissionRunner::note(std::string kind, std::string name, std::string step) {
+  log_.push_back({++seq_, t_s_, std::move(kind), std::move(name), std::move(step)});
+}
 
 int MissionRunner::step_of(engine::TransitionId t) const {
   return t < mission_.transition_source.size() ? mission_.transition_source[t].step : -1;
@@ -288,6 +292,11 @@ bool MissionRunner::cycle() {
   while (!operator_events_.empty()) {
     post_now(operator_events_.front());
     operator_events_.pop_front();
+  }
+  while (!posted_.empty()) {
+    inputs_.emplace_back(cycles_, posted_.front());
+    post_now(posted_.front());
+    posted_.pop_front();
   }
   executor_->step();
   const bool completed = executor_->tokens(mission_.places.completed) > 0;

@@ -102,7 +102,17 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   MissionRunner& operator=(const MissionRunner&) = delete;
 
   /// Queues an operator event ("start", "pause", "resume", "abort"); read at the next cycle.
+  /// Every posted event is recorded with the cycle that read it (inputs()): with the seed and
+  /// the options, that is all a replay needs to reproduce the run exactly.
   void post(std::string event);
+  /// Appends an entry to the event log (kind "resumed", "alarm", "operator", ...) at the
+  /// current time, with the next seq. Not an event of the net.
+  void note(std::string kind, std::string name, std::string step = {});
+  /// Operator events read so far, with the cycle (0-based) that read them.
+  [[nodiscard]] const std::vector<std::pair<std::uint64_t, std::string>>& inputs() const noexcept { return inputs_; }
+  /// Cycles run so far.
+  [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
+  [[nodiscard]] const std::vector<StepRecord>& steps() const noexcept { return records_; }
   /// One control period. Returns false once the mission has ended (or the time limit hit).
   bool cycle();
   /// Runs cycles until the end; `progress` (if set) is called every `every_cycles` cycles.
@@ -156,7 +166,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<std::unique_ptr<StepBehaviour>> behaviours_;  ///< by compiled step index; null when not running
   std::vector<StepRecord> records_;
   std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
-  std::deque<std::string> operator_events_;
+  std::deque<std::string> operator_events_;  ///< internal (start, scripted) events for the next cycle
+  std::deque<std::string> posted_;           ///< post()ed events for the next cycle
+  std::vector<std::pair<std::uint64_t, std::string>> inputs_;
   std::vector<std::string> pending_events_;                 ///< from behaviours, posted next cycle
   std::size_t scripted_next_ = 0;
   std::vector<LogEntry> log_;

@@ -37,6 +37,13 @@ struct VehicleOptions {
   std::size_t live_events = 4096;
 };
 
+/// Paced runs: how late the loop woke for each period, and how long each cycle computed.
+struct LoopTiming {
+  std::uint64_t cycles = 0;
+  double jitter_p50_ms = 0, jitter_p99_ms = 0, jitter_max_ms = 0;
+  double compute_p50_us = 0, compute_p99_us = 0, compute_max_us = 0;
+};
+
 /// A task's health, for status.
 struct TaskHealth {
   std::string name;
@@ -139,6 +146,8 @@ class Vehicle {
   std::optional<RunReport> wait(double timeout_s = -1);
   /// The report of the last ended run (or the running one so far), with its true/est track.
   [[nodiscard]] std::optional<RunReport> last_report() const;
+  /// Loop timing of the last ended run, when it was paced (speedup > 0).
+  [[nodiscard]] std::optional<LoopTiming> loop_timing() const;
   [[nodiscard]] std::vector<math::Vec2> true_track() const;
   [[nodiscard]] std::vector<math::Vec2> est_track() const;
 

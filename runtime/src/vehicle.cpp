@@ -1,0 +1,604 @@
+#include "gannet/runtime/vehicle.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "gannet/engine/pnml.hpp"
+#include "gannet/storage/database.hpp"
+#include "gannet/storage/log_writer.hpp"
+
+namespace gannet::runtime {
+
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::int64_t wall_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+/// FNV-1a of the plan text: the plan's content hash, its id.
+std::string content_hash(std::string_view text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : text) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string temp_db_path() {
+  const char* dir = std::getenv("TMPDIR");
+  std::string pattern = std::string(dir != nullptr && *dir != 0 ? dir : "/tmp") + "/gannet-run-XXXXXX";
+  std::vector<char> buf(pattern.begin(), pattern.end());
+  buf.push_back('\0');
+  const int fd = ::mkstemp(buf.data());
+  if (fd < 0) throw std::runtime_error("cannot create a temporary run log in " + pattern);
+  ::close(fd);
+  std::filesystem::remove(buf.data());  // Database::open creates it (an empty file is not a database)
+  return buf.data();
+}
+
+json executor_json(const engine::ExecutorSnapshot& s) {
+  return {{"marking", s.marking}, {"latched", s.latched_events}, {"firings", s.firings}};
+}
+
+const char* state_of(const MissionRunner& r, const missions::CompiledMission& m) {
+  const auto& ex = r.executor();
+  if (ex.tokens(m.places.completed) > 0) return "completed";
+  if (ex.tokens(m.places.aborted) > 0) return "aborted";
+  if (r.finished()) return "failed";
+  if (ex.tokens(m.places.paused) > 0) return "paused";
+  return "running";
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+}  // namespace
+
+/// One run of a plan: the runner, its run-log bookkeeping, and what a replay needs.
+struct Mission {
+  std::int64_t run = 0;
+  std::string plan_id;
+  std::shared_ptr<const missions::CheckReport> check;
+  SimOptions sim;
+  std::unique_ptr<MissionRunner> runner;
+  std::unique_ptr<storage::LogWriter> writer;
+  std::size_t logged = 0;      ///< runner log entries already handed to the writer
+  double next_telemetry = 0;   ///< mission time of the next telemetry row
+  double next_checkpoint = 0;  ///< mission time of the next checkpoint (the first after cycle 0)
+  Clock::time_point wall_start;
+  std::vector<double> late_ms, compute_us;  ///< paced runs: wake-up lateness and per-cycle compute
+};
+
+struct Vehicle::Impl {
+  VehicleOptions opt;
+  bool temp_db = false;
+
+  mutable std::mutex db_mu;  // the reader/plan-store connection
+  std::optional<storage::Database> db;
+  mutable std::map<std::string, std::shared_ptr<const missions::CheckReport>> checked;  // by plan id (under db_mu)
+
+  mutable std::mutex mu;  // everything below
+  std::condition_variable cv;
+  VehicleStatus status;
+  std::deque<storage::EventRecord> live;  // recent events of status.run
+  std::deque<std::string> commands;
+  std::unique_ptr<Mission> starting;      // handed to the control thread
+  std::optional<RunReport> report;
+  std::optional<LoopTiming> timing;
+  std::vector<math::Vec2> true_track, est_track;
+  std::shared_ptr<const missions::CompiledMission> net_mission;
+  std::vector<engine::Tokens> marking;
+  std::int64_t net_run = 0;
+  std::string net_plan;
+  bool mission_active = false;
+  bool stopping = false;
+  std::uint64_t finished_runs = 0;
+  std::thread thread;
+
+  explicit Impl(VehicleOptions o) : opt(std::move(o)) {}
+
+  // ---- plan store (caller threads) ----
+  missions::VehicleLookup lookup() const {
+    const drivers::VehicleDefinition v = opt.vehicle;
+    return [v](const std::string&) -> std::optional<missions::VehicleLimits> {
+      return missions::VehicleLimits{v.model_max_speed_mps(), 2.0 * v.length_m};
+    };
+  }
+
+  std::shared_ptr<const missions::CheckReport> checked_plan(const std::string& id) const {
+    std::lock_guard lock(db_mu);
+    if (auto it = checked.find(id); it != checked.end()) return it->second;
+    auto rec = db->plan(id);
+    if (!rec) return nullptr;
+    auto rechecked = std::make_shared<missions::CheckReport>(missions::check_plan(rec->plan_json, rec->name, lookup()));
+    if (!rechecked->mission) return nullptr;
+    checked.emplace(id, rechecked);
+    return rechecked;
+  }
+
+  // ---- control thread ----
+  void log_cycle(Mission& m, bool emit) {
+    MissionRunner& r = *m.runner;
+    const auto& log = r.log();
+    const LoopSnapshot& s = r.snapshot();
+    if (emit) {
+      std::vector<storage::EventRecord> fresh;
+      for (; m.logged < log.size(); ++m.logged) {
+        const auto& e = log[m.logged];
+        storage::EventRecord rec{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, "{}"};
+        if (!m.writer->push(rec))
+          std::fprintf(stderr, "gannet: run log queue full at event %llu\n", static_cast<unsigned long long>(e.seq));
+        fresh.push_back(std::move(rec));
+      }
+      if (!fresh.empty()) {
+        std::lock_guard lock(mu);
+        for (auto& e : fresh) live.push_back(std::move(e));
+        while (live.size() > opt.live_events) live.pop_front();
+        status.last_seq = live.back().seq;
+      }
+    } else {
+      m.logged = log.size();
+    }
+    if (s.t_s >= m.next_telemetry) {
+      m.next_telemetry += 1.0 / opt.log_telemetry_hz;
+      if (emit)
+        m.writer->push(storage::TelemetryRecord{s.t_s, s.true_pos.x(), s.true_pos.y(), s.true_heading_rad, s.speed_mps,
+                                                s.est_pos.x(), s.est_pos.y(), s.est_heading_rad, s.speed_mps, s.cmd_port_n,
+                                                s.cmd_stbd_n, s.cross_track_m, s.step});
+    }
+    if (s.t_s >= m.next_checkpoint || r.finished()) {
+      m.next_checkpoint += opt.checkpoint_period_s;
+      if (emit) m.writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, checkpoint_state(m).dump()});
+    }
+  }
+
+  static json checkpoint_state(const Mission& m) {
+    const MissionRunner& r = *m.runner;
+    json inputs = json::array();
+    for (const auto& [cycle, name] : r.inputs()) inputs.push_back({cycle, name});
+    json steps = json::array();
+    for (const auto& s : r.steps()) steps.push_back({{"id", s.id}, {"state", s.state}, {"t_start", s.t_start}, {"t_end", s.t_end}});
+    const LoopSnapshot& s = r.snapshot();
+    return {{"version", 1},
+            {"cycle", r.cycles()},
+            {"t_s", r.time_s()},
+            {"executor", executor_json(r.executor().snapshot())},
+            {"inputs", inputs},
+            {"steps", steps},
+            {"truth", {{"n", s.true_pos.x()}, {"e", s.true_pos.y()}, {"heading_rad", s.true_heading_rad}}}};
+  }
+
+  void publish(Mission& m) {
+    const MissionRunner& r = *m.runner;
+    std::lock_guard lock(mu);
+    status.state = state_of(r, *m.check->mission);
+    status.run = m.run;
+    status.plan_id = m.plan_id;
+    status.plan_name = m.check->plan->name;
+    status.loop = r.snapshot();
+    status.steps = r.steps();
+    ++status.generation;
+    const auto snap = r.executor().snapshot();
+    marking = snap.marking;
+  }
+
+  void finish(Mission& m) {
+    log_cycle(m, true);
+    m.writer->flush();
+    if (auto err = m.writer->error()) std::fprintf(stderr, "gannet: run log: %s\n", err->c_str());
+    m.writer.reset();
+    RunReport rep = m.runner->report();
+    rep.wall_time_s = std::chrono::duration<double>(Clock::now() - m.wall_start).count();
+    try {
+      std::lock_guard lock(db_mu);
+      db->end_run(m.run, rep.outcome, wall_ms());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gannet: run log: %s\n", e.what());
+    }
+    publish(m);
+    std::lock_guard lock(mu);
+    report = rep;
+    if (!m.compute_us.empty())
+      timing = LoopTiming{m.compute_us.size(),          percentile(m.late_ms, 0.5),    percentile(m.late_ms, 0.99),
+                          percentile(m.late_ms, 1.0),   percentile(m.compute_us, 0.5), percentile(m.compute_us, 0.99),
+                          percentile(m.compute_us, 1.0)};
+    else
+      timing.reset();
+    true_track = m.runner->true_track();
+    est_track = m.runner->est_track();
+    mission_active = false;
+    ++finished_runs;
+    cv.notify_all();
+  }
+
+  /// Runs one mission to its end (or until the vehicle stops).
+  void fly(Mission& m) {
+    MissionRunner& r = *m.runner;
+    const double pace = opt.speedup;
+    const double dt = 1.0 / m.sim.control_rate_hz;
+    m.wall_start = Clock::now();
+    const auto start = Clock::now();
+    const std::uint64_t c0 = r.cycles();
+    auto deadline = start;
+    auto last_publish = Clock::now();
+    bool more = true;
+    while (more) {
+      // Commands and stop requests: under the lock, once a cycle when paced, every 64 cycles when not.
+      if (pace > 0 || (r.cycles() & 63u) == 0) {
+        std::unique_lock lock(mu);
+        if (stopping) break;
+        while (!commands.empty()) {
+          r.post(commands.front());
+          commands.pop_front();
+        }
+      }
+      const auto woke = Clock::now();
+      if (pace > 0 && r.cycles() > c0) m.late_ms.push_back(std::chrono::duration<double, std::milli>(woke - deadline).count());
+      more = r.cycle();
+      if (pace > 0) m.compute_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke).count());
+      log_cycle(m, true);
+      if (pace > 0 || (r.cycles() & 63u) == 0) {
+        const auto now = Clock::now();
+        if (pace > 0 || now - last_publish > std::chrono::milliseconds(20)) {
+          last_publish = now;
+          publish(m);
+        }
+      }
+      if (pace > 0 && more) {
+        deadline = start + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(static_cast<double>(r.cycles() - c0) * dt / pace));
+        std::this_thread::sleep_until(deadline);
+      }
+    }
+    if (!more) {
+      finish(m);
+    } else {  // stopped with the mission unfinished: checkpoint it so a restart resumes here
+      m.writer->push(storage::Checkpoint{r.log().empty() ? 0 : r.log().back().seq, r.snapshot().t_s, checkpoint_state(m).dump()});
+      m.writer->flush();
+      m.writer.reset();
+    }
+  }
+
+  void control_thread() {
+    while (true) {
+      std::unique_ptr<Mission> m;
+      {
+        std::unique_lock lock(mu);
+        cv.wait(lock, [&] { return stopping || starting != nullptr; });
+        if (stopping) return;
+        m = std::move(starting);
+      }
+      fly(*m);
+      std::lock_guard lock(mu);
+      if (stopping) return;
+    }
+  }
+
+  /// Builds a mission's runner and writer; replays `cp` (a checkpoint state) if given.
+  std::unique_ptr<Mission> make_mission(std::int64_t run, const std::string& plan_id,
+                                        std::shared_ptr<const missions::CheckReport> check, SimOptions sim) {
+    auto m = std::make_unique<Mission>();
+    m->run = run;
+    m->plan_id = plan_id;
+    m->check = std::move(check);
+    m->sim = std::move(sim);
+    m->runner = std::make_unique<MissionRunner>(*m->check->mission, opt.vehicle, m->sim);
+    return m;
+  }
+
+  void resume_unfinished() {
+    std::optional<storage::RunRecord> run;
+    std::optional<storage::Checkpoint> cp;
+    {
+      std::lock_guard lock(db_mu);
+      run = db->unfinished_run();
+      if (!run) return;
+      cp = db->rewind_to_checkpoint(run->id);
+    }
+    auto fail = [&](const std::string& why) {
+      std::fprintf(stderr, "gannet: cannot resume run %lld: %s; marking it failed\n", static_cast<long long>(run->id), why.c_str());
+      std::lock_guard lock(db_mu);
+      db->end_run(run->id, "failed", wall_ms());
+    };
+    auto check = checked_plan(run->plan_hash);
+    if (!check) return fail("its plan " + run->plan_hash + " is missing or no longer compiles");
+    SimOptions sim = opt.sim;
+    try {
+      const json cfg = json::parse(run->config_json);
+      sim.seed = run->seed;
+      sim.control_rate_hz = cfg.value("control_rate_hz", sim.control_rate_hz);
+      if (cfg.contains("current_ned_mps")) sim.current_ned_mps = {cfg["current_ned_mps"][0].get<double>(), cfg["current_ned_mps"][1].get<double>()};
+      sim.time_limit_s = cfg.value("time_limit_s", 0.0);
+      sim.planned_length_m = cfg.value("planned_length_m", check->stats.length_m);
+      sim.planned_duration_s = cfg.value("planned_duration_s", check->stats.duration_s);
+      sim.scripted_events.clear();
+      for (const auto& e : cfg.value("scripted_events", json::array())) sim.scripted_events.emplace_back(e[0].get<double>(), e[1].get<std::string>());
+    } catch (const std::exception& e) {
+      return fail(std::string("its configuration does not parse: ") + e.what());
+    }
+    auto m = make_mission(run->id, run->plan_hash, check, sim);
+    // Replay: the simulated run is deterministic given its seed, options and the operator
+    // inputs with the cycles that read them, so running it again up to the checkpoint's cycle
+    // rebuilds every state (vehicle, sensors and their noise, filters, behaviours, net)
+    // exactly. The executor snapshot and last seq then prove it: any difference refuses.
+    std::uint64_t target = 0;
+    std::uint64_t last_seq = 0;
+    json state;
+    if (cp) {
+      try {
+        state = json::parse(cp->state);
+        target = state.at("cycle").get<std::uint64_t>();
+        last_seq = cp->last_seq;
+      } catch (const std::exception& e) {
+        return fail(std::string("its checkpoint does not parse: ") + e.what());
+      }
+    }
+    std::vector<std::pair<std::uint64_t, std::string>> inputs;
+    if (cp)
+      for (const auto& in : state.at("inputs")) inputs.emplace_back(in[0].get<std::uint64_t>(), in[1].get<std::string>());
+    std::size_t next_input = 0;
+    MissionRunner& r = *m->runner;
+    while (r.cycles() < target) {
+      while (next_input < inputs.size() && inputs[next_input].first == r.cycles()) r.post(inputs[next_input++].second);
+      if (!r.cycle()) break;
+      log_cycle(*m, false);
+    }
+    const std::uint64_t replayed_seq = r.log().empty() ? 0 : r.log().back().seq;
+    // The whole checkpoint state (cycle, time, net marking, step records, true pose, inputs)
+    // must come out identical: JSON doubles round-trip exactly.
+    if (r.cycles() != target || replayed_seq != last_seq || (cp && checkpoint_state(*m) != state))
+      return fail("replaying it to its checkpoint (cycle " + std::to_string(target) + ", seq " + std::to_string(last_seq) +
+                  ") gave a different state (cycle " + std::to_string(r.cycles()) + ", seq " + std::to_string(replayed_seq) + ")");
+    for (; next_input < inputs.size(); ++next_input) r.post(inputs[next_input].second);  // read but not yet acted on
+    m->logged = r.log().size();
+    r.note("resumed", "resumed");
+    m->writer = std::make_unique<storage::LogWriter>(db->path(), run->id);
+    std::fprintf(stderr, "gannet: resumed run %lld (plan %s) at t = %.1f s, cycle %llu, after event %llu\n",
+                 static_cast<long long>(run->id), check->plan->name.c_str(), r.time_s(),
+                 static_cast<unsigned long long>(target), static_cast<unsigned long long>(last_seq));
+    {
+      std::lock_guard lock(mu);
+      mission_active = true;
+      net_mission = std::shared_ptr<const missions::CompiledMission>(check, &*check->mission);
+      net_run = run->id;
+      net_plan = run->plan_hash;
+    }
+    publish(*m);
+    std::lock_guard lock(mu);
+    starting = std::move(m);
+    cv.notify_all();
+  }
+};
+
+Vehicle::Vehicle(VehicleOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
+  Impl& I = *impl_;
+  if (I.opt.db_path.empty()) {
+    I.opt.db_path = temp_db_path();
+    I.temp_db = true;
+  }
+  I.db.emplace(storage::Database::open(I.opt.db_path));
+  I.status.vehicle = I.opt.vehicle.name;
+  I.thread = std::thread([&I] { I.control_thread(); });
+  try {
+    I.resume_unfinished();
+  } catch (...) {
+    {
+      std::lock_guard lock(I.mu);
+      I.stopping = true;
+    }
+    I.cv.notify_all();
+    I.thread.join();
+    throw;
+  }
+}
+
+Vehicle::~Vehicle() {
+  Impl& I = *impl_;
+  {
+    std::lock_guard lock(I.mu);
+    I.stopping = true;
+  }
+  I.cv.notify_all();
+  if (I.thread.joinable()) I.thread.join();
+  if (I.temp_db) {
+    const std::string path = I.opt.db_path;
+    I.db.reset();
+    std::error_code ec;
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix, ec);
+  }
+}
+
+const std::string& Vehicle::name() const noexcept { return impl_->opt.vehicle.name; }
+const drivers::VehicleDefinition& Vehicle::definition() const noexcept { return impl_->opt.vehicle; }
+
+UploadResult Vehicle::upload_plan(std::string_view text, std::string_view source) {
+  Impl& I = *impl_;
+  UploadResult out;
+  auto report = std::make_shared<missions::CheckReport>(missions::check_plan(text, source, I.lookup()));
+  if (report->valid() && report->verified()) {
+    out.plan_id = content_hash(text);
+    std::ostringstream pnml;
+    engine::write_pnml(report->mission->net, pnml);
+    std::lock_guard lock(I.db_mu);
+    I.db->put_plan({out.plan_id, report->plan->name, std::string(text), pnml.str(), wall_ms()});
+    I.checked.emplace(out.plan_id, report);
+  }
+  out.report = *report;
+  return out;
+}
+
+std::vector<storage::PlanRecord> Vehicle::plans() const {
+  std::lock_guard lock(impl_->db_mu);
+  return impl_->db->plans();
+}
+
+std::optional<storage::PlanRecord> Vehicle::plan(const std::string& plan_id) const {
+  std::lock_guard lock(impl_->db_mu);
+  return impl_->db->plan(plan_id);
+}
+
+std::shared_ptr<const missions::Plan> Vehicle::parsed_plan(const std::string& plan_id) const {
+  auto c = impl_->checked_plan(plan_id);
+  return c ? c->plan : nullptr;
+}
+
+CommandResult Vehicle::start(const std::string& plan_id, std::vector<std::pair<double, std::string>> scripted_events) {
+  Impl& I = *impl_;
+  {
+    std::lock_guard lock(I.mu);
+    if (I.mission_active)
+      return {CommandResult::Code::Conflict, "a mission is " + I.status.state + " (run " + std::to_string(I.status.run.value_or(0)) +
+                                                 "): abort it or wait for its end", I.status.run, I.status.state};
+  }
+  auto check = I.checked_plan(plan_id);
+  if (!check) return {CommandResult::Code::NotFound, "no plan " + plan_id + " is stored on this vehicle", std::nullopt, ""};
+  SimOptions sim = I.opt.sim;
+  sim.planned_length_m = check->stats.length_m;
+  sim.planned_duration_s = check->stats.duration_s;
+  sim.scripted_events = std::move(scripted_events);
+  json scripted = json::array();
+  for (const auto& [t, e] : sim.scripted_events) scripted.push_back({t, e});
+  storage::RunRecord rec;
+  rec.plan_hash = plan_id;
+  rec.vehicle = I.opt.vehicle.name;
+  rec.seed = sim.seed;
+  rec.started_wall_ms = wall_ms();
+  rec.config_json = json{{"control_rate_hz", sim.control_rate_hz},
+                         {"current_ned_mps", {sim.current_ned_mps.x(), sim.current_ned_mps.y()}},
+                         {"time_limit_s", sim.time_limit_s},
+                         {"planned_length_m", sim.planned_length_m},
+                         {"planned_duration_s", sim.planned_duration_s},
+                         {"scripted_events", scripted},
+                         {"speedup", I.opt.speedup}}
+                        .dump();
+  std::lock_guard lock(I.mu);  // held across begin_run so that two starts cannot both pass
+  if (I.mission_active)
+    return {CommandResult::Code::Conflict, "a mission is " + I.status.state + ": abort it or wait for its end", I.status.run,
+            I.status.state};
+  std::int64_t run = 0;
+  {
+    std::lock_guard dlock(I.db_mu);
+    run = I.db->begin_run(rec);
+  }
+  auto m = I.make_mission(run, plan_id, check, sim);
+  m->writer = std::make_unique<storage::LogWriter>(I.opt.db_path, run);
+  I.mission_active = true;
+  I.live.clear();
+  I.commands.clear();
+  I.report.reset();
+  I.status.state = "running";
+  I.status.run = run;
+  I.status.plan_id = plan_id;
+  I.status.plan_name = check->plan->name;
+  I.status.last_seq = 0;
+  I.status.steps = m->runner->steps();
+  ++I.status.generation;
+  I.net_mission = std::shared_ptr<const missions::CompiledMission>(check, &*check->mission);
+  I.net_run = run;
+  I.net_plan = plan_id;
+  I.starting = std::move(m);
+  I.cv.notify_all();
+  return {CommandResult::Code::Ok, "", run, "running"};
+}
+
+CommandResult Vehicle::command(std::string_view name) {
+  Impl& I = *impl_;
+  if (name != "pause" && name != "resume" && name != "abort")
+    return {CommandResult::Code::Invalid, "unknown command \"" + std::string(name) + "\" (expected pause, resume or abort)",
+            std::nullopt, ""};
+  std::lock_guard lock(I.mu);
+  if (!I.mission_active) return {CommandResult::Code::Conflict, "no mission is running", I.status.run, I.status.state};
+  I.commands.emplace_back(name);
+  return {CommandResult::Code::Ok, "", I.status.run, I.status.state};
+}
+
+VehicleStatus Vehicle::status() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->status;
+}
+
+std::vector<storage::EventRecord> Vehicle::events_after(std::int64_t run, std::uint64_t after_seq, std::size_t limit) const {
+  Impl& I = *impl_;
+  {
+    std::lock_guard lock(I.mu);
+    if (I.status.run == run && !I.live.empty() && I.live.front().seq <= after_seq + 1) {
+      std::vector<storage::EventRecord> out;
+      for (const auto& e : I.live) {
+        if (out.size() >= limit) break;
+        if (e.seq > after_seq) out.push_back(e);
+      }
+      return out;
+    }
+  }
+  std::lock_guard lock(I.db_mu);
+  return I.db->events_after(run, after_seq, limit);
+}
+
+std::vector<storage::TelemetryRecord> Vehicle::telemetry(std::int64_t run, double from_s, double to_s, std::size_t limit) const {
+  std::lock_guard lock(impl_->db_mu);
+  return impl_->db->telemetry(run, from_s, to_s, limit);
+}
+
+std::vector<storage::RunRecord> Vehicle::runs() const {
+  std::lock_guard lock(impl_->db_mu);
+  return impl_->db->runs();
+}
+
+std::optional<NetView> Vehicle::net() const {
+  std::lock_guard lock(impl_->mu);
+  if (!impl_->net_mission) return std::nullopt;
+  return NetView{impl_->net_run, impl_->net_plan, impl_->net_mission, impl_->marking};
+}
+
+std::optional<RunReport> Vehicle::wait(double timeout_s) {
+  Impl& I = *impl_;
+  std::unique_lock lock(I.mu);
+  auto done = [&] { return !I.mission_active || I.stopping; };
+  if (timeout_s < 0)
+    I.cv.wait(lock, done);
+  else if (!I.cv.wait_for(lock, std::chrono::duration<double>(timeout_s), done))
+    return std::nullopt;
+  return I.report;
+}
+
+std::optional<RunReport> Vehicle::last_report() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->report;
+}
+
+std::optional<LoopTiming> Vehicle::loop_timing() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->timing;
+}
+
+std::vector<math::Vec2> Vehicle::true_track() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->true_track;
+}
+
+std::vector<math::Vec2> Vehicle::est_track() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->est_track;
+}
+
+}  // namespace gannet::runtime

@@ -1,0 +1,301 @@
+// The onboard process as a service (runtime::Vehicle): plan store, one mission at a time,
+// commands, the run log, and resume after kill -9 (issue 6): a child process runs a mission
+// and is killed with SIGKILL mid-run; a new Vehicle on the same database resumes it, and the
+// log then equals an uninterrupted run's, event for event and telemetry row for row, apart
+// from one `resumed` event.
+#include "gannet/runtime/vehicle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/math/frames.hpp"
+#include "gannet/storage/database.hpp"
+
+namespace gannet::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kExamples = fs::path(GANNET_SOURCE_DIR) / "missions" / "examples";
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct TempDb {
+  fs::path path;
+  explicit TempDb(const std::string& tag) : path(fs::temp_directory_path() / (tag + "_" + std::to_string(::getpid()) + ".db")) { clean(); }
+  ~TempDb() { clean(); }
+  void clean() const {
+    std::error_code ec;
+    for (const char* s : {"", "-wal", "-shm"}) fs::remove(path.string() + s, ec);
+  }
+};
+
+VehicleOptions options(const std::string& db, double speedup, double current_mps = 0.2) {
+  VehicleOptions o;
+  o.vehicle = *drivers::resolve_vehicle("delfim").vehicle;
+  o.db_path = db;
+  o.sim.seed = 7;
+  o.sim.current_ned_mps = math::current_velocity_ned(current_mps, 0.0);
+  o.speedup = speedup;
+  return o;
+}
+
+/// The run's events as comparable rows, without wall times and seqs (the resumed run has one
+/// more event, so seqs after it differ by one; their order and contiguity are checked apart).
+struct Row {
+  std::string kind, name, step;
+  double t;
+  bool operator==(const Row&) const = default;
+};
+
+std::vector<storage::EventRecord> all_events(const std::string& db, std::int64_t run) {
+  auto d = storage::Database::open(db);
+  std::vector<storage::EventRecord> out;
+  std::uint64_t after = 0;
+  while (true) {
+    auto page = d.events_after(run, after, 1000);
+    if (page.empty()) break;
+    after = page.back().seq;
+    out.insert(out.end(), page.begin(), page.end());
+  }
+  return out;
+}
+
+std::vector<Row> rows(const std::vector<storage::EventRecord>& events) {
+  std::vector<Row> out;
+  for (const auto& e : events)
+    if (e.kind != "resumed") out.push_back({e.kind, e.name, e.step, e.sim_time_s});
+  return out;
+}
+
+std::vector<storage::TelemetryRecord> all_telemetry(const std::string& db, std::int64_t run) {
+  auto d = storage::Database::open(db);
+  return d.telemetry(run, 0, 1e12, 1'000'000);
+}
+
+TEST(Vehicle, UploadStartAndFinish) {
+  TempDb db("vehicle_basic");
+  Vehicle v(options(db.path, 0));
+  EXPECT_EQ(v.status().state, "idle");
+  const auto bad = v.upload_plan("{\"format\": 1, \"name\": 3}", "bad.json");
+  EXPECT_FALSE(bad.accepted());
+  EXPECT_TRUE(bad.plan_id.empty());
+  EXPECT_FALSE(bad.report.errors.empty());
+  EXPECT_TRUE(v.plans().empty());
+  EXPECT_EQ(v.start("0123456789abcdef").code, CommandResult::Code::NotFound);
+  EXPECT_EQ(v.command("pause").code, CommandResult::Code::Conflict);
+  EXPECT_EQ(v.command("jump").code, CommandResult::Code::Invalid);
+
+  const auto up = v.upload_plan(read(kExamples / "harbour_survey.json"), "harbour_survey.json");
+  ASSERT_TRUE(up.accepted());
+  ASSERT_EQ(v.plans().size(), 1u);
+  EXPECT_EQ(v.upload_plan(read(kExamples / "harbour_survey.json"), "again.json").plan_id, up.plan_id);
+  ASSERT_NE(v.parsed_plan(up.plan_id), nullptr);
+  const auto started = v.start(up.plan_id);
+  ASSERT_TRUE(started.ok()) << started.message;
+  const auto rep = v.wait(60);
+  ASSERT_TRUE(rep.has_value());
+  EXPECT_EQ(rep->outcome, "completed");
+  EXPECT_EQ(v.status().state, "completed");
+  const auto runs = v.runs();
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0].outcome, "completed");
+  // Every event the runner logged is in the database, seqs 1..N without gaps.
+  const auto events = all_events(db.path, *started.run);
+  ASSERT_FALSE(events.empty());
+  for (std::size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].seq, i + 1);
+  EXPECT_EQ(v.status().last_seq, events.back().seq);
+  EXPECT_EQ(v.events_after(*started.run, 3, 2).front().seq, 4u);
+  // One telemetry row a second of mission time.
+  const auto tel = all_telemetry(db.path, *started.run);
+  EXPECT_NEAR(static_cast<double>(tel.size()), rep->sim_time_s, 2.0);
+  ASSERT_TRUE(v.net().has_value());
+  EXPECT_EQ(v.net()->marking.size(), v.net()->mission->net.place_count());
+  // A second mission may start once the first has ended.
+  EXPECT_TRUE(v.start(up.plan_id).ok());
+  EXPECT_EQ(v.start(up.plan_id).code, CommandResult::Code::Conflict);
+  EXPECT_TRUE(v.command("abort").ok());
+  const auto aborted = v.wait(60);
+  ASSERT_TRUE(aborted.has_value());
+  EXPECT_EQ(aborted->outcome, "aborted");
+}
+
+TEST(Vehicle, PauseHoldsAndResumeContinues) {
+  TempDb db("vehicle_pause");
+  Vehicle v(options(db.path, 0));
+  const auto up = v.upload_plan(read(kExamples / "harbour_survey.json"), "harbour_survey.json");
+  ASSERT_TRUE(up.accepted());
+  // Scripted operator events (mission time): pause at 600 s, resume at 900 s.
+  ASSERT_TRUE(v.start(up.plan_id, {{600.0, "pause"}, {900.0, "resume"}}).ok());
+  const auto rep = v.wait(60);
+  ASSERT_TRUE(rep.has_value());
+  EXPECT_EQ(rep->outcome, "completed");
+  int pauses = 0, resumes = 0;
+  for (const auto& e : all_events(db.path, *v.status().run)) {
+    pauses += e.kind == "event" && e.name == "pause";
+    resumes += e.kind == "event" && e.name == "resume";
+  }
+  EXPECT_EQ(pauses, 1);
+  EXPECT_EQ(resumes, 1);
+}
+
+/// Runs the harbour survey in a child process at `speedup` times real time; kills it with
+/// SIGKILL once its last checkpoint is past `kill_after_s` of mission time. If `operator_at_s`
+/// is set, the child posts pause then resume through Vehicle::command at those mission times
+/// (read off its own status, so the cycles they land on depend on the child's timing).
+void run_and_kill(const std::string& db, double kill_after_s, std::vector<double> operator_at_s = {}) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    {
+      Vehicle v(options(db, 400));
+      const auto up = v.upload_plan(read(kExamples / "harbour_survey.json"), "harbour_survey.json");
+      if (!up.accepted() || !v.start(up.plan_id).ok()) ::_exit(3);
+      std::size_t next = 0;
+      while (!v.wait(0.002)) {
+        if (next < operator_at_s.size() && v.status().loop.t_s >= operator_at_s[next]) {
+          (void)v.command(next % 2 == 0 ? "pause" : "resume");
+          ++next;
+        }
+      }
+    }
+    ::_exit(4);  // finished before the kill: the test's timing assumption failed
+  }
+  // Wait for a checkpoint past kill_after_s, then kill -9.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  bool killed = false;
+  while (std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (!fs::exists(db)) continue;
+    try {
+      auto d = storage::Database::open(db);
+      auto runs = d.runs();
+      if (runs.empty()) continue;
+      auto cp = d.last_checkpoint(runs.back().id);
+      if (cp && cp->sim_time_s >= kill_after_s) {
+        ::kill(child, SIGKILL);
+        killed = true;
+        break;
+      }
+    } catch (const std::exception&) {
+      // The child may be creating the file; try again.
+    }
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(killed) << "no checkpoint past " << kill_after_s << " s within 60 s";
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "child exited with " << status;
+}
+
+TEST(VehicleResume, KillNineMidRunThenResumeGivesTheUninterruptedLog) {
+  TempDb killed_db("vehicle_killed"), clean_db("vehicle_clean");
+  run_and_kill(killed_db.path.string(), 1200.0);
+  {
+    auto d = storage::Database::open(killed_db.path.string());
+    ASSERT_TRUE(d.unfinished_run().has_value());
+  }
+  // Restart on the same database: the constructor resumes the run.
+  std::optional<RunReport> resumed;
+  {
+    Vehicle v(options(killed_db.path.string(), 0));
+    EXPECT_NE(v.status().state, "idle");
+    resumed = v.wait(60);
+  }
+  ASSERT_TRUE(resumed.has_value());
+  EXPECT_EQ(resumed->outcome, "completed");
+  // The same mission, never interrupted.
+  std::optional<RunReport> clean;
+  {
+    Vehicle v(options(clean_db.path.string(), 0));
+    const auto up = v.upload_plan(read(kExamples / "harbour_survey.json"), "harbour_survey.json");
+    ASSERT_TRUE(v.start(up.plan_id).ok());
+    clean = v.wait(60);
+  }
+  ASSERT_TRUE(clean.has_value());
+  const auto ke = all_events(killed_db.path.string(), 1), ce = all_events(clean_db.path.string(), 1);
+  // Contiguous seqs, exactly one resumed event, after an event of mission time >= the kill point.
+  int resumed_count = 0;
+  for (std::size_t i = 0; i < ke.size(); ++i) {
+    EXPECT_EQ(ke[i].seq, i + 1);
+    if (ke[i].kind == "resumed") {
+      ++resumed_count;
+      EXPECT_GE(ke[i].sim_time_s, 1200.0);
+    }
+  }
+  EXPECT_EQ(resumed_count, 1);
+  EXPECT_EQ(rows(ke), rows(ce)) << "killed+resumed log differs from the uninterrupted one";
+  // Telemetry: the same rows, bit for bit (the replay rebuilt the same vehicle, noise and filters).
+  const auto kt = all_telemetry(killed_db.path.string(), 1), ct = all_telemetry(clean_db.path.string(), 1);
+  ASSERT_EQ(kt.size(), ct.size());
+  for (std::size_t i = 0; i < kt.size(); ++i) {
+    EXPECT_EQ(kt[i].sim_time_s, ct[i].sim_time_s) << i;
+    EXPECT_EQ(kt[i].true_n_m, ct[i].true_n_m) << i;
+    EXPECT_EQ(kt[i].est_e_m, ct[i].est_e_m) << i;
+  }
+  EXPECT_EQ(resumed->cross_track_rms_m, clean->cross_track_rms_m);
+  auto d = storage::Database::open(killed_db.path.string());
+  EXPECT_EQ(d.run(1)->outcome, "completed");
+  EXPECT_FALSE(d.unfinished_run().has_value());
+}
+
+TEST(VehicleResume, OperatorCommandsBeforeTheKillAreReplayedAtTheirCycles) {
+  TempDb db("vehicle_killed_ops");
+  // The child pauses at 300 s and resumes at 400 s; the kill comes after 800 s.
+  run_and_kill(db.path.string(), 800.0, {300.0, 400.0});
+  std::optional<RunReport> rep;
+  {
+    Vehicle v(options(db.path.string(), 0));
+    rep = v.wait(60);
+  }
+  ASSERT_TRUE(rep.has_value());
+  EXPECT_EQ(rep->outcome, "completed");
+  const auto events = all_events(db.path.string(), 1);
+  int pauses = 0, resumes = 0, resumed = 0;
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].seq, i + 1);
+    pauses += events[i].kind == "event" && events[i].name == "pause";
+    resumes += events[i].kind == "event" && events[i].name == "resume";
+    resumed += events[i].kind == "resumed";
+  }
+  EXPECT_EQ(pauses, 1);
+  EXPECT_EQ(resumes, 1);
+  EXPECT_EQ(resumed, 1);
+}
+
+TEST(VehicleResume, ACorruptCheckpointFailsTheRunClearlyInsteadOfGuessing) {
+  TempDb db("vehicle_corrupt");
+  run_and_kill(db.path.string(), 600.0);
+  {
+    auto d = storage::Database::open(db.path.string());
+    const auto run = d.unfinished_run();
+    ASSERT_TRUE(run.has_value());
+    auto cp = d.last_checkpoint(run->id);
+    ASSERT_TRUE(cp.has_value());
+    // Tamper: claim the checkpoint is one cycle later than the events it covers.
+    auto pos = cp->state.find("\"cycle\":");
+    ASSERT_NE(pos, std::string::npos);
+    cp->state.insert(pos + 8, "1");
+    d.commit_batch(run->id, {}, {}, &*cp);
+  }
+  Vehicle v(options(db.path.string(), 0));
+  EXPECT_EQ(v.status().state, "idle");
+  auto d = storage::Database::open(db.path.string());
+  EXPECT_EQ(d.run(1)->outcome, "failed");
+}
+
+}  // namespace
+}  // namespace gannet::runtime
