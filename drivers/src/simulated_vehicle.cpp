@@ -40,12 +40,13 @@ void SimulatedVehicle::reset(math::Time t0, const VehicleInitialState& initial) 
       w.amplitude = kAmplitudeShare[i] * std::abs(config_.disturbance.max_wrench[static_cast<Eigen::Index>(axis)]);
     }
   }
-  update_truth(initial.thrust_n);
+  phasor_half_step_s_ = -1.0;
+  update_truth(initial.thrust_n, disturbance_at(0.0));
 }
 
 void SimulatedVehicle::set_current_mean(const math::Vec2& mean_ned_mps) noexcept {
   config_.current.mean_ned_mps = mean_ned_mps;
-  update_truth(truth_.thruster_state_n);
+  update_truth(truth_.thruster_state_n, truth_.disturbance);
 }
 
 void SimulatedVehicle::set_thruster_effectiveness(double port, double stbd) noexcept {
@@ -66,7 +67,41 @@ math::Vec3 SimulatedVehicle::disturbance_at(double t_s) const noexcept {
   return tau;
 }
 
-SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, double t_s,
+void SimulatedVehicle::anchor_waves(double t_s, double half_step_s) noexcept {
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto& w = waves_[axis][i];
+      auto& p = phasors_[axis][i];
+      p.s = std::sin(w.omega_rps * t_s + w.phase_rad);
+      p.c = std::cos(w.omega_rps * t_s + w.phase_rad);
+      p.ds = std::sin(w.omega_rps * half_step_s);
+      p.dc = std::cos(w.omega_rps * half_step_s);
+    }
+  }
+  phasor_half_step_s_ = half_step_s;
+  steps_since_anchor_ = 0;
+}
+
+math::Vec3 SimulatedVehicle::phasor_disturbance() const noexcept {
+  math::Vec3 tau = math::Vec3::Zero();
+  for (std::size_t axis = 0; axis < 3; ++axis)
+    for (std::size_t i = 0; i < 3; ++i) tau[static_cast<Eigen::Index>(axis)] += waves_[axis][i].amplitude * phasors_[axis][i].s;
+  return tau;
+}
+
+math::Vec3 SimulatedVehicle::rotate_waves() noexcept {
+  for (auto& axis : phasors_) {
+    for (auto& p : axis) {
+      const double s = p.s * p.dc + p.c * p.ds;  // sin(a + d)
+      const double c = p.c * p.dc - p.s * p.ds;  // cos(a + d)
+      p.s = s;
+      p.c = c;
+    }
+  }
+  return phasor_disturbance();
+}
+
+SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, const math::Vec3& disturbance,
                                                      const math::Vec2& demand_n) const noexcept {
   const double psi = x[2];
   const math::Vec3 nu = x.segment<3>(3);
@@ -76,7 +111,7 @@ SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, double t_s,
   const math::Vec2 delivered = thrust.cwiseProduct(effectiveness_);
   const math::Vec3 tau = math::thrust_to_wrench(delivered.x(), delivered.y(),
                                                 vehicle_.hull.thruster_separation_m) +
-                         disturbance_at(t_s);
+                         disturbance;
   State dx;
   dx.segment<2>(0) = math::body_to_ned(nu.head<2>(), psi) + current;
   dx[2] = nu.z();
@@ -95,15 +130,20 @@ void SimulatedVehicle::step(const math::ThrusterCommand& command, math::Duration
   const auto max_sub = std::max(config_.max_substep, math::Duration{1});
   const auto n = static_cast<int>((dt.count() + max_sub.count() - 1) / max_sub.count());
   const double h = math::to_seconds(dt) / n;
-  double t_s = math::to_seconds(t_ - t0_);
+  const double t_s = math::to_seconds(t_ - t0_);
   if (vehicle_.thrusters.time_constant_s <= 0.0) x_.segment<2>(6) = demand;
+  if (phasor_half_step_s_ != 0.5 * h || steps_since_anchor_ >= kWaveAnchorSteps) anchor_waves(t_s, 0.5 * h);
+  ++steps_since_anchor_;
+  math::Vec3 d0 = phasor_disturbance();
   for (int i = 0; i < n; ++i) {
-    const State k1 = derivative(x_, t_s, demand);
-    const State k2 = derivative(x_ + 0.5 * h * k1, t_s + 0.5 * h, demand);
-    const State k3 = derivative(x_ + 0.5 * h * k2, t_s + 0.5 * h, demand);
-    const State k4 = derivative(x_ + h * k3, t_s + h, demand);
+    const math::Vec3 d_half = rotate_waves();
+    const math::Vec3 d1 = rotate_waves();
+    const State k1 = derivative(x_, d0, demand);
+    const State k2 = derivative(x_ + 0.5 * h * k1, d_half, demand);
+    const State k3 = derivative(x_ + 0.5 * h * k2, d_half, demand);
+    const State k4 = derivative(x_ + h * k3, d1, demand);
     x_ += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    t_s += h;
+    d0 = d1;
   }
   x_[2] = math::wrap_pi(x_[2]);
   t_ += dt;
@@ -125,12 +165,11 @@ void SimulatedVehicle::step(const math::ThrusterCommand& command, math::Duration
                                          -cc.max_deviation_mps, cc.max_deviation_mps);
     }
   }
-  update_truth(demand);
+  update_truth(demand, phasor_disturbance());
 }
 
-void SimulatedVehicle::update_truth(const math::Vec2& demand_n) noexcept {
-  const double t_s = math::to_seconds(t_ - t0_);
-  const State dx = derivative(x_, t_s, demand_n);
+void SimulatedVehicle::update_truth(const math::Vec2& demand_n, const math::Vec3& disturbance) noexcept {
+  const State dx = derivative(x_, disturbance, demand_n);
   truth_.stamp = t_;
   truth_.pos_ned_m = x_.segment<2>(0);
   truth_.heading_rad = math::wrap_pi(x_[2]);
@@ -143,7 +182,7 @@ void SimulatedVehicle::update_truth(const math::Vec2& demand_n) noexcept {
   // current constant over the step (math/frames.hpp signs: r × (u, v) = (−r v, r u)).
   const double r = x_[5];
   truth_.accel_body_mps2 = {dx[3] - r * x_[4], dx[4] + r * x_[3]};
-  truth_.disturbance = disturbance_at(t_s);
+  truth_.disturbance = disturbance;
 }
 
 }  // namespace gannet::drivers

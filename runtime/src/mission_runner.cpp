@@ -40,6 +40,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
       heading_(vehicle_.hull, vehicle_.thrusters),
       speed_(vehicle_.hull, vehicle_.thrusters),
       allocation_(vehicle_.hull, vehicle_.thrusters) {
+  max_speed_mps_ = vehicle_.model_max_speed_mps();
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   sim_.reset(math::Time{}, init);
@@ -90,7 +91,7 @@ void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   const std::string_view name = mission_.net.label(action);
   if (name == primitives::kActionStart) {
     const missions::PlanStep& step = *mission_.steps[i].plan;
-    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, vehicle_.model_max_speed_mps()};
+    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
     behaviours_[i] = make_behaviour(step, nav_, c);
     step_clock_s_[i] = 0;
   } else if (name == primitives::kActionStop) {
@@ -196,7 +197,7 @@ void MissionRunner::guide_control_actuate() {
       continue;
     }
     step_clock_s_[i] += dt_s_;
-    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, sim_.truth().stamp, &nav_, &plan_, vehicle_.model_max_speed_mps()};
+    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
     tasks::GuidanceCommand out = g;
     const auto status = b->update(c, out);
     if (b->motion()) {
@@ -225,8 +226,8 @@ void MissionRunner::guide_control_actuate() {
   const bool ended = executor_->tokens(mission_.places.completed) > 0 || executor_->tokens(mission_.places.aborted) > 0;
   if (paused || (ended && g.mode == tasks::GuidanceCommand::Mode::Stop)) {
     if (!hold_point_) hold_point_ = nav_.valid ? nav_.pos_ned_m : sim_.truth().pos_ned_m;
-    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, vehicle_.model_max_speed_mps()};
-    g = hold_point(c, *hold_point_, 3.0, std::min(0.8, vehicle_.model_max_speed_mps()));
+    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
+    g = hold_point(c, *hold_point_, 3.0, std::min(0.8, max_speed_mps_));
   } else {
     hold_point_.reset();
   }

@@ -88,9 +88,14 @@ class SimulatedVehicle {
  private:
   using State = math::Vec<8>;  // n, e, ψ, u_r, v_r, r, T_port, T_stbd
 
-  State derivative(const State& x, double t_s, const math::Vec2& demand_n) const noexcept;
+  State derivative(const State& x, const math::Vec3& disturbance, const math::Vec2& demand_n) const noexcept;
   math::Vec3 disturbance_at(double t_s) const noexcept;
-  void update_truth(const math::Vec2& demand_n) noexcept;
+  /// Sets the wave phasors to time t_s and their increments to half a sub-step.
+  void anchor_waves(double t_s, double half_step_s) noexcept;
+  /// Advances the wave phasors by half a sub-step and returns the disturbance there.
+  math::Vec3 rotate_waves() noexcept;
+  math::Vec3 phasor_disturbance() const noexcept;
+  void update_truth(const math::Vec2& demand_n, const math::Vec3& disturbance) noexcept;
 
   struct Sinusoid {
     double amplitude = 0.0;
@@ -106,6 +111,17 @@ class SimulatedVehicle {
   math::Vec2 current_deviation_ = math::Vec2::Zero();
   math::Vec2 effectiveness_ = math::Vec2::Ones();
   std::array<std::array<Sinusoid, 3>, 3> waves_{};
+  // The waves evaluated by rotating phasors (sin, cos of each wave's phase) by half a sub-step
+  // at a time instead of calling sin() at each of RK4's stages: re-anchored with sin/cos every
+  // kWaveAnchorSteps steps, so rounding cannot accumulate (relative error ~1e-14).
+  struct Phasor {
+    double s = 0.0, c = 1.0;    ///< sin, cos of the phase now
+    double ds = 0.0, dc = 1.0;  ///< sin, cos of the phase increment over half a sub-step
+  };
+  static constexpr int kWaveAnchorSteps = 64;
+  std::array<std::array<Phasor, 3>, 3> phasors_{};
+  double phasor_half_step_s_ = -1.0;  ///< increments' half step; < 0: anchor at the next step
+  int steps_since_anchor_ = 0;
   math::Rng current_rng_;
   VehicleTruth truth_;
 };

@@ -153,6 +153,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double time_limit_s_ = 0;
   double planned_length_m_ = 1;
   double planned_duration_s_ = 1;
+  double max_speed_mps_ = 1;  ///< the model's top speed (computed once: it solves the surge balance)
 
   drivers::SimulatedVehicle sim_;
   drivers::SimulatedSensorSuite sensors_;
