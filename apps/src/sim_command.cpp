@@ -59,7 +59,9 @@ json report_json(const runtime::RunReport& r) {
     steps.push_back({{"id", s.id},
                      {"state", s.state},
                      {"t_start", s.t_start < 0 ? json(nullptr) : json(std::round(s.t_start * 100) / 100)},
-                     {"t_end", s.t_end < 0 ? json(nullptr) : json(std::round(s.t_end * 100) / 100)}});
+                     {"t_end", s.t_end < 0 ? json(nullptr) : json(std::round(s.t_end * 100) / 100)},
+                     {"cross_track_rms_m", s.cross_track_rms_m < 0 ? json(nullptr) : json(s.cross_track_rms_m)},
+                     {"cross_track_max_m", s.cross_track_max_m < 0 ? json(nullptr) : json(s.cross_track_max_m)}});
   }
   auto opt = [](const auto& o) { return o ? json(*o) : json(nullptr); };
   return {{"outcome", r.outcome},
@@ -70,6 +72,7 @@ json report_json(const runtime::RunReport& r) {
           {"track_length_m", r.track_length_m},
           {"cross_track_rms_m", r.cross_track_rms_m},
           {"cross_track_max_m", r.cross_track_max_m},
+          {"survey_cross_track_rms_m", r.survey_cross_track_rms_m < 0 ? json(nullptr) : json(r.survey_cross_track_rms_m)},
           {"nav_error_rms_m", r.nav_error_rms_m},
           {"min_obstacle_distance_m", opt(r.min_obstacle_distance_m)},
           {"geofence_breaches", r.geofence_breaches},
@@ -257,11 +260,13 @@ int run_sim(const SimArgs& a) {
                 report.wall_time_s > 0 ? report.sim_time_s / report.wall_time_s : 0.0);
     std::printf("  track %.0f m, cross-track RMS %.2f m (max %.2f m), navigation error RMS %.2f m", report.track_length_m,
                 report.cross_track_rms_m, report.cross_track_max_m, report.nav_error_rms_m);
+    if (report.survey_cross_track_rms_m >= 0) std::printf(", survey transects %.2f m", report.survey_cross_track_rms_m);
     if (report.min_obstacle_distance_m) std::printf(", closest obstacle %.1f m", *report.min_obstacle_distance_m);
     std::printf("\n");
     for (const auto& s : report.steps)
-      std::printf("  %-18s %-8s %s -> %s\n", s.id.c_str(), s.state.c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
-                  s.t_end < 0 ? "-" : clock_text(s.t_end).c_str());
+      std::printf("  %-18s %-8s %s -> %s%s\n", s.id.c_str(), s.state.c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
+                  s.t_end < 0 ? "-" : clock_text(s.t_end).c_str(),
+                  s.cross_track_rms_m < 0 ? "" : ("  cross-track RMS " + std::to_string(std::round(s.cross_track_rms_m * 100) / 100).substr(0, 4) + " m").c_str());
   }
   return report.outcome == "completed" ? kExitOk : kExitFailure;
 }

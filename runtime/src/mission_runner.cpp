@@ -55,6 +55,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   executor_->add_observer(static_cast<engine::ExecutorObserver*>(this));
   behaviours_.resize(mission_.steps.size());
   step_clock_s_.assign(mission_.steps.size(), 0.0);
+  step_xt_.assign(mission_.steps.size(), {});
   for (const auto& s : mission_.steps) records_.push_back({s.id, "pending", -1, -1});
   std::sort(options_.scripted_events.begin(), options_.scripted_events.end());
   planned_length_m_ = std::max(1.0, options_.planned_length_m);
@@ -210,6 +211,10 @@ void MissionRunner::guide_control_actuate() {
         xt_sum2_ += *xt * *xt;
         xt_max_ = std::max(xt_max_, std::abs(*xt));
         ++xt_n_;
+        CrossTrack& sx = step_xt_[i];
+        sx.sum2 += *xt * *xt;
+        sx.max = std::max(sx.max, std::abs(*xt));
+        ++sx.n;
       }
       if (auto m = b->miss_distance_m()) miss_distance_ = std::min(miss_distance_.value_or(1e18), *m);
       if (auto d = b->docked()) docked_ = *d || docked_.value_or(false);
@@ -330,8 +335,20 @@ RunReport MissionRunner::report() const {
   r.outcome = completed ? "completed" : aborted ? "aborted" : "failed";
   r.sim_time_s = t_s_;
   r.wall_time_s = wall_s_;
-  for (const auto& s : records_)
-    if (mission_.step_by_id(s.id)->plan->type == missions::PlanStep::Type::Primitive) r.steps.push_back(s);
+  CrossTrack survey;
+  for (std::size_t i = 0; i < records_.size(); ++i) {
+    const missions::PlanStep& plan_step = *mission_.steps[i].plan;
+    if (plan_step.type != missions::PlanStep::Type::Primitive) continue;
+    StepRecord s = records_[i];
+    const CrossTrack& x = step_xt_[i];
+    if (x.n > 0) {
+      s.cross_track_rms_m = std::sqrt(x.sum2 / static_cast<double>(x.n));
+      s.cross_track_max_m = x.max;
+      if (plan_step.survey) survey.sum2 += x.sum2, survey.n += x.n;
+    }
+    r.steps.push_back(s);
+  }
+  if (survey.n > 0) r.survey_cross_track_rms_m = std::sqrt(survey.sum2 / static_cast<double>(survey.n));
   r.track_length_m = track_length_;
   r.cross_track_rms_m = xt_n_ ? std::sqrt(xt_sum2_ / static_cast<double>(xt_n_)) : 0.0;
   r.cross_track_max_m = xt_max_;

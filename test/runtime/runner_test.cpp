@@ -72,9 +72,15 @@ TEST(MissionRunner, SurveyUnderCrossCurrentTracksItsLines) {
   MissionRunner runner(*l.check.mission, l.vehicle, o);
   const RunReport r = runner.run();
   ASSERT_EQ(r.outcome, "completed");
-  // Issue 6 asks for <= 1.5 m; measured 1.62 m (true position, all path-following steps, seed 1),
-  // limited by the complementary filter's 1.6 m position noise. Tolerance: measured + 8 %.
+  // Issue 6: cross-track RMS <= 1.5 m on the survey's transects (true position, turns
+  // excluded, the capture of the first line included). Measured 0.84 m (seed 1). Over every
+  // path-following step it is 1.62 m: the return leg starts with a half turn from the last
+  // transect and its capture dominates (2.58 m RMS, 19 m max); bound it too.
+  EXPECT_LE(r.survey_cross_track_rms_m, 1.5);
+  EXPECT_GE(r.survey_cross_track_rms_m, 0.0);
   EXPECT_LT(r.cross_track_rms_m, 1.75);
+  for (const auto& s : r.steps)
+    if (s.id == "survey") EXPECT_DOUBLE_EQ(s.cross_track_rms_m, r.survey_cross_track_rms_m);
   EXPECT_LT(r.nav_error_rms_m, 2.0);
   ASSERT_TRUE(r.min_obstacle_distance_m);
   EXPECT_GT(*r.min_obstacle_distance_m, 10.0);  // the plan routes round the wrecks

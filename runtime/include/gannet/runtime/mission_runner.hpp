@@ -56,6 +56,10 @@ struct StepRecord {
   std::string state = "pending";  ///< pending | running | done | failed | skipped
   double t_start = -1;
   double t_end = -1;
+  /// Path-following steps (goto, follow_path, survey_grid): cross-track error of the true
+  /// position on the step's straight legs (turns excluded); < 0 when not scored.
+  double cross_track_rms_m = -1;
+  double cross_track_max_m = -1;
 };
 
 /// What `gannet sim --report` writes.
@@ -67,6 +71,8 @@ struct RunReport {
   double track_length_m = 0;
   double cross_track_rms_m = 0;  ///< over path-following steps (goto, follow_path, survey_grid)
   double cross_track_max_m = 0;
+  /// The same over survey_grid steps only: the transects (turns excluded). < 0: no survey.
+  double survey_cross_track_rms_m = -1;
   double nav_error_rms_m = 0;
   std::optional<double> min_obstacle_distance_m;
   int geofence_breaches = 0;
@@ -187,6 +193,11 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double track_length_ = 0;
   double xt_sum2_ = 0, xt_max_ = 0;
   std::uint64_t xt_n_ = 0;
+  struct CrossTrack {
+    double sum2 = 0, max = 0;
+    std::uint64_t n = 0;
+  };
+  std::vector<CrossTrack> step_xt_;  ///< by compiled step index
   double nav_sum2_ = 0;
   std::uint64_t nav_n_ = 0;
   std::optional<double> min_obstacle_;
