@@ -11,6 +11,9 @@ gannet_add_library(web
     src/static_files.cpp
     src/router.cpp
     src/server.cpp
+    src/live_hub.cpp
+    src/json_views.cpp
+    src/vehicle_api.cpp
   PUBLIC_DEPS gannet::runtime gannet::storage Boost::headers Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE_DEPS gannet::engine gannet::missions
 )

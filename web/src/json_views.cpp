@@ -1,0 +1,273 @@
+#include "gannet/web/json_views.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "gannet/engine/pnml.hpp"
+#include "gannet/math/angles.hpp"
+
+namespace gannet::web {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// JSON has no NaN: a diverged or absent value is null.
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+double num_or_nan(const json& j, const char* key) {
+  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNaN;
+  return j[key].get<double>();
+}
+
+json time_or_null(double t) { return t < 0 ? json(nullptr) : json(t); }
+
+json point(const missions::Point2& p) { return json::array({p.north_m, p.east_m}); }
+
+}  // namespace
+
+double heading_deg(double heading_rad) noexcept {
+  if (!std::isfinite(heading_rad)) return heading_rad;
+  double deg = math::rad_to_deg(math::wrap_two_pi(heading_rad));
+  if (deg >= 360.0) deg -= 360.0;
+  return deg;
+}
+
+json event_json(const storage::EventRecord& e) {
+  json detail = json::object();
+  if (!e.detail_json.empty()) {
+    detail = json::parse(e.detail_json, nullptr, false);
+    if (detail.is_discarded()) detail = e.detail_json;  // keep what was logged, as text
+  }
+  return {{"seq", e.seq},   {"t", e.sim_time_s},
+          {"wall_ms", e.wall_ms}, {"kind", e.kind},
+          {"name", e.name}, {"step", e.step.empty() ? json(nullptr) : json(e.step)},
+          {"detail", std::move(detail)}};
+}
+
+std::optional<storage::EventRecord> event_from_json(const json& j) {
+  if (!j.is_object()) return std::nullopt;
+  if (!j.contains("seq") || !j["seq"].is_number_unsigned() || !j.contains("t") || !j["t"].is_number() ||
+      !j.contains("kind") || !j["kind"].is_string() || !j.contains("name") || !j["name"].is_string())
+    return std::nullopt;
+  storage::EventRecord e;
+  e.seq = j["seq"].get<std::uint64_t>();
+  e.sim_time_s = j["t"].get<double>();
+  e.wall_ms = j.contains("wall_ms") && j["wall_ms"].is_number_integer() ? j["wall_ms"].get<std::int64_t>() : 0;
+  e.kind = j["kind"].get<std::string>();
+  e.name = j["name"].get<std::string>();
+  e.step = j.contains("step") && j["step"].is_string() ? j["step"].get<std::string>() : std::string();
+  if (j.contains("detail")) {
+    const auto& d = j["detail"];
+    if (d.is_string()) e.detail_json = d.get<std::string>();
+    else if (!(d.is_object() && d.empty())) e.detail_json = d.dump();
+  }
+  return e;
+}
+
+json telemetry_json(const storage::TelemetryRecord& t) {
+  json truth = nullptr;
+  if (std::isfinite(t.true_n_m) && std::isfinite(t.true_e_m)) {
+    truth = {{"n", t.true_n_m}, {"e", t.true_e_m}, {"heading_deg", num(heading_deg(t.true_heading_rad))},
+             {"speed_mps", num(t.true_speed_mps)}};
+  }
+  return {{"t", t.sim_time_s},
+          {"true", std::move(truth)},
+          {"est",
+           {{"n", num(t.est_n_m)}, {"e", num(t.est_e_m)}, {"heading_deg", num(heading_deg(t.est_heading_rad))},
+            {"speed_mps", num(t.est_speed_mps)}}},
+          {"cmd", {{"port_n", num(t.cmd_port_n)}, {"stbd_n", num(t.cmd_stbd_n)}}},
+          {"cross_track_m", num(t.cross_track_m)},
+          {"step", t.step.empty() ? json(nullptr) : json(t.step)}};
+}
+
+std::optional<storage::TelemetryRecord> telemetry_from_json(const json& j) {
+  if (!j.is_object() || !j.contains("t") || !j["t"].is_number()) return std::nullopt;
+  storage::TelemetryRecord t;
+  t.sim_time_s = j["t"].get<double>();
+  const json empty = json::object();
+  const json& truth = j.contains("true") && j["true"].is_object() ? j["true"] : empty;
+  const json& est = j.contains("est") && j["est"].is_object() ? j["est"] : empty;
+  const json& cmd = j.contains("cmd") && j["cmd"].is_object() ? j["cmd"] : empty;
+  auto rad = [](double deg) { return std::isfinite(deg) ? math::deg_to_rad(deg) : deg; };
+  t.true_n_m = num_or_nan(truth, "n");
+  t.true_e_m = num_or_nan(truth, "e");
+  t.true_heading_rad = rad(num_or_nan(truth, "heading_deg"));
+  t.true_speed_mps = num_or_nan(truth, "speed_mps");
+  t.est_n_m = num_or_nan(est, "n");
+  t.est_e_m = num_or_nan(est, "e");
+  t.est_heading_rad = rad(num_or_nan(est, "heading_deg"));
+  t.est_speed_mps = num_or_nan(est, "speed_mps");
+  t.cmd_port_n = num_or_nan(cmd, "port_n");
+  t.cmd_stbd_n = num_or_nan(cmd, "stbd_n");
+  t.cross_track_m = num_or_nan(j, "cross_track_m");
+  t.step = j.contains("step") && j["step"].is_string() ? j["step"].get<std::string>() : std::string();
+  return t;
+}
+
+json loop_telemetry_json(const runtime::LoopSnapshot& s, bool simulated) {
+  json truth = nullptr;
+  if (simulated) {
+    truth = {{"n", num(s.true_pos.x())}, {"e", num(s.true_pos.y())}, {"heading_deg", num(heading_deg(s.true_heading_rad))},
+             {"speed_mps", num(s.speed_mps)}};
+  }
+  return {{"t", s.t_s},
+          {"true", std::move(truth)},
+          {"est",
+           {{"n", num(s.est_pos.x())}, {"e", num(s.est_pos.y())}, {"heading_deg", num(heading_deg(s.est_heading_rad))},
+            {"speed_mps", num(s.speed_mps)}}},
+          {"cmd", {{"port_n", num(s.cmd_port_n)}, {"stbd_n", num(s.cmd_stbd_n)}}},
+          {"cross_track_m", num(s.cross_track_m)},
+          {"step", s.step.empty() ? json(nullptr) : json(s.step)}};
+}
+
+json status_json(const runtime::VehicleStatus& s) {
+  const bool idle = !s.run.has_value();
+  json steps = json::array();
+  for (const auto& st : s.steps) {
+    steps.push_back({{"id", st.id}, {"state", st.state}, {"t_start", time_or_null(st.t_start)}, {"t_end", time_or_null(st.t_end)}});
+  }
+  json tasks = json::array();
+  for (const auto& t : s.tasks) {
+    tasks.push_back({{"name", t.name},       {"state", t.state},     {"rate_hz", num(t.rate_hz)},
+                     {"exec_us_p99", num(t.exec_us_p99)}, {"budget_us", num(t.budget_us)},
+                     {"overruns", t.overruns}, {"faults", t.faults}});
+  }
+  json alarms = json::array();
+  for (const auto& a : s.alarms) alarms.push_back({{"t", a.t_s}, {"name", a.name}, {"message", a.message}});
+  const auto& l = s.loop;
+  json out = {{"vehicle", s.vehicle},
+              {"state", s.state},
+              {"run", idle ? json(nullptr) : json(*s.run)},
+              {"plan_id", idle || s.plan_id.empty() ? json(nullptr) : json(s.plan_id)},
+              {"plan_name", s.plan_name.empty() ? json(nullptr) : json(s.plan_name)},
+              {"step", l.step.empty() ? json(nullptr) : json(l.step)},
+              {"progress_pct", num(l.progress * 100.0)},
+              {"eta_s", num(l.eta_s)},
+              {"t", l.t_s},
+              {"last_seq", s.last_seq},
+              {"paused", l.paused},
+              {"position", {{"n", num(l.est_pos.x())}, {"e", num(l.est_pos.y())}}},
+              {"heading_deg", num(heading_deg(l.est_heading_rad))},
+              {"speed_mps", num(l.speed_mps)},
+              {"cmd", {{"port_n", num(l.cmd_port_n)}, {"stbd_n", num(l.cmd_stbd_n)}}},
+              {"cross_track_m", num(l.cross_track_m)},
+              {"steps", std::move(steps)},
+              {"tasks", std::move(tasks)},
+              {"alarms", std::move(alarms)}};
+  if (s.simulated) {
+    out["true_position"] = {{"n", num(l.true_pos.x())}, {"e", num(l.true_pos.y())}};
+    out["true_heading_deg"] = num(heading_deg(l.true_heading_rad));
+  }
+  return out;
+}
+
+json run_json(const storage::RunRecord& r) {
+  return {{"run", r.id},
+          {"plan_id", r.plan_hash},
+          {"vehicle", r.vehicle},
+          {"seed", r.seed},
+          {"started_wall_ms", r.started_wall_ms},
+          {"ended_wall_ms", r.ended_wall_ms ? json(*r.ended_wall_ms) : json(nullptr)},
+          {"outcome", r.outcome}};
+}
+
+namespace {
+
+void add_steps(const std::vector<missions::PlanStep>& steps, missions::Point2& cursor, json& paths, json& areas) {
+  for (const auto& s : steps) {
+    switch (s.type) {
+      case missions::PlanStep::Type::Parallel:
+        for (const auto& b : s.branches) {
+          missions::Point2 branch_cursor = cursor;
+          add_steps(b, branch_cursor, paths, areas);
+        }
+        break;
+      case missions::PlanStep::Type::Repeat: add_steps(s.body, cursor, paths, areas); break;
+      case missions::PlanStep::Type::Primitive: {
+        const std::string kind = s.kind != nullptr ? s.kind->name : std::string();
+        if (auto area = s.points.find("area"); area != s.points.end()) {
+          json pts = json::array();
+          for (const auto& p : area->second) pts.push_back(point(p.ned));
+          areas.push_back({{"step", s.id}, {"points", std::move(pts)}});
+        }
+        json pts = json::array();
+        if (s.survey) {
+          for (const auto& p : s.survey->waypoints) pts.push_back(point(p));
+        } else {
+          for (const auto& [name, list] : s.points) {
+            if (name == "area") continue;
+            for (const auto& p : list) pts.push_back(point(p.ned));
+          }
+          // Paths of steps that fly somewhere start where the vehicle is.
+          if (!pts.empty()) pts.insert(pts.begin(), point(cursor));
+        }
+        if (!pts.empty()) {
+          cursor = {pts.back()[0].get<double>(), pts.back()[1].get<double>()};
+          paths.push_back({{"step", s.id}, {"kind", kind}, {"points", std::move(pts)}});
+        }
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+json plan_geometry_json(const missions::Plan& plan) {
+  json origin = nullptr;
+  if (plan.origin_lat_deg && plan.origin_lon_deg) origin = {{"lat", *plan.origin_lat_deg}, {"lon", *plan.origin_lon_deg}};
+  json paths = json::array(), areas = json::array();
+  missions::Point2 cursor = plan.start;
+  add_steps(plan.steps, cursor, paths, areas);
+  json geofence = json::array();
+  for (const auto& p : plan.limits.geofence) geofence.push_back(point(p.ned));
+  json obstacles = json::array();
+  for (const auto& o : plan.obstacles) {
+    obstacles.push_back({{"n", o.center.ned.north_m}, {"e", o.center.ned.east_m}, {"radius_m", o.radius_m},
+                         {"vel_n", o.vel_north_mps}, {"vel_e", o.vel_east_mps}});
+  }
+  return {{"origin", std::move(origin)}, {"start", point(plan.start)}, {"paths", std::move(paths)},
+          {"areas", std::move(areas)},   {"geofence", std::move(geofence)}, {"obstacles", std::move(obstacles)}};
+}
+
+json net_json(const runtime::NetView& view) {
+  json places = json::array(), transitions = json::array(), arcs = json::array();
+  if (!view.mission) return {{"run", view.run}, {"plan_id", view.plan_id}, {"places", places}, {"transitions", transitions}, {"arcs", arcs}, {"dot", ""}};
+  const auto& m = *view.mission;
+  const auto& net = m.net;
+  auto step_of = [&](const std::vector<missions::SourceRef>& sources, std::size_t i) -> json {
+    if (i >= sources.size()) return nullptr;
+    const int s = sources[i].step;
+    if (s < 0 || static_cast<std::size_t>(s) >= m.steps.size()) return nullptr;
+    return m.steps[static_cast<std::size_t>(s)].id;
+  };
+  auto tokens = [&](engine::PlaceId p) -> engine::Tokens { return p < view.marking.size() ? view.marking[p] : 0; };
+  for (std::size_t p = 0; p < net.place_count(); ++p) {
+    places.push_back({{"id", net.places()[p].id}, {"step", step_of(m.place_source, p)},
+                      {"tokens", tokens(static_cast<engine::PlaceId>(p))}});
+  }
+  for (std::size_t ti = 0; ti < net.transition_count(); ++ti) {
+    const auto& t = net.transitions()[ti];
+    // Enabled by the marking (events and guards are the environment's choice).
+    bool enabled = true;
+    for (const auto& a : t.inputs) enabled = enabled && tokens(a.place) >= a.weight;
+    for (const auto& a : t.reads) enabled = enabled && tokens(a.place) >= a.weight;
+    for (const auto& a : t.inhibitors) enabled = enabled && tokens(a.place) < a.weight;
+    transitions.push_back({{"id", t.id}, {"step", step_of(m.transition_source, ti)}, {"enabled", enabled}});
+    for (const auto& a : t.inputs) arcs.push_back({{"from", net.place(a.place).id}, {"to", t.id}, {"weight", a.weight}, {"kind", "normal"}});
+    for (const auto& a : t.outputs) arcs.push_back({{"from", t.id}, {"to", net.place(a.place).id}, {"weight", a.weight}, {"kind", "normal"}});
+    for (const auto& a : t.reads) arcs.push_back({{"from", net.place(a.place).id}, {"to", t.id}, {"weight", a.weight}, {"kind", "read"}});
+    for (const auto& a : t.inhibitors) arcs.push_back({{"from", net.place(a.place).id}, {"to", t.id}, {"weight", a.weight}, {"kind", "inhibitor"}});
+  }
+  std::ostringstream dot;
+  if (view.marking.size() == net.place_count()) engine::write_dot(net, dot, view.marking);
+  else engine::write_dot(net, dot);
+  return {{"run", view.run}, {"plan_id", view.plan_id}, {"places", std::move(places)},
+          {"transitions", std::move(transitions)}, {"arcs", std::move(arcs)}, {"dot", dot.str()}};
+}
+
+}  // namespace gannet::web

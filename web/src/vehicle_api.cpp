@@ -1,0 +1,276 @@
+#include "gannet/web/vehicle_api.hpp"
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <utility>
+
+#include "gannet/web/json_body.hpp"
+#include "gannet/web/json_views.hpp"
+
+namespace gannet::web {
+
+using nlohmann::json;
+
+namespace {
+
+json diagnostics_json(const math::Diagnostics& ds) {
+  json out = json::array();
+  for (const auto& d : ds) out.push_back({{"code", d.code}, {"pointer", d.pointer}, {"message", d.message}});
+  return out;
+}
+
+// CHECK_REPORT of docs/api.md (`gannet plan check --json`).
+json check_report(const missions::CheckReport& r) {
+  const auto& v = r.verification;
+  json verification = nullptr;
+  if (v.ran) {
+    verification = {{"method", v.method},
+                    {"complete", v.complete},
+                    {"states", v.states},
+                    {"bounded", v.bounded},
+                    {"one_safe", v.one_safe},
+                    {"deadlock_free", v.deadlock_free},
+                    {"can_always_finish", v.can_always_finish},
+                    {"abort_always_reachable", v.abort_always_reachable},
+                    {"can_complete", v.can_complete},
+                    {"single_actuator_owner", v.single_actuator_owner},
+                    {"dead_steps", v.dead_steps},
+                    {"deadlock_trace", v.deadlock_trace},
+                    {"passed", v.passed()}};
+  }
+  return {{"plan", r.plan ? json(r.plan->name) : json(nullptr)},
+          {"valid", r.valid()},
+          {"verified", r.verified()},
+          {"errors", diagnostics_json(r.errors)},
+          {"warnings", diagnostics_json(r.warnings)},
+          {"verification", std::move(verification)},
+          {"stats",
+           {{"steps", r.stats.steps},
+            {"length_m", r.stats.length_m},
+            {"duration_s", r.stats.duration_s},
+            {"survey_lines", r.stats.survey_lines}}}};
+}
+
+Response bad_param(const std::string& name, const std::string& what) {
+  return error_response(400, "bad_json", "query parameter " + name + ": " + what);
+}
+
+// Reads an optional query parameter; `error` is set when it is present but malformed.
+template <class T, class Parse>
+T query_or(const Request& req, const std::string& name, T fallback, Parse parse, std::optional<Response>& error) {
+  const auto text = req.query_param(name);
+  if (!text) return fallback;
+  const auto v = parse(*text);
+  if (!v) {
+    error = bad_param(name, "not a valid number: " + *text);
+    return fallback;
+  }
+  return static_cast<T>(*v);
+}
+
+std::optional<std::int64_t> run_param(const Request& req) {
+  auto it = req.params.find("id");
+  if (it == req.params.end()) return std::nullopt;
+  auto id = parse_i64(it->second);
+  if (!id || *id < 1) return std::nullopt;
+  return id;
+}
+
+bool run_exists(const runtime::Vehicle& vehicle, std::int64_t run) {
+  for (const auto& r : vehicle.runs()) {
+    if (r.id == run) return true;
+  }
+  return false;
+}
+
+Response command_response(const runtime::CommandResult& r) {
+  switch (r.code) {
+    case runtime::CommandResult::Code::Ok:
+      return json_response({{"run", r.run ? json(*r.run) : json(nullptr)}, {"state", r.state}}, 202);
+    case runtime::CommandResult::Code::NotFound: return error_response(404, "not_found", r.message);
+    case runtime::CommandResult::Code::Conflict: return error_response(409, "conflict", r.message);
+    case runtime::CommandResult::Code::Invalid: return error_response(400, "bad_json", r.message);
+  }
+  return error_response(500, "internal", "unknown command result");
+}
+
+class VehicleLiveSource final : public LiveSource {
+ public:
+  explicit VehicleLiveSource(runtime::Vehicle& vehicle) : vehicle_(vehicle) {}
+
+  LiveView view() const override {
+    const auto s = vehicle_.status();
+    std::lock_guard lock(mutex_);
+    if (have_ && s.generation == cached_.generation) return cached_;
+    LiveView v;
+    v.vehicle = s.vehicle;
+    v.state = s.state;
+    v.run = s.run;
+    v.plan_id = s.plan_id;
+    v.last_seq = s.last_seq;
+    v.paused = s.loop.paused;
+    v.generation = s.generation;
+    if (s.run) {
+      v.telemetry = loop_telemetry_json(s.loop, s.simulated);
+      v.telemetry["progress_pct"] = std::isfinite(s.loop.progress) ? json(s.loop.progress * 100.0) : json(nullptr);
+      v.telemetry["eta_s"] = std::isfinite(s.loop.eta_s) ? json(s.loop.eta_s) : json(nullptr);
+      v.telemetry["state"] = s.state;
+      v.telemetry["paused"] = s.loop.paused;
+    }
+    cached_ = v;
+    have_ = true;
+    return v;
+  }
+
+  std::vector<storage::EventRecord> events_after(std::int64_t run, std::uint64_t after, std::size_t limit) const override {
+    return vehicle_.events_after(run, after, limit);
+  }
+
+ private:
+  runtime::Vehicle& vehicle_;
+  mutable std::mutex mutex_;
+  mutable LiveView cached_;
+  mutable bool have_ = false;
+};
+
+}  // namespace
+
+Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
+  Router r;
+  runtime::Vehicle* v = &vehicle;
+
+  r.add("GET", "/api/status", Access::Read, [v](const Request&) { return json_response(status_json(v->status())); });
+
+  r.add("POST", "/api/plans", Access::Command, [v, json_depth](const Request& req) {
+    // Syntax and depth first: a body that is not JSON is the client's 400, not a plan error.
+    auto parsed = parse_json_body(req.body, json_depth);
+    if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+    auto upload = v->upload_plan(req.body, "upload");
+    json report = check_report(upload.report);
+    if (upload.accepted()) return json_response({{"plan_id", upload.plan_id}, {"report", std::move(report)}}, 201);
+    const auto details = report["errors"];
+    return error_response(422, "invalid_plan",
+                          upload.report.valid() ? "plan failed verification" : "plan failed checking", details,
+                          {{"report", std::move(report)}});
+  });
+
+  r.add("GET", "/api/plans", Access::Read, [v](const Request&) {
+    json plans = json::array();
+    for (const auto& p : v->plans()) plans.push_back({{"plan_id", p.hash}, {"name", p.name}, {"stored_wall_ms", p.stored_wall_ms}});
+    return json_response({{"plans", std::move(plans)}});
+  });
+
+  r.add("GET", "/api/plans/{id}", Access::Read, [v](const Request& req) {
+    const std::string& id = req.params.at("id");
+    const auto rec = v->plan(id);
+    if (!rec) return error_response(404, "not_found", "no plan " + id);
+    json plan = json::parse(rec->plan_json, nullptr, false);
+    if (plan.is_discarded()) plan = rec->plan_json;
+    json geometry = nullptr;
+    if (const auto parsed = v->parsed_plan(id)) geometry = plan_geometry_json(*parsed);
+    return json_response({{"plan_id", rec->hash},
+                          {"name", rec->name},
+                          {"stored_wall_ms", rec->stored_wall_ms},
+                          {"plan", std::move(plan)},
+                          {"geometry", std::move(geometry)}});
+  });
+
+  r.add("POST", "/api/mission/start", Access::Command, [v, json_depth](const Request& req) {
+    auto parsed = parse_json_body(req.body, json_depth);
+    if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+    const json& body = std::get<json>(parsed);
+    if (!body.is_object() || !body.contains("plan_id") || !body["plan_id"].is_string()) {
+      return error_response(400, "bad_json", "body must be {\"plan_id\": \"...\"}",
+                            json::array({{{"pointer", "/plan_id"}, {"message", "missing or not a string"}}}));
+    }
+    return command_response(v->start(body["plan_id"].get<std::string>()));
+  });
+
+  for (const char* name : {"pause", "resume", "abort"}) {
+    r.add("POST", std::string("/api/mission/") + name, Access::Command, [v, json_depth, name](const Request& req) {
+      auto parsed = parse_json_body(req.body, json_depth, json::object());
+      if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+      if (!std::get<json>(parsed).is_object()) return error_response(400, "bad_json", "body must be empty or {}");
+      return command_response(v->command(name));
+    });
+  }
+
+  r.add("GET", "/api/runs", Access::Read, [v](const Request&) {
+    json runs = json::array();
+    for (const auto& run : v->runs()) runs.push_back(run_json(run));
+    return json_response({{"runs", std::move(runs)}});
+  });
+
+  r.add("GET", "/api/runs/{id}/events", Access::Read, [v](const Request& req) {
+    const auto run = run_param(req);
+    if (!run || !run_exists(*v, *run)) return error_response(404, "not_found", "no run " + req.params.at("id"));
+    std::optional<Response> error;
+    const auto after = query_or<std::uint64_t>(req, "after", 0, parse_u64, error);
+    auto limit = query_or<std::uint64_t>(req, "limit", 1000, parse_u64, error);
+    if (error) return std::move(*error);
+    limit = std::clamp<std::uint64_t>(limit, 1, 10000);
+    auto events = v->events_after(*run, after, static_cast<std::size_t>(limit + 1));
+    const bool more = events.size() > limit;
+    if (more) events.resize(static_cast<std::size_t>(limit));
+    json out = json::array();
+    for (const auto& e : events) out.push_back(event_json(e));
+    const auto status = v->status();
+    std::uint64_t last = events.empty() ? after : events.back().seq;
+    if (status.run == *run) last = std::max(last, status.last_seq);
+    return json_response({{"run", *run}, {"events", std::move(out)}, {"last_seq", last}, {"more", more}});
+  });
+
+  r.add("GET", "/api/runs/{id}/telemetry", Access::Read, [v](const Request& req) {
+    const auto run = run_param(req);
+    if (!run || !run_exists(*v, *run)) return error_response(404, "not_found", "no run " + req.params.at("id"));
+    std::optional<Response> error;
+    const double inf = std::numeric_limits<double>::infinity();
+    const auto from = query_or<double>(req, "from", -inf, parse_double, error);
+    const auto to = query_or<double>(req, "to", inf, parse_double, error);
+    auto limit = query_or<std::uint64_t>(req, "limit", 10000, parse_u64, error);
+    if (error) return std::move(*error);
+    limit = std::clamp<std::uint64_t>(limit, 1, 100000);
+    auto rows = v->telemetry(*run, from, to, static_cast<std::size_t>(limit + 1));
+    const bool more = rows.size() > limit;
+    if (more) rows.resize(static_cast<std::size_t>(limit));
+    json out = json::array();
+    for (const auto& t : rows) out.push_back(telemetry_json(t));
+    return json_response({{"run", *run}, {"telemetry", std::move(out)}, {"more", more}});
+  });
+
+  r.add("GET", "/api/net", Access::Read, [v](const Request&) {
+    const auto view = v->net();
+    if (!view) return error_response(404, "not_found", "no run yet: no compiled net");
+    return json_response(net_json(*view));
+  });
+  return r;
+}
+
+std::shared_ptr<const LiveSource> vehicle_live_source(runtime::Vehicle& vehicle) {
+  return std::make_shared<VehicleLiveSource>(vehicle);
+}
+
+VehicleApi::VehicleApi(runtime::Vehicle& vehicle, ServerOptions options, LiveHubOptions live) {
+  const auto depth = options.json_depth;
+  auto hub_holder = std::make_shared<std::shared_ptr<LiveHub>>();
+  server_ = std::make_unique<Server>(std::move(options), vehicle_routes(vehicle, depth),
+                                     [hub_holder](const Request& req) -> std::shared_ptr<WsEndpoint> {
+                                       if (req.path != "/ws") return nullptr;
+                                       return *hub_holder;
+                                     });
+  hub_ = std::make_shared<LiveHub>(server_->executor(), vehicle_live_source(vehicle), live);
+  *hub_holder = hub_;
+  server_->add_stop_hook([hub = hub_] { hub->stop(); });
+}
+
+VehicleApi::~VehicleApi() { stop(); }
+
+void VehicleApi::start() {
+  server_->start();
+  hub_->start();
+}
+
+void VehicleApi::stop() { server_->stop(); }
+
+}  // namespace gannet::web
