@@ -14,6 +14,7 @@ gannet_add_library(web
     src/live_hub.cpp
     src/json_views.cpp
     src/vehicle_api.cpp
+    src/http_client.cpp
   PUBLIC_DEPS gannet::runtime gannet::storage Boost::headers Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE_DEPS gannet::engine gannet::missions
 )

@@ -25,8 +25,6 @@ double num_or_nan(const json& j, const char* key) {
 
 json time_or_null(double t) { return t < 0 ? json(nullptr) : json(t); }
 
-json point(const missions::Point2& p) { return json::array({p.north_m, p.east_m}); }
-
 }  // namespace
 
 double heading_deg(double heading_rad) noexcept {
@@ -173,65 +171,6 @@ json run_json(const storage::RunRecord& r) {
           {"started_wall_ms", r.started_wall_ms},
           {"ended_wall_ms", r.ended_wall_ms ? json(*r.ended_wall_ms) : json(nullptr)},
           {"outcome", r.outcome}};
-}
-
-namespace {
-
-void add_steps(const std::vector<missions::PlanStep>& steps, missions::Point2& cursor, json& paths, json& areas) {
-  for (const auto& s : steps) {
-    switch (s.type) {
-      case missions::PlanStep::Type::Parallel:
-        for (const auto& b : s.branches) {
-          missions::Point2 branch_cursor = cursor;
-          add_steps(b, branch_cursor, paths, areas);
-        }
-        break;
-      case missions::PlanStep::Type::Repeat: add_steps(s.body, cursor, paths, areas); break;
-      case missions::PlanStep::Type::Primitive: {
-        const std::string kind = s.kind != nullptr ? s.kind->name : std::string();
-        if (auto area = s.points.find("area"); area != s.points.end()) {
-          json pts = json::array();
-          for (const auto& p : area->second) pts.push_back(point(p.ned));
-          areas.push_back({{"step", s.id}, {"points", std::move(pts)}});
-        }
-        json pts = json::array();
-        if (s.survey) {
-          for (const auto& p : s.survey->waypoints) pts.push_back(point(p));
-        } else {
-          for (const auto& [name, list] : s.points) {
-            if (name == "area") continue;
-            for (const auto& p : list) pts.push_back(point(p.ned));
-          }
-          // Paths of steps that fly somewhere start where the vehicle is.
-          if (!pts.empty()) pts.insert(pts.begin(), point(cursor));
-        }
-        if (!pts.empty()) {
-          cursor = {pts.back()[0].get<double>(), pts.back()[1].get<double>()};
-          paths.push_back({{"step", s.id}, {"kind", kind}, {"points", std::move(pts)}});
-        }
-        break;
-      }
-    }
-  }
-}
-
-}  // namespace
-
-json plan_geometry_json(const missions::Plan& plan) {
-  json origin = nullptr;
-  if (plan.origin_lat_deg && plan.origin_lon_deg) origin = {{"lat", *plan.origin_lat_deg}, {"lon", *plan.origin_lon_deg}};
-  json paths = json::array(), areas = json::array();
-  missions::Point2 cursor = plan.start;
-  add_steps(plan.steps, cursor, paths, areas);
-  json geofence = json::array();
-  for (const auto& p : plan.limits.geofence) geofence.push_back(point(p.ned));
-  json obstacles = json::array();
-  for (const auto& o : plan.obstacles) {
-    obstacles.push_back({{"n", o.center.ned.north_m}, {"e", o.center.ned.east_m}, {"radius_m", o.radius_m},
-                         {"vel_n", o.vel_north_mps}, {"vel_e", o.vel_east_mps}});
-  }
-  return {{"origin", std::move(origin)}, {"start", point(plan.start)}, {"paths", std::move(paths)},
-          {"areas", std::move(areas)},   {"geofence", std::move(geofence)}, {"obstacles", std::move(obstacles)}};
 }
 
 json net_json(const runtime::NetView& view) {

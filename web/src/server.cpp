@@ -12,6 +12,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include <array>
 #include <cstdio>
 #include <deque>
 #include <mutex>
@@ -395,10 +396,24 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
 
   void reply_too_large() {
     keep_alive_ = false;
+    linger_ = true;
     write(error_response(413, "too_large",
                          "request body over the limit of " + std::to_string(server_->options.body_limit_bytes) +
                              " bytes"),
           parser_->get().version(), false);
+  }
+
+  // After a 413 the client may still be sending its body: read and discard it for a while (at
+  // most kLingerBytes, 5 s) so it gets to read the answer instead of a connection reset.
+  void do_linger() {
+    static constexpr std::size_t kLingerBytes = 64u << 20;
+    if (lingered_ >= kLingerBytes) return do_close();
+    stream_.expires_after(std::chrono::seconds(5));
+    stream_.async_read_some(net::buffer(scratch_), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+      if (ec) return self->do_close();
+      self->lingered_ += n;
+      self->do_linger();
+    });
   }
 
   void on_read(beast::error_code ec, std::size_t) {
@@ -463,6 +478,11 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
 
   void on_write(bool keep_alive, beast::error_code ec, std::size_t) {
     if (ec) return fail(ec, "http write");
+    if (linger_) {
+      beast::error_code ignored;
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      return do_linger();
+    }
     if (!keep_alive || server_->stopping) return do_close();
     do_read();
   }
@@ -477,6 +497,9 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
   std::shared_ptr<Server::Impl> server_;
   std::optional<http::request_parser<http::string_body>> parser_;
   bool keep_alive_ = true;
+  bool linger_ = false;
+  std::size_t lingered_ = 0;
+  std::array<char, 16384> scratch_{};
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <mutex>
 #include <utility>
 
+#include "gannet/missions/report_json.hpp"
 #include "gannet/web/json_body.hpp"
 #include "gannet/web/json_views.hpp"
 
@@ -13,44 +14,6 @@ namespace gannet::web {
 using nlohmann::json;
 
 namespace {
-
-json diagnostics_json(const math::Diagnostics& ds) {
-  json out = json::array();
-  for (const auto& d : ds) out.push_back({{"code", d.code}, {"pointer", d.pointer}, {"message", d.message}});
-  return out;
-}
-
-// CHECK_REPORT of docs/api.md (`gannet plan check --json`).
-json check_report(const missions::CheckReport& r) {
-  const auto& v = r.verification;
-  json verification = nullptr;
-  if (v.ran) {
-    verification = {{"method", v.method},
-                    {"complete", v.complete},
-                    {"states", v.states},
-                    {"bounded", v.bounded},
-                    {"one_safe", v.one_safe},
-                    {"deadlock_free", v.deadlock_free},
-                    {"can_always_finish", v.can_always_finish},
-                    {"abort_always_reachable", v.abort_always_reachable},
-                    {"can_complete", v.can_complete},
-                    {"single_actuator_owner", v.single_actuator_owner},
-                    {"dead_steps", v.dead_steps},
-                    {"deadlock_trace", v.deadlock_trace},
-                    {"passed", v.passed()}};
-  }
-  return {{"plan", r.plan ? json(r.plan->name) : json(nullptr)},
-          {"valid", r.valid()},
-          {"verified", r.verified()},
-          {"errors", diagnostics_json(r.errors)},
-          {"warnings", diagnostics_json(r.warnings)},
-          {"verification", std::move(verification)},
-          {"stats",
-           {{"steps", r.stats.steps},
-            {"length_m", r.stats.length_m},
-            {"duration_s", r.stats.duration_s},
-            {"survey_lines", r.stats.survey_lines}}}};
-}
 
 Response bad_param(const std::string& name, const std::string& what) {
   return error_response(400, "bad_json", "query parameter " + name + ": " + what);
@@ -147,7 +110,7 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
     auto parsed = parse_json_body(req.body, json_depth);
     if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
     auto upload = v->upload_plan(req.body, "upload");
-    json report = check_report(upload.report);
+    json report = missions::check_report_json(upload.report);
     if (upload.accepted()) return json_response({{"plan_id", upload.plan_id}, {"report", std::move(report)}}, 201);
     const auto details = report["errors"];
     return error_response(422, "invalid_plan",
@@ -168,7 +131,7 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
     json plan = json::parse(rec->plan_json, nullptr, false);
     if (plan.is_discarded()) plan = rec->plan_json;
     json geometry = nullptr;
-    if (const auto parsed = v->parsed_plan(id)) geometry = plan_geometry_json(*parsed);
+    if (const auto parsed = v->parsed_plan(id)) geometry = missions::plan_geometry_json(*parsed);
     return json_response({{"plan_id", rec->hash},
                           {"name", rec->name},
                           {"stored_wall_ms", rec->stored_wall_ms},

@@ -33,8 +33,6 @@ namespace gannet::web {
 [[nodiscard]] nlohmann::json status_json(const runtime::VehicleStatus& s);
 /// One entry of GET /api/runs.
 [[nodiscard]] nlohmann::json run_json(const storage::RunRecord& r);
-/// GEOMETRY of GET /api/plans/{id}.
-[[nodiscard]] nlohmann::json plan_geometry_json(const missions::Plan& plan);
 /// GET /api/net (DOT with the marking).
 [[nodiscard]] nlohmann::json net_json(const runtime::NetView& view);
 

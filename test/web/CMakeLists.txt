@@ -1,0 +1,7 @@
+gannet_add_test(web_unit_test
+  SOURCES static_files_test.cpp json_body_test.cpp
+  DEPS gannet::web)
+gannet_add_test(web_api_test
+  SOURCES api_test.cpp ws_test.cpp
+  DEPS gannet::web gannet::storage
+  LABELS integration TIMEOUT 120)
