@@ -5,12 +5,13 @@ add_executable(gannet
   src/vehicle_commands.cpp
   src/plan_commands.cpp
   src/sim_command.cpp
+  src/serve.cpp
   src/driver_commands.cpp
   src/study_commands.cpp
 )
 target_include_directories(gannet PRIVATE src)
 target_link_libraries(gannet PRIVATE
-  gannet::engine gannet::drivers gannet::tasks gannet::missions gannet::runtime gannet::storage
+  gannet::engine gannet::drivers gannet::tasks gannet::missions gannet::runtime gannet::storage gannet::web
   CLI11::CLI11 nlohmann_json::nlohmann_json
   gannet_warnings gannet_sanitizers)
 # The guidance studies of issue 4 (intercept, docking, survey), shared by the CLI and the

@@ -15,6 +15,8 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "serve.hpp"
+#include "gannet/web/vehicle_api.hpp"
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
@@ -38,6 +40,7 @@ struct SimArgs {
   std::string report;
   std::string svg;
   bool quiet = false;
+  ServeArgs serve;
 };
 
 bool parse_current(const std::string& text, double& speed, double& dir_deg) {
@@ -151,13 +154,20 @@ std::string clock_text(double s) {
 }
 
 int run_sim(const SimArgs& a) {
-  std::ifstream in(a.plan, std::ios::binary);
-  if (!in) {
-    std::fprintf(stderr, "gannet: %s: no such file\n", a.plan.c_str());
-    return 2;
+  const bool serving = !a.serve.listen.empty();
+  if (a.plan.empty() && !serving) {
+    std::fprintf(stderr, "gannet sim: give a PLAN (or --serve ADDR:PORT to wait for one over the API)\n");
+    return kExitUsage;
   }
   std::stringstream ss;
-  ss << in.rdbuf();
+  if (!a.plan.empty()) {
+    std::ifstream in(a.plan, std::ios::binary);
+    if (!in) {
+      std::fprintf(stderr, "gannet: %s: no such file\n", a.plan.c_str());
+      return 2;
+    }
+    ss << in.rdbuf();
+  }
   double cur_speed = 0, cur_dir = 0;
   if (!parse_current(a.current, cur_speed, cur_dir)) {
     std::fprintf(stderr, "gannet sim: --current expects SPEED@DIR_DEG (m/s, flowing towards DIR from north), e.g. 0.2@90 (got \"%s\")\n",
@@ -168,22 +178,36 @@ int run_sim(const SimArgs& a) {
     std::fprintf(stderr, "gannet sim: give either --realtime or --speedup X (X > 0)\n");
     return kExitUsage;
   }
+  std::string listen_address;
+  std::uint16_t listen_port = 0;
+  if (serving && !parse_listen(a.serve.listen, listen_address, listen_port)) return kExitUsage;
 
-  // The vehicle: --vehicle overrides the plan's.
+  // The vehicle: --vehicle overrides the plan's (without a plan: --vehicle, else DELFIM).
   std::optional<drivers::VehicleDefinition> vehicle;
-  const missions::VehicleLookup lookup = [&](const std::string& plan_vehicle) -> std::optional<missions::VehicleLimits> {
-    const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? plan_vehicle : a.vehicle);
-    if (!r.ok()) return std::nullopt;
+  std::optional<missions::CheckReport> check;
+  if (!a.plan.empty()) {
+    const missions::VehicleLookup lookup = [&](const std::string& plan_vehicle) -> std::optional<missions::VehicleLimits> {
+      const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? plan_vehicle : a.vehicle);
+      if (!r.ok()) return std::nullopt;
+      vehicle = *r.vehicle;
+      return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
+    };
+    check.emplace(missions::check_plan(ss.str(), a.plan, lookup));
+    for (const auto& d : check->warnings) std::fprintf(stderr, "warning: %s\n", d.to_string().c_str());
+    if (!check->valid() || !check->verified()) {
+      for (const auto& d : check->errors) std::fprintf(stderr, "error: %s\n", d.to_string().c_str());
+      std::fprintf(stderr, "gannet sim: refusing to run %s: the plan %s\n", a.plan.c_str(),
+                   check->valid() ? "failed verification" : "is invalid");
+      return check->exit_code();
+    }
+  } else {
+    const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? "delfim" : a.vehicle);
+    if (!r.ok()) {
+      std::fprintf(stderr, "gannet sim: --vehicle %s: %s\n", a.vehicle.c_str(),
+                   r.diagnostics.empty() ? "unknown vehicle" : r.diagnostics.front().to_string().c_str());
+      return kExitUsage;
+    }
     vehicle = *r.vehicle;
-    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
-  };
-  const missions::CheckReport check = missions::check_plan(ss.str(), a.plan, lookup);
-  for (const auto& d : check.warnings) std::fprintf(stderr, "warning: %s\n", d.to_string().c_str());
-  if (!check.valid() || !check.verified()) {
-    for (const auto& d : check.errors) std::fprintf(stderr, "error: %s\n", d.to_string().c_str());
-    std::fprintf(stderr, "gannet sim: refusing to run %s: the plan %s\n", a.plan.c_str(),
-                 check.valid() ? "failed verification" : "is invalid");
-    return check.exit_code();
   }
 
   runtime::VehicleOptions vo;
@@ -191,7 +215,9 @@ int run_sim(const SimArgs& a) {
   vo.db_path = a.db;
   vo.sim.seed = a.seed;
   vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
-  vo.speedup = a.realtime ? 1.0 : a.speedup;
+  // Served runs are watched: real time unless --speedup says otherwise.
+  vo.speedup = a.realtime ? 1.0 : a.speedup > 0 ? a.speedup : serving ? 1.0 : 0.0;
+  if (serving) block_stop_signals();  // before any thread starts: SIGINT/SIGTERM come to wait_for_signal
   std::optional<runtime::Vehicle> car;
   try {
     car.emplace(vo);  // resumes a run left unfinished in --db (kill -9, power loss)
@@ -199,19 +225,30 @@ int run_sim(const SimArgs& a) {
     std::fprintf(stderr, "gannet sim: run log %s: %s\n", a.db.c_str(), e.what());
     return kExitFailure;
   }
-  const auto upload = car->upload_plan(ss.str(), a.plan);
-  const runtime::VehicleStatus resumed = car->status();
-  if (resumed.run && resumed.state != "idle") {
-    if (resumed.plan_id != upload.plan_id) {
-      std::fprintf(stderr,
-                   "gannet sim: %s holds unfinished run %lld of another plan (%s), resumed first; run this plan again "
-                   "after it\n",
-                   a.db.c_str(), static_cast<long long>(*resumed.run), resumed.plan_name.c_str());
+  std::unique_ptr<web::VehicleApi> api;
+  if (serving) {
+    try {
+      api = start_api(*car, a.serve);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gannet sim: %s\n", e.what());
+      return kExitFailure;
     }
-  } else if (auto started = car->start(upload.plan_id); !started.ok()) {
-    std::fprintf(stderr, "gannet sim: cannot start %s: %s\n", a.plan.c_str(), started.message.c_str());
-    return kExitFailure;
   }
+  const runtime::VehicleStatus resumed = car->status();
+  if (!a.plan.empty()) {
+    const auto upload = car->upload_plan(ss.str(), a.plan);
+    if (resumed.run && resumed.state != "idle") {
+      if (resumed.plan_id != upload.plan_id)
+        std::fprintf(stderr,
+                     "gannet sim: %s holds unfinished run %lld of another plan (%s): resumed it instead; run this plan "
+                     "again after it\n",
+                     a.db.c_str(), static_cast<long long>(*resumed.run), resumed.plan_name.c_str());
+    } else if (auto started = car->start(upload.plan_id); !started.ok()) {
+      std::fprintf(stderr, "gannet sim: cannot start %s: %s\n", a.plan.c_str(), started.message.c_str());
+      return kExitFailure;
+    }
+  }
+  const bool mission_running = car->status().run.has_value() && car->status().state != "idle";
 
   const bool tty = ::isatty(2) != 0 && !a.quiet;
   int last_decile = -1;
@@ -230,7 +267,27 @@ int run_sim(const SimArgs& a) {
     }
   };
   std::optional<runtime::RunReport> done;
-  while (!(done = car->wait(0.1))) progress(car->status().loop);
+  int signal = 0;
+  if (mission_running) {
+    while (!(done = car->wait(serving ? 0.0 : 0.1)) && signal == 0) {
+      progress(car->status().loop);
+      if (serving) signal = wait_for_signal(0.1);
+    }
+  }
+  if (serving) {
+    if (done) {
+      if (tty) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "gannet sim: mission %s; still serving (Ctrl-C to stop)\n", done->outcome.c_str());
+    }
+    while (signal == 0) signal = wait_for_signal(1.0);
+    std::fprintf(stderr, "gannet sim: stopping (signal %d)%s\n", signal,
+                 !a.db.empty() && (car->status().state == "running" || car->status().state == "paused")
+                     ? "; the mission is checkpointed and resumes when started again with the same --db"
+                     : "");
+    api->stop();
+    if (!done) done = car->last_report();
+    if (!done) return kExitOk;
+  }
   const runtime::RunReport report = *done;
   json timing = nullptr;
   if (auto t = car->loop_timing()) {
@@ -253,9 +310,10 @@ int run_sim(const SimArgs& a) {
     if (!timing.is_null()) j["loop"] = timing;
     out << j.dump(2) << '\n';
   }
-  if (!a.svg.empty()) write_svg(a.svg, *check.plan, car->true_track(), car->est_track());
+  if (!a.svg.empty() && car) write_svg(a.svg, *check->plan, car->true_track(), car->est_track());
   if (!a.quiet) {
-    std::printf("%s: %s after %s of mission time (%.2f s wall, %.0fx real time)\n", check.plan->name.c_str(),
+    std::printf("%s: %s after %s of mission time (%.2f s wall, %.0fx real time)\n",
+                check ? check->plan->name.c_str() : "mission",
                 report.outcome.c_str(), clock_text(report.sim_time_s).c_str(), report.wall_time_s,
                 report.wall_time_s > 0 ? report.sim_time_s / report.wall_time_s : 0.0);
     std::printf("  track %.0f m, cross-track RMS %.2f m (max %.2f m), navigation error RMS %.2f m", report.track_length_m,
@@ -276,7 +334,7 @@ int run_sim(const SimArgs& a) {
 void register_sim_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<SimArgs>();
   auto* sim = app.add_subcommand("sim", "Run a plan closed-loop against the simulated vehicle");
-  sim->add_option("PLAN", a->plan, "Plan file (JSON, docs/plans.md)")->required();
+  sim->add_option("PLAN", a->plan, "Plan file (JSON, docs/plans.md); optional with --serve");
   sim->add_option("--vehicle", a->vehicle, "Built-in vehicle name or vehicle file (default: the plan's)");
   sim->add_option("--seed", a->seed, "Seed of sensor noise and disturbances")->capture_default_str();
   sim->add_option("--current", a->current, "Water current SPEED@DIR_DEG (m/s, flowing towards DIR)")->capture_default_str();
@@ -287,6 +345,10 @@ void register_sim_command(CLI::App& app, int& exit_code) {
   sim->add_option("--report", a->report, "Write the run report (JSON)");
   sim->add_option("--svg", a->svg, "Draw plan, obstacles and true/estimated track (SVG)");
   sim->add_flag("--quiet", a->quiet, "No progress or summary");
+  sim->add_option("--serve", a->serve.listen,
+                  "Serve the vehicle API and web UI on ADDR:PORT (docs/api.md; port 0: any free one); runs in real "
+                  "time unless --speedup, and keeps serving after the mission until Ctrl-C");
+  add_serve_options(*sim, a->serve);
   sim->callback([a, &exit_code] { exit_code = run_sim(*a); });
 }
 

@@ -1,0 +1,47 @@
+#pragma once
+// Serving a vehicle's API (docs/api.md) from the command line: `gannet sim --serve` and
+// `gannet run`. The address, the token, the UI folder; prints the URL to open.
+
+#include <csignal>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "gannet/runtime/vehicle.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace gannet::web {
+class VehicleApi;
+}
+
+namespace gannet::apps {
+
+struct ServeArgs {
+  std::string listen;  ///< ADDR:PORT or PORT (127.0.0.1); empty: do not serve
+  std::optional<std::string> token;
+  bool protect_reads = false;
+  std::string ui_dir;  ///< default web/ui/dist of the source tree
+  double telemetry_hz = 5.0;
+};
+
+/// Adds --token, --protect-reads, --ui and --telemetry-rate to `cmd` (the caller adds its own
+/// --serve / --listen option into `a.listen`).
+void add_serve_options(CLI::App& cmd, ServeArgs& a);
+
+/// Splits "ADDR:PORT" / "PORT". False (and a message on stderr) if malformed.
+bool parse_listen(const std::string& text, std::string& address, std::uint16_t& port);
+
+/// Blocks SIGINT and SIGTERM in this thread and every thread it starts afterwards, so that
+/// wait_for_signal() receives them. Call before creating the Vehicle and the server.
+void block_stop_signals();
+/// Waits up to `timeout_s` for SIGINT/SIGTERM; returns the signal or 0.
+int wait_for_signal(double timeout_s);
+
+/// Starts the API of `vehicle` as `a` says and prints "listening on http://ADDR:PORT/" on
+/// stdout (and a generated token on stderr). Throws std::runtime_error with a clear message.
+std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const ServeArgs& a);
+
+}  // namespace gannet::apps
