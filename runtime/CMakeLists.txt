@@ -6,6 +6,7 @@ gannet_add_library(runtime
     src/step_behaviour.cpp
     src/mission_runner.cpp
     src/vehicle.cpp
+    src/driver_vehicle_io.cpp
   PUBLIC_DEPS gannet::missions gannet::primitives gannet::tasks gannet::drivers gannet::engine gannet::storage
   PRIVATE_DEPS nlohmann_json::nlohmann_json
 )

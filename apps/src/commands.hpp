@@ -17,6 +17,7 @@ void register_vehicle_commands(CLI::App& app, int& exit_code);
 void register_study_commands(CLI::App& app, int& exit_code);
 void register_plan_commands(CLI::App& app, int& exit_code);
 void register_sim_command(CLI::App& app, int& exit_code);
+void register_run_command(CLI::App& app, int& exit_code);
 void register_driver_commands(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   gannet::apps::register_study_commands(app, exit_code);
   gannet::apps::register_plan_commands(app, exit_code);
   gannet::apps::register_sim_command(app, exit_code);
+  gannet::apps::register_run_command(app, exit_code);
   gannet::apps::register_driver_commands(app, exit_code);
   try {
     app.parse(argc, argv);

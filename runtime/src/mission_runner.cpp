@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "gannet/math/angles.hpp"
 #include "gannet/missions/survey_grid.hpp"
 #include "gannet/primitives/primitive.hpp"
+#include "gannet/runtime/vehicle_io.hpp"
 #include "step_behaviour.hpp"
 
 namespace gannet::runtime {
@@ -41,6 +43,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
       speed_(vehicle_.hull, vehicle_.thrusters),
       allocation_(vehicle_.hull, vehicle_.thrusters) {
   max_speed_mps_ = vehicle_.model_max_speed_mps();
+  live_ = options_.io && options_.io->live_navigation();
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   sim_.reset(math::Time{}, init);
@@ -48,6 +51,18 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     const auto diags = t->configure({});
     if (!diags.empty()) throw std::runtime_error("cannot configure " + std::string(t->name()) + ": " + diags[0].to_string());
     t->start(math::Time{});
+  }
+  {
+    std::size_t k = 0;
+    for (auto [task, fault] : std::initializer_list<std::pair<tasks::SystemTask*, const char*>>{
+             {&ekf_, "navigation.fault"}, {&cf_, "navigation.fault"}, {&heading_, "control.fault"},
+             {&speed_, "control.fault"}, {&allocation_, "control.fault"}}) {
+      TaskSlot& slot = slots_[k++];
+      slot.task = task;
+      slot.fault_event = fault;
+      slot.period = task->timing().period;
+      slot.budget = task->timing().budget;
+    }
   }
   engine::Executor::Options eo;
   if (auto abort = mission_.net.find_label(missions::kEventAbort)) eo.fault_event = *abort;
@@ -71,6 +86,63 @@ MissionRunner::~MissionRunner() = default;
 
 void MissionRunner::post(std::string event) { posted_.push_back(std::move(event)); }
 
+template <class F>
+void MissionRunner::run_task(TaskSlot& slot, F&& update) {
+  if (now_ < slot.next) return;
+  // Absolute deadlines: the next run is one period after this one was due, not after now; a
+  // task more than a period late has missed deadlines (counted) and restarts from now.
+  slot.next += slot.period;
+  if (slot.next <= now_) {
+    ++slot.overruns;
+    slot.next = now_ + slot.period;
+  }
+  const bool measure = options_.task_timing_every <= 1 || slot.runs % options_.task_timing_every == 0;
+  ++slot.runs;
+  if (measure) {
+    const auto t0 = std::chrono::steady_clock::now();
+    update();
+    const auto spent = std::chrono::steady_clock::now() - t0;
+    slot.exec_us[slot.samples++ % slot.exec_us.size()] = std::chrono::duration<float, std::micro>(spent).count();
+    if (spent > slot.budget) ++slot.overruns;
+  } else {
+    update();
+  }
+  tasks::TaskEvent e;
+  while (slot.task->poll_event(e)) {
+    if (e.kind == tasks::TaskEventKind::Fault || e.kind == tasks::TaskEventKind::Failed) {
+      ++slot.faults;
+      slot.reason = e.code.empty() ? "fault" : e.code.data();
+      pending_events_.emplace_back(slot.fault_event);
+    }
+  }
+}
+
+std::vector<TaskHealth> MissionRunner::task_health() const {
+  std::vector<TaskHealth> out;
+  for (const TaskSlot& slot : slots_) {
+    TaskHealth h;
+    h.name = std::string(slot.task->name());
+    const auto& health = slot.task->health();
+    h.state = !slot.task->running() ? "stopped" : health.level == tasks::HealthLevel::Fault ? "faulted" : "running";
+    h.rate_hz = 1.0 / std::chrono::duration<double>(slot.period).count();
+    h.budget_us = std::chrono::duration<double, std::micro>(slot.budget).count();
+    const std::size_t n = std::min(slot.samples, slot.exec_us.size());
+    if (n > 0) {
+      std::array<float, 128> v = slot.exec_us;
+      std::sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
+      h.exec_us_p99 = v[std::min(n - 1, static_cast<std::size_t>(0.99 * static_cast<double>(n)))];
+    }
+    h.overruns = slot.overruns;
+    h.faults = slot.faults;
+    h.reason = health.reason.empty() ? slot.reason : std::string(health.reason);
+    out.push_back(std::move(h));
+  }
+  if (options_.io)
+    for (const auto& d : options_.io->health())
+      out.push_back({"driver." + d.name, d.state, 0, 0, 0, 0, d.health == "fault" ? 1u : 0u, d.reason});
+  return out;
+}
+
 void MissionRunner::note(std::string kind, std::string name, std::string step) {
   log_.push_back({++seq_, t_s_, std::move(kind), std::move(name), std::move(step)});
 }
@@ -92,7 +164,7 @@ void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   const std::string_view name = mission_.net.label(action);
   if (name == primitives::kActionStart) {
     const missions::PlanStep& step = *mission_.steps[i].plan;
-    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
+    BehaviourContext c{t_s_, 0, dt_s_, now_, &nav_, &plan_, max_speed_mps_};
     behaviours_[i] = make_behaviour(step, nav_, c);
     step_clock_s_[i] = 0;
   } else if (name == primitives::kActionStop) {
@@ -129,8 +201,20 @@ void MissionRunner::on_event_dropped(engine::LabelId e) noexcept {
 }
 
 void MissionRunner::sense_and_estimate() {
-  sensors_.sample(sim_.truth());
-  const math::Time now = sim_.truth().stamp;
+  const math::Time now = now_;
+  if (live_) {
+    struct Filters final : NavSink {
+      tasks::EkfNavigationTask& ekf;
+      tasks::ComplementaryNavigationTask& cf;
+      Filters(tasks::EkfNavigationTask& e, tasks::ComplementaryNavigationTask& c) : ekf(e), cf(c) {}
+      void push(const math::GpsFix& s) noexcept override { ekf.push(s), cf.push(s); }
+      void push(const math::HeadingSample& s) noexcept override { ekf.push(s), cf.push(s); }
+      void push(const math::DopplerSample& s) noexcept override { ekf.push(s), cf.push(s); }
+    } filters(ekf_, cf_);
+    options_.io->sense(now, filters);
+  } else {
+    sensors_.sample(sim_.truth());
+  }
   math::GpsFix g;
   math::HeadingSample h;
   math::ImuSample m;
@@ -139,8 +223,8 @@ void MissionRunner::sense_and_estimate() {
   while (sensors_.pop_heading(now, h)) ekf_.push(h), cf_.push(h);
   while (sensors_.pop_imu(now, m)) ekf_.push(m), cf_.push(m);
   while (sensors_.pop_doppler(now, d)) ekf_.push(d), cf_.push(d);
-  ekf_.update(now, dt_);
-  cf_.update(now, dt_);
+  run_task(slots_[0], [&] { ekf_.update(now, slots_[0].period); });
+  run_task(slots_[1], [&] { cf_.update(now, slots_[1].period); });
   // The EKF (REFERENCE.md §2.2) gives heading, rates and water-relative velocity; it has no
   // current state, so under a current its position lags. The DELFIM complementary filter
   // (§1.1) estimates position together with the water current from GPS and Doppler: position
@@ -159,18 +243,24 @@ void MissionRunner::sense_and_estimate() {
   }
 }
 
+math::Vec2 MissionRunner::position() const noexcept {
+  if (!live_) return sim_.truth().pos_ned_m;
+  return nav_.valid ? nav_.pos_ned_m : last_pos_;
+}
+
 void MissionRunner::supervise() {
+  if (options_.io) options_.io->poll_events(pending_events_);
   const auto& fence = plan_.limits.geofence;
   if (fence.size() >= 3) {
     std::vector<missions::Point2> poly;
     for (const auto& p : fence) poly.push_back(p.ned);
     // Onboard the supervisor sees the estimate; the report counts true breaches.
-    const math::Vec2 est = nav_.valid ? nav_.pos_ned_m : sim_.truth().pos_ned_m;
+    const math::Vec2 est = nav_.valid ? nav_.pos_ned_m : position();
     if (!geofence_reported_ && !missions::point_in_polygon({est.x(), est.y()}, poly)) {
       geofence_reported_ = true;
       pending_events_.push_back("geofence.breach");
     }
-    const math::Vec2 tru = sim_.truth().pos_ned_m;
+    const math::Vec2 tru = position();
     const bool outside = !missions::point_in_polygon({tru.x(), tru.y()}, poly);
     if (outside && !was_outside_) ++breaches_;
     was_outside_ = outside;
@@ -184,7 +274,7 @@ void MissionRunner::supervise() {
 void MissionRunner::guide_control_actuate() {
   const bool paused = executor_->tokens(mission_.places.paused) > 0;
   tasks::GuidanceCommand g;
-  g.stamp = sim_.truth().stamp;
+  g.stamp = now_;
   g.mode = tasks::GuidanceCommand::Mode::Stop;
   std::string current;
   double step_progress = 0;
@@ -198,7 +288,7 @@ void MissionRunner::guide_control_actuate() {
       continue;
     }
     step_clock_s_[i] += dt_s_;
-    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
+    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, now_, &nav_, &plan_, max_speed_mps_};
     tasks::GuidanceCommand out = g;
     const auto status = b->update(c, out);
     if (b->motion()) {
@@ -206,7 +296,7 @@ void MissionRunner::guide_control_actuate() {
       current = step.id;
       step_progress = b->progress();
       // Scored on the true position: what the survey really covered.
-      if (auto xt = b->cross_track_at(sim_.truth().pos_ned_m)) {
+      if (auto xt = b->cross_track_at(position())) {
         snap_.cross_track_m = *xt;
         xt_sum2_ += *xt * *xt;
         xt_max_ = std::max(xt_max_, std::abs(*xt));
@@ -230,8 +320,8 @@ void MissionRunner::guide_control_actuate() {
   // Paused, or nothing moving the vehicle after the end: hold position.
   const bool ended = executor_->tokens(mission_.places.completed) > 0 || executor_->tokens(mission_.places.aborted) > 0;
   if (paused || (ended && g.mode == tasks::GuidanceCommand::Mode::Stop)) {
-    if (!hold_point_) hold_point_ = nav_.valid ? nav_.pos_ned_m : sim_.truth().pos_ned_m;
-    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
+    if (!hold_point_) hold_point_ = nav_.valid ? nav_.pos_ned_m : position();
+    BehaviourContext c{t_s_, 0, dt_s_, now_, &nav_, &plan_, max_speed_mps_};
     g = hold_point(c, *hold_point_, 3.0, std::min(0.8, max_speed_mps_));
   } else {
     hold_point_.reset();
@@ -242,24 +332,33 @@ void MissionRunner::guide_control_actuate() {
 
   heading_.set_nav(nav_);
   heading_.set_command(g);
-  heading_.update(sim_.truth().stamp, dt_);
+  run_task(slots_[2], [&] { heading_.update(now_, slots_[2].period); });
   speed_.set_nav(nav_);
   speed_.set_command(g);
-  speed_.update(sim_.truth().stamp, dt_);
+  run_task(slots_[3], [&] { speed_.update(now_, slots_[3].period); });
   allocation_.set_demand(g, {g.stamp, speed_.wrench().surge_n, heading_.wrench().yaw_nm});
-  allocation_.update(sim_.truth().stamp, dt_);
+  run_task(slots_[4], [&] { allocation_.update(now_, slots_[4].period); });
   command_ = allocation_.command();
-  command_.stamp = sim_.truth().stamp;
-  ekf_.push(command_);
-  sim_.step(command_, dt_);
+  command_.stamp = now_;
+  if (options_.io) {
+    // The drivers carry the command; what the actuators report applied is what moves the
+    // simulated plant (when there is one) and what the EKF's model takes.
+    const math::ThrusterCommand applied = options_.io->actuate(command_, now_);
+    ekf_.push(applied);
+    if (!live_) sim_.step(applied, dt_);
+  } else {
+    ekf_.push(command_);
+    sim_.step(command_, dt_);
+  }
+  now_ += dt_;
 }
 
 void MissionRunner::account() {
   const auto& tr = sim_.truth();
-  const math::Vec2 pos = tr.pos_ned_m;
+  const math::Vec2 pos = position();
   track_length_ += (pos - last_pos_).norm();
   last_pos_ = pos;
-  if (nav_.valid) {
+  if (nav_.valid && !live_) {
     nav_sum2_ += (nav_.pos_ned_m - pos).squaredNorm();
     ++nav_n_;
   }
@@ -274,11 +373,12 @@ void MissionRunner::account() {
     est_track_.push_back(nav_.valid ? nav_.pos_ned_m : pos);
   }
   snap_.t_s = t_s_;
-  snap_.true_pos = pos;
-  snap_.true_heading_rad = tr.heading_rad;
+  constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  snap_.true_pos = live_ ? math::Vec2(kUnknown, kUnknown) : pos;
+  snap_.true_heading_rad = live_ ? kUnknown : tr.heading_rad;
   snap_.est_pos = nav_.valid ? nav_.pos_ned_m : pos;
   snap_.est_heading_rad = nav_.heading_rad;
-  snap_.speed_mps = tr.vel_ned_mps.norm();
+  snap_.speed_mps = live_ ? nav_.vel_ned_mps.norm() : tr.vel_ned_mps.norm();
   snap_.cmd_port_n = command_.port_n;
   snap_.cmd_stbd_n = command_.stbd_n;
   const double p = std::clamp(track_length_ / planned_length_m_, 0.0, 0.99);

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "gannet/engine/pnml.hpp"
+#include "gannet/runtime/vehicle_io.hpp"
 #include "gannet/storage/database.hpp"
 #include "gannet/storage/log_writer.hpp"
 
@@ -190,16 +191,21 @@ struct Vehicle::Impl {
 
   void publish(Mission& m) {
     const MissionRunner& r = *m.runner;
+    // Built outside the lock: readers never wait on the loop's copying.
+    std::vector<TaskHealth> tasks = r.task_health();
+    std::vector<engine::Tokens> now_marking = r.executor().snapshot().marking;
+    std::vector<StepRecord> steps = r.steps();
     std::lock_guard lock(mu);
     status.state = state_of(r, *m.check->mission);
     status.run = m.run;
     status.plan_id = m.plan_id;
     status.plan_name = m.check->plan->name;
     status.loop = r.snapshot();
-    status.steps = r.steps();
+    status.steps = std::move(steps);
+    status.tasks = std::move(tasks);
+    status.simulated = !m.sim.io || !m.sim.io->live_navigation();
     ++status.generation;
-    const auto snap = r.executor().snapshot();
-    marking = snap.marking;
+    marking = std::move(now_marking);
   }
 
   void finish(Mission& m) {
@@ -302,6 +308,7 @@ struct Vehicle::Impl {
     m->plan_id = plan_id;
     m->check = std::move(check);
     m->sim = std::move(sim);
+    if (opt.speedup > 0) m->sim.task_timing_every = 1;  // real time: time every run of every task
     m->runner = std::make_unique<MissionRunner>(*m->check->mission, opt.vehicle, m->sim);
     return m;
   }
@@ -320,6 +327,9 @@ struct Vehicle::Impl {
       std::lock_guard lock(db_mu);
       db->end_run(run->id, "failed", wall_ms());
     };
+    // Replay needs a deterministic world: the simulator. Real drivers (or real CAN nodes) would
+    // be commanded again and answer differently.
+    if (opt.sim.io) return fail("it cannot be replayed with real drivers in the loop (resume is for simulated runs)");
     auto check = checked_plan(run->plan_hash);
     if (!check) return fail("its plan " + run->plan_hash + " is missing or no longer compiles");
     SimOptions sim = opt.sim;

@@ -79,8 +79,11 @@ TEST(MissionRunner, SurveyUnderCrossCurrentTracksItsLines) {
   EXPECT_LE(r.survey_cross_track_rms_m, 1.5);
   EXPECT_GE(r.survey_cross_track_rms_m, 0.0);
   EXPECT_LT(r.cross_track_rms_m, 1.75);
-  for (const auto& s : r.steps)
-    if (s.id == "survey") EXPECT_DOUBLE_EQ(s.cross_track_rms_m, r.survey_cross_track_rms_m);
+  for (const auto& s : r.steps) {
+    if (s.id == "survey") {
+      EXPECT_DOUBLE_EQ(s.cross_track_rms_m, r.survey_cross_track_rms_m);
+    }
+  }
   EXPECT_LT(r.nav_error_rms_m, 2.0);
   ASSERT_TRUE(r.min_obstacle_distance_m);
   EXPECT_GT(*r.min_obstacle_distance_m, 10.0);  // the plan routes round the wrecks

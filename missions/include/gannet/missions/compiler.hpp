@@ -55,9 +55,11 @@ inline constexpr const char* kEventStart = "start";
 inline constexpr const char* kEventAbort = "abort";
 inline constexpr const char* kEventPause = "pause";
 inline constexpr const char* kEventResume = "resume";
-/// Safety supervisors: each preempts the mission and hands over to on_abort.
+/// Safety supervisors: each preempts the mission and hands over to on_abort. The *.fault
+/// events are the runtime's task faults (navigation filters, controllers, actuator drivers).
 inline constexpr const char* kSupervisorEvents[] = {"geofence.breach", "mission.time_exceeded", "link.lost",
-                                                    "battery.low"};
+                                                    "battery.low",     "navigation.fault",      "control.fault",
+                                                    "actuators.fault"};
 
 /// Compiles a plan that parsed without errors (callers check first; a plan without steps
 /// throws std::invalid_argument). The result shares ownership of the plan.

@@ -4,6 +4,7 @@
 // start and stop the primitives' behaviours; their outcomes come back as net events.
 
 #include <cstdint>
+#include <array>
 #include <deque>
 #include <functional>
 #include <memory>
@@ -25,6 +26,19 @@
 namespace gannet::runtime {
 
 class StepBehaviour;
+class VehicleIo;
+
+/// A system task's health and timing, for status (GET /api/status "tasks").
+struct TaskHealth {
+  std::string name;
+  std::string state;  ///< "running" | "stopped" | "faulted" (drivers: their link state)
+  double rate_hz = 0;
+  double exec_us_p99 = 0;  ///< over the last measured runs
+  double budget_us = 0;
+  std::uint64_t overruns = 0;  ///< measured runs over budget, and deadlines missed by a period
+  std::uint64_t faults = 0;    ///< Fault events raised
+  std::string reason;          ///< of the last fault or degradation ("" when healthy)
+};
 
 /// Simulation set-up of a run.
 struct SimOptions {
@@ -39,6 +53,11 @@ struct SimOptions {
   double planned_duration_s = 0;
   /// Operator events to inject at mission times (e.g. {600, "pause"}), for tests and demos.
   std::vector<std::pair<double, std::string>> scripted_events;
+  /// Real drivers (vehicle_io.hpp); null: the simulated vehicle's sensors and thrusters.
+  std::shared_ptr<VehicleIo> io;
+  /// Measure the tasks' execution time every N-th of their runs (1: every run, for real time;
+  /// the default keeps the clock reads off most cycles of a fast simulation).
+  unsigned task_timing_every = 16;
 };
 
 /// One entry of the run's event log (firings and events, in order).
@@ -119,6 +138,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Cycles run so far.
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
   [[nodiscard]] const std::vector<StepRecord>& steps() const noexcept { return records_; }
+  /// Health and timing of the loop's system tasks (and the drivers', if any). Allocates: not
+  /// for the loop itself.
+  [[nodiscard]] std::vector<TaskHealth> task_health() const;
   /// One control period. Returns false once the mission has ended (or the time limit hit).
   bool cycle();
   /// Runs cycles until the end; `progress` (if set) is called every `every_cycles` cycles.
@@ -143,11 +165,29 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void on_event_dropped(engine::LabelId e) noexcept override;
 
   void post_now(const std::string& event);
+  /// The scheduler: a task runs when its absolute deadline has come (period from its declared
+  /// TaskTiming, no drift), its execution time is measured against its budget, and its Fault
+  /// events become the net event `fault_event` (a supervisor event: the mission preempts to
+  /// on_abort) instead of anything thrown.
+  struct TaskSlot {
+    tasks::SystemTask* task = nullptr;
+    const char* fault_event = "";
+    math::Duration period{}, budget{};
+    math::Time next{};
+    std::array<float, 128> exec_us{};
+    std::size_t samples = 0;
+    std::uint64_t runs = 0, overruns = 0, faults = 0;
+    const char* reason = "";
+  };
+  template <class F>
+  void run_task(TaskSlot& slot, F&& update);
   void sense_and_estimate();
   void supervise();
   void guide_control_actuate();
   void account();
   int step_of(engine::TransitionId t) const;
+  /// Where the vehicle is: the simulator's truth, or the estimate on live navigation.
+  math::Vec2 position() const noexcept;
 
   const missions::CompiledMission& mission_;
   const missions::Plan& plan_;
@@ -159,7 +199,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double time_limit_s_ = 0;
   double planned_length_m_ = 1;
   double planned_duration_s_ = 1;
-  double max_speed_mps_ = 1;  ///< the model's top speed (computed once: it solves the surge balance)
+  double max_speed_mps_ = 1;
+  bool live_ = false;     ///< navigation from real sensors: no simulated plant
+  math::Time now_{};      ///< the loop's clock (mission time)  ///< the model's top speed (computed once: it solves the surge balance)
 
   drivers::SimulatedVehicle sim_;
   drivers::SimulatedSensorSuite sensors_;
@@ -168,6 +210,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   tasks::HeadingController heading_;
   tasks::SpeedController speed_;
   tasks::ThrustAllocation allocation_;
+  std::array<TaskSlot, 5> slots_{};  ///< ekf, cf, heading, speed, allocation
   std::unique_ptr<engine::Executor> executor_;
 
   std::vector<std::unique_ptr<StepBehaviour>> behaviours_;  ///< by compiled step index; null when not running

@@ -44,17 +44,6 @@ struct LoopTiming {
   double compute_p50_us = 0, compute_p99_us = 0, compute_max_us = 0;
 };
 
-/// A task's health, for status.
-struct TaskHealth {
-  std::string name;
-  std::string state;  ///< "running" | "stopped" | "faulted"
-  double rate_hz = 0;
-  double exec_us_p99 = 0;
-  double budget_us = 0;
-  std::uint64_t overruns = 0;
-  std::uint64_t faults = 0;
-};
-
 struct Alarm {
   double t_s = 0;
   std::string name;
