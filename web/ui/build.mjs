@@ -1,0 +1,38 @@
+// Bundles the operator UI into dist/: index.html, app.js (+ the lazily loaded Graphviz chunk),
+// app.css and the Leaflet images it references. Everything is local: no CDN at run time.
+import * as esbuild from "esbuild";
+import { copyFile, mkdir, rm } from "node:fs/promises";
+import { dirname, join } from "node:path";
+import { fileURLToPath } from "node:url";
+
+const here = dirname(fileURLToPath(import.meta.url));
+const dist = join(here, "dist");
+const watch = process.argv.includes("--watch");
+
+await rm(dist, { recursive: true, force: true });
+await mkdir(dist, { recursive: true });
+await copyFile(join(here, "src", "index.html"), join(dist, "index.html"));
+
+const options = {
+  absWorkingDir: here,
+  entryPoints: { app: "src/main.js" }, // main.js imports app.css -> dist/app.css
+  outdir: dist,
+  bundle: true,
+  format: "esm",
+  splitting: true, // @viz-js/viz (~1.2 MB of wasm) loads only when the net view opens
+  minify: !watch,
+  sourcemap: true,
+  target: ["chrome110", "firefox115", "safari16"],
+  entryNames: "[name]",
+  chunkNames: "chunks/[name]-[hash]",
+  assetNames: "assets/[name]-[hash]",
+  loader: { ".png": "file", ".svg": "file" },
+  logLevel: "info",
+};
+
+if (watch) {
+  const ctx = await esbuild.context(options);
+  await ctx.watch();
+} else {
+  await esbuild.build(options);
+}

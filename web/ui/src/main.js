@@ -1,0 +1,461 @@
+// The operator UI: wires the API, the live feed and the panels together.
+// Data flow: REST for the snapshot (status every 2 s and after events, plan geometry, the
+// telemetry history of the run), the WebSocket for live telemetry and every event.
+import "./app.css";
+import { Api, ApiError, fetchConfig, fetchVehicles, loadToken, saveToken } from "./api.js";
+import { LiveFeed } from "./live.js";
+import { MissionMap } from "./map.js";
+import { NetView } from "./net.js";
+import { PlanUpload } from "./plan_upload.js";
+import { Plots } from "./plots.js";
+import { el, fmtDuration, fmtNum, throttle } from "./util.js";
+
+const $ = (id) => document.getElementById(id);
+const STATUS_POLL_MS = 2000;
+const VEHICLES_POLL_MS = 5000;
+const MAX_LOG_ROWS = 2000;
+const TELEMETRY_PAGES = 20; // at most 20 × 10000 samples of history
+
+class App {
+  constructor(config) {
+    this.config = config;
+    this.tokenInput = $("token");
+    this.tokenInput.value = loadToken();
+    this.vehicles = null;
+    this.vehicle = null;
+    this.api = new Api(null, () => this.token());
+    this.map = new MissionMap($("map"), config, $("map-notice"));
+    this.plots = new Plots();
+    this.net = new NetView($("net-view"), $("net-info"), this.api);
+    this.upload = new PlanUpload(() => this.api, (id) => this.onPlanUploaded(id));
+    this.status = null;
+    this.resetRun();
+    this.feed = new LiveFeed(() => this.api.wsUrl(), () => ({ run: this.run, after: this.lastSeq }), {
+      onHello: (m) => this.onHello(m),
+      onEvent: (m) => this.onEvent(m),
+      onTelemetry: (m) => this.onTelemetry(m),
+      onState: (m) => this.onState(m),
+      onLink: (s) => this.setLink(s),
+    });
+    this.refreshStatusSoon = throttle(() => this.refreshStatus(), 400);
+    this.refreshNetSoon = throttle(() => { if (this.tab === "net") this.net.refresh(); }, 1500);
+    this.bindUi();
+  }
+
+  token() {
+    return this.tokenInput.value.trim();
+  }
+
+  resetRun() {
+    this.run = null;
+    this.lastSeq = 0;
+    this.planId = null;
+    this.loadingHistory = false;
+    this.telemetryBuffer = [];
+  }
+
+  bindUi() {
+    const saveTok = () => {
+      saveToken(this.token());
+      this.flash(this.token() ? "Token saved." : "Token cleared.");
+    };
+    $("token-save").addEventListener("click", saveTok);
+    this.tokenInput.addEventListener("keydown", (e) => { if (e.key === "Enter") saveTok(); });
+    $("btn-start").addEventListener("click", () => this.start());
+    $("btn-pause").addEventListener("click", () => this.command("pause"));
+    $("btn-resume").addEventListener("click", () => this.command("resume"));
+    const dialog = $("abort-dialog");
+    $("btn-abort").addEventListener("click", () => dialog.showModal());
+    dialog.addEventListener("close", () => {
+      if (dialog.returnValue === "abort") this.command("abort");
+      dialog.returnValue = "";
+    });
+    $("plan-select").addEventListener("change", () => this.previewSelectedPlan());
+    $("vehicle-select").addEventListener("change", (e) => this.selectVehicle(e.target.value));
+    for (const t of document.querySelectorAll('[role="tab"]')) {
+      t.addEventListener("click", () => this.showTab(t.id.replace("tab-", "")));
+    }
+    this.tab = "mission";
+    $("net-refresh").addEventListener("click", () => this.net.refresh());
+    $("net-zoom-in").addEventListener("click", () => this.net.zoom(1.25));
+    $("net-zoom-out").addEventListener("click", () => this.net.zoom(0.8));
+  }
+
+  showTab(name) {
+    this.tab = name;
+    for (const t of document.querySelectorAll('[role="tab"]')) {
+      const on = t.id === `tab-${name}`;
+      t.setAttribute("aria-selected", String(on));
+      $(t.getAttribute("aria-controls")).hidden = !on;
+    }
+    if (name === "net") this.net.refresh();
+  }
+
+  async init() {
+    this.vehicles = await fetchVehicles();
+    if (this.vehicles) {
+      const wanted = new URLSearchParams(location.search).get("vehicle");
+      this.renderVehicles();
+      $("vehicle-select-wrap").hidden = false;
+      const first = this.vehicles.find((v) => v.name === wanted) ?? this.vehicles[0];
+      setInterval(() => this.pollVehicles(), VEHICLES_POLL_MS);
+      if (first) await this.selectVehicle(first.name);
+      else this.showError(new ApiError(404, "not_found", "the shore station has no vehicles configured"));
+    } else {
+      await this.selectVehicle(null);
+    }
+    setInterval(() => this.refreshStatus(), STATUS_POLL_MS);
+  }
+
+  renderVehicles() {
+    const sel = $("vehicle-select");
+    const current = this.vehicle ?? sel.value;
+    sel.replaceChildren(...this.vehicles.map((v) =>
+      el("option", { value: v.name, selected: v.name === current },
+        `${v.name} — link ${v.link ?? "?"}, ${v.state ?? "?"}`)));
+  }
+
+  async pollVehicles() {
+    const v = await fetchVehicles();
+    if (v) {
+      this.vehicles = v;
+      this.renderVehicles();
+    }
+  }
+
+  async selectVehicle(name) {
+    this.feed.stop();
+    this.vehicle = name;
+    if (name !== null) {
+      const url = new URL(location.href);
+      url.searchParams.set("vehicle", name);
+      history.replaceState(null, "", url);
+    }
+    this.api = new Api(name, () => this.token());
+    this.net.setApi(this.api);
+    this.resetRun();
+    this.clearRunViews();
+    this.map.setGeometry(null);
+    await this.refreshStatus();
+    await this.refreshPlans();
+    if (this.status?.run != null) await this.loadRun(this.status.run, this.status.plan_id);
+    else await this.previewSelectedPlan();
+    this.feed.start();
+  }
+
+  clearRunViews() {
+    $("event-log").querySelector("tbody").replaceChildren();
+    $("last-seq").textContent = "—";
+    this.plots.clear();
+    this.map.clearVehicle();
+  }
+
+  /// Follows run `run` from scratch: geometry, telemetry history, then (via the feed) every
+  /// event from seq 0.
+  async loadRun(run, planId) {
+    if (run === this.run) return;
+    this.run = run;
+    this.lastSeq = 0;
+    this.clearRunViews();
+    $("run-id").textContent = String(run);
+    this.feed.subscribe(run, 0);
+    this.refreshNetSoon();
+    if (planId) await this.showPlan(planId);
+    await this.loadTelemetryHistory(run);
+  }
+
+  async loadTelemetryHistory(run) {
+    this.loadingHistory = true;
+    this.telemetryBuffer = [];
+    const est = [], tru = [];
+    let from = 0;
+    try {
+      for (let page = 0; page < TELEMETRY_PAGES; page++) {
+        const body = await this.api.telemetry(run, from);
+        if (run !== this.run) return;
+        const rows = body?.telemetry ?? [];
+        for (const m of rows) {
+          this.plots.add(m, true);
+          if (m.est) est.push([m.est.n, m.est.e]);
+          if (m.true) tru.push([m.true.n, m.true.e]);
+        }
+        if (!body?.more || !rows.length) break;
+        from = rows[rows.length - 1].t + 1e-6;
+      }
+      this.map.setTracks(est, tru);
+    } catch (e) {
+      if (!(e instanceof ApiError && e.status === 404)) this.showError(e, "Loading the telemetry history failed");
+    } finally {
+      if (run === this.run) {
+        this.loadingHistory = false;
+        const buffered = this.telemetryBuffer;
+        this.telemetryBuffer = [];
+        for (const m of buffered) this.applyTelemetry(m);
+        this.plots.flush();
+      }
+    }
+  }
+
+  async showPlan(planId) {
+    if (planId === this.planId) return;
+    this.planId = planId;
+    try {
+      const plan = await this.api.plan(planId);
+      if (this.planId !== planId) return;
+      this.map.setGeometry(plan.geometry ?? null);
+      $("plan-name").textContent = plan.name ?? planId;
+    } catch (e) {
+      this.showError(e, `Loading plan ${planId} failed`);
+    }
+  }
+
+  async refreshPlans(selectId) {
+    let list;
+    try {
+      list = (await this.api.plans())?.plans ?? [];
+    } catch (e) {
+      this.showError(e, "Loading the plan list failed");
+      return;
+    }
+    const sel = $("plan-select");
+    const keep = selectId ?? sel.value ?? this.status?.plan_id;
+    list.sort((a, b) => (b.stored_wall_ms ?? 0) - (a.stored_wall_ms ?? 0));
+    sel.replaceChildren(el("option", { value: "" }, list.length ? "(choose a plan)" : "(no plan: upload one)"),
+      ...list.map((p) => el("option", { value: p.plan_id, selected: p.plan_id === keep },
+        `${p.name} · ${String(p.plan_id).slice(0, 8)}${p.stored_wall_ms ? " · " + new Date(p.stored_wall_ms).toLocaleString() : ""}`)));
+  }
+
+  async previewSelectedPlan() {
+    const id = $("plan-select").value;
+    const active = ["running", "paused"].includes(this.status?.state);
+    if (id && !active) await this.showPlan(id);
+  }
+
+  async onPlanUploaded(id) {
+    await this.refreshPlans(id);
+    $("plan-select").value = id;
+    await this.previewSelectedPlan();
+  }
+
+  async refreshStatus() {
+    let s;
+    try {
+      s = await this.api.status();
+    } catch (e) {
+      // Polled every 2 s: report on the badge, not in the command alert it would overwrite.
+      const b = $("mission-state");
+      b.textContent = e.status ? `no status (${e.status})` : "no status (server unreachable)";
+      b.dataset.state = "unknown";
+      b.title = e.describe?.() ?? String(e);
+      return;
+    }
+    this.status = s;
+    this.renderStatus(s);
+    if (s.run != null && s.run !== this.run) await this.loadRun(s.run, s.plan_id);
+    else if (s.plan_id && s.run != null) await this.showPlan(s.plan_id);
+  }
+
+  renderStatus(s) {
+    this.setState(s.state, s.paused);
+    $("vehicle-name").textContent = s.vehicle ?? "—";
+    $("plan-name").textContent = s.plan_name ?? (s.plan_id ? String(s.plan_id).slice(0, 12) : "—");
+    $("run-id").textContent = s.run ?? "—";
+    $("current-step").textContent = s.step ?? "—";
+    const cur = (s.steps ?? []).find((st) => st.id === s.step);
+    $("step-elapsed").textContent = cur && cur.t_start != null && s.t != null ? fmtDuration(s.t - cur.t_start) : "—";
+    this.renderKinematics(s);
+    this.renderProgress(s.progress_pct, s.eta_s);
+    this.renderSteps(s.steps ?? []);
+    this.renderAlarms(s.alarms ?? []);
+    this.renderTasks(s.tasks ?? []);
+    if (s.position) this.map.setVehicle({ ...s.position, heading_deg: s.heading_deg }, s.true_position ? { ...s.true_position, heading_deg: s.true_heading_deg } : null);
+  }
+
+  renderKinematics(k) {
+    $("mission-time").textContent = k.t != null ? `${fmtNum(k.t, 1)} s (${fmtDuration(k.t)})` : "—";
+    const p = k.position;
+    $("position").textContent = p ? `${fmtNum(p.n)} m, ${fmtNum(p.e)} m` : "—";
+    $("heading-speed").textContent = k.heading_deg != null ? `${fmtNum(k.heading_deg)}° · ${fmtNum(k.speed_mps, 2)} m/s` : "—";
+    $("cross-track").textContent = k.cross_track_m != null ? `${fmtNum(k.cross_track_m, 2)} m` : "—";
+  }
+
+  renderProgress(pct, eta) {
+    const ok = Number.isFinite(pct);
+    $("mission-progress").value = ok ? Math.max(0, Math.min(100, pct)) : 0;
+    $("mission-progress-text").textContent = ok ? `${pct.toFixed(1)} %` : "—";
+    $("mission-eta").textContent = fmtDuration(eta);
+  }
+
+  setState(state, paused) {
+    const b = $("mission-state");
+    const shown = paused && state === "running" ? "paused" : state ?? "unknown";
+    b.textContent = shown;
+    b.dataset.state = shown;
+    document.body.dataset.missionState = shown;
+  }
+
+  renderSteps(steps) {
+    const tbody = $("steps").querySelector("tbody");
+    tbody.replaceChildren(...steps.map((st) =>
+      el("tr", { "data-testid": "step-row", "data-step": st.id, "data-state": st.state, class: st.id === this.status?.step ? "current" : null },
+        el("td", {}, st.id),
+        el("td", {}, el("span", { class: `st st-${st.state}` }, st.state)),
+        el("td", {}, st.t_start != null ? fmtNum(st.t_start) : "—"),
+        el("td", {}, st.t_end != null ? fmtNum(st.t_end) : "—"))));
+    if (!steps.length) tbody.append(el("tr", {}, el("td", { colspan: 4, class: "none" }, "no mission")));
+  }
+
+  renderAlarms(alarms) {
+    const ul = $("alarms");
+    if (!alarms.length) {
+      ul.replaceChildren(el("li", { class: "none" }, "none"));
+      return;
+    }
+    ul.replaceChildren(...[...alarms].reverse().map((a) =>
+      el("li", { class: "alarm", "data-testid": "alarm" }, el("strong", {}, a.name), ` at ${fmtNum(a.t)} s: `, a.message ?? "")));
+  }
+
+  renderTasks(tasks) {
+    const tbody = $("tasks").querySelector("tbody");
+    tbody.replaceChildren(...tasks.map((t) => {
+      const over = Number(t.exec_us_p99) > Number(t.budget_us);
+      const bad = t.faults > 0 || (t.state && !["running", "ok", "idle"].includes(t.state));
+      return el("tr", { "data-task": t.name, class: bad ? "bad" : over || t.overruns > 0 ? "warn" : null },
+        el("td", {}, t.name), el("td", {}, t.state ?? "—"), el("td", {}, fmtNum(t.rate_hz, 0)),
+        el("td", {}, fmtNum(t.exec_us_p99, 1)), el("td", {}, fmtNum(t.budget_us, 0)),
+        el("td", {}, t.overruns ?? 0), el("td", {}, t.faults ?? 0));
+    }));
+    if (!tasks.length) tbody.append(el("tr", {}, el("td", { colspan: 7, class: "none" }, "no tasks reported")));
+  }
+
+  // ---- live feed -------------------------------------------------------------------------
+
+  setLink(s) {
+    const l = $("link-status");
+    l.dataset.link = s;
+    l.textContent = { up: "live", down: "link down — reconnecting", connecting: "connecting…" }[s] ?? s;
+  }
+
+  onHello(m) {
+    if (m.vehicle) $("vehicle-name").textContent = m.vehicle;
+    if (m.state) this.setState(m.state, m.state === "paused");
+    if (m.run != null && m.run !== this.run) this.loadRun(m.run, null).then(() => this.refreshStatusSoon());
+  }
+
+  onState(m) {
+    this.setState(m.state, m.state === "paused");
+    if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
+    this.refreshStatusSoon();
+    this.refreshNetSoon();
+  }
+
+  onEvent(m) {
+    if (m.run != null && m.run !== this.run) {
+      if (this.run == null || m.run > this.run) this.loadRun(m.run, null).then(() => this.refreshStatusSoon());
+      return;
+    }
+    if (!(m.seq > this.lastSeq)) return; // already have it (replay after reconnect)
+    this.lastSeq = m.seq;
+    $("last-seq").textContent = String(m.seq);
+    this.appendEvent(m);
+    this.refreshStatusSoon();
+    this.refreshNetSoon();
+  }
+
+  appendEvent(m) {
+    const tbody = $("event-log").querySelector("tbody");
+    const detail = m.detail && Object.keys(m.detail).length ? JSON.stringify(m.detail) : "";
+    const row = el("tr", { "data-seq": m.seq, "data-kind": m.kind, class: `ev-${m.kind}` },
+      el("td", {}, m.seq), el("td", {}, fmtNum(m.t, 2)), el("td", {}, m.kind ?? ""),
+      el("td", {}, m.name ?? ""), el("td", {}, m.step ?? ""), el("td", { class: "detail" }, detail));
+    tbody.prepend(row);
+    while (tbody.rows.length > MAX_LOG_ROWS) tbody.deleteRow(tbody.rows.length - 1);
+  }
+
+  onTelemetry(m) {
+    if (m.run != null && m.run !== this.run) {
+      if (this.run == null || m.run > this.run) this.loadRun(m.run, null).then(() => this.refreshStatusSoon());
+      return;
+    }
+    if (this.loadingHistory) {
+      this.telemetryBuffer.push(m);
+      return;
+    }
+    this.applyTelemetry(m);
+  }
+
+  applyTelemetry(m) {
+    this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
+    this.plots.add(m);
+    if (m.state) this.setState(m.state, m.paused);
+    this.renderProgress(m.progress_pct, m.eta_s);
+    this.renderKinematics({
+      t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
+    });
+    if (m.step && m.step !== this.status?.step) this.refreshStatusSoon();
+  }
+
+  // ---- commands --------------------------------------------------------------------------
+
+  async start() {
+    const planId = $("plan-select").value;
+    if (!planId) {
+      this.showError(null, "Choose a plan to start (or upload one in the Plan upload tab).");
+      return;
+    }
+    await this.command("start", { plan_id: planId });
+  }
+
+  async command(name, body = {}) {
+    this.hideError();
+    const btn = $(`btn-${name}`);
+    btn.disabled = true;
+    try {
+      const { body: res } = await this.api.command(name, body);
+      this.flash(`${name}: accepted — run ${res?.run ?? "?"} is ${res?.state ?? "?"}`);
+      if (res?.state) this.setState(res.state, res.state === "paused");
+      if (name === "start" && res?.run != null) await this.loadRun(res.run, body.plan_id);
+      await this.refreshStatus();
+    } catch (e) {
+      this.showError(e, `${name[0].toUpperCase()}${name.slice(1)} refused`);
+    } finally {
+      btn.disabled = false;
+    }
+  }
+
+  flash(text) {
+    const r = $("command-result");
+    r.textContent = text;
+    clearTimeout(this.flashTimer);
+    this.flashTimer = setTimeout(() => { r.textContent = ""; }, 8000);
+  }
+
+  showError(e, context) {
+    const box = $("command-error");
+    const text = e ? (e instanceof ApiError ? e.describe() : String(e.message ?? e)) : "";
+    box.dataset.status = e instanceof ApiError ? String(e.status) : "";
+    box.replaceChildren(
+      el("span", {}, context ? `${context}${text ? ": " : ""}` : "", text),
+      el("button", { type: "button", class: "close", "aria-label": "Dismiss" }, "×"));
+    box.querySelector("button").onclick = () => this.hideError();
+    box.hidden = false;
+  }
+
+  hideError() {
+    $("command-error").hidden = true;
+  }
+}
+
+async function main() {
+  const config = await fetchConfig();
+  const app = new App(config);
+  window.gannet = app; // for debugging from the console
+  await app.init();
+  document.body.dataset.ready = "true";
+}
+
+main().catch((e) => {
+  const box = document.getElementById("command-error");
+  box.textContent = `The UI failed to start: ${e.message ?? e}`;
+  box.hidden = false;
+});
