@@ -10,6 +10,7 @@ packages=(
   libboost1.81-dev libsqlite3-dev sqlite3 libgeographiclib-dev
   python3 python3-jsonschema
   python3-can gpsd gpsd-clients
+  chromium
 )
 
 missing=()

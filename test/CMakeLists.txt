@@ -11,6 +11,7 @@ add_subdirectory(drivers)
 add_subdirectory(tasks)
 add_subdirectory(storage)
 add_subdirectory(apps)
+add_subdirectory(browser)
 
 # Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 20 s each.
 add_test(NAME Fuzz.PnmlReaderAndPlanChecker COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)

@@ -79,6 +79,7 @@ class App {
     $("net-refresh").addEventListener("click", () => this.net.refresh());
     $("net-zoom-in").addEventListener("click", () => this.net.zoom(1.25));
     $("net-zoom-out").addEventListener("click", () => this.net.zoom(0.8));
+    $("net-fit").addEventListener("click", () => this.net.fit());
   }
 
   showTab(name) {

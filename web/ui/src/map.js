@@ -7,7 +7,7 @@ import L from "leaflet";
 
 const EARTH_RADIUS_M = 6378137.0;
 const DEG = 180 / Math.PI;
-const STEP_COLOURS = ["#0050b3", "#007a5e", "#8f3a00", "#6a1b9a", "#00606e", "#7a5c00"];
+const STEP_COLOURS = ["#00796b", "#6a1b9a", "#ad1457", "#5d6b00", "#00607a", "#4e342e"];
 
 function makeProjection(origin) {
   if (!origin) {

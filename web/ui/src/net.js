@@ -13,7 +13,7 @@ export class NetView {
     this.container = container;
     this.info = info;
     this.api = api;
-    this.scale = 1;
+    this.scale = null; // null: fit the width on the next draw
     this.lastDot = null;
     this.busy = false;
     this.pending = false;
@@ -24,8 +24,15 @@ export class NetView {
     this.lastDot = null;
   }
 
+  fit() {
+    const svg = this.container.querySelector("svg");
+    const wPx = Number(svg?.dataset.w) * (4 / 3); // Graphviz sizes are in points
+    this.scale = wPx > 0 ? Math.min(1.5, Math.max(0.1, (this.container.clientWidth - 8) / wPx)) : 1;
+    if (svg) this.applyScale(svg);
+  }
+
   zoom(f) {
-    this.scale = Math.min(4, Math.max(0.2, this.scale * f));
+    this.scale = Math.min(4, Math.max(0.1, (this.scale ?? 1) * f));
     const svg = this.container.querySelector("svg");
     if (svg) this.applyScale(svg);
   }
@@ -78,10 +85,11 @@ export class NetView {
       }
       svg.dataset.w = parseFloat(svg.getAttribute("width")) || 0;
       svg.dataset.h = parseFloat(svg.getAttribute("height")) || 0;
-      this.applyScale(svg);
       svg.setAttribute("role", "img");
       svg.setAttribute("aria-label", "Petri net of the mission");
       this.container.replaceChildren(svg);
+      if (this.scale === null) this.fit();
+      else this.applyScale(svg);
       this.lastDot = net.dot;
     }
     let nMarked = 0, nEnabled = 0;

@@ -1,0 +1,339 @@
+// Browser test of the operator UI against the real vehicle API: starts
+// `gannet sim --serve 127.0.0.1:0 --speedup 20`, drives Debian's headless Chromium with
+// playwright-core, and walks an operator's session: invalid plan (errors with pointers),
+// a command without the token (401), upload of the example survey, start, the vehicle moving
+// and steps changing, a WebSocket drop and reconnect (log == server log, no gap, no duplicate),
+// pause (409 on a second start), resume, abort with its confirmation.
+//
+//   node test/browser/ui.test.mjs --gannet build/bin/gannet --repo . --artifacts build/test-artifacts
+//
+// Exits 77 (ctest SKIP_RETURN_CODE) when web/ui/node_modules or /usr/bin/chromium is missing.
+// Screenshots go to the artifacts folder. --url URL targets an already running server instead
+// of starting one (it uploads and starts plans there: never point it at a vehicle at sea).
+import { spawn } from "node:child_process";
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join, resolve } from "node:path";
+import { after, before, test } from "node:test";
+import assert from "node:assert/strict";
+import { pathToFileURL } from "node:url";
+
+const CHROMIUM = "/usr/bin/chromium";
+const CHROMIUM_ARGS = [
+  "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+];
+
+function parseArgs(argv) {
+  const out = { gannet: null, repo: resolve(import.meta.dirname, "../.."), artifacts: null, url: null, token: null };
+  for (let i = 2; i < argv.length; i++) {
+    const k = argv[i].replace(/^--/, "");
+    if (!(k in out)) throw new Error(`unknown option ${argv[i]}`);
+    out[k] = argv[++i];
+  }
+  out.artifacts ??= join(out.repo, "build", "test-artifacts");
+  return out;
+}
+
+const opts = parseArgs(process.argv);
+const uiDir = join(opts.repo, "web", "ui");
+const playwrightEntry = join(uiDir, "node_modules", "playwright-core", "index.mjs");
+
+function skip(why) {
+  console.log(`SKIP: ${why}`);
+  process.exit(77);
+}
+if (!existsSync(playwrightEntry)) skip(`${playwrightEntry} missing: run scripts/build-ui.sh (npm ci in web/ui)`);
+if (!existsSync(CHROMIUM)) skip(`${CHROMIUM} missing: apt-get install chromium (scripts/install-deps.sh)`);
+if (!opts.url && !(opts.gannet && existsSync(opts.gannet))) {
+  console.error(`gannet binary not found: ${opts.gannet}`);
+  process.exit(1);
+}
+
+const { chromium } = await import(pathToFileURL(playwrightEntry).href);
+const TOKEN = opts.token ?? `ui-test-${process.pid}`;
+const shotDir = join(opts.artifacts, "browser");
+mkdirSync(shotDir, { recursive: true });
+
+let server = null;
+let serverLog = "";
+let baseUrl = opts.url;
+let context = null;
+let page = null;
+const pageErrors = [];
+const userDataDir = mkdtempSync(join(tmpdir(), "gannet-ui-chromium-"));
+
+/// Builds web/ui/dist so the server serves this tree's UI, not a stale one.
+async function buildUi() {
+  await new Promise((ok, fail) => {
+    const p = spawn(process.execPath, [join(uiDir, "build.mjs")], { cwd: uiDir, stdio: ["ignore", "inherit", "inherit"] });
+    p.on("exit", (code) => (code === 0 ? ok() : fail(new Error(`UI build failed (exit ${code})`))));
+  });
+}
+
+/// Starts the simulator's API server on an ephemeral port; resolves with its URL once it
+/// prints "listening on http://127.0.0.1:PORT/".
+function startServer() {
+  return new Promise((ok, fail) => {
+    server = spawn(opts.gannet, ["sim", "--serve", "127.0.0.1:0", "--speedup", "20"], {
+      cwd: opts.repo,
+      env: { ...process.env, GANNET_TOKEN: TOKEN },
+      stdio: ["ignore", "pipe", "pipe"],
+    });
+    const timer = setTimeout(() => fail(new Error(`server did not print its URL in 30 s:\n${serverLog}`)), 30000);
+    const onData = (d) => {
+      serverLog += d.toString();
+      const m = /listening on (http:\/\/127\.0\.0\.1:\d+\/)/.exec(serverLog);
+      if (m) {
+        clearTimeout(timer);
+        ok(m[1]);
+      }
+    };
+    server.stdout.on("data", onData);
+    server.stderr.on("data", (d) => { serverLog += d.toString(); });
+    server.on("exit", (code, sig) => {
+      clearTimeout(timer);
+      fail(new Error(`server exited early (code ${code}, signal ${sig}):\n${serverLog}`));
+    });
+  });
+}
+
+async function shot(name) {
+  const file = join(shotDir, `${name}.png`);
+  await page.screenshot({ path: file, fullPage: true });
+  console.log(`# screenshot ${file}`);
+}
+
+async function api(path, init = {}) {
+  const res = await fetch(new URL(path, baseUrl), init);
+  return { status: res.status, body: await res.json().catch(() => null) };
+}
+
+const byTestId = (id) => page.locator(`[data-testid="${id}"]`);
+const state = () => byTestId("mission-state").getAttribute("data-state");
+
+async function waitState(want, timeout = 20000) {
+  await page.waitForFunction((w) => document.querySelector('[data-testid="mission-state"]')?.dataset.state === w,
+    want, { timeout }).catch(async () => {
+    throw new Error(`mission state is ${await state()}, expected ${want} within ${timeout} ms`);
+  });
+}
+
+async function markerPos() {
+  return page.evaluate(() => {
+    const m = document.querySelector('[data-testid="vehicle-marker"]');
+    return m ? { n: Number(m.dataset.n), e: Number(m.dataset.e) } : null;
+  });
+}
+
+async function stepStates() {
+  return page.evaluate(() => Object.fromEntries(
+    [...document.querySelectorAll('[data-testid="step-row"]')].map((r) => [r.dataset.step, r.dataset.state])));
+}
+
+async function logSeqs() {
+  return page.evaluate(() => [...document.querySelectorAll('[data-testid="event-log"] tbody tr')].map((r) => Number(r.dataset.seq)));
+}
+
+before(async () => {
+  if (!opts.url) {
+    await buildUi();
+    baseUrl = await startServer();
+  }
+  context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    args: CHROMIUM_ARGS,
+    viewport: { width: 1600, height: 1000 },
+  });
+  page = context.pages()[0] ?? (await context.newPage());
+  page.on("pageerror", (e) => pageErrors.push(`pageerror: ${e.message}`));
+  // HTTP errors the test provokes (401, 404, 409, 422) are logged by Chromium as "Failed to load resource".
+  page.on("console", (m) => { if (m.type() === "error" && !/Failed to load resource/.test(m.text())) pageErrors.push(`console: ${m.text()}`); });
+  // No network but this server: anything else the page asks for is a bug (a CDN, a tile).
+  await context.route((url) => !url.href.startsWith(baseUrl) && !url.href.startsWith(baseUrl.replace("http", "ws")),
+    (route) => { pageErrors.push(`external request: ${route.request().url()}`); return route.abort(); });
+});
+
+after(async () => {
+  await context?.close();
+  rmSync(userDataDir, { recursive: true, force: true });
+  if (server && server.exitCode === null) {
+    server.removeAllListeners("exit");
+    server.kill("SIGTERM");
+  }
+});
+
+test("the UI loads from the server: NED grid map, idle state, live link", async () => {
+  await page.goto(baseUrl);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+  await page.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 10000 });
+  assert.equal(await page.getAttribute("#map", "data-mode"), "grid");
+  const labels = await page.locator(".grid-label").allTextContents();
+  assert.ok(labels.some((t) => /^N -?\d+ m$/.test(t)) && labels.some((t) => /^E -?\d+ m$/.test(t)), `grid labels: ${labels}`);
+  const status = await api("/api/status");
+  assert.equal(status.status, 200);
+  assert.equal(await state(), status.body.state);
+  assert.ok(["idle", "completed", "aborted", "failed"].includes(status.body.state), `fresh server is ${status.body.state}`);
+  await shot("01-loaded");
+});
+
+test("an invalid plan shows every checker error with its JSON pointer", async () => {
+  await byTestId("token").fill(TOKEN);
+  await byTestId("token-save").click();
+  assert.equal(await page.evaluate(() => localStorage.getItem("gannet.token")), TOKEN);
+  await byTestId("tab-plan").click();
+  const bad = JSON.stringify({ gannet_plan: 1, name: "bad", steps: [{ id: "a", do: "goto", speed_mps: -1 }] }, null, 2);
+  await byTestId("plan-editor").fill(bad);
+  await byTestId("plan-upload").click();
+  await page.waitForSelector('[data-testid="plan-errors"] li', { timeout: 10000 });
+  assert.equal(await byTestId("plan-verdict").getAttribute("data-verified"), "false");
+  const issues = await page.$$eval('[data-testid="plan-errors"] li', (lis) => lis.map((l) => [l.dataset.pointer, l.dataset.code]));
+  // The same checker as `gannet plan check`: a missing vehicle, a goto without `to`, a negative speed.
+  const pointers = issues.map(([p]) => p);
+  for (const want of ["/vehicle", "/steps/0/to", "/steps/0/speed_mps"]) assert.ok(pointers.includes(want), `pointers ${pointers} lack ${want}`);
+  assert.ok(issues.find(([p]) => p === "/steps/0/speed_mps")[1], "each error has a code");
+  // A click on the pointer selects the offending value in the editor.
+  await page.click('[data-testid="plan-errors"] li[data-pointer="/steps/0/speed_mps"] button');
+  const selected = await page.$eval('[data-testid="plan-editor"]', (t) => t.value.slice(t.selectionStart, t.selectionEnd));
+  assert.equal(selected, "-1");
+  await shot("02-invalid-plan");
+});
+
+test("a command without the token is refused with a clear 401", async () => {
+  await byTestId("token").fill("");
+  await byTestId("plan-editor").fill(readFileSync(join(opts.repo, "missions/examples/harbour_survey.json"), "utf8"));
+  await byTestId("plan-upload").click();
+  await page.waitForSelector('[data-testid="plan-error"]', { timeout: 10000 });
+  assert.match(await byTestId("plan-error").textContent(), /401 Unauthorized.*token/);
+  await byTestId("btn-pause").click();
+  await page.waitForSelector('[data-testid="command-error"]:not([hidden])');
+  assert.match(await byTestId("command-error").textContent(), /401 Unauthorized/);
+  await shot("03-unauthorized");
+  await byTestId("token").fill(TOKEN);
+});
+
+let runId = null;
+
+test("upload the example survey from a file, start it, the vehicle moves and steps advance", async () => {
+  await byTestId("plan-file").setInputFiles(join(opts.repo, "missions/examples/harbour_survey.json"));
+  await page.waitForFunction(() => document.querySelector('[data-testid="plan-editor"]').value.includes("harbour-survey"));
+  await byTestId("plan-upload").click();
+  await page.waitForSelector('[data-testid="plan-verdict"][data-verified="true"]', { timeout: 15000 });
+  const planId = await byTestId("plan-select").inputValue();
+  assert.ok(planId, "the uploaded plan is selected");
+  // Its geometry is on the map: the geofence, the two wrecks and the paths incl. survey lines.
+  await page.waitForSelector("path.geofence", { timeout: 10000 });
+  assert.equal(await page.locator("path.obstacle").count(), 2);
+  assert.ok(await page.locator("path.kind-survey_grid").count() >= 1, "survey lines drawn");
+
+  await byTestId("btn-start").click();
+  await waitState("running");
+  const status = await api("/api/status");
+  runId = status.body.run;
+  assert.ok(runId !== null && runId !== undefined);
+  assert.equal(status.body.plan_id, planId);
+  await byTestId("tab-mission").click();
+
+  await page.waitForSelector('[data-testid="vehicle-marker"]', { timeout: 15000 });
+  const p0 = await markerPos();
+  await page.waitForFunction(([n, e]) => {
+    const m = document.querySelector('[data-testid="vehicle-marker"]');
+    return m && Math.hypot(Number(m.dataset.n) - n, Number(m.dataset.e) - e) > 5;
+  }, [p0.n, p0.e], { timeout: 30000 });
+  const p1 = await markerPos();
+  console.log(`# vehicle moved from (${p0.n}, ${p0.e}) to (${p1.n}, ${p1.e})`);
+
+  const s0 = await stepStates();
+  assert.deepEqual(Object.keys(s0), ["transit", "survey", "home", "hold"]);
+  await page.waitForFunction(() => document.querySelector('[data-testid="step-row"][data-step="transit"]')?.dataset.state === "done",
+    null, { timeout: 90000 });
+  await page.waitForFunction(() => document.querySelector('[data-testid="step-row"][data-step="survey"]')?.dataset.state === "running",
+    null, { timeout: 30000 });
+  assert.equal(await byTestId("current-step").textContent(), "survey");
+  const pct = parseFloat(await byTestId("mission-progress-text").textContent());
+  assert.ok(pct > 0 && pct < 100, `progress ${pct}`);
+  assert.ok(Number(await page.getAttribute(".plots", "data-samples")) > 10, "plots have samples");
+  assert.ok(await page.locator("path.track-est").getAttribute("d"), "estimated track drawn");
+  await shot("04-running");
+});
+
+test("the Petri net view renders with the live marking", async () => {
+  await byTestId("tab-net").click();
+  await page.waitForSelector('[data-testid="net-view"] svg g.node', { timeout: 20000 });
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid="net-view"]').dataset.marked) > 0, null, { timeout: 10000 });
+  const marked = await page.$$eval('[data-testid="net-view"] g.node.marked', (gs) => gs.map((g) => g.dataset.node));
+  const net = await api("/api/net");
+  const serverMarked = net.body.places.filter((p) => p.tokens > 0).map((p) => `p:${p.id}`);
+  assert.ok(marked.some((m) => serverMarked.includes(m)), `UI marks ${marked}, server ${serverMarked}`);
+  await shot("05-net");
+});
+
+test("after a WebSocket drop the log catches up with no gap and no duplicate", async () => {
+  await byTestId("tab-events").click();
+  const before = await logSeqs();
+  assert.ok(before.length > 0, "events arrived live");
+  await page.evaluate(() => window.gannet.feed.ws.close());
+  await page.waitForSelector('[data-testid="link-status"][data-link="down"]', { timeout: 5000 }).catch(() => {});
+  await page.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 15000 });
+  // Wait until new events arrive after the reconnect.
+  await page.waitForFunction((n) => document.querySelectorAll('[data-testid="event-log"] tbody tr').length > n,
+    before.length, { timeout: 20000 });
+  const seqs = await logSeqs();
+  assert.equal(new Set(seqs).size, seqs.length, "no duplicate seq");
+  for (let i = 1; i < seqs.length; i++) assert.ok(seqs[i - 1] > seqs[i], "newest first, strictly ordered");
+});
+
+test("pause shows paused, a second start is refused with 409, resume runs again", async () => {
+  await byTestId("btn-pause").click();
+  await waitState("paused");
+  assert.equal((await api("/api/status")).body.state, "paused");
+  await shot("06-paused");
+  await byTestId("btn-start").click();
+  await page.waitForSelector('[data-testid="command-error"][data-status="409"]:not([hidden])', { timeout: 10000 });
+  assert.match(await byTestId("command-error").textContent(), /409 Conflict/);
+  await shot("07-conflict");
+  await byTestId("btn-resume").click();
+  await waitState("running");
+});
+
+test("abort asks for confirmation; cancel keeps running, confirm aborts", async () => {
+  await byTestId("btn-abort").click();
+  await page.waitForSelector('[data-testid="abort-dialog"][open]');
+  await shot("08-abort-confirm");
+  await byTestId("abort-cancel").click();
+  await page.waitForTimeout(1000);
+  assert.equal((await api("/api/status")).body.state, "running", "cancel did not abort");
+  await byTestId("btn-abort").click();
+  await byTestId("abort-confirm").click();
+  await waitState("aborted", 60000);
+  await byTestId("tab-mission").click();
+  await page.waitForFunction(() => [...document.querySelectorAll('[data-testid="step-row"]')].every((r) => r.dataset.state !== "running"),
+    null, { timeout: 10000 });
+  const steps = await stepStates();
+  console.log(`# steps after abort: ${JSON.stringify(steps)}`);
+  await shot("09-aborted");
+});
+
+test("the UI's event log equals the server's run log", async () => {
+  await byTestId("tab-events").click();
+  const status = (await api("/api/status")).body;
+  await page.waitForFunction((last) => Number(document.querySelector('[data-testid="last-seq"]').textContent) >= last,
+    status.last_seq, { timeout: 10000 });
+  const server = [];
+  for (let after = 0; ;) {
+    const r = await api(`/api/runs/${runId}/events?after=${after}&limit=10000`);
+    assert.equal(r.status, 200);
+    server.push(...r.body.events.map((e) => e.seq));
+    if (!r.body.more || !r.body.events.length) break;
+    after = r.body.events[r.body.events.length - 1].seq;
+  }
+  const ui = (await logSeqs()).reverse();
+  const tail = server.slice(-ui.length); // the UI keeps the newest 2000 rows
+  assert.deepEqual(ui, tail);
+  await shot("10-event-log");
+});
+
+test("no page errors and no request left this server", () => {
+  assert.deepEqual(pageErrors, []);
+});
