@@ -10,6 +10,9 @@ if(GANNET_NODE)
     COMMAND ${GANNET_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/ui.test.mjs
             --gannet $<TARGET_FILE:gannet> --repo ${CMAKE_SOURCE_DIR}
             --artifacts ${CMAKE_BINARY_DIR}/test-artifacts)
+  # The UI's JSON-pointer locator (plan errors -> editor selection); plain node, no browser.
+  add_test(NAME browser.pointer COMMAND ${GANNET_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/pointer.test.mjs)
+  set_tests_properties(browser.pointer PROPERTIES LABELS browser TIMEOUT 60)
 else()
   add_test(NAME browser.ui COMMAND sh -c "echo 'SKIP: node not found'; exit 77")
 endif()

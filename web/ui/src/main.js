@@ -170,13 +170,18 @@ class App {
     this.telemetryBuffer = [];
     const est = [], tru = [];
     let from = 0;
+    let lastPlotted = -Infinity;
     try {
       for (let page = 0; page < TELEMETRY_PAGES; page++) {
         const body = await this.api.telemetry(run, from);
         if (run !== this.run) return;
         const rows = body?.telemetry ?? [];
         for (const m of rows) {
-          this.plots.add(m, true);
+          // Plot at most 2 samples per mission second: a long run stays within the plot buffer.
+          if (!(m.t < lastPlotted + 0.5)) {
+            this.plots.add(m, true);
+            lastPlotted = m.t;
+          }
           if (m.est) est.push([m.est.n, m.est.e]);
           if (m.true) tru.push([m.true.n, m.true.e]);
         }
@@ -219,7 +224,7 @@ class App {
       return;
     }
     const sel = $("plan-select");
-    const keep = selectId ?? sel.value ?? this.status?.plan_id;
+    const keep = selectId || sel.value || this.status?.plan_id;
     list.sort((a, b) => (b.stored_wall_ms ?? 0) - (a.stored_wall_ms ?? 0));
     sel.replaceChildren(el("option", { value: "" }, list.length ? "(choose a plan)" : "(no plan: upload one)"),
       ...list.map((p) => el("option", { value: p.plan_id, selected: p.plan_id === keep },
@@ -389,7 +394,7 @@ class App {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
     this.plots.add(m);
     if (m.state) this.setState(m.state, m.paused);
-    this.renderProgress(m.progress_pct, m.eta_s);
+    if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
     });

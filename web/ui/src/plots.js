@@ -3,7 +3,7 @@
 // second; the buffer keeps the most recent MAX_POINTS samples.
 import uPlot from "uplot";
 
-const MAX_POINTS = 6000;
+const MAX_POINTS = 10000;
 const REDRAW_MS = 500;
 
 const SPECS = [
