@@ -128,6 +128,7 @@ class App {
     this.feed.stop();
     this.vehicle = name;
     if (name !== null) {
+      $("vehicle-select").value = name;
       const url = new URL(location.href);
       url.searchParams.set("vehicle", name);
       history.replaceState(null, "", url);

@@ -210,6 +210,9 @@ export class MissionMap {
       L.circleMarker(P(geometry.start), { radius: 6, className: "start", weight: 3, fillOpacity: 1 })
         .bindTooltip("start").addTo(this.planLayer);
     }
+    // Paths share one SVG in insertion order: keep the tracks above the plan just drawn.
+    this.trueLine.bringToFront();
+    this.estLine.bringToFront();
     this.fitPlan();
   }
 
