@@ -329,9 +329,21 @@ test("the UI's event log equals the server's run log", async () => {
     after = r.body.events[r.body.events.length - 1].seq;
   }
   const ui = (await logSeqs()).reverse();
-  const tail = server.slice(-ui.length); // the UI keeps the newest 2000 rows
+  // Up to the newest event the UI has shown (more may be logged meanwhile); it keeps 2000 rows.
+  const tail = server.filter((seq) => seq <= ui[ui.length - 1]).slice(-ui.length);
   assert.deepEqual(ui, tail);
   await shot("10-event-log");
+});
+
+test("with a tile URL the map switches to lat/lon about the plan's origin", async () => {
+  // The tiles 404 on our server (there is no tile server here): the plan must still be drawn.
+  const tiles = new URL("tiles/{z}/{x}/{y}.png", baseUrl).href;
+  await page.goto(`${baseUrl}?tiles=${encodeURIComponent(tiles)}`);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+  await page.waitForSelector('#map[data-mode="tiles"] path.geofence', { timeout: 15000 });
+  assert.ok(await page.locator("#map img.leaflet-tile").count() > 0, "tile layer requested tiles");
+  assert.ok(await page.locator(".grid-label").count() > 0, "NED grid over the tiles");
+  await shot("11-tiles-mode");
 });
 
 test("no page errors and no request left this server", () => {
