@@ -8,6 +8,7 @@ import { MissionMap } from "./map.js";
 import { NetView } from "./net.js";
 import { PlanUpload } from "./plan_upload.js";
 import { Plots } from "./plots.js";
+import { StepProgress } from "./step_progress.js";
 import { el, fmtDuration, fmtNum, throttle } from "./util.js";
 
 const $ = (id) => document.getElementById(id);
@@ -26,6 +27,7 @@ class App {
     this.api = new Api(null, () => this.token());
     this.map = new MissionMap($("map"), config, $("map-notice"));
     this.plots = new Plots();
+    this.stepProgress = new StepProgress();
     this.net = new NetView($("net-view"), $("net-info"), this.api);
     this.upload = new PlanUpload(() => this.api, (id) => this.onPlanUploaded(id));
     this.status = null;
@@ -159,6 +161,7 @@ class App {
     this.run = run;
     this.lastSeq = 0;
     this.clearRunViews();
+    this.stepProgress.restart();
     $("run-id").textContent = String(run);
     this.feed.subscribe(run, 0);
     this.refreshNetSoon();
@@ -210,6 +213,7 @@ class App {
       const plan = await this.api.plan(planId);
       if (this.planId !== planId) return;
       this.map.setGeometry(plan.geometry ?? null);
+      this.stepProgress.reset(plan.geometry ?? null, plan.plan ?? null);
       $("plan-name").textContent = plan.name ?? planId;
     } catch (e) {
       this.showError(e, `Loading plan ${planId} failed`);
@@ -272,6 +276,7 @@ class App {
     $("step-elapsed").textContent = cur && cur.t_start != null && s.t != null ? fmtDuration(s.t - cur.t_start) : "—";
     this.renderKinematics(s);
     this.renderProgress(s.progress_pct, s.eta_s);
+    this.renderStepProgress(s.step, s.position, s.t, s.speed_mps);
     this.renderSteps(s.steps ?? []);
     this.renderAlarms(s.alarms ?? []);
     this.renderTasks(s.tasks ?? []);
@@ -291,6 +296,16 @@ class App {
     $("mission-progress").value = ok ? Math.max(0, Math.min(100, pct)) : 0;
     $("mission-progress-text").textContent = ok ? `${pct.toFixed(1)} %` : "—";
     $("mission-eta").textContent = fmtDuration(eta);
+  }
+
+  renderStepProgress(stepId, pos, t, speed) {
+    const cur = (this.status?.steps ?? []).find((st) => st.id === stepId);
+    const elapsed = cur && cur.t_start != null && t != null ? t - cur.t_start : NaN;
+    const est = this.stepProgress.estimate(stepId, pos, elapsed, speed);
+    $("step-progress").value = est ? Math.max(0, Math.min(100, est.pct)) : 0;
+    $("step-progress-text").textContent = est ? `${est.pct.toFixed(1)} %` : "—";
+    $("step-eta").textContent = est ? fmtDuration(est.eta_s) : "—";
+    $("step-progress").dataset.how = est?.how ?? "";
   }
 
   setState(state, paused) {
@@ -399,6 +414,7 @@ class App {
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
     });
+    this.renderStepProgress(m.step, m.est, m.t, m.est?.speed_mps);
     if (m.step && m.step !== this.status?.step) this.refreshStatusSoon();
   }
 
