@@ -15,14 +15,13 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "serve.hpp"
+#include "gannet/web/vehicle_api.hpp"
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
 #include "gannet/missions/checker.hpp"
-#include "gannet/engine/pnml.hpp"
-#include "gannet/runtime/mission_runner.hpp"
-#include "gannet/storage/database.hpp"
-#include "gannet/storage/log_writer.hpp"
+#include "gannet/runtime/vehicle.hpp"
 
 namespace gannet::apps {
 
@@ -41,6 +40,7 @@ struct SimArgs {
   std::string report;
   std::string svg;
   bool quiet = false;
+  ServeArgs serve;
 };
 
 bool parse_current(const std::string& text, double& speed, double& dir_deg) {
@@ -62,7 +62,9 @@ json report_json(const runtime::RunReport& r) {
     steps.push_back({{"id", s.id},
                      {"state", s.state},
                      {"t_start", s.t_start < 0 ? json(nullptr) : json(std::round(s.t_start * 100) / 100)},
-                     {"t_end", s.t_end < 0 ? json(nullptr) : json(std::round(s.t_end * 100) / 100)}});
+                     {"t_end", s.t_end < 0 ? json(nullptr) : json(std::round(s.t_end * 100) / 100)},
+                     {"cross_track_rms_m", s.cross_track_rms_m < 0 ? json(nullptr) : json(s.cross_track_rms_m)},
+                     {"cross_track_max_m", s.cross_track_max_m < 0 ? json(nullptr) : json(s.cross_track_max_m)}});
   }
   auto opt = [](const auto& o) { return o ? json(*o) : json(nullptr); };
   return {{"outcome", r.outcome},
@@ -73,6 +75,7 @@ json report_json(const runtime::RunReport& r) {
           {"track_length_m", r.track_length_m},
           {"cross_track_rms_m", r.cross_track_rms_m},
           {"cross_track_max_m", r.cross_track_max_m},
+          {"survey_cross_track_rms_m", r.survey_cross_track_rms_m < 0 ? json(nullptr) : json(r.survey_cross_track_rms_m)},
           {"nav_error_rms_m", r.nav_error_rms_m},
           {"min_obstacle_distance_m", opt(r.min_obstacle_distance_m)},
           {"geofence_breaches", r.geofence_breaches},
@@ -83,7 +86,8 @@ json report_json(const runtime::RunReport& r) {
 }
 
 /// Plan geometry and tracks as SVG, north up, 1 px per metre scaled to fit 1000 px.
-void write_svg(const std::string& path, const missions::Plan& plan, const runtime::MissionRunner& runner) {
+void write_svg(const std::string& path, const missions::Plan& plan, const std::vector<math::Vec2>& true_track,
+               const std::vector<math::Vec2>& est_track) {
   std::vector<math::Vec2> all;
   std::vector<std::vector<math::Vec2>> plan_lines;
   std::function<void(const std::vector<missions::PlanStep>&)> walk = [&](const std::vector<missions::PlanStep>& steps) {
@@ -102,7 +106,7 @@ void write_svg(const std::string& path, const missions::Plan& plan, const runtim
   walk(plan.steps);
   for (const auto& l : plan_lines) all.insert(all.end(), l.begin(), l.end());
   for (const auto& p : plan.limits.geofence) all.emplace_back(p.ned.north_m, p.ned.east_m);
-  all.insert(all.end(), runner.true_track().begin(), runner.true_track().end());
+  all.insert(all.end(), true_track.begin(), true_track.end());
   if (all.empty()) all.emplace_back(0, 0);
   double n0 = 1e18, n1 = -1e18, e0 = 1e18, e1 = -1e18;
   for (const auto& p : all) n0 = std::min(n0, p.x()), n1 = std::max(n1, p.x()), e0 = std::min(e0, p.y()), e1 = std::max(e1, p.y());
@@ -137,8 +141,8 @@ void write_svg(const std::string& path, const missions::Plan& plan, const runtim
     out << buf;
   }
   for (const auto& l : plan_lines) polyline(l, "stroke=\"#95a5a6\" stroke-width=\"1.5\"");
-  polyline(runner.est_track(), "stroke=\"#e67e22\" stroke-width=\"1\"");
-  polyline(runner.true_track(), "stroke=\"#2471a3\" stroke-width=\"1.5\"");
+  polyline(est_track, "stroke=\"#e67e22\" stroke-width=\"1\"");
+  polyline(true_track, "stroke=\"#2471a3\" stroke-width=\"1.5\"");
   out << "</svg>\n";
 }
 
@@ -150,13 +154,20 @@ std::string clock_text(double s) {
 }
 
 int run_sim(const SimArgs& a) {
-  std::ifstream in(a.plan, std::ios::binary);
-  if (!in) {
-    std::fprintf(stderr, "gannet: %s: no such file\n", a.plan.c_str());
-    return 2;
+  const bool serving = !a.serve.listen.empty();
+  if (a.plan.empty() && !serving) {
+    std::fprintf(stderr, "gannet sim: give a PLAN (or --serve ADDR:PORT to wait for one over the API)\n");
+    return kExitUsage;
   }
   std::stringstream ss;
-  ss << in.rdbuf();
+  if (!a.plan.empty()) {
+    std::ifstream in(a.plan, std::ios::binary);
+    if (!in) {
+      std::fprintf(stderr, "gannet: %s: no such file\n", a.plan.c_str());
+      return 2;
+    }
+    ss << in.rdbuf();
+  }
   double cur_speed = 0, cur_dir = 0;
   if (!parse_current(a.current, cur_speed, cur_dir)) {
     std::fprintf(stderr, "gannet sim: --current expects SPEED@DIR_DEG (m/s, flowing towards DIR from north), e.g. 0.2@90 (got \"%s\")\n",
@@ -167,86 +178,77 @@ int run_sim(const SimArgs& a) {
     std::fprintf(stderr, "gannet sim: give either --realtime or --speedup X (X > 0)\n");
     return kExitUsage;
   }
+  std::string listen_address;
+  std::uint16_t listen_port = 0;
+  if (serving && !parse_listen(a.serve.listen, listen_address, listen_port)) return kExitUsage;
 
-  // The vehicle: --vehicle overrides the plan's.
+  // The vehicle: --vehicle overrides the plan's (without a plan: --vehicle, else DELFIM).
   std::optional<drivers::VehicleDefinition> vehicle;
-  const missions::VehicleLookup lookup = [&](const std::string& plan_vehicle) -> std::optional<missions::VehicleLimits> {
-    const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? plan_vehicle : a.vehicle);
-    if (!r.ok()) return std::nullopt;
+  std::optional<missions::CheckReport> check;
+  if (!a.plan.empty()) {
+    const missions::VehicleLookup lookup = [&](const std::string& plan_vehicle) -> std::optional<missions::VehicleLimits> {
+      const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? plan_vehicle : a.vehicle);
+      if (!r.ok()) return std::nullopt;
+      vehicle = *r.vehicle;
+      return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
+    };
+    check.emplace(missions::check_plan(ss.str(), a.plan, lookup));
+    for (const auto& d : check->warnings) std::fprintf(stderr, "warning: %s\n", d.to_string().c_str());
+    if (!check->valid() || !check->verified()) {
+      for (const auto& d : check->errors) std::fprintf(stderr, "error: %s\n", d.to_string().c_str());
+      std::fprintf(stderr, "gannet sim: refusing to run %s: the plan %s\n", a.plan.c_str(),
+                   check->valid() ? "failed verification" : "is invalid");
+      return check->exit_code();
+    }
+  } else {
+    const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? "delfim" : a.vehicle);
+    if (!r.ok()) {
+      std::fprintf(stderr, "gannet sim: --vehicle %s: %s\n", a.vehicle.c_str(),
+                   r.diagnostics.empty() ? "unknown vehicle" : r.diagnostics.front().to_string().c_str());
+      return kExitUsage;
+    }
     vehicle = *r.vehicle;
-    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
-  };
-  const missions::CheckReport check = missions::check_plan(ss.str(), a.plan, lookup);
-  for (const auto& d : check.warnings) std::fprintf(stderr, "warning: %s\n", d.to_string().c_str());
-  if (!check.valid() || !check.verified()) {
-    for (const auto& d : check.errors) std::fprintf(stderr, "error: %s\n", d.to_string().c_str());
-    std::fprintf(stderr, "gannet sim: refusing to run %s: the plan %s\n", a.plan.c_str(),
-                 check.valid() ? "failed verification" : "is invalid");
-    return check.exit_code();
   }
 
-  runtime::SimOptions options;
-  options.seed = a.seed;
-  options.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
-  options.planned_length_m = check.stats.length_m;
-  options.planned_duration_s = check.stats.duration_s;
-  runtime::MissionRunner runner(*check.mission, *vehicle, options);
-
-  // The run log: plan and compiled net, the run, then events, telemetry (1 Hz) and checkpoints
-  // (every 10 s of mission time) through the writer thread; the loop never waits on disk.
-  std::unique_ptr<storage::LogWriter> writer;
-  std::int64_t run_id = 0;
-  std::optional<storage::Database> db;
-  const auto wall_ms = [] {
-    return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  };
-  if (!a.db.empty()) {
+  runtime::VehicleOptions vo;
+  vo.vehicle = *vehicle;
+  vo.db_path = a.db;
+  vo.sim.seed = a.seed;
+  vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
+  // Served runs are watched: real time unless --speedup says otherwise.
+  vo.speedup = a.realtime ? 1.0 : a.speedup > 0 ? a.speedup : serving ? 1.0 : 0.0;
+  if (serving) block_stop_signals();  // before any thread starts: SIGINT/SIGTERM come to wait_for_signal
+  std::optional<runtime::Vehicle> car;
+  try {
+    car.emplace(vo);  // resumes a run left unfinished in --db (kill -9, power loss)
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gannet sim: run log %s: %s\n", a.db.c_str(), e.what());
+    return kExitFailure;
+  }
+  std::unique_ptr<web::VehicleApi> api;
+  if (serving) {
     try {
-      db.emplace(storage::Database::open(a.db));
-      std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the plan text: the plan's content hash
-      for (const char c : ss.str()) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-      char hash[17];
-      std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(h));
-      std::ostringstream pnml;
-      engine::write_pnml(check.mission->net, pnml);
-      db->put_plan({hash, check.plan->name, ss.str(), pnml.str(), wall_ms()});
-      storage::RunRecord run;
-      run.plan_hash = hash;
-      run.vehicle = vehicle->name;
-      run.config_json = json{{"seed", a.seed}, {"current", a.current}, {"plan", a.plan}}.dump();
-      run.seed = a.seed;
-      run.started_wall_ms = wall_ms();
-      run_id = db->begin_run(run);
-      writer = std::make_unique<storage::LogWriter>(a.db, run_id);
+      api = start_api(*car, a.serve);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "gannet sim: run log %s: %s\n", a.db.c_str(), e.what());
+      std::fprintf(stderr, "gannet sim: %s\n", e.what());
       return kExitFailure;
     }
   }
-  std::size_t logged = 0;
-  double next_telemetry = 0, next_checkpoint = 10;
-  auto log_cycle = [&] {
-    if (!writer) return;
-    const auto& log = runner.log();
-    for (; logged < log.size(); ++logged) {
-      const auto& e = log[logged];
-      if (!writer->push(storage::EventRecord{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, "{}"}))
-        std::fprintf(stderr, "gannet sim: run log queue full at event %llu\n", static_cast<unsigned long long>(e.seq));
+  const runtime::VehicleStatus resumed = car->status();
+  if (!a.plan.empty()) {
+    const auto upload = car->upload_plan(ss.str(), a.plan);
+    if (resumed.run && resumed.state != "idle") {
+      if (resumed.plan_id != upload.plan_id)
+        std::fprintf(stderr,
+                     "gannet sim: %s holds unfinished run %lld of another plan (%s): resumed it instead; run this plan "
+                     "again after it\n",
+                     a.db.c_str(), static_cast<long long>(*resumed.run), resumed.plan_name.c_str());
+    } else if (auto started = car->start(upload.plan_id); !started.ok()) {
+      std::fprintf(stderr, "gannet sim: cannot start %s: %s\n", a.plan.c_str(), started.message.c_str());
+      return kExitFailure;
     }
-    const auto& s = runner.snapshot();
-    if (s.t_s >= next_telemetry) {
-      next_telemetry += 1.0;
-      writer->push(storage::TelemetryRecord{s.t_s, s.true_pos.x(), s.true_pos.y(), s.true_heading_rad, s.speed_mps,
-                                            s.est_pos.x(), s.est_pos.y(), s.est_heading_rad, s.speed_mps, s.cmd_port_n,
-                                            s.cmd_stbd_n, s.cross_track_m, s.step});
-    }
-    if (s.t_s >= next_checkpoint || runner.finished()) {
-      next_checkpoint += 10.0;
-      const auto snap = runner.executor().snapshot();
-      json state = {{"marking", snap.marking}, {"latched", snap.latched_events}, {"firings", snap.firings}, {"t_s", s.t_s}};
-      writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, state.dump()});
-    }
-  };
+  }
+  const bool mission_running = car->status().run.has_value() && car->status().state != "idle";
 
   const bool tty = ::isatty(2) != 0 && !a.quiet;
   int last_decile = -1;
@@ -264,61 +266,37 @@ int run_sim(const SimArgs& a) {
                    clock_text(s.eta_s).c_str());
     }
   };
-
-  runtime::RunReport report;
-  json timing = nullptr;  // paced runs: loop period jitter and compute time
-  const double pace = a.realtime ? 1.0 : a.speedup;
-  if (pace > 0) {
-    // Paced on absolute deadlines so the loop does not drift.
-    const auto start = std::chrono::steady_clock::now();
-    const double dt = 1.0 / options.control_rate_hz;
-    std::uint64_t n = 0;
-    const auto wall0 = std::chrono::steady_clock::now();
-    std::vector<double> late_ms, compute_us;  // wake-up lateness and per-cycle compute
-    auto deadline = start;
-    while (true) {
-      const auto woke = std::chrono::steady_clock::now();
-      if (n > 0) late_ms.push_back(std::chrono::duration<double, std::milli>(woke - deadline).count());
-      const bool more = runner.cycle();
-      compute_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - woke).count());
-      if (!more) break;
-      ++n;
-      log_cycle();
-      if (n % 25 == 0) progress(runner.snapshot());
-      deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                             std::chrono::duration<double>(static_cast<double>(n) * dt / pace));
-      std::this_thread::sleep_until(deadline);
+  std::optional<runtime::RunReport> done;
+  int signal = 0;
+  if (mission_running) {
+    while (!(done = car->wait(serving ? 0.0 : 0.1)) && signal == 0) {
+      progress(car->status().loop);
+      if (serving) signal = wait_for_signal(0.1);
     }
-    report = runner.report();
-    report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    auto pct = [](std::vector<double> v, double q) {
-      if (v.empty()) return 0.0;
-      std::sort(v.begin(), v.end());
-      return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-    };
-    timing = json{{"cycles", compute_us.size()},
-                  {"jitter_ms", {{"p50", pct(late_ms, 0.5)}, {"p99", pct(late_ms, 0.99)}, {"max", pct(late_ms, 1.0)}}},
-                  {"compute_us", {{"p50", pct(compute_us, 0.5)}, {"p99", pct(compute_us, 0.99)}, {"max", pct(compute_us, 1.0)}}}};
+  }
+  if (serving) {
+    if (done) {
+      if (tty) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "gannet sim: mission %s; still serving (Ctrl-C to stop)\n", done->outcome.c_str());
+    }
+    while (signal == 0) signal = wait_for_signal(1.0);
+    std::fprintf(stderr, "gannet sim: stopping (signal %d)%s\n", signal,
+                 !a.db.empty() && (car->status().state == "running" || car->status().state == "paused")
+                     ? "; the mission is checkpointed and resumes when started again with the same --db"
+                     : "");
+    api->stop();
+    if (!done) done = car->last_report();
+    if (!done) return kExitOk;
+  }
+  const runtime::RunReport report = *done;
+  json timing = nullptr;
+  if (auto t = car->loop_timing()) {
+    timing = json{{"cycles", t->cycles},
+                  {"jitter_ms", {{"p50", t->jitter_p50_ms}, {"p99", t->jitter_p99_ms}, {"max", t->jitter_max_ms}}},
+                  {"compute_us", {{"p50", t->compute_p50_us}, {"p99", t->compute_p99_us}, {"max", t->compute_max_us}}}};
     if (!a.quiet)
       std::fprintf(stderr, "\nloop: jitter p50 %.3f ms, p99 %.3f ms, max %.3f ms; compute p50 %.1f us, p99 %.1f us\n",
-                   pct(late_ms, 0.5), pct(late_ms, 0.99), pct(late_ms, 1.0), pct(compute_us, 0.5), pct(compute_us, 0.99));
-  } else {
-    const auto wall0 = std::chrono::steady_clock::now();
-    std::uint64_t n = 0;
-    while (runner.cycle()) {
-      log_cycle();
-      if (++n % 2000 == 0) progress(runner.snapshot());
-    }
-    log_cycle();
-    report = runner.report();
-    report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  }
-  if (writer) {
-    log_cycle();
-    writer->flush();
-    if (auto err = writer->error()) std::fprintf(stderr, "gannet sim: run log: %s\n", err->c_str());
-    writer.reset();
-    db->end_run(run_id, report.outcome, wall_ms());
+                   t->jitter_p50_ms, t->jitter_p99_ms, t->jitter_max_ms, t->compute_p50_us, t->compute_p99_us);
   }
   if (tty) std::fprintf(stderr, "\n");
 
@@ -332,18 +310,21 @@ int run_sim(const SimArgs& a) {
     if (!timing.is_null()) j["loop"] = timing;
     out << j.dump(2) << '\n';
   }
-  if (!a.svg.empty()) write_svg(a.svg, *check.plan, runner);
+  if (!a.svg.empty() && car) write_svg(a.svg, *check->plan, car->true_track(), car->est_track());
   if (!a.quiet) {
-    std::printf("%s: %s after %s of mission time (%.2f s wall, %.0fx real time)\n", check.plan->name.c_str(),
+    std::printf("%s: %s after %s of mission time (%.2f s wall, %.0fx real time)\n",
+                check ? check->plan->name.c_str() : "mission",
                 report.outcome.c_str(), clock_text(report.sim_time_s).c_str(), report.wall_time_s,
                 report.wall_time_s > 0 ? report.sim_time_s / report.wall_time_s : 0.0);
     std::printf("  track %.0f m, cross-track RMS %.2f m (max %.2f m), navigation error RMS %.2f m", report.track_length_m,
                 report.cross_track_rms_m, report.cross_track_max_m, report.nav_error_rms_m);
+    if (report.survey_cross_track_rms_m >= 0) std::printf(", survey transects %.2f m", report.survey_cross_track_rms_m);
     if (report.min_obstacle_distance_m) std::printf(", closest obstacle %.1f m", *report.min_obstacle_distance_m);
     std::printf("\n");
     for (const auto& s : report.steps)
-      std::printf("  %-18s %-8s %s -> %s\n", s.id.c_str(), s.state.c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
-                  s.t_end < 0 ? "-" : clock_text(s.t_end).c_str());
+      std::printf("  %-18s %-8s %s -> %s%s\n", s.id.c_str(), s.state.c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
+                  s.t_end < 0 ? "-" : clock_text(s.t_end).c_str(),
+                  s.cross_track_rms_m < 0 ? "" : ("  cross-track RMS " + std::to_string(std::round(s.cross_track_rms_m * 100) / 100).substr(0, 4) + " m").c_str());
   }
   return report.outcome == "completed" ? kExitOk : kExitFailure;
 }
@@ -353,7 +334,7 @@ int run_sim(const SimArgs& a) {
 void register_sim_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<SimArgs>();
   auto* sim = app.add_subcommand("sim", "Run a plan closed-loop against the simulated vehicle");
-  sim->add_option("PLAN", a->plan, "Plan file (JSON, docs/plans.md)")->required();
+  sim->add_option("PLAN", a->plan, "Plan file (JSON, docs/plans.md); optional with --serve");
   sim->add_option("--vehicle", a->vehicle, "Built-in vehicle name or vehicle file (default: the plan's)");
   sim->add_option("--seed", a->seed, "Seed of sensor noise and disturbances")->capture_default_str();
   sim->add_option("--current", a->current, "Water current SPEED@DIR_DEG (m/s, flowing towards DIR)")->capture_default_str();
@@ -364,6 +345,10 @@ void register_sim_command(CLI::App& app, int& exit_code) {
   sim->add_option("--report", a->report, "Write the run report (JSON)");
   sim->add_option("--svg", a->svg, "Draw plan, obstacles and true/estimated track (SVG)");
   sim->add_flag("--quiet", a->quiet, "No progress or summary");
+  sim->add_option("--serve", a->serve.listen,
+                  "Serve the vehicle API and web UI on ADDR:PORT (docs/api.md; port 0: any free one); runs in real "
+                  "time unless --speedup, and keeps serving after the mission until Ctrl-C");
+  add_serve_options(*sim, a->serve);
   sim->callback([a, &exit_code] { exit_code = run_sim(*a); });
 }
 

@@ -56,6 +56,10 @@ struct StepRecord {
   std::string state = "pending";  ///< pending | running | done | failed | skipped
   double t_start = -1;
   double t_end = -1;
+  /// Path-following steps (goto, follow_path, survey_grid): cross-track error of the true
+  /// position on the step's straight legs (turns excluded); < 0 when not scored.
+  double cross_track_rms_m = -1;
+  double cross_track_max_m = -1;
 };
 
 /// What `gannet sim --report` writes.
@@ -67,6 +71,8 @@ struct RunReport {
   double track_length_m = 0;
   double cross_track_rms_m = 0;  ///< over path-following steps (goto, follow_path, survey_grid)
   double cross_track_max_m = 0;
+  /// The same over survey_grid steps only: the transects (turns excluded). < 0: no survey.
+  double survey_cross_track_rms_m = -1;
   double nav_error_rms_m = 0;
   std::optional<double> min_obstacle_distance_m;
   int geofence_breaches = 0;
@@ -102,7 +108,17 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   MissionRunner& operator=(const MissionRunner&) = delete;
 
   /// Queues an operator event ("start", "pause", "resume", "abort"); read at the next cycle.
+  /// Every posted event is recorded with the cycle that read it (inputs()): with the seed and
+  /// the options, that is all a replay needs to reproduce the run exactly.
   void post(std::string event);
+  /// Appends an entry to the event log (kind "resumed", "alarm", "operator", ...) at the
+  /// current time, with the next seq. Not an event of the net.
+  void note(std::string kind, std::string name, std::string step = {});
+  /// Operator events read so far, with the cycle (0-based) that read them.
+  [[nodiscard]] const std::vector<std::pair<std::uint64_t, std::string>>& inputs() const noexcept { return inputs_; }
+  /// Cycles run so far.
+  [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
+  [[nodiscard]] const std::vector<StepRecord>& steps() const noexcept { return records_; }
   /// One control period. Returns false once the mission has ended (or the time limit hit).
   bool cycle();
   /// Runs cycles until the end; `progress` (if set) is called every `every_cycles` cycles.
@@ -143,6 +159,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double time_limit_s_ = 0;
   double planned_length_m_ = 1;
   double planned_duration_s_ = 1;
+  double max_speed_mps_ = 1;  ///< the model's top speed (computed once: it solves the surge balance)
 
   drivers::SimulatedVehicle sim_;
   drivers::SimulatedSensorSuite sensors_;
@@ -156,7 +173,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<std::unique_ptr<StepBehaviour>> behaviours_;  ///< by compiled step index; null when not running
   std::vector<StepRecord> records_;
   std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
-  std::deque<std::string> operator_events_;
+  std::deque<std::string> operator_events_;  ///< internal (start, scripted) events for the next cycle
+  std::deque<std::string> posted_;           ///< post()ed events for the next cycle
+  std::vector<std::pair<std::uint64_t, std::string>> inputs_;
   std::vector<std::string> pending_events_;                 ///< from behaviours, posted next cycle
   std::size_t scripted_next_ = 0;
   std::vector<LogEntry> log_;
@@ -174,6 +193,11 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double track_length_ = 0;
   double xt_sum2_ = 0, xt_max_ = 0;
   std::uint64_t xt_n_ = 0;
+  struct CrossTrack {
+    double sum2 = 0, max = 0;
+    std::uint64_t n = 0;
+  };
+  std::vector<CrossTrack> step_xt_;  ///< by compiled step index
   double nav_sum2_ = 0;
   std::uint64_t nav_n_ = 0;
   std::optional<double> min_obstacle_;
