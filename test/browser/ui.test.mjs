@@ -31,7 +31,9 @@ function parseArgs(argv) {
     if (!(k in out)) throw new Error(`unknown option ${argv[i]}`);
     out[k] = argv[++i];
   }
-  out.artifacts ??= join(out.repo, "build", "test-artifacts");
+  out.repo = resolve(out.repo);
+  if (out.gannet) out.gannet = resolve(out.gannet);
+  out.artifacts = resolve(out.artifacts ?? join(out.repo, "build", "test-artifacts"));
   return out;
 }
 
@@ -220,8 +222,10 @@ test("upload the example survey from a file, start it, the vehicle moves and ste
   await page.waitForFunction(() => document.querySelector('[data-testid="plan-editor"]').value.includes("harbour-survey"));
   await byTestId("plan-upload").click();
   await page.waitForSelector('[data-testid="plan-verdict"][data-verified="true"]', { timeout: 15000 });
-  const planId = await byTestId("plan-select").inputValue();
-  assert.ok(planId, "the uploaded plan is selected");
+  const verdictId = await page.$eval('[data-testid="plan-result"] table.kv td', (td) => td.textContent);
+  // The UI refreshes the plan list and selects the new plan.
+  await page.waitForFunction((id) => document.querySelector('[data-testid="plan-select"]').value === id, verdictId, { timeout: 10000 });
+  const planId = verdictId;
   // Its geometry is on the map: the geofence, the two wrecks and the paths incl. survey lines.
   await page.waitForSelector("path.geofence", { timeout: 10000 });
   assert.equal(await page.locator("path.obstacle").count(), 2);
@@ -253,7 +257,7 @@ test("upload the example survey from a file, start it, the vehicle moves and ste
   assert.equal(await byTestId("current-step").textContent(), "survey");
   const pct = parseFloat(await byTestId("mission-progress-text").textContent());
   assert.ok(pct > 0 && pct < 100, `progress ${pct}`);
-  assert.ok(Number(await page.getAttribute(".plots", "data-samples")) > 10, "plots have samples");
+  await page.waitForFunction(() => Number(document.querySelector(".plots").dataset.samples) > 10, null, { timeout: 20000 });
   assert.ok(await page.locator("path.track-est").getAttribute("d"), "estimated track drawn");
   await shot("04-running");
 });
@@ -271,17 +275,37 @@ test("the Petri net view renders with the live marking", async () => {
 
 test("after a WebSocket drop the log catches up with no gap and no duplicate", async () => {
   await byTestId("tab-events").click();
-  const before = await logSeqs();
-  assert.ok(before.length > 0, "events arrived live");
+  assert.ok((await logSeqs()).length > 0, "events arrived live");
+  // 1. The socket drops: the UI says so and reconnects by itself.
   await page.evaluate(() => window.gannet.feed.ws.close());
-  await page.waitForSelector('[data-testid="link-status"][data-link="down"]', { timeout: 5000 }).catch(() => {});
   await page.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 15000 });
-  // Wait until new events arrive after the reconnect.
-  await page.waitForFunction((n) => document.querySelectorAll('[data-testid="event-log"] tbody tr').length > n,
-    before.length, { timeout: 20000 });
+  // 2. A longer outage with events logged meanwhile (an operator's pause and resume through
+  //    the REST API): after the reconnect the UI must ask for and show exactly those.
+  await page.evaluate(() => window.gannet.feed.stop());
+  const shown = Math.max(...(await logSeqs()));
+  const auth = { method: "POST", headers: { Authorization: `Bearer ${TOKEN}`, "Content-Type": "application/json" }, body: "{}" };
+  assert.equal((await api("/api/mission/pause", auth)).status, 202);
+  assert.equal((await api("/api/mission/resume", auth)).status, 202);
+  let missed;
+  for (let i = 0; i < 50; i++) {
+    missed = (await api(`/api/runs/${runId}/events?after=${shown}`)).body.events.map((e) => e.seq);
+    if (missed.length) break;
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  assert.ok(missed.length > 0, "pause/resume were logged while the UI was disconnected");
+  assert.ok(!(await logSeqs()).includes(missed[0]), "the UI did not get them while disconnected");
+  await page.evaluate(() => window.gannet.feed.start());
+  await page.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 15000 });
+  await page.waitForFunction((last) => Number(document.querySelector('[data-testid="last-seq"]').textContent) >= last,
+    missed[missed.length - 1], { timeout: 15000 });
   const seqs = await logSeqs();
+  for (const m of missed) assert.ok(seqs.includes(m), `missed event ${m} replayed`);
   assert.equal(new Set(seqs).size, seqs.length, "no duplicate seq");
   for (let i = 1; i < seqs.length; i++) assert.ok(seqs[i - 1] > seqs[i], "newest first, strictly ordered");
+  // The commands reach the net as its `pause` / `resume` events, and these are in the UI's log.
+  const names = await page.$$eval('[data-testid="event-log"] tbody tr', (rs) => rs.map((r) => r.children[3].textContent));
+  assert.ok(names.includes("pause") && names.includes("resume"), `event names: ${names.slice(0, 20)}`);
+  await waitState("running");
 });
 
 test("pause shows paused, a second start is refused with 409, resume runs again", async () => {

@@ -435,8 +435,8 @@ class App {
     btn.disabled = true;
     try {
       const { body: res } = await this.api.command(name, body);
-      this.flash(`${name}: accepted — run ${res?.run ?? "?"} is ${res?.state ?? "?"}`);
-      if (res?.state) this.setState(res.state, res.state === "paused");
+      // 202: accepted, carried out by the control loop; the state badge follows the server.
+      this.flash(`${name}: accepted (run ${res?.run ?? "?"})`);
       if (name === "start" && res?.run != null) await this.loadRun(res.run, body.plan_id);
       await this.refreshStatus();
     } catch (e) {
