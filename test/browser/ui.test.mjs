@@ -270,6 +270,8 @@ test("the Petri net view renders with the live marking", async () => {
   const net = await api("/api/net");
   const serverMarked = net.body.places.filter((p) => p.tokens > 0).map((p) => `p:${p.id}`);
   assert.ok(marked.some((m) => serverMarked.includes(m)), `UI marks ${marked}, server ${serverMarked}`);
+  await byTestId("net-wide").click();
+  await page.waitForTimeout(300);
   await shot("05-net");
 });
 

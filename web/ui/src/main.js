@@ -82,6 +82,8 @@ class App {
     $("net-zoom-in").addEventListener("click", () => this.net.zoom(1.25));
     $("net-zoom-out").addEventListener("click", () => this.net.zoom(0.8));
     $("net-fit").addEventListener("click", () => this.net.fit());
+    $("net-marked").addEventListener("click", () => this.net.showMarked());
+    $("net-wide").addEventListener("click", () => this.setWide(!document.querySelector(".layout").classList.contains("wide")));
   }
 
   showTab(name) {
@@ -92,6 +94,14 @@ class App {
       $(t.getAttribute("aria-controls")).hidden = !on;
     }
     if (name === "net") this.net.refresh();
+    else this.setWide(false);
+  }
+
+  /// Widens the side panel (for the net) over most of the map, and back.
+  setWide(on) {
+    document.querySelector(".layout").classList.toggle("wide", on);
+    $("net-wide").setAttribute("aria-pressed", String(on));
+    this.map.invalidate();
   }
 
   async init() {

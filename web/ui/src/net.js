@@ -27,8 +27,18 @@ export class NetView {
   fit() {
     const svg = this.container.querySelector("svg");
     const wPx = Number(svg?.dataset.w) * (4 / 3); // Graphviz sizes are in points
-    this.scale = wPx > 0 ? Math.min(1.5, Math.max(0.1, (this.container.clientWidth - 8) / wPx)) : 1;
+    // Fit the width, but not below half size: smaller is unreadable; scroll instead.
+    this.scale = wPx > 0 ? Math.min(1.5, Math.max(0.5, (this.container.clientWidth - 8) / wPx)) : 1;
     if (svg) this.applyScale(svg);
+  }
+
+  /// Scrolls the first place holding tokens into view.
+  showMarked() {
+    const g = this.container.querySelector("g.node.marked");
+    if (!g) return;
+    const box = g.getBoundingClientRect(), view = this.container.getBoundingClientRect();
+    this.container.scrollLeft += box.left - view.left - view.width / 3;
+    this.container.scrollTop += box.top - view.top - view.height / 3;
   }
 
   zoom(f) {
@@ -92,6 +102,7 @@ export class NetView {
       else this.applyScale(svg);
       this.lastDot = net.dot;
     }
+    const first = this.container.dataset.state !== "ok";
     let nMarked = 0, nEnabled = 0;
     for (const g of this.container.querySelectorAll("g.node")) {
       const name = g.querySelector("title")?.textContent ?? "";
@@ -106,6 +117,7 @@ export class NetView {
     const tokens = (net.places ?? []).reduce((s, p) => s + (p.tokens ?? 0), 0);
     this.container.dataset.state = "ok";
     this.container.dataset.marked = String(nMarked);
+    if (first) this.showMarked();
     this.info.textContent =
       `run ${net.run ?? "—"} · ${net.places?.length ?? 0} places, ${net.transitions?.length ?? 0} transitions · ` +
       `${tokens} tokens in ${marked.size} places · ${enabled.size} enabled`;
