@@ -10,9 +10,11 @@ if(GANNET_NODE)
     COMMAND ${GANNET_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/ui.test.mjs
             --gannet $<TARGET_FILE:gannet> --repo ${CMAKE_SOURCE_DIR}
             --artifacts ${CMAKE_BINARY_DIR}/test-artifacts)
-  # The UI's JSON-pointer locator (plan errors -> editor selection); plain node, no browser.
-  add_test(NAME browser.pointer COMMAND ${GANNET_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/pointer.test.mjs)
-  set_tests_properties(browser.pointer PROPERTIES LABELS browser TIMEOUT 60)
+  # Unit tests of UI modules in plain node, no browser: the JSON-pointer locator (plan errors
+  # -> editor selection) and the current step's progress estimate.
+  add_test(NAME browser.ui_units COMMAND ${GANNET_NODE} --test
+           ${CMAKE_CURRENT_SOURCE_DIR}/pointer.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/step_progress.test.mjs)
+  set_tests_properties(browser.ui_units PROPERTIES LABELS browser TIMEOUT 60)
 else()
   add_test(NAME browser.ui COMMAND sh -c "echo 'SKIP: node not found'; exit 77")
 endif()

@@ -17,6 +17,7 @@ export class Plots {
   constructor() {
     this.t = [];
     this.cols = SPECS.map((s) => s.series.map(() => []));
+    this.lastHeading = [];
     this.charts = [];
     this.dirty = false;
     this.timer = null;
@@ -54,6 +55,7 @@ export class Plots {
 
   clear() {
     this.t = [];
+    this.lastHeading = [];
     this.cols = SPECS.map((s) => s.series.map(() => []));
     this.flush();
   }
@@ -74,6 +76,11 @@ export class Plots {
       [num(m.cross_track_m)],
       [num(cmd.port_n), num(cmd.stbd_n)],
     ];
+    // Heading wraps at 0/360: break the line there instead of drawing a vertical stroke.
+    rows[1].forEach((v, j) => {
+      if (v !== null && Math.abs(v - (this.lastHeading[j] ?? v)) > 180) rows[1][j] = null;
+      if (v !== null) this.lastHeading[j] = v;
+    });
     rows.forEach((r, i) => r.forEach((v, j) => this.cols[i][j].push(v)));
     if (this.t.length > MAX_POINTS) {
       const drop = this.t.length - MAX_POINTS;

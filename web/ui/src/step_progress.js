@@ -51,11 +51,14 @@ export class StepProgress {
   }
 
   project(stepId, path, p) {
-    const c = this.cursor.get(stepId) ?? { seg: 0, s: 0 };
+    const known = this.cursor.get(stepId);
+    const c = known ?? { seg: 0, s: 0 };
     const { points, cum } = path;
     let best = { d: Infinity, seg: c.seg, s: c.s };
-    // Forward window: up to 400 m of path beyond the last projection.
-    for (let i = c.seg; i < points.length - 1 && cum[i] <= c.s + 400; i++) {
+    // Forward window: up to 400 m of path beyond the last projection; the whole path the
+    // first time (a page loaded in the middle of a step).
+    const horizon = known ? c.s + 400 : Infinity;
+    for (let i = c.seg; i < points.length - 1 && cum[i] <= horizon; i++) {
       const [a, b] = [points[i], points[i + 1]];
       const dx = b[0] - a[0], dy = b[1] - a[1];
       const len2 = dx * dx + dy * dy;
