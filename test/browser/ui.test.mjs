@@ -57,9 +57,8 @@ const TOKEN = opts.token ?? `ui-test-${process.pid}`;
 const shotDir = join(opts.artifacts, "browser");
 mkdirSync(shotDir, { recursive: true });
 
-let server = null;
-let serverLog = "";
 let baseUrl = opts.url;
+const allowedOrigins = opts.url ? [opts.url, opts.url.replace("http", "ws")] : [];
 let context = null;
 let page = null;
 const pageErrors = [];
@@ -74,28 +73,32 @@ async function buildUi() {
 }
 
 /// Starts the simulator's API server on an ephemeral port; resolves with its URL once it
-/// prints "listening on http://127.0.0.1:PORT/".
-function startServer() {
+/// prints "listening on http://127.0.0.1:PORT/". Every server started is stopped in after().
+const servers = [];
+function startServer(extraArgs = []) {
   return new Promise((ok, fail) => {
-    server = spawn(opts.gannet, ["sim", "--serve", "127.0.0.1:0", "--speedup", "20"], {
+    const proc = spawn(opts.gannet, ["sim", "--serve", "127.0.0.1:0", "--speedup", "20", ...extraArgs], {
       cwd: opts.repo,
       env: { ...process.env, GANNET_TOKEN: TOKEN },
       stdio: ["ignore", "pipe", "pipe"],
     });
-    const timer = setTimeout(() => fail(new Error(`server did not print its URL in 30 s:\n${serverLog}`)), 30000);
-    const onData = (d) => {
-      serverLog += d.toString();
-      const m = /listening on (http:\/\/127\.0\.0\.1:\d+\/)/.exec(serverLog);
+    servers.push(proc);
+    let log = "";
+    const timer = setTimeout(() => fail(new Error(`server did not print its URL in 30 s:\n${log}`)), 30000);
+    proc.stdout.on("data", (d) => {
+      log += d.toString();
+      const m = /listening on (http:\/\/127\.0\.0\.1:\d+\/)/.exec(log);
       if (m) {
         clearTimeout(timer);
+        allowedOrigins.push(m[1], m[1].replace("http", "ws"));
         ok(m[1]);
       }
-    };
-    server.stdout.on("data", onData);
-    server.stderr.on("data", (d) => { serverLog += d.toString(); });
-    server.on("exit", (code, sig) => {
+    });
+    proc.stderr.on("data", (d) => { log += d.toString(); });
+    proc.on("exit", (code, sig) => {
       clearTimeout(timer);
-      fail(new Error(`server exited early (code ${code}, signal ${sig}):\n${serverLog}`));
+      fail(new Error(`server exited early (code ${code}, signal ${sig}):\n${log}`));
+      if (code !== 0 && code !== null) pageErrors.push(`server ${extraArgs.join(" ")} died (code ${code}):\n${log}`);
     });
   });
 }
@@ -153,16 +156,17 @@ before(async () => {
   // HTTP errors the test provokes (401, 404, 409, 422) are logged by Chromium as "Failed to load resource".
   page.on("console", (m) => { if (m.type() === "error" && !/Failed to load resource/.test(m.text())) pageErrors.push(`console: ${m.text()}`); });
   // No network but this server: anything else the page asks for is a bug (a CDN, a tile).
-  await context.route((url) => !url.href.startsWith(baseUrl) && !url.href.startsWith(baseUrl.replace("http", "ws")),
+  await context.route((url) => !allowedOrigins.some((o) => url.href.startsWith(o)),
     (route) => { pageErrors.push(`external request: ${route.request().url()}`); return route.abort(); });
 });
 
 after(async () => {
   await context?.close();
   rmSync(userDataDir, { recursive: true, force: true });
-  if (server && server.exitCode === null) {
-    server.removeAllListeners("exit");
-    server.kill("SIGTERM");
+  for (const proc of servers) {
+    if (proc.exitCode !== null || proc.signalCode !== null) continue;
+    proc.removeAllListeners("exit");
+    proc.kill("SIGTERM");
   }
 });
 
@@ -372,6 +376,30 @@ test("with a tile URL the map switches to lat/lon about the plan's origin", asyn
   await shot("11-tiles-mode");
 });
 
-test("no page errors and no request left this server", () => {
+// TODO, not a pass: with --protect-reads the server answers 401 to the UI's own files too (a
+// browser cannot send a bearer header when it opens a page), so the UI cannot load at all.
+// node:test runs it and reports it as todo; it counts once the server serves web/ui/dist openly.
+test("with --protect-reads the UI says reads need the token, and recovers once it is saved", {
+  todo: "server: --protect-reads also guards the static UI files (index.html 401)",
+}, async () => {
+  if (opts.url) return; // needs a server of its own
+  const url = await startServer(["--protect-reads"]);
+  const p2 = await context.newPage();
+  p2.on("pageerror", (e) => pageErrors.push(`pageerror: ${e.message}`));
+  await p2.goto(url);
+  await p2.evaluate(() => localStorage.removeItem("gannet.token"));
+  await p2.reload();
+  await p2.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+  await p2.waitForFunction(() => /401/.test(document.querySelector('[data-testid="mission-state"]').textContent), null, { timeout: 10000 });
+  assert.notEqual(await p2.getAttribute('[data-testid="link-status"]', "data-link"), "up");
+  await p2.screenshot({ path: join(shotDir, "12-protect-reads-no-token.png"), fullPage: true });
+  await p2.fill('[data-testid="token"]', TOKEN);
+  await p2.click('[data-testid="token-save"]');
+  await p2.waitForSelector('[data-testid="mission-state"][data-state="idle"]', { timeout: 10000 });
+  await p2.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 15000 });
+  await p2.close();
+});
+
+test("no page errors and no request left the servers", () => {
   assert.deepEqual(pageErrors, []);
 });

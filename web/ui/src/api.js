@@ -132,9 +132,11 @@ export class Api {
 
 /// GET /api/vehicles: the shore station's vehicle list, or null on a single vehicle
 /// (any 404/405, or a body without a vehicles array).
-export async function fetchVehicles() {
+export async function fetchVehicles(token) {
   try {
-    const res = await fetch("/api/vehicles", { headers: { Accept: "application/json" }, cache: "no-store" });
+    const headers = { Accept: "application/json" };
+    if (token) headers.Authorization = `Bearer ${token}`;
+    const res = await fetch("/api/vehicles", { headers, cache: "no-store" });
     if (!res.ok) return null;
     const body = await res.json();
     return Array.isArray(body?.vehicles) ? body.vehicles : null;

@@ -60,6 +60,8 @@ class App {
     const saveTok = () => {
       saveToken(this.token());
       this.flash(this.token() ? "Token saved." : "Token cleared.");
+      // Reads were refused (a server with --protect-reads): load everything again with it.
+      if (this.readsUnauthorized) this.selectVehicle(this.vehicle);
     };
     $("token-save").addEventListener("click", saveTok);
     this.tokenInput.addEventListener("keydown", (e) => { if (e.key === "Enter") saveTok(); });
@@ -105,7 +107,7 @@ class App {
   }
 
   async init() {
-    this.vehicles = await fetchVehicles();
+    this.vehicles = await fetchVehicles(this.token());
     if (this.vehicles) {
       const wanted = new URLSearchParams(location.search).get("vehicle");
       this.renderVehicles();
@@ -129,7 +131,7 @@ class App {
   }
 
   async pollVehicles() {
-    const v = await fetchVehicles();
+    const v = await fetchVehicles(this.token());
     if (v) {
       this.vehicles = v;
       this.renderVehicles();
@@ -264,12 +266,14 @@ class App {
       s = await this.api.status();
     } catch (e) {
       // Polled every 2 s: report on the badge, not in the command alert it would overwrite.
+      this.readsUnauthorized = e.status === 401;
       const b = $("mission-state");
       b.textContent = e.status ? `no status (${e.status})` : "no status (server unreachable)";
       b.dataset.state = "unknown";
       b.title = e.describe?.() ?? String(e);
       return;
     }
+    this.readsUnauthorized = false;
     this.status = s;
     this.renderStatus(s);
     if (s.run != null && s.run !== this.run) await this.loadRun(s.run, s.plan_id);
