@@ -193,6 +193,18 @@ export class MissionMap {
       L.polygon(a.points.map(P), { className: "area", color: colourOf(a.step), weight: 1, fillOpacity: 0.08 })
         .bindTooltip(`area of ${a.step}`).addTo(this.planLayer);
     }
+    // Where one step's path ends away from where the next begins, the vehicle goes straight
+    // there: a thin dashed leg shows it.
+    let prevEnd = Array.isArray(geometry.start) ? geometry.start : null;
+    for (const p of geometry.paths ?? []) {
+      if (!p.points?.length) continue;
+      const first = p.points[0];
+      if (prevEnd && Math.hypot(first[0] - prevEnd[0], first[1] - prevEnd[1]) > 0.5) {
+        L.polyline([P(prevEnd), P(first)], { className: "plan-connector", weight: 1.5, dashArray: "4 6", interactive: false })
+          .addTo(this.planLayer);
+      }
+      prevEnd = p.points[p.points.length - 1];
+    }
     for (const p of geometry.paths ?? []) {
       const colour = colourOf(p.step);
       L.polyline(p.points.map(P), { className: `plan-path kind-${p.kind}`, color: colour, weight: 2, opacity: 0.9 })
