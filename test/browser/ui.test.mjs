@@ -181,6 +181,13 @@ test("the UI loads from the server: NED grid map, idle state, live link", async 
   assert.equal(status.status, 200);
   assert.equal(await state(), status.body.state);
   assert.ok(["idle", "completed", "aborted", "failed"].includes(status.body.state), `fresh server is ${status.body.state}`);
+  // Tabs work from the keyboard (arrow keys), as WAI-ARIA tabs do.
+  await byTestId("tab-mission").focus();
+  await page.keyboard.press("ArrowRight");
+  assert.equal(await page.isVisible("#panel-plan"), true);
+  assert.equal(await page.evaluate(() => document.activeElement.id), "tab-plan");
+  await page.keyboard.press("ArrowLeft");
+  assert.equal(await page.isVisible("#panel-mission"), true);
   await shot("01-loaded");
 });
 

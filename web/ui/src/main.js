@@ -76,10 +76,22 @@ class App {
     });
     $("plan-select").addEventListener("change", () => this.previewSelectedPlan());
     $("vehicle-select").addEventListener("change", (e) => this.selectVehicle(e.target.value));
-    for (const t of document.querySelectorAll('[role="tab"]')) {
+    const tabs = [...document.querySelectorAll('[role="tab"]')];
+    for (const t of tabs) {
       t.addEventListener("click", () => this.showTab(t.id.replace("tab-", "")));
+      // WAI-ARIA tabs: arrow keys move between tabs, Home/End to the ends.
+      t.addEventListener("keydown", (e) => {
+        const i = tabs.indexOf(t);
+        const j = { ArrowRight: i + 1, ArrowLeft: i - 1, Home: 0, End: tabs.length - 1 }[e.key];
+        if (j === undefined) return;
+        e.preventDefault();
+        const next = tabs[(j + tabs.length) % tabs.length];
+        this.showTab(next.id.replace("tab-", ""));
+        next.focus();
+      });
     }
     this.tab = "mission";
+    for (const t of tabs) t.tabIndex = t.getAttribute("aria-selected") === "true" ? 0 : -1;
     $("net-refresh").addEventListener("click", () => this.net.refresh());
     $("net-zoom-in").addEventListener("click", () => this.net.zoom(1.25));
     $("net-zoom-out").addEventListener("click", () => this.net.zoom(0.8));
@@ -93,6 +105,7 @@ class App {
     for (const t of document.querySelectorAll('[role="tab"]')) {
       const on = t.id === `tab-${name}`;
       t.setAttribute("aria-selected", String(on));
+      t.tabIndex = on ? 0 : -1;
       $(t.getAttribute("aria-controls")).hidden = !on;
     }
     if (name === "net") this.net.refresh();
