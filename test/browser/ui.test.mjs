@@ -372,6 +372,35 @@ test("the UI's event log equals the server's run log", async () => {
   await shot("10-event-log");
 });
 
+test("a second run: a step that times out shows failed, the log restarts with the new run", async () => {
+  const plan = JSON.parse(readFileSync(join(opts.repo, "missions/examples/harbour_survey.json"), "utf8"));
+  plan.name = "timeout-probe";
+  plan.steps = [{ id: "far", do: "goto", to: { n: 300, e: 300 }, speed_mps: 1.0, radius_m: 5, timeout_s: 20 }];
+  await byTestId("tab-plan").click();
+  await byTestId("plan-editor").fill(JSON.stringify(plan, null, 2));
+  await byTestId("plan-upload").click();
+  await page.waitForSelector('[data-testid="plan-verdict"][data-verified="true"]', { timeout: 15000 });
+  const id = await page.$eval('[data-testid="plan-result"] table.kv td', (td) => td.textContent);
+  await page.waitForFunction((v) => document.querySelector('[data-testid="plan-select"]').value === v, id, { timeout: 10000 });
+  await byTestId("btn-start").click();
+  await byTestId("tab-mission").click();
+  // 20 s of mission time at 20x: the goto times out, fails, and the plan aborts.
+  await page.waitForSelector('[data-testid="step-row"][data-step="far"][data-state="failed"]', { timeout: 30000 });
+  await waitState("aborted", 30000);
+  const run2 = (await api("/api/status")).body.run;
+  assert.notEqual(run2, runId);
+  assert.equal(await byTestId("run-id").textContent(), String(run2));
+  assert.deepEqual(Object.keys(await stepStates()), ["far"]);
+  await byTestId("tab-events").click();
+  await page.waitForFunction(() => [...document.querySelectorAll('[data-testid="event-log"] tbody tr td:nth-child(4)')]
+    .some((td) => td.textContent === "far.timeout"), null, { timeout: 10000 });
+  const seqs = await logSeqs();
+  assert.equal(Math.min(...seqs), 1, "the log holds the new run from its first event");
+  const names = await page.$$eval('[data-testid="event-log"] tbody tr td:nth-child(4)', (tds) => tds.map((td) => td.textContent));
+  assert.ok(!names.includes("survey.start"), "nothing of the first run is left in the log");
+  await shot("11-step-failed");
+});
+
 test("with a tile URL the map switches to lat/lon about the plan's origin", async () => {
   // The tiles 404 on our server (there is no tile server here): the plan must still be drawn.
   const tiles = new URL("tiles/{z}/{x}/{y}.png", baseUrl).href;
@@ -380,7 +409,7 @@ test("with a tile URL the map switches to lat/lon about the plan's origin", asyn
   await page.waitForSelector('#map[data-mode="tiles"] path.geofence', { timeout: 15000 });
   assert.ok(await page.locator("#map img.leaflet-tile").count() > 0, "tile layer requested tiles");
   assert.ok(await page.locator(".grid-label").count() > 0, "NED grid over the tiles");
-  await shot("11-tiles-mode");
+  await shot("12-tiles-mode");
 });
 
 // TODO, not a pass: with --protect-reads the server answers 401 to the UI's own files too (a
@@ -391,6 +420,8 @@ test("with --protect-reads the UI says reads need the token, and recovers once i
 }, async () => {
   if (opts.url) return; // needs a server of its own
   const url = await startServer(["--protect-reads"]);
+  // A browser opens the page without a bearer header: the UI's files must load without one.
+  assert.equal((await fetch(url)).status, 200, "GET / without a token under --protect-reads");
   const p2 = await context.newPage();
   p2.on("pageerror", (e) => pageErrors.push(`pageerror: ${e.message}`));
   await p2.goto(url);
@@ -399,7 +430,7 @@ test("with --protect-reads the UI says reads need the token, and recovers once i
   await p2.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
   await p2.waitForFunction(() => /401/.test(document.querySelector('[data-testid="mission-state"]').textContent), null, { timeout: 10000 });
   assert.notEqual(await p2.getAttribute('[data-testid="link-status"]', "data-link"), "up");
-  await p2.screenshot({ path: join(shotDir, "12-protect-reads-no-token.png"), fullPage: true });
+  await p2.screenshot({ path: join(shotDir, "13-protect-reads-no-token.png"), fullPage: true });
   await p2.fill('[data-testid="token"]', TOKEN);
   await p2.click('[data-testid="token-save"]');
   await p2.waitForSelector('[data-testid="mission-state"][data-state="idle"]', { timeout: 10000 });
