@@ -270,6 +270,11 @@ test("upload the example survey from a file, start it, the vehicle moves and ste
   assert.ok(pct > 0 && pct < 100, `progress ${pct}`);
   await page.waitForFunction(() => Number(document.querySelector(".plots").dataset.samples) > 10, null, { timeout: 20000 });
   assert.ok(await page.locator("path.track-est").getAttribute("d"), "estimated track drawn");
+  // Task health as the server reports it, one row per task.
+  const tasks = (await api("/api/status")).body.tasks.map((t) => t.name);
+  assert.ok(tasks.length > 0, "the server reports task health");
+  await page.waitForFunction((n) => document.querySelectorAll("#tasks tbody tr[data-task]").length === n, tasks.length, { timeout: 5000 });
+  assert.deepEqual(await page.$$eval("#tasks tbody tr[data-task]", (rs) => rs.map((r) => r.dataset.task)), tasks);
   await shot("04-running");
 });
 

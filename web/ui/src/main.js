@@ -299,8 +299,6 @@ class App {
     $("plan-name").textContent = s.plan_name ?? (s.plan_id ? String(s.plan_id).slice(0, 12) : "—");
     $("run-id").textContent = s.run ?? "—";
     $("current-step").textContent = s.step ?? "—";
-    const cur = (s.steps ?? []).find((st) => st.id === s.step);
-    $("step-elapsed").textContent = cur && cur.t_start != null && s.t != null ? fmtDuration(s.t - cur.t_start) : "—";
     this.renderKinematics(s);
     this.renderProgress(s.progress_pct, s.eta_s);
     this.renderStepProgress(s.step, s.position, s.t, s.speed_mps);
@@ -328,6 +326,7 @@ class App {
   renderStepProgress(stepId, pos, t, speed) {
     const cur = (this.status?.steps ?? []).find((st) => st.id === stepId);
     const elapsed = cur && cur.t_start != null && t != null ? t - cur.t_start : NaN;
+    $("step-elapsed").textContent = Number.isFinite(elapsed) ? fmtDuration(elapsed) : "—";
     const est = this.stepProgress.estimate(stepId, pos, elapsed, speed);
     $("step-progress").value = est ? Math.max(0, Math.min(100, est.pct)) : 0;
     $("step-progress-text").textContent = est ? `${est.pct.toFixed(1)} %` : "—";
