@@ -8,7 +8,7 @@ seconds=${1:-20}
 out=build-fuzz
 mkdir -p "$out"
 if ! command -v clang++ >/dev/null; then echo "fuzz: clang++ not installed" >&2; exit 1; fi
-flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+flags=(-std=c++20 -O1 -g1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
        -Iengine/include -Imath/include -Iprimitives/include -Imissions/include -I/usr/include/eigen3)
 engine_src=(engine/src/net.cpp engine/src/executor.cpp engine/src/invariants.cpp engine/src/analyser.cpp engine/src/pnml.cpp)
 missions_src=(primitives/src/primitive.cpp missions/src/survey_grid.cpp missions/src/plan_parser.cpp
