@@ -91,7 +91,14 @@ void ComplementaryNavigationTask::on_start(math::Time /*now*/) noexcept {
 }
 
 void ComplementaryNavigationTask::on_heading(const math::HeadingSample& s) noexcept {
-  heading_ = s;
+  // A compass without a rate of turn (yaw_rate_valid false): the rate from consecutive
+  // headings when they are less than a second apart, else none.
+  math::HeadingSample h = s;
+  if (!h.yaw_rate_valid) {
+    const double gap = have_heading_ ? math::to_seconds(s.stamp - heading_.stamp) : 0.0;
+    h.yaw_rate_rps = gap > 0.0 && gap <= 1.0 ? math::angle_difference(s.heading_rad, heading_.heading_rad) / gap : 0.0;
+  }
+  heading_ = h;
   have_heading_ = true;
 }
 

@@ -64,6 +64,7 @@ void EkfNavigationTask::on_start(math::Time now) noexcept {
   have_fix_ = have_heading_ = false;
   last_command_ = math::ThrusterCommand{now, 0.0, 0.0};
   consecutive_rejections_ = 0;
+  heading_rejections_ = 0;
   gps_rejections_ = gps_reacquisitions_ = 0;
 }
 
@@ -71,7 +72,8 @@ void EkfNavigationTask::try_initialise() noexcept {
   if (ekf_->initialised() || !have_fix_ || !have_heading_) return;
   const math::Time t0 = std::max(first_fix_.stamp, first_heading_.stamp);
   NavEkf::State x0;
-  x0 << first_fix_.pos_ned_m, math::wrap_pi(first_heading_.heading_rad), 0.0, 0.0, first_heading_.yaw_rate_rps;
+  x0 << first_fix_.pos_ned_m, math::wrap_pi(first_heading_.heading_rad), 0.0, 0.0,
+      first_heading_.yaw_rate_valid ? first_heading_.yaw_rate_rps : 0.0;
   const double gs = std::isfinite(first_fix_.sigma_m) ? first_fix_.sigma_m : ekf_->config().gps_sigma_m;
   const double hs = ekf_->config().heading_sigma_rad;
   NavEkf::Covariance p0 = NavEkf::Covariance::Zero();
@@ -117,7 +119,19 @@ void EkfNavigationTask::on_heading(const math::HeadingSample& s) noexcept {
     try_initialise();
     return;
   }
-  ekf_->update_heading(s);
+  // Heading reacquisition, as for GPS: a run of rejected headings means the filter lost the
+  // heading (e.g. no gyro and the rate drifted), not that the compass is wrong for a second.
+  const MeasurementResult r = ekf_->update_heading(s);
+  if (r == MeasurementResult::Rejected) {
+    if (++heading_rejections_ >= kHeadingReacquireAfter) {
+      const double hs = ekf_->config().heading_sigma_rad;
+      ekf_->reset_heading(s.heading_rad, hs * hs, 0.01);
+      heading_rejections_ = 0;
+      raise(TaskEventKind::Degraded, s.stamp, "ekf.heading_reacquired");
+    }
+  } else if (r == MeasurementResult::Accepted) {
+    heading_rejections_ = 0;
+  }
 }
 
 void EkfNavigationTask::on_imu(const math::ImuSample& s) noexcept {

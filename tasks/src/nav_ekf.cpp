@@ -134,6 +134,15 @@ MeasurementResult NavEkf::update_heading(const math::HeadingSample& sample) noex
   if (sample.stamp > t_) predict_to(sample.stamp);
   const double age = std::max(0.0, age_s(sample.stamp));
   if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
+  if (!sample.yaw_rate_valid) {  // a compass without a rate of turn (HDT alone): heading only
+    math::Vec<1> innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR])};
+    math::Mat<1, 6> h = math::Mat<1, 6>::Zero();
+    h(0, kPsi) = 1.0;
+    h(0, kR) = -age;
+    math::Mat<1, 1> r;
+    r(0, 0) = config_.heading_sigma_rad * config_.heading_sigma_rad;
+    return apply<1>(innovation, h, r, gate1_, last_heading_nis_);
+  }
   math::Vec2 innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR]),
                         sample.yaw_rate_rps - x_[kR]};
   math::Mat<2, 6> h = math::Mat<2, 6>::Zero();
@@ -178,6 +187,14 @@ MeasurementResult NavEkf::update_imu(const math::ImuSample& sample) noexcept {
   rr(0, 0) = config_.gyro_sigma_rps * config_.gyro_sigma_rps;
   rr(1, 1) = rr(2, 2) = config_.accel_sigma_mps2 * config_.accel_sigma_mps2;
   return apply<3>(innovation, h, rr, gate3_, last_imu_nis_);
+}
+
+void NavEkf::reset_heading(double heading_rad, double var_rad2, double yaw_rate_var) noexcept {
+  x_[kPsi] = math::wrap_pi(heading_rad);
+  p_.row(kPsi).setZero();
+  p_.col(kPsi).setZero();
+  p_(kPsi, kPsi) = var_rad2;
+  p_(kR, kR) = std::max(p_(kR, kR), yaw_rate_var);
 }
 
 void NavEkf::reset_position(const math::Vec2& pos, double var_m2) noexcept {

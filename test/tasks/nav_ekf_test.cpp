@@ -111,6 +111,48 @@ TEST(NavEkf, TracksTheSimulatedVehicleBetterThanGps) {
   EXPECT_EQ(ekf.health().level, HealthLevel::Ok);
 }
 
+/// Yaw-rate RMS error (rad/s) over a turning run when the compass sends no rate of turn,
+/// flagged honestly (yaw_rate_valid false) or misread as a measured zero.
+double yaw_rate_rms_without_compass_rate(bool flagged) {
+  const auto def = vehicle("morvarid");
+  auto no_gyro = sensors(3);
+  no_gyro.imu.timing.rate_hz = 0.0;  // the compass is the only source of heading and rate
+  SimHarness h(def, waves(3), no_gyro);
+  h.heading_hook = [flagged](math::HeadingSample& s) {
+    s.yaw_rate_rps = 0.0;
+    s.yaw_rate_valid = !flagged;
+  };
+  auto ekf = make_ekf(def);
+  h.add(*ekf);
+  h.start();
+  double sum = 0.0;
+  int n = 0;
+  while (h.t_s() < 120.0) {
+    const auto [p, s] = thrust_at(h.t_s());
+    h.step(p, s);
+    if (h.t_s() > 20.0) {
+      const auto e = error_of(ekf->filter(), h.sim.truth());
+      sum += e[5] * e[5];
+      ++n;
+    }
+  }
+  return std::sqrt(sum / n);
+}
+
+TEST(NavEkf, CompassWithoutRateOfTurnUpdatesHeadingOnly) {
+  // An HDT-only compass (nmea_samples: no ROT) sets yaw_rate_valid = false. Without a gyro the
+  // compass is the only rate information, and the EKF must then
+  // take the heading alone and estimate the rate from the heading's change and the model,
+  // instead of being pulled towards a "measured" zero rate while the vehicle turns.
+  const double flagged = yaw_rate_rms_without_compass_rate(true);
+  const double misread = yaw_rate_rms_without_compass_rate(false);
+  std::cout << "[ measured ] yaw-rate RMS without compass rate: " << flagged << " rad/s (zero misread as a rate: "
+            << misread << " rad/s)\n";
+  // Measured (seed 3): 0.0042 rad/s flagged, 0.18 rad/s misread.
+  EXPECT_LT(flagged, 0.25 * misread);
+  EXPECT_LT(flagged, 0.01);
+}
+
 TEST(NavEkf, GateRejectsFiftyMetreGpsJump) {
   // A 50 m multipath jump lasting 3 s (six fixes): each has NIS ≈ (50 / 1.5)² ≫ the 13.8 gate.
   // The estimate must not move towards it: error stays within 2 m (≈ the normal error

@@ -28,6 +28,8 @@ class SimHarness {
   /// Optional hook to alter each GPS fix before the filters see it (outlier injection);
   /// returning false drops the fix (outage).
   std::function<bool(math::GpsFix&)> gps_hook;
+  /// Optional hook to alter each compass sample (e.g. strip its rate of turn).
+  std::function<void(math::HeadingSample&)> heading_hook;
 
   /// Starts every filter at the current time.
   void start() {
@@ -50,6 +52,7 @@ class SimHarness {
       for (auto* f : filters) f->push(g);
     }
     while (sensors.pop_heading(now, h)) {
+      if (heading_hook) heading_hook(h);
       for (auto* f : filters) f->push(h);
     }
     while (sensors.pop_imu(now, m)) {

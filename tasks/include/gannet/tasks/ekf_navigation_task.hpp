@@ -48,6 +48,8 @@ class EkfNavigationTask final : public NavigationFilter {
   math::HeadingSample first_heading_{};
   math::ThrusterCommand last_command_{};
   std::int64_t consecutive_rejections_ = 0;
+  int heading_rejections_ = 0;
+  static constexpr int kHeadingReacquireAfter = 10;  ///< consecutive rejected headings
   std::uint64_t gps_rejections_ = 0;
   std::uint64_t gps_reacquisitions_ = 0;
 };

@@ -67,6 +67,9 @@ class NavEkf {
   /// Replaces the position by `pos` with variance `var_m2` and no correlation (re-acquisition
   /// after the gate rejected the GPS for too long).
   void reset_position(const math::Vec2& pos, double var_m2) noexcept;
+  /// Sets the heading to a measurement (variance var_rad2, uncorrelated) and widens the
+  /// yaw-rate variance to at least yaw_rate_var: reacquiring after a run of rejected headings.
+  void reset_heading(double heading_rad, double var_rad2, double yaw_rate_var) noexcept;
 
   const State& state() const noexcept { return x_; }
   const Covariance& covariance() const noexcept { return p_; }
