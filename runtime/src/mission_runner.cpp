@@ -117,6 +117,50 @@ void MissionRunner::run_task(TaskSlot& slot, F&& update) {
   }
 }
 
+RunnerState MissionRunner::state() const {
+  RunnerState st;
+  st.executor = executor_->snapshot();
+  st.steps = records_;
+  st.step_clocks_s = step_clock_s_;
+  for (std::size_t i = 0; i < behaviours_.size(); ++i)
+    if (behaviours_[i]) st.running.emplace_back(i, behaviours_[i]->path_segment());
+  for (const auto& r : restart_) st.running.push_back(r);  // restored, not yet re-created
+  st.inputs = inputs_;
+  st.cycles = cycles_;
+  st.t_s = t_s_;
+  st.last_seq = seq_;
+  st.pos_ned_m = position();
+  st.heading_rad = live_ ? nav_.heading_rad : sim_.truth().heading_rad;
+  return st;
+}
+
+void MissionRunner::restore(const RunnerState& st) {
+  if (cycles_ != 0) throw std::invalid_argument("restore: only before the first cycle");
+  if (st.steps.size() != records_.size() || st.step_clocks_s.size() != step_clock_s_.size())
+    throw std::invalid_argument("restore: the state is of another mission (step count differs)");
+  for (std::size_t i = 0; i < records_.size(); ++i)
+    if (st.steps[i].id != records_[i].id) throw std::invalid_argument("restore: step " + st.steps[i].id + " is not in this mission");
+  for (const auto& [i, seg] : st.running)
+    if (i >= behaviours_.size()) throw std::invalid_argument("restore: running step index out of range");
+  executor_->restore(st.executor);  // throws if the marking does not fit the net
+  records_ = st.steps;
+  step_clock_s_ = st.step_clocks_s;
+  restart_ = st.running;
+  inputs_ = st.inputs;
+  cycles_ = st.cycles;
+  t_s_ = st.t_s;
+  seq_ = st.last_seq;
+  now_ = math::Time{} + dt_ * static_cast<math::Duration::rep>(st.cycles);
+  operator_events_.clear();  // the start of the first run is in the restored marking
+  while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first < t_s_)
+    ++scripted_next_;
+  drivers::VehicleInitialState init;
+  init.pos_ned_m = st.pos_ned_m;
+  init.heading_rad = st.heading_rad;
+  sim_.reset(now_, init);
+  last_pos_ = st.pos_ned_m;
+}
+
 std::vector<TaskHealth> MissionRunner::task_health() const {
   std::vector<TaskHealth> out;
   for (const TaskSlot& slot : slots_) {
@@ -279,6 +323,13 @@ void MissionRunner::guide_control_actuate() {
   std::string current;
   double step_progress = 0;
   snap_.cross_track_m = 0;
+  if (!restart_.empty() && nav_.valid) {  // after a restore: the running steps' behaviours
+    for (const auto& [i, segment] : restart_) {
+      BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, now_, &nav_, &plan_, max_speed_mps_};
+      behaviours_[i] = make_behaviour(*mission_.steps[i].plan, nav_, c, segment);
+    }
+    restart_.clear();
+  }
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {
     StepBehaviour* b = behaviours_[i].get();
     if (b == nullptr) continue;

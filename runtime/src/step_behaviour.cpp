@@ -36,6 +36,7 @@ class PathBehaviour final : public StepBehaviour {
     if (points.size() >= 2 && (points[1] - points[0]).norm() < std::max(1.0, arrival_m)) {
       points.erase(points.begin());
       turn.erase(turn.begin());
+      dropped_ = 1;
     }
     if (points.size() < 2) {
       already_there_ = true;
@@ -79,9 +80,17 @@ class PathBehaviour final : public StepBehaviour {
     return (ab.x() * ap.y() - ab.y() * ap.x()) / len;  // positive to starboard of the track
   }
   double progress() const override { return length_ > 0 ? std::clamp(los_.progress().along_path_m / length_, 0.0, 1.0) : 0; }
+  std::optional<std::size_t> path_segment() const override {
+    if (!started_ || !ok_) return std::nullopt;
+    return los_.progress().segment + dropped_ + offset_;
+  }
+  /// The path was built from `offset` points on (a resumed instance).
+  void set_offset(std::size_t offset) { offset_ = offset; }
 
  private:
   tasks::LosGuidance los_;
+  std::size_t dropped_ = 0;  ///< the start point, dropped when it was on the first waypoint
+  std::size_t offset_ = 0;
   bool already_there_ = false;
   bool ok_ = false;
   bool started_ = false;
@@ -240,7 +249,7 @@ math::Vec2 target_position(const missions::PlanTarget& t, double t_s) {
 }
 
 std::unique_ptr<StepBehaviour> make_behaviour(const missions::PlanStep& s, const math::NavState& nav,
-                                              const BehaviourContext& c) {
+                                              const BehaviourContext& c, std::optional<std::size_t> resume_segment) {
   const std::string& k = s.kind->name;
   auto points = [&](const char* name) {
     std::vector<math::Vec2> out;
@@ -269,7 +278,19 @@ std::unique_ptr<StepBehaviour> make_behaviour(const missions::PlanStep& s, const
         turn.push_back(!on_transect[i]);
       }
     }
-    return std::make_unique<PathBehaviour>(std::move(path), s.number("speed_mps"), 3.0, std::move(turn));
+    std::size_t offset = 0;
+    if (resume_segment && *resume_segment > 0 && *resume_segment + 1 < path.size()) {
+      // Resumed: from here straight to the end of the segment that was being flown (a run-in,
+      // not scored), then on along the path.
+      offset = *resume_segment;
+      path.erase(path.begin() + 1, path.begin() + static_cast<std::ptrdiff_t>(offset) + 1);
+      turn.erase(turn.begin() + 1, turn.begin() + static_cast<std::ptrdiff_t>(offset) + 1);
+      path[0] = here;
+      turn[0] = true;
+    }
+    auto b = std::make_unique<PathBehaviour>(std::move(path), s.number("speed_mps"), 3.0, std::move(turn));
+    b->set_offset(offset);
+    return b;
   }
   if (k == "hold_heading")
     return std::make_unique<HoldHeadingBehaviour>(s.number("heading_deg") * kDeg, s.number("speed_mps"), s.number("duration_s"));

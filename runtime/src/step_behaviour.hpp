@@ -41,12 +41,18 @@ class StepBehaviour {
   /// Dock/intercept results.
   [[nodiscard]] virtual std::optional<double> miss_distance_m() const { return std::nullopt; }
   [[nodiscard]] virtual std::optional<bool> docked() const { return std::nullopt; }
+  /// Path behaviours: the segment being flown, numbered on the path as make_behaviour builds
+  /// it ([start, p0, p1, ...]: segment k flies towards point k+1). For checkpoints.
+  [[nodiscard]] virtual std::optional<std::size_t> path_segment() const { return std::nullopt; }
   [[nodiscard]] virtual std::optional<double> dock_rel_speed_mps() const { return std::nullopt; }
 };
 
-/// Creates the behaviour of a primitive step. `start` is the vehicle's estimated position.
+/// Creates the behaviour of a primitive step from the vehicle's estimated position. With
+/// `resume_segment` (a path_segment() of an earlier instance, after a restart) a path
+/// behaviour flies from here straight to that segment's end and on, instead of from the start.
 std::unique_ptr<StepBehaviour> make_behaviour(const missions::PlanStep& step, const math::NavState& nav,
-                                              const BehaviourContext& c);
+                                              const BehaviourContext& c,
+                                              std::optional<std::size_t> resume_segment = std::nullopt);
 
 /// Station keeping about `at` within `radius_m` (also used to hold position while paused).
 tasks::GuidanceCommand hold_point(const BehaviourContext& c, const math::Vec2& at, double radius_m, double max_speed_mps);

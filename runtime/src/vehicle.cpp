@@ -180,13 +180,43 @@ struct Vehicle::Impl {
     json steps = json::array();
     for (const auto& s : r.steps()) steps.push_back({{"id", s.id}, {"state", s.state}, {"t_start", s.t_start}, {"t_end", s.t_end}});
     const LoopSnapshot& s = r.snapshot();
+    const RunnerState st = r.state();
+    json clocks = st.step_clocks_s;
+    json running = json::array();
+    for (const auto& [i, seg] : st.running) running.push_back({i, seg ? json(*seg) : json(nullptr)});
     return {{"version", 1},
             {"cycle", r.cycles()},
             {"t_s", r.time_s()},
             {"executor", executor_json(r.executor().snapshot())},
             {"inputs", inputs},
             {"steps", steps},
+            {"clocks", clocks},
+            {"running", running},
+            {"pose", {{"n", st.pos_ned_m.x()}, {"e", st.pos_ned_m.y()}, {"heading_rad", st.heading_rad}}},
             {"truth", {{"n", s.true_pos.x()}, {"e", s.true_pos.y()}, {"heading_rad", s.true_heading_rad}}}};
+  }
+
+  /// The RunnerState of a checkpoint's JSON (for a restore without replay).
+  static RunnerState runner_state(const json& j, std::uint64_t last_seq) {
+    RunnerState st;
+    const json& ex = j.at("executor");
+    st.executor.marking = ex.at("marking").get<std::vector<engine::Tokens>>();
+    st.executor.latched_events = ex.at("latched").get<decltype(st.executor.latched_events)>();
+    st.executor.firings = ex.at("firings").get<std::uint64_t>();
+    for (const auto& s : j.at("steps"))
+      st.steps.push_back({s.at("id").get<std::string>(), s.at("state").get<std::string>(), s.at("t_start").get<double>(),
+                          s.at("t_end").get<double>()});
+    st.step_clocks_s = j.at("clocks").get<std::vector<double>>();
+    for (const auto& r : j.at("running"))
+      st.running.emplace_back(r.at(0).get<std::size_t>(),
+                              r.at(1).is_null() ? std::nullopt : std::optional<std::size_t>(r.at(1).get<std::size_t>()));
+    for (const auto& in : j.at("inputs")) st.inputs.emplace_back(in.at(0).get<std::uint64_t>(), in.at(1).get<std::string>());
+    st.cycles = j.at("cycle").get<std::uint64_t>();
+    st.t_s = j.at("t_s").get<double>();
+    st.last_seq = last_seq;
+    st.pos_ned_m = {j.at("pose").at("n").get<double>(), j.at("pose").at("e").get<double>()};
+    st.heading_rad = j.at("pose").at("heading_rad").get<double>();
+    return st;
   }
 
   void publish(Mission& m) {
@@ -327,9 +357,6 @@ struct Vehicle::Impl {
       std::lock_guard lock(db_mu);
       db->end_run(run->id, "failed", wall_ms());
     };
-    // Replay needs a deterministic world: the simulator. Real drivers (or real CAN nodes) would
-    // be commanded again and answer differently.
-    if (opt.sim.io) return fail("it cannot be replayed with real drivers in the loop (resume is for simulated runs)");
     auto check = checked_plan(run->plan_hash);
     if (!check) return fail("its plan " + run->plan_hash + " is missing or no longer compiles");
     SimOptions sim = opt.sim;
@@ -363,6 +390,20 @@ struct Vehicle::Impl {
         return fail(std::string("its checkpoint does not parse: ") + e.what());
       }
     }
+    if (opt.sim.io) {
+      // Real drivers in the loop: no replay (it would command the thrusters again, and the
+      // sea would answer differently). Restore the net, the steps and their clocks, and the
+      // running paths' progress; the filters start again from the sensors.
+      if (!cp) return fail("it has no checkpoint to restore");
+      try {
+        m->runner->restore(runner_state(state, last_seq));
+      } catch (const std::exception& e) {
+        return fail(std::string("its checkpoint does not fit the mission: ") + e.what());
+      }
+      m->next_telemetry = cp->sim_time_s + 1.0 / opt.log_telemetry_hz;
+      m->next_checkpoint = cp->sim_time_s + opt.checkpoint_period_s;
+      return continue_resumed(std::move(m), *run, *check, target, last_seq, "restored");
+    }
     std::vector<std::pair<std::uint64_t, std::string>> inputs;
     if (cp)
       for (const auto& in : state.at("inputs")) inputs.emplace_back(in[0].get<std::uint64_t>(), in[1].get<std::string>());
@@ -380,18 +421,24 @@ struct Vehicle::Impl {
       return fail("replaying it to its checkpoint (cycle " + std::to_string(target) + ", seq " + std::to_string(last_seq) +
                   ") gave a different state (cycle " + std::to_string(r.cycles()) + ", seq " + std::to_string(replayed_seq) + ")");
     for (; next_input < inputs.size(); ++next_input) r.post(inputs[next_input].second);  // read but not yet acted on
+    continue_resumed(std::move(m), *run, *check, target, last_seq, "replayed");
+  }
+
+  void continue_resumed(std::unique_ptr<Mission> m, const storage::RunRecord& run, const missions::CheckReport& check,
+                        std::uint64_t cycle, std::uint64_t last_seq, const char* how) {
+    MissionRunner& r = *m->runner;
     m->logged = r.log().size();
     r.note("resumed", "resumed");
-    m->writer = std::make_unique<storage::LogWriter>(db->path(), run->id);
-    std::fprintf(stderr, "gannet: resumed run %lld (plan %s) at t = %.1f s, cycle %llu, after event %llu\n",
-                 static_cast<long long>(run->id), check->plan->name.c_str(), r.time_s(),
-                 static_cast<unsigned long long>(target), static_cast<unsigned long long>(last_seq));
+    m->writer = std::make_unique<storage::LogWriter>(db->path(), run.id);
+    std::fprintf(stderr, "gannet: resumed run %lld (plan %s) at t = %.1f s, cycle %llu, after event %llu (%s)\n",
+                 static_cast<long long>(run.id), check.plan->name.c_str(), r.time_s(), static_cast<unsigned long long>(cycle),
+                 static_cast<unsigned long long>(last_seq), how);
     {
       std::lock_guard lock(mu);
       mission_active = true;
-      net_mission = std::shared_ptr<const missions::CompiledMission>(check, &*check->mission);
-      net_run = run->id;
-      net_plan = run->plan_hash;
+      net_mission = std::shared_ptr<const missions::CompiledMission>(m->check, &*m->check->mission);
+      net_run = run.id;
+      net_plan = run.plan_hash;
     }
     publish(*m);
     std::lock_guard lock(mu);

@@ -117,6 +117,23 @@ struct LoopSnapshot {
   bool paused = false;
 };
 
+/// What a checkpoint restores without replay (a run with real drivers in the loop): the net,
+/// the steps, their clocks, the loop time and the running behaviours' progress. The filters
+/// start again from the sensors; the simulated plant (if any) from the checkpoint's pose.
+struct RunnerState {
+  engine::ExecutorSnapshot executor;
+  std::vector<StepRecord> steps;
+  std::vector<double> step_clocks_s;
+  /// Running primitive steps (compiled index) and the path segment being flown, if a path.
+  std::vector<std::pair<std::size_t, std::optional<std::size_t>>> running;
+  std::vector<std::pair<std::uint64_t, std::string>> inputs;
+  std::uint64_t cycles = 0;
+  double t_s = 0;
+  std::uint64_t last_seq = 0;
+  math::Vec2 pos_ned_m = math::Vec2::Zero();  ///< where the (simulated) vehicle was
+  double heading_rad = 0;
+};
+
 /// Runs a compiled mission against the simulated vehicle, faster than real time (the caller
 /// paces it for real time). One thread; cycle() is the loop body.
 class MissionRunner final : public engine::ExecutorHost, public engine::ExecutorObserver {
@@ -138,6 +155,12 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Cycles run so far.
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
   [[nodiscard]] const std::vector<StepRecord>& steps() const noexcept { return records_; }
+  /// The state to checkpoint for a restore (RunnerState). Allocates.
+  [[nodiscard]] RunnerState state() const;
+  /// Continues from `state` (taken from a runner of the same mission): before the first
+  /// cycle only. Throws std::invalid_argument if it does not fit the mission.
+  void restore(const RunnerState& state);
+
   /// Health and timing of the loop's system tasks (and the drivers', if any). Allocates: not
   /// for the loop itself.
   [[nodiscard]] std::vector<TaskHealth> task_health() const;
@@ -216,6 +239,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<std::unique_ptr<StepBehaviour>> behaviours_;  ///< by compiled step index; null when not running
   std::vector<StepRecord> records_;
   std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
+  /// After a restore: behaviours to re-create (with their path segment) once navigation is valid.
+  std::vector<std::pair<std::size_t, std::optional<std::size_t>>> restart_;
   std::deque<std::string> operator_events_;  ///< internal (start, scripted) events for the next cycle
   std::deque<std::string> posted_;           ///< post()ed events for the next cycle
   std::vector<std::pair<std::uint64_t, std::string>> inputs_;
