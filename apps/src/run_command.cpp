@@ -33,6 +33,7 @@ struct RunArgs {
   std::string plan;
   std::uint64_t seed = 1;
   double speedup = 1.0;
+  double log_rate_hz = 1.0;
   ServeArgs serve;
 };
 
@@ -102,6 +103,7 @@ int run_onboard(RunArgs a) {
   vo.vehicle = *resolved.vehicle;
   vo.db_path = a.db;
   vo.sim.seed = a.seed;
+  vo.log_telemetry_hz = a.log_rate_hz;
   vo.speedup = a.speedup;
   block_stop_signals();  // before the drivers' and the loop's threads start
   // The drivers the config names; none: the simulated vehicle's sensors and thrusters.
@@ -179,6 +181,9 @@ void register_run_command(CLI::App& app, int& exit_code) {
   run->add_option("--db", a->db, "SQLite run log (default: the config's \"db\", else a temporary file)");
   run->add_option("--listen,--serve", a->serve.listen, "API address ADDR:PORT (default: the config's api.listen, else 127.0.0.1:8080)");
   run->add_option("--plan", a->plan, "Upload this plan at start and run it");
+  run->add_option("--log-rate", a->log_rate_hz, "Telemetry rows per second in the run log")
+      ->check(CLI::Range(0.01, 50.0))
+      ->capture_default_str();
   run->add_option("--seed", a->seed, "Seed of the simulated sensors and disturbances")->capture_default_str();
   run->add_option("--speedup", a->speedup, "Pace (1: real time; simulated vehicle only)")
       ->check(CLI::PositiveNumber)

@@ -40,6 +40,7 @@ struct SimArgs {
   std::string report;
   std::string svg;
   bool quiet = false;
+  double log_rate_hz = 1.0;
   ServeArgs serve;
 };
 
@@ -214,6 +215,7 @@ int run_sim(const SimArgs& a) {
   vo.vehicle = *vehicle;
   vo.db_path = a.db;
   vo.sim.seed = a.seed;
+  vo.log_telemetry_hz = a.log_rate_hz;
   vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
   // Served runs are watched: real time unless --speedup says otherwise.
   vo.speedup = a.realtime ? 1.0 : a.speedup > 0 ? a.speedup : serving ? 1.0 : 0.0;
@@ -342,6 +344,9 @@ void register_sim_command(CLI::App& app, int& exit_code) {
                       ->check(CLI::PositiveNumber);
   sim->add_flag("--realtime", a->realtime, "Run in real time")->excludes(speedup);
   sim->add_option("--db", a->db, "SQLite run log (plans, runs, events, telemetry, checkpoints)");
+  sim->add_option("--log-rate", a->log_rate_hz, "Telemetry rows per second of mission time in the run log")
+      ->check(CLI::Range(0.01, 50.0))
+      ->capture_default_str();
   sim->add_option("--report", a->report, "Write the run report (JSON)");
   sim->add_option("--svg", a->svg, "Draw plan, obstacles and true/estimated track (SVG)");
   sim->add_flag("--quiet", a->quiet, "No progress or summary");

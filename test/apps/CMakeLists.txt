@@ -1,3 +1,6 @@
 gannet_add_test(cli_test SOURCES cli_test.cpp DEPS nlohmann_json::nlohmann_json gannet::storage gannet_test_support)
 add_dependencies(cli_test gannet)
 target_compile_definitions(cli_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")
+gannet_add_test(run_command_test SOURCES run_command_test.cpp DEPS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
+add_dependencies(run_command_test gannet)
+target_compile_definitions(run_command_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")
