@@ -45,9 +45,13 @@ TEST(Dlqr, DoubleIntegratorAgreesWithRiccatiIterationAndStabilises) {
   }
   const math::Mat<3, 6> k_iter = (r + h.transpose() * p * h).inverse() * h.transpose() * p * f;
   EXPECT_LT((k_iter - res.gain).norm(), 1e-8 * k_iter.norm());
-  // Closed loop F − H K has every eigenvalue inside the unit circle.
-  const Eigen::Matrix<std::complex<double>, 6, 1> ev = (f - h * res.gain).eigenvalues();
-  for (int i = 0; i < 6; ++i) EXPECT_LT(std::abs(ev[i]), 1.0);
+  // Closed loop F − H K is stable (every eigenvalue inside the unit circle) iff its powers go
+  // to zero: by Gelfand's formula ‖A^k‖^(1/k) → ρ(A), so ‖A^256‖ < 1e-6 bounds ρ below 0.95.
+  // (Checked by powers rather than Eigen's EigenSolver, whose instantiation alone took GCC a
+  // minute of this file's compile time.)
+  math::Mat<6, 6> power = f - h * res.gain;
+  for (int i = 0; i < 8; ++i) power = power * power;  // A^256
+  EXPECT_LT(power.norm(), 1e-6);
   // Decoupled axes: K = [k1 I, k2 I].
   EXPECT_NEAR(res.gain(0, 0), res.gain(1, 1), 1e-9);
   EXPECT_NEAR(res.gain(0, 1), 0.0, 1e-9);
