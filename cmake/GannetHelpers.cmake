@@ -46,6 +46,10 @@ function(gannet_add_test name)
   include(GoogleTest)
   gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
     DISCOVERY_TIMEOUT 60)
+  # The fast labels' executables, for the `fast_tests` target (the sanitizer pass builds only them).
+  if("unit" IN_LIST ARG_LABELS OR "mcc" IN_LIST ARG_LABELS)
+    set_property(GLOBAL APPEND PROPERTY GANNET_FAST_TESTS ${name})
+  endif()
 endfunction()
 
 # gannet_add_bench(<name> SOURCES ... [DEPS ...])

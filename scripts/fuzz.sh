@@ -13,10 +13,22 @@ flags=(-std=c++20 -O1 -g1 -fsanitize=fuzzer,address,undefined -fno-sanitize-reco
 engine_src=(engine/src/net.cpp engine/src/executor.cpp engine/src/invariants.cpp engine/src/analyser.cpp engine/src/pnml.cpp)
 missions_src=(primitives/src/primitive.cpp missions/src/survey_grid.cpp missions/src/plan_parser.cpp
               missions/src/compiler.cpp missions/src/skeleton.cpp missions/src/checker.cpp)
-[ "$out/pnml_fuzz" -nt fuzz/pnml_fuzz.cpp ] && [ "$out/pnml_fuzz" -nt engine/src/analyser.cpp ] ||
-  clang++ "${flags[@]}" fuzz/pnml_fuzz.cpp "${engine_src[@]}" -lpugixml -o "$out/pnml_fuzz"
-[ "$out/plan_fuzz" -nt fuzz/plan_fuzz.cpp ] && [ "$out/plan_fuzz" -nt missions/src/plan_parser.cpp ] ||
-  clang++ "${flags[@]}" fuzz/plan_fuzz.cpp "${missions_src[@]}" "${engine_src[@]}" -lpugixml -lGeographicLib -o "$out/plan_fuzz"
+# Each source compiled once (shared by both fuzzers), in parallel, and only when it changed.
+mkdir -p "$out/obj"
+# A changed header (or these flags) invalidates every object.
+echo "${flags[*]}" > "$out/obj/flags.new"
+if ! cmp -s "$out/obj/flags.new" "$out/obj/flags" ||
+   [ -n "$(find engine/include math/include primitives/include missions/include -newer "$out/obj/flags" 2>/dev/null | head -1)" ]; then
+  rm -f "$out"/obj/*.o
+fi
+mv "$out/obj/flags.new" "$out/obj/flags"
+objects() { for f in "$@"; do echo "$out/obj/$(echo "$f" | tr / _).o"; done; }
+export out
+printf '%s\n' fuzz/pnml_fuzz.cpp fuzz/plan_fuzz.cpp "${engine_src[@]}" "${missions_src[@]}" |
+  xargs -P "$(nproc)" -I{} sh -c 'o="$out/obj/$(echo {} | tr / _).o"; [ "$o" -nt {} ] || clang++ "$@" -c {} -o "$o"' sh "${flags[@]}"
+clang++ "${flags[@]}" $(objects fuzz/pnml_fuzz.cpp "${engine_src[@]}") -lpugixml -o "$out/pnml_fuzz"
+clang++ "${flags[@]}" $(objects fuzz/plan_fuzz.cpp "${missions_src[@]}" "${engine_src[@]}") -lpugixml -lGeographicLib \
+  -o "$out/plan_fuzz"
 
 mkdir -p "$out/corpus_pnml" "$out/corpus_plan"
 shared="${GANNET_SHARED_DIR:-../shared}"

@@ -18,7 +18,7 @@ ctest --test-dir build --output-on-failure --parallel "$jobs" "$@"
 if [ "${GANNET_SANITIZE:-1}" != 0 ]; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" \
     -DGANNET_SANITIZE=ON -DGANNET_BUILD_BENCH=OFF
-  cmake --build build-asan --parallel "$jobs"
+  cmake --build build-asan --parallel "$jobs" --target fast_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure --parallel "$jobs" -L 'unit|mcc$' "$@"
 fi

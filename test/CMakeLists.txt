@@ -14,6 +14,11 @@ add_subdirectory(apps)
 add_subdirectory(web)
 add_subdirectory(browser)
 
+# Every executable of the fast labels (unit, mcc) and the CLI they run: what
+# `ctest -L 'unit|mcc$'` needs, so the sanitizer pass of scripts/test.sh builds only that.
+get_property(gannet_fast_tests GLOBAL PROPERTY GANNET_FAST_TESTS)
+add_custom_target(fast_tests DEPENDS ${gannet_fast_tests} gannet)
+
 # Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 20 s each.
 add_test(NAME Fuzz.PnmlReaderAndPlanChecker COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)
 set_tests_properties(Fuzz.PnmlReaderAndPlanChecker PROPERTIES LABELS fuzz TIMEOUT 900
