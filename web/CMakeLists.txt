@@ -15,6 +15,7 @@ gannet_add_library(web
     src/json_views.cpp
     src/vehicle_api.cpp
     src/http_client.cpp
+    src/shore.cpp
   PUBLIC_DEPS gannet::runtime gannet::storage Boost::headers Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE_DEPS gannet::engine gannet::missions
 )

@@ -5,3 +5,7 @@ gannet_add_test(web_api_test
   SOURCES api_test.cpp ws_test.cpp
   DEPS gannet::web gannet::storage
   LABELS integration TIMEOUT 120)
+gannet_add_test(web_shore_test
+  SOURCES shore_test.cpp
+  DEPS gannet::web gannet::storage
+  LABELS integration TIMEOUT 180)

@@ -1,0 +1,173 @@
+// The shore station against a real served vehicle on loopback: mirroring, the shore API and
+// command forwarding, and a link outage mid-run after which the shore log equals the vehicle's.
+#include "gannet/web/shore.hpp"
+
+#include <gtest/gtest.h>
+
+#include "tcp_forwarder.hpp"
+#include "web_fixture.hpp"
+
+namespace gannet::web::test {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr const char* kShoreToken = "shore-token-abcdef";
+
+ShoreOptions shore_options(const TempDir& dir, const Url& vehicle_url) {
+  ShoreOptions o;
+  o.vehicles.push_back({"delfim", vehicle_url, kToken});
+  o.db_path = (dir / "shore.db").string();
+  o.server.token = kShoreToken;
+  o.retry_min = 20ms;
+  o.retry_max = 200ms;
+  o.idle_timeout = 2s;
+  o.request_timeout = 2s;
+  return o;
+}
+
+/// Polls `cond` every 5 ms for up to `limit` of wall time (the only waits in these tests: they
+/// wait for a state, and never assert on how long it took).
+template <class Cond>
+bool eventually(Cond cond, std::chrono::milliseconds limit = 20s) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (cond()) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return cond();
+}
+
+void expect_same_log(const std::vector<storage::EventRecord>& shore, const std::vector<storage::EventRecord>& vehicle) {
+  ASSERT_EQ(shore.size(), vehicle.size());
+  for (std::size_t i = 0; i < shore.size(); ++i) {
+    EXPECT_EQ(shore[i].seq, vehicle[i].seq) << i;
+    EXPECT_EQ(shore[i].name, vehicle[i].name) << i;
+    EXPECT_EQ(shore[i].kind, vehicle[i].kind) << i;
+    EXPECT_EQ(shore[i].step, vehicle[i].step) << i;
+    EXPECT_EQ(shore[i].sim_time_s, vehicle[i].sim_time_s) << i;
+    EXPECT_EQ(shore[i].wall_ms, vehicle[i].wall_ms) << i;
+  }
+}
+
+TEST(Shore, MirrorsRunsAndServesThemWithTheVehiclesIds) {
+  ServedVehicle served;
+  const std::string id = served.upload(short_plan());
+  auto c = served.client();
+  const auto first_run = body(c.post("/api/mission/start", json{{"plan_id", id}}.dump()))["run"].get<std::int64_t>();
+  served.vehicle->wait(30);
+
+  TempDir dir;
+  Shore shore(shore_options(dir, served.url));
+  shore.start();
+  const auto reference = vehicle_events(*served.vehicle, first_run);
+  ASSERT_TRUE(eventually([&] { return shore.mirrored_events("delfim", first_run).size() == reference.size(); }));
+  expect_same_log(shore.mirrored_events("delfim", first_run), reference);
+
+  HttpClient sc(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), kShoreToken);
+  ASSERT_TRUE(eventually([&] { return body(sc.get("/api/vehicles"))["vehicles"][0]["link"] == "up"; }));
+  const auto vehicles = body(sc.get("/api/vehicles"))["vehicles"];
+  ASSERT_EQ(vehicles.size(), 1u);
+  EXPECT_EQ(vehicles[0]["name"], "delfim");
+
+  const auto runs = body(sc.get("/api/vehicles/delfim/runs"))["runs"];
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0]["run"], first_run);
+  EXPECT_EQ(runs[0]["plan_id"], id);
+  ASSERT_TRUE(eventually([&] { return body(sc.get("/api/vehicles/delfim/runs"))["runs"][0]["outcome"] == "completed"; }));
+  const auto events = body(sc.get("/api/vehicles/delfim/runs/" + std::to_string(first_run) + "/events?after=2"));
+  ASSERT_EQ(events["events"].size(), reference.size() - 2);
+  EXPECT_EQ(events["events"][0]["seq"], 3);
+  EXPECT_FALSE(body(sc.get("/api/vehicles/delfim/runs/" + std::to_string(first_run) + "/telemetry"))["telemetry"].empty());
+  const auto plan = body(sc.get("/api/vehicles/delfim/plans/" + id));
+  EXPECT_EQ(plan["name"], "short-hop");
+  EXPECT_TRUE(plan["geometry"].is_object());
+  EXPECT_EQ(body(sc.get("/api/vehicles/delfim/plans"))["plans"].size(), 1u);
+  EXPECT_EQ(body(sc.get("/api/vehicles/delfim/status"))["link"], "up");
+  EXPECT_EQ(sc.get("/api/vehicles/nobody/status").status, 404u);
+  EXPECT_EQ(sc.get("/api/vehicles/delfim/runs/99/events").status, 404u);
+  EXPECT_EQ(sc.get("/api/vehicles/delfim/net").status, 200u);
+
+  // Commands: the shore's token in, the vehicle's token forwarded.
+  HttpClient anonymous(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), "");
+  EXPECT_EQ(anonymous.post("/api/vehicles/delfim/mission/start", json{{"plan_id", id}}.dump()).status, 401u);
+  HttpClient vehicle_token(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), kToken);
+  EXPECT_EQ(vehicle_token.post("/api/vehicles/delfim/mission/start", json{{"plan_id", id}}.dump()).status, 401u);
+  const auto started = sc.post("/api/vehicles/delfim/mission/start", json{{"plan_id", id}}.dump());
+  ASSERT_EQ(started.status, 202u) << started.body;
+  const auto second_run = body(started)["run"].get<std::int64_t>();
+  EXPECT_EQ(second_run, first_run + 1);
+  EXPECT_EQ(sc.post("/api/vehicles/delfim/mission/dance", "").status, 404u);
+  EXPECT_EQ(sc.post("/api/vehicles/delfim/plans", "{").status, 400u);  // the vehicle's answer, passed on
+  served.vehicle->wait(30);
+  const auto second = vehicle_events(*served.vehicle, second_run);
+  ASSERT_TRUE(eventually([&] { return shore.mirrored_events("delfim", second_run).size() == second.size(); }));
+  expect_same_log(shore.mirrored_events("delfim", second_run), second);
+
+  // The shore's own /ws for this vehicle replays from its mirror.
+  WsClient ws;
+  ASSERT_FALSE(ws.connect(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), "/ws?vehicle=delfim"));
+  ASSERT_FALSE(ws.write(json{{"type", "subscribe"}, {"run", first_run}, {"after", 0}}.dump()));
+  std::vector<std::uint64_t> seqs;
+  while (seqs.size() < reference.size()) {
+    std::string text;
+    ASSERT_FALSE(ws.read_for(text, 10s));
+    const auto j = json::parse(text);
+    if (j["type"] == "event" && j["run"] == first_run) seqs.push_back(j["seq"]);
+  }
+  for (std::size_t i = 0; i < seqs.size(); ++i) EXPECT_EQ(seqs[i], reference[i].seq);
+}
+
+TEST(Shore, UnreachableVehicleIsDownAndCommandsAnswer503) {
+  TempDir dir;
+  // A port nothing listens on: bind one, learn it, close it.
+  std::uint16_t port = 0;
+  {
+    boost::asio::io_context ioc;
+    boost::asio::ip::tcp::acceptor a(ioc, {boost::asio::ip::make_address("127.0.0.1"), 0});
+    port = a.local_endpoint().port();
+  }
+  Shore shore(shore_options(dir, *parse_url("http://127.0.0.1:" + std::to_string(port))));
+  shore.start();
+  HttpClient sc(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), kShoreToken);
+  const auto v = body(sc.get("/api/vehicles"))["vehicles"][0];
+  EXPECT_EQ(v["link"], "down");
+  const auto r = sc.post("/api/vehicles/delfim/mission/abort", "");
+  EXPECT_EQ(r.status, 503u);
+  EXPECT_EQ(body(r)["error"]["code"], "unreachable");
+}
+
+TEST(ShoreLinkOutage, ShoreLogEqualsVehicleLogAfterThirtySecondsOfMissionWithoutLink) {
+  ServedVehicle served(50.0);  // 50 times real time: the 30 s outage lasts 0.6 s of wall time
+  const std::string id = served.upload(short_plan(120));
+  TcpForwarder radio("127.0.0.1", served.api->port());
+  TempDir dir;
+  Shore shore(shore_options(dir, *parse_url("http://127.0.0.1:" + std::to_string(radio.port()))));
+  shore.start();
+  ASSERT_TRUE(eventually([&] { return shore.links()[0].up; }));
+
+  // Operator events inside the outage, so that the shore has something to miss.
+  const auto started = served.vehicle->start(id, {{70.0, "pause"}, {80.0, "resume"}});
+  ASSERT_TRUE(started.ok());
+  const auto run = *started.run;
+  auto mission_t = [&] { return served.vehicle->status().loop.t_s; };
+  ASSERT_TRUE(eventually([&] { return mission_t() >= 60.0; }));
+  radio.cut();
+  const double cut_t = mission_t();
+  ASSERT_TRUE(eventually([&] { return mission_t() >= cut_t + 30.0; }));
+  EXPECT_FALSE(shore.links()[0].up) << "the shore did not notice the cut";
+  radio.restore();
+  const double restore_t = mission_t();
+  ASSERT_TRUE(served.vehicle->wait(60).has_value());
+
+  const auto reference = vehicle_events(*served.vehicle, run);
+  ASSERT_TRUE(eventually([&] { return shore.mirrored_events("delfim", run).size() >= reference.size(); }, 30s));
+  expect_same_log(shore.mirrored_events("delfim", run), reference);
+  std::size_t during_outage = 0;
+  for (const auto& e : reference) during_outage += e.sim_time_s > cut_t && e.sim_time_s < restore_t;
+  EXPECT_GT(during_outage, 0u) << "the outage window [" << cut_t << ", " << restore_t << "] held no events";
+  EXPECT_GE(shore.links()[0].connects, 2u);
+}
+
+}  // namespace
+}  // namespace gannet::web::test

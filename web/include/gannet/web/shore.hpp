@@ -1,0 +1,87 @@
+#pragma once
+// The shore station (`gannet shore`): links to one or more vehicles' APIs, a mirror of their
+// run logs in its own SQLite database, and the same API for each vehicle under
+// /api/vehicles/{name}/… (docs/api.md, "Shore station"; docs/web.md).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "gannet/storage/records.hpp"
+#include "gannet/web/http_client.hpp"
+#include "gannet/web/live_hub.hpp"
+#include "gannet/web/server.hpp"
+
+namespace gannet::web {
+
+/// One vehicle the shore follows.
+struct ShoreVehicle {
+  std::string name;   ///< the shore's key for it (`--vehicle NAME=URL`)
+  Url url;
+  std::string token;  ///< the vehicle's command token (forwarded commands carry it)
+};
+
+struct ShoreOptions {
+  std::vector<ShoreVehicle> vehicles;
+  std::string db_path;  ///< the mirror (created if absent; a restart continues from it)
+  ServerOptions server; ///< where the shore serves its UI and API, and the shore's own token
+  double telemetry_rate_hz = 1.0;  ///< rate of the telemetry mirrored from each vehicle's /ws
+  std::chrono::milliseconds retry_min{200};  ///< first back-off after a link drops
+  std::chrono::milliseconds retry_max{5000}; ///< back-off doubles up to this
+  std::chrono::milliseconds request_timeout{5000};
+  /// A link with no message for this long (telemetry keeps a healthy one busy) is dropped.
+  std::chrono::milliseconds idle_timeout{5000};
+};
+
+/// What GET /api/vehicles shows of a link.
+struct LinkStatus {
+  std::string name;
+  std::string url;
+  bool up = false;
+  std::optional<std::int64_t> run;  ///< the vehicle's current run (vehicle ids)
+  std::string state = "unknown";
+  std::uint64_t last_seq = 0;       ///< last event of `run` in the mirror
+  std::uint64_t connects = 0;       ///< successful (re)connections so far
+};
+
+/// The shore station.
+///
+/// Threads: one per vehicle link (blocking Beast clients with timeouts), plus the Server's I/O
+/// and worker threads. A link connects to the vehicle's /ws, then fetches, for every run the
+/// vehicle lists, the events after the mirror's last seq by GET /api/runs/{id}/events?after=
+/// (and telemetry after the mirror's last time), then subscribes to the live stream from there.
+/// Events are stored only in seq order without gaps (a gap triggers another fetch), so after
+/// any outage the mirror equals the vehicle's log: nothing lost, nothing duplicated. A dropped
+/// link is retried with exponential back-off. Commands are forwarded with the vehicle's token.
+class Shore {
+ public:
+  /// Opens (or creates) the mirror; throws storage::StorageError if it cannot.
+  explicit Shore(ShoreOptions options);
+  ~Shore();
+  Shore(const Shore&) = delete;
+  Shore& operator=(const Shore&) = delete;
+
+  /// Starts the links and the server (throws std::system_error if the address cannot be bound).
+  void start();
+  /// Stops the links and the server. Idempotent.
+  void stop();
+  [[nodiscard]] std::uint16_t port() const noexcept;
+
+  [[nodiscard]] std::vector<LinkStatus> links() const;
+  /// Every mirrored event of `vehicle`'s run `vehicle_run`, by seq.
+  [[nodiscard]] std::vector<storage::EventRecord> mirrored_events(const std::string& vehicle,
+                                                                  std::int64_t vehicle_run) const;
+
+  struct Impl;  ///< defined in shore.cpp
+
+ private:
+  std::shared_ptr<Impl> impl_;
+};
+
+/// Parses `NAME=URL` (URL http://host:port); nullopt with nothing said on error.
+[[nodiscard]] std::optional<ShoreVehicle> parse_vehicle_arg(const std::string& arg);
+
+}  // namespace gannet::web
