@@ -40,6 +40,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
       heading_(vehicle_.hull, vehicle_.thrusters),
       speed_(vehicle_.hull, vehicle_.thrusters),
       allocation_(vehicle_.hull, vehicle_.thrusters) {
+  max_speed_mps_ = vehicle_.model_max_speed_mps();
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   sim_.reset(math::Time{}, init);
@@ -54,6 +55,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   executor_->add_observer(static_cast<engine::ExecutorObserver*>(this));
   behaviours_.resize(mission_.steps.size());
   step_clock_s_.assign(mission_.steps.size(), 0.0);
+  step_xt_.assign(mission_.steps.size(), {});
   for (const auto& s : mission_.steps) records_.push_back({s.id, "pending", -1, -1});
   std::sort(options_.scripted_events.begin(), options_.scripted_events.end());
   planned_length_m_ = std::max(1.0, options_.planned_length_m);
@@ -90,7 +92,7 @@ void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   const std::string_view name = mission_.net.label(action);
   if (name == primitives::kActionStart) {
     const missions::PlanStep& step = *mission_.steps[i].plan;
-    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, vehicle_.model_max_speed_mps()};
+    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
     behaviours_[i] = make_behaviour(step, nav_, c);
     step_clock_s_[i] = 0;
   } else if (name == primitives::kActionStop) {
@@ -196,7 +198,7 @@ void MissionRunner::guide_control_actuate() {
       continue;
     }
     step_clock_s_[i] += dt_s_;
-    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, sim_.truth().stamp, &nav_, &plan_, vehicle_.model_max_speed_mps()};
+    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
     tasks::GuidanceCommand out = g;
     const auto status = b->update(c, out);
     if (b->motion()) {
@@ -209,6 +211,10 @@ void MissionRunner::guide_control_actuate() {
         xt_sum2_ += *xt * *xt;
         xt_max_ = std::max(xt_max_, std::abs(*xt));
         ++xt_n_;
+        CrossTrack& sx = step_xt_[i];
+        sx.sum2 += *xt * *xt;
+        sx.max = std::max(sx.max, std::abs(*xt));
+        ++sx.n;
       }
       if (auto m = b->miss_distance_m()) miss_distance_ = std::min(miss_distance_.value_or(1e18), *m);
       if (auto d = b->docked()) docked_ = *d || docked_.value_or(false);
@@ -225,8 +231,8 @@ void MissionRunner::guide_control_actuate() {
   const bool ended = executor_->tokens(mission_.places.completed) > 0 || executor_->tokens(mission_.places.aborted) > 0;
   if (paused || (ended && g.mode == tasks::GuidanceCommand::Mode::Stop)) {
     if (!hold_point_) hold_point_ = nav_.valid ? nav_.pos_ned_m : sim_.truth().pos_ned_m;
-    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, vehicle_.model_max_speed_mps()};
-    g = hold_point(c, *hold_point_, 3.0, std::min(0.8, vehicle_.model_max_speed_mps()));
+    BehaviourContext c{t_s_, 0, dt_s_, sim_.truth().stamp, &nav_, &plan_, max_speed_mps_};
+    g = hold_point(c, *hold_point_, 3.0, std::min(0.8, max_speed_mps_));
   } else {
     hold_point_.reset();
   }
@@ -329,8 +335,20 @@ RunReport MissionRunner::report() const {
   r.outcome = completed ? "completed" : aborted ? "aborted" : "failed";
   r.sim_time_s = t_s_;
   r.wall_time_s = wall_s_;
-  for (const auto& s : records_)
-    if (mission_.step_by_id(s.id)->plan->type == missions::PlanStep::Type::Primitive) r.steps.push_back(s);
+  CrossTrack survey;
+  for (std::size_t i = 0; i < records_.size(); ++i) {
+    const missions::PlanStep& plan_step = *mission_.steps[i].plan;
+    if (plan_step.type != missions::PlanStep::Type::Primitive) continue;
+    StepRecord s = records_[i];
+    const CrossTrack& x = step_xt_[i];
+    if (x.n > 0) {
+      s.cross_track_rms_m = std::sqrt(x.sum2 / static_cast<double>(x.n));
+      s.cross_track_max_m = x.max;
+      if (plan_step.survey) survey.sum2 += x.sum2, survey.n += x.n;
+    }
+    r.steps.push_back(s);
+  }
+  if (survey.n > 0) r.survey_cross_track_rms_m = std::sqrt(survey.sum2 / static_cast<double>(survey.n));
   r.track_length_m = track_length_;
   r.cross_track_rms_m = xt_n_ ? std::sqrt(xt_sum2_ / static_cast<double>(xt_n_)) : 0.0;
   r.cross_track_max_m = xt_max_;
