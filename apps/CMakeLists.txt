@@ -6,6 +6,7 @@ add_executable(gannet
   src/plan_commands.cpp
   src/sim_command.cpp
   src/serve.cpp
+  src/shore_command.cpp
   src/driver_commands.cpp
   src/study_commands.cpp
 )

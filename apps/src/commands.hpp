@@ -18,5 +18,6 @@ void register_study_commands(CLI::App& app, int& exit_code);
 void register_plan_commands(CLI::App& app, int& exit_code);
 void register_sim_command(CLI::App& app, int& exit_code);
 void register_driver_commands(CLI::App& app, int& exit_code);
+void register_shore_command(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps
