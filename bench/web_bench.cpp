@@ -1,0 +1,228 @@
+// The vehicle API under load (issue 8, docs/performance.md "Web"):
+// - 200 WebSocket clients subscribed at 5 Hz to one vehicle running a real-time simulation:
+//   event and telemetry delivery latency, and the control loop's wake-up jitter with and
+//   without the clients;
+// - POST /api/plans of a 10,000-waypoint follow_path plan.
+// Everything runs in this process on loopback: the vehicle's control thread, the server's I/O
+// and worker threads, and one thread driving all clients with asynchronous Beast streams.
+#include <benchmark/benchmark.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/runtime/vehicle.hpp"
+#include "gannet/web/http_client.hpp"
+#include "gannet/web/vehicle_api.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using nlohmann::json;
+using tcp = net::ip::tcp;
+
+constexpr const char* kToken = "bench-token";
+
+std::int64_t wall_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1), q * static_cast<double>(v.size())));
+  return v[i];
+}
+
+struct Served {
+  fs::path db;
+  std::unique_ptr<gannet::runtime::Vehicle> vehicle;
+  std::unique_ptr<gannet::web::VehicleApi> api;
+  explicit Served(double speedup) {
+    db = fs::temp_directory_path() / ("gannet_web_bench_" + std::to_string(::getpid()) + ".db");
+    clean();
+    gannet::runtime::VehicleOptions o;
+    o.vehicle = *gannet::drivers::resolve_vehicle("delfim").vehicle;
+    o.db_path = db.string();
+    o.speedup = speedup;
+    vehicle = std::make_unique<gannet::runtime::Vehicle>(o);
+    gannet::web::ServerOptions so;
+    so.token = kToken;
+    api = std::make_unique<gannet::web::VehicleApi>(*vehicle, so);
+    api->start();
+  }
+  ~Served() {
+    api.reset();
+    vehicle.reset();
+    clean();
+  }
+  void clean() const {
+    std::error_code ec;
+    for (const char* s : {"", "-wal", "-shm"}) fs::remove(db.string() + s, ec);
+  }
+  gannet::web::Url url() const { return *gannet::web::parse_url("http://127.0.0.1:" + std::to_string(api->port())); }
+};
+
+std::string hop_plan() {
+  return json{{"gannet_plan", 1},
+              {"name", "bench-hop"},
+              {"vehicle", "delfim"},
+              {"steps",
+               {{{"id", "out"}, {"do", "goto"}, {"to", {{"n", 200}, {"e", 0}}}, {"speed_mps", 1.5}, {"radius_m", 5}},
+                {{"id", "back"}, {"do", "goto"}, {"to", {{"n", 0}, {"e", 0}}}, {"speed_mps", 1.5}, {"radius_m", 5}}}}}
+      .dump();
+}
+
+/// A lawn-mower of 10,000 waypoints, 100 per row, 10 m apart.
+std::string waypoints_plan(std::size_t n) {
+  json path = json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t row = i / 100, col = i % 100;
+    const double e = static_cast<double>(row % 2 == 0 ? col : 99 - col) * 10.0;
+    path.push_back({{"n", static_cast<double>(row) * 20.0}, {"e", e}});
+  }
+  return json{{"gannet_plan", 1},
+              {"name", "bench-10k"},
+              {"vehicle", "delfim"},
+              {"steps", {{{"id", "lines"}, {"do", "follow_path"}, {"path", path}, {"speed_mps", 1.5}}}}}
+      .dump();
+}
+
+/// One WebSocket client on the shared context: subscribes and records delivery latencies.
+class Client : public std::enable_shared_from_this<Client> {
+ public:
+  Client(net::io_context& ioc, std::vector<double>& event_ms, std::vector<double>& telemetry_ms, std::mutex& mu)
+      : ws_(ioc), resolver_(ioc), event_ms_(event_ms), telemetry_ms_(telemetry_ms), mu_(mu) {}
+
+  void start(const std::string& port, const std::string& subscribe) {
+    subscribe_ = subscribe;
+    auto results = resolver_.resolve("127.0.0.1", port);
+    beast::get_lowest_layer(ws_).connect(results);
+    ws_.handshake("127.0.0.1:" + port, "/ws");
+    ws_.write(net::buffer(subscribe_));
+    read();
+  }
+  void close() {
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().close(ec);
+  }
+  std::uint64_t received = 0;
+
+ private:
+  void read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return;
+      const auto now = wall_ms();
+      const auto j = json::parse(beast::buffers_to_string(self->buffer_.data()), nullptr, false);
+      self->buffer_.consume(self->buffer_.size());
+      ++self->received;
+      if (j.is_object() && j.contains("wall_ms") && j["wall_ms"].is_number_integer()) {
+        const double lat = static_cast<double>(now - j["wall_ms"].get<std::int64_t>());
+        std::lock_guard lock(self->mu_);
+        (j["type"] == "event" ? self->event_ms_ : self->telemetry_ms_).push_back(lat);
+      }
+      self->read();
+    });
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  tcp::resolver resolver_;
+  beast::flat_buffer buffer_;
+  std::string subscribe_;
+  std::vector<double>& event_ms_;
+  std::vector<double>& telemetry_ms_;
+  std::mutex& mu_;
+};
+
+/// A real-time run of `wall_s` seconds with an operator pause/resume every second (so that
+/// events keep coming), optionally watched by `clients` WebSocket clients.
+void run_real_time(benchmark::State& state, int clients, double wall_s) {
+  for (auto _ : state) {
+    Served served(1.0);
+    gannet::web::HttpClient http(served.url(), kToken);
+    const auto plan_id = json::parse(http.post("/api/plans", hop_plan()).body)["plan_id"].get<std::string>();
+    std::vector<double> event_ms, telemetry_ms;
+    std::mutex mu;
+    net::io_context ioc;
+    std::vector<std::shared_ptr<Client>> conns;
+    for (int i = 0; i < clients; ++i) {
+      auto c = std::make_shared<Client>(ioc, event_ms, telemetry_ms, mu);
+      c->start(std::to_string(served.api->port()), R"({"type": "subscribe", "rate_hz": 5})");
+      conns.push_back(c);
+    }
+    std::thread io([&] { ioc.run(); });
+    std::vector<std::pair<double, std::string>> script;
+    for (int s = 1; s < static_cast<int>(wall_s); ++s) script.emplace_back(s, s % 2 ? "pause" : "resume");
+    if (!served.vehicle->start(plan_id, script).ok()) state.SkipWithError("start failed");
+    std::this_thread::sleep_for(std::chrono::duration<double>(wall_s));
+    served.vehicle->command("abort");
+    served.vehicle->wait(10);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    for (auto& c : conns) c->close();
+    ioc.stop();
+    io.join();
+    const auto timing = served.vehicle->loop_timing();
+    std::lock_guard lock(mu);
+    state.counters["clients"] = clients;
+    state.counters["events_delivered"] = static_cast<double>(event_ms.size());
+    state.counters["telemetry_delivered"] = static_cast<double>(telemetry_ms.size());
+    state.counters["event_p50_ms"] = percentile(event_ms, 0.5);
+    state.counters["event_p99_ms"] = percentile(event_ms, 0.99);
+    state.counters["event_max_ms"] = percentile(event_ms, 1.0);
+    state.counters["telemetry_p50_ms"] = percentile(telemetry_ms, 0.5);
+    state.counters["telemetry_p99_ms"] = percentile(telemetry_ms, 0.99);
+    state.counters["telemetry_max_ms"] = percentile(telemetry_ms, 1.0);
+    if (timing) {
+      state.counters["loop_jitter_p50_ms"] = timing->jitter_p50_ms;
+      state.counters["loop_jitter_p99_ms"] = timing->jitter_p99_ms;
+      state.counters["loop_jitter_max_ms"] = timing->jitter_max_ms;
+      state.counters["loop_compute_p99_us"] = timing->compute_p99_us;
+    }
+  }
+}
+
+void BM_RealTimeLoopWithoutClients(benchmark::State& state) { run_real_time(state, 0, 10.0); }
+void BM_RealTimeLoopWith200ClientsAt5Hz(benchmark::State& state) { run_real_time(state, 200, 10.0); }
+BENCHMARK(BM_RealTimeLoopWithoutClients)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_RealTimeLoopWith200ClientsAt5Hz)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+void BM_PostPlan10kWaypoints(benchmark::State& state) {
+  Served served(0.0);
+  gannet::web::HttpClient http(served.url(), kToken, std::chrono::seconds(30));
+  const std::string plan = waypoints_plan(10'000);
+  std::vector<double> ms;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = http.post("/api/plans", plan);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (r.status != 201) state.SkipWithError(("upload answered " + std::to_string(r.status) + ": " + r.body.substr(0, 300)).c_str());
+  }
+  state.counters["body_kB"] = static_cast<double>(plan.size()) / 1000.0;
+  state.counters["p50_ms"] = percentile(ms, 0.5);
+  state.counters["max_ms"] = percentile(ms, 1.0);
+}
+BENCHMARK(BM_PostPlan10kWaypoints)->Unit(benchmark::kMillisecond)->Iterations(10)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
