@@ -138,8 +138,15 @@ class Client : public std::enable_shared_from_this<Client> {
       ++self->received;
       if (j.is_object() && j.contains("wall_ms") && j["wall_ms"].is_number_integer()) {
         const double lat = static_cast<double>(now - j["wall_ms"].get<std::int64_t>());
-        std::lock_guard lock(self->mu_);
-        (j["type"] == "event" ? self->event_ms_ : self->telemetry_ms_).push_back(lat);
+        const bool event = j["type"] == "event";
+        // The hub re-sends the last sample at the client's rate when the loop has published
+        // nothing newer (paused, ended): only a sample's first delivery is a delivery.
+        const double t = j.value("t", -1.0);
+        if (event || t != self->last_t_) {
+          std::lock_guard lock(self->mu_);
+          (event ? self->event_ms_ : self->telemetry_ms_).push_back(lat);
+        }
+        if (!event) self->last_t_ = t;
       }
       self->read();
     });
@@ -149,6 +156,7 @@ class Client : public std::enable_shared_from_this<Client> {
   tcp::resolver resolver_;
   beast::flat_buffer buffer_;
   std::string subscribe_;
+  double last_t_ = -1;
   std::vector<double>& event_ms_;
   std::vector<double>& telemetry_ms_;
   std::mutex& mu_;
@@ -202,8 +210,10 @@ void run_real_time(benchmark::State& state, int clients, double wall_s) {
 }
 
 void BM_RealTimeLoopWithoutClients(benchmark::State& state) { run_real_time(state, 0, 10.0); }
+void BM_RealTimeLoopWith1ClientAt5Hz(benchmark::State& state) { run_real_time(state, 1, 10.0); }
 void BM_RealTimeLoopWith200ClientsAt5Hz(benchmark::State& state) { run_real_time(state, 200, 10.0); }
 BENCHMARK(BM_RealTimeLoopWithoutClients)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_RealTimeLoopWith1ClientAt5Hz)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_RealTimeLoopWith200ClientsAt5Hz)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 void BM_PostPlan10kWaypoints(benchmark::State& state) {

@@ -47,7 +47,7 @@ class LiveSource {
 };
 
 struct LiveHubOptions {
-  std::chrono::milliseconds poll_period{10};  ///< how often the source is polled
+  std::chrono::milliseconds poll_period{5};  ///< how often the source is polled (bounds the added event latency)
   double default_rate_hz = 5.0;
   double max_rate_hz = 50.0;
   /// Replayed events a lagging client may have queued at once (replay never overflows a queue).
