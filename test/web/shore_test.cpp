@@ -137,6 +137,57 @@ TEST(Shore, UnreachableVehicleIsDownAndCommandsAnswer503) {
   EXPECT_EQ(body(r)["error"]["code"], "unreachable");
 }
 
+TEST(Shore, RestartContinuesFromItsMirrorWithoutDuplicates) {
+  ServedVehicle served;
+  const std::string id = served.upload(short_plan());
+  TempDir dir;
+  const auto first = *served.vehicle->start(id).run;
+  served.vehicle->wait(30);
+  {
+    Shore shore(shore_options(dir, served.url));
+    shore.start();
+    const auto n = vehicle_events(*served.vehicle, first).size();
+    ASSERT_TRUE(eventually([&] { return shore.mirrored_events("delfim", first).size() == n; }));
+  }
+  // While the shore is away the vehicle runs again.
+  const auto second = *served.vehicle->start(id).run;
+  served.vehicle->wait(30);
+  Shore shore(shore_options(dir, served.url));
+  shore.start();
+  const auto want = vehicle_events(*served.vehicle, second);
+  ASSERT_TRUE(eventually([&] { return shore.mirrored_events("delfim", second).size() == want.size(); }));
+  expect_same_log(shore.mirrored_events("delfim", second), want);
+  expect_same_log(shore.mirrored_events("delfim", first), vehicle_events(*served.vehicle, first));
+}
+
+TEST(Shore, RefusesToMergeTheLogOfAReplacedVehicleDatabase) {
+  TempDir dir;
+  std::size_t first_count = 0;
+  {
+    ServedVehicle served;
+    const auto run = *served.vehicle->start(served.upload(short_plan())).run;
+    served.vehicle->wait(30);
+    first_count = vehicle_events(*served.vehicle, run).size();
+    Shore shore(shore_options(dir, served.url));
+    shore.start();
+    ASSERT_TRUE(eventually([&] { return shore.mirrored_events("delfim", run).size() == first_count; }));
+  }
+  // A fresh vehicle database numbers its runs from 1 again, with another plan.
+  ServedVehicle replaced;
+  const auto run = *replaced.vehicle->start(replaced.upload(short_plan(5))).run;
+  replaced.vehicle->wait(30);
+  ASSERT_EQ(run, 1);
+  Shore shore(shore_options(dir, replaced.url));
+  shore.start();
+  HttpClient sc(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), kShoreToken);
+  // It keeps trying (and saying why on stderr) but never mixes the runs.
+  ASSERT_TRUE(eventually([&] {
+    const auto v = body(sc.get("/api/vehicles"))["vehicles"][0];
+    return v["link"] == "down" && v["error"].is_string() && v["error"].get<std::string>().find("not the mirror's run 1") != std::string::npos;
+  }));
+  EXPECT_EQ(shore.mirrored_events("delfim", 1).size(), first_count);
+}
+
 TEST(ShoreLinkOutage, ShoreLogEqualsVehicleLogAfterThirtySecondsOfMissionWithoutLink) {
   ServedVehicle served(50.0);  // 50 times real time: the 30 s outage lasts 0.6 s of wall time
   const std::string id = served.upload(short_plan(120));

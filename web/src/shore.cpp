@@ -91,6 +91,11 @@ class Mirror {
     return id;
   }
 
+  std::optional<storage::RunRecord> run(std::int64_t shore_run) const {
+    std::lock_guard lock(mu_);
+    return db_.run(shore_run);
+  }
+
   void end_run(std::int64_t shore_run, const std::string& outcome, std::int64_t wall) {
     std::lock_guard lock(mu_);
     const auto r = db_.run(shore_run);
@@ -182,6 +187,7 @@ class Link final : public LiveSource {
     s.state = state_;
     s.last_seq = committed_seq_;
     s.connects = connects_;
+    s.error = last_error_;
     return s;
   }
 
@@ -233,7 +239,7 @@ class Link final : public LiveSource {
       const bool was_up = session();
       {
         std::lock_guard lock(mu_);
-        if (up_) std::fprintf(stderr, "gannet shore: link to %s down, retrying\n", vehicle_.name.c_str());
+        if (up_ && !stopping_) std::fprintf(stderr, "gannet shore: link to %s down, retrying\n", vehicle_.name.c_str());
         up_ = false;
         ++generation_;
       }
@@ -249,18 +255,24 @@ class Link final : public LiveSource {
     return stopping_;
   }
 
+  bool fail(std::string why) {
+    std::lock_guard lock(mu_);
+    last_error_ = std::move(why);
+    return false;
+  }
+
   // One connection, until it fails or the shore stops. True if it got up.
   bool session() {
     WsClient ws(options_.request_timeout, options_.idle_timeout);
     HttpClient http(vehicle_.url, vehicle_.token, options_.request_timeout);
-    if (ws.connect(vehicle_.url, "/ws", vehicle_.token)) return false;
+    if (auto ec = ws.connect(vehicle_.url, "/ws", vehicle_.token)) return fail("connect: " + ec.message());
     std::string text;
-    if (ws.read_for(text, options_.request_timeout)) return false;
+    if (auto ec = ws.read_for(text, options_.request_timeout)) return fail("no hello: " + ec.message());
     const auto hello = json::parse(text, nullptr, false);
-    if (!hello.is_object() || hello.value("type", "") != "hello") return false;
+    if (!hello.is_object() || hello.value("type", "") != "hello") return fail("no hello from the vehicle");
     // What the live stream will not replay: every run's events and telemetry since the mirror's
     // last, by HTTP, before subscribing from there.
-    if (!catch_up_all(http)) return false;
+    if (!catch_up_all(http)) return fail(error_.empty() ? "fetching the missed log failed" : error_);
     std::optional<std::int64_t> current;
     if (hello["run"].is_number_integer()) current = hello["run"].get<std::int64_t>();
     json sub = {{"type", "subscribe"}, {"rate_hz", options_.telemetry_rate_hz}};
@@ -274,6 +286,8 @@ class Link final : public LiveSource {
     {
       std::lock_guard lock(mu_);
       up_ = true;
+      last_error_.clear();
+      error_.clear();
       ++connects_;
       run_ = current;
       state_ = hello.value("state", "unknown");
@@ -355,8 +369,23 @@ class Link final : public LiveSource {
   std::optional<std::int64_t> ensure_run(HttpClient& http, const json& vr) {
     if (!vr.is_object() || !vr["run"].is_number_integer()) return std::nullopt;
     const auto vrun = vr["run"].get<std::int64_t>();
-    if (auto sr = mirror_.shore_run(vehicle_.name, vrun)) return sr;
     const std::string plan_id = vr.value("plan_id", "");
+    if (auto sr = mirror_.shore_run(vehicle_.name, vrun)) {
+      // Never merge two logs: the vehicle's run N must be the one the mirror holds as N (not
+      // a run of a vehicle whose database was replaced).
+      const auto rec = mirror_.run(*sr);
+      if (rec && (rec->plan_hash != plan_id || rec->started_wall_ms != vr.value("started_wall_ms", std::int64_t{0}))) {
+        error_ = "the vehicle's run " + std::to_string(vrun) + " is not the mirror's run " + std::to_string(vrun) +
+                 " (another vehicle database?)";
+        if (mismatched_.insert(vrun).second)
+          std::fprintf(stderr,
+                       "gannet shore: %s: the vehicle's run %lld is not the run %lld of the mirror (another vehicle "
+                       "database?); not mirroring it: use another --db or --vehicle name\n",
+                       vehicle_.name.c_str(), static_cast<long long>(vrun), static_cast<long long>(vrun));
+        return std::nullopt;
+      }
+      return sr;
+    }
     if (!store_plan(http, plan_id)) return std::nullopt;
     return mirror_.add_run(vehicle_.name, vr);
   }
@@ -545,6 +574,7 @@ class Link final : public LiveSource {
   std::condition_variable cv_;
   bool stopping_ = false;
   bool up_ = false;
+  std::string last_error_;
   std::uint64_t connects_ = 0;
   std::optional<std::int64_t> run_;
   std::string state_ = "unknown";
@@ -563,6 +593,8 @@ class Link final : public LiveSource {
   std::map<std::int64_t, std::vector<storage::EventRecord>> pending_events_;
   std::map<std::int64_t, std::vector<storage::TelemetryRecord>> pending_telemetry_;
   std::size_t pending_count_ = 0;
+  std::set<std::int64_t> mismatched_;
+  std::string error_;  ///< why the last catch-up failed, if known
 };
 
 }  // namespace
@@ -622,7 +654,8 @@ Router Shore::Impl::routes() {
     for (const auto& l : self->links) {
       const auto s = l->status();
       out.push_back({{"name", s.name}, {"url", s.url}, {"link", s.up ? "up" : "down"}, {"last_seq", s.last_seq},
-                     {"run", s.run ? json(*s.run) : json(nullptr)}, {"state", s.state}});
+                     {"run", s.run ? json(*s.run) : json(nullptr)}, {"state", s.state},
+                     {"error", s.error.empty() ? json(nullptr) : json(s.error)}});
     }
     return json_response({{"vehicles", std::move(out)}});
   });

@@ -45,6 +45,7 @@ struct LinkStatus {
   std::string state = "unknown";
   std::uint64_t last_seq = 0;       ///< last event of `run` in the mirror
   std::uint64_t connects = 0;       ///< successful (re)connections so far
+  std::string error;                ///< why the link is down (empty when up or not yet known)
 };
 
 /// The shore station.
