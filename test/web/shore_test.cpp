@@ -47,6 +47,7 @@ void expect_same_log(const std::vector<storage::EventRecord>& shore, const std::
     EXPECT_EQ(shore[i].step, vehicle[i].step) << i;
     EXPECT_EQ(shore[i].sim_time_s, vehicle[i].sim_time_s) << i;
     EXPECT_EQ(shore[i].wall_ms, vehicle[i].wall_ms) << i;
+    EXPECT_EQ(shore[i].detail_json, vehicle[i].detail_json) << i;
   }
 }
 

@@ -60,8 +60,7 @@ std::optional<storage::EventRecord> event_from_json(const json& j) {
   e.step = j.contains("step") && j["step"].is_string() ? j["step"].get<std::string>() : std::string();
   if (j.contains("detail")) {
     const auto& d = j["detail"];
-    if (d.is_string()) e.detail_json = d.get<std::string>();
-    else if (!(d.is_object() && d.empty())) e.detail_json = d.dump();
+    e.detail_json = d.is_string() ? d.get<std::string>() : d.dump();
   }
   return e;
 }
