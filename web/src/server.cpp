@@ -63,11 +63,13 @@ Request to_request(const http::request<http::string_body>& req) {
 }  // namespace
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
+  // First, so it is destroyed last: everything below (the resolver's endpoints with their
+  // strands and timers, the acceptor) refers to its services.
+  net::io_context ioc;
   ServerOptions options;
   Router router;
   WsResolver websocket;
   StaticFiles files;
-  net::io_context ioc;
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::optional<net::thread_pool> workers;
   tcp::acceptor acceptor;

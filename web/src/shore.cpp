@@ -605,8 +605,8 @@ struct Shore::Impl {
   ShoreOptions options;
   Mirror mirror;
   std::vector<std::shared_ptr<Link>> links;
-  std::map<std::string, std::shared_ptr<LiveHub>> hubs;
   std::unique_ptr<Server> server;
+  std::map<std::string, std::shared_ptr<LiveHub>> hubs;  ///< after server: destroyed before its I/O context
   bool started = false;
 
   explicit Impl(ShoreOptions o) : options(std::move(o)), mirror(options.db_path) {}

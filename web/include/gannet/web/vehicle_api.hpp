@@ -36,8 +36,8 @@ class VehicleApi {
   [[nodiscard]] const LiveHub& hub() const noexcept { return *hub_; }
 
  private:
-  std::shared_ptr<LiveHub> hub_;
   std::unique_ptr<Server> server_;
+  std::shared_ptr<LiveHub> hub_;  ///< after server_: destroyed before the I/O context it runs on
 };
 
 }  // namespace gannet::web
