@@ -118,6 +118,7 @@ class Client : public std::enable_shared_from_this<Client> {
     subscribe_ = subscribe;
     auto results = resolver_.resolve("127.0.0.1", port);
     beast::get_lowest_layer(ws_).connect(results);
+    beast::get_lowest_layer(ws_).socket().set_option(tcp::no_delay(true));
     ws_.handshake("127.0.0.1:" + port, "/ws");
     ws_.write(net::buffer(subscribe_));
     read();

@@ -227,6 +227,8 @@ error_code WsClient::connect(const Url& url, std::string_view target, const std:
         return;
       }
       beast::get_lowest_layer(*I.ws).expires_never();
+      error_code ignored;
+      beast::get_lowest_layer(*I.ws).socket().set_option(tcp::no_delay(true), ignored);
       websocket::stream_base::timeout opt{I.connect_timeout, I.idle_timeout, true};
       I.ws->set_option(opt);
       I.ws->set_option(websocket::stream_base::decorator([token](websocket::request_type& req) {

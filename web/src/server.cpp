@@ -512,6 +512,9 @@ void Server::Impl::do_accept() {
       if (ec == net::error::operation_aborted || self->stopping) return;
       fail(ec, "accept");
     } else {
+      // Small WebSocket frames must not wait for the peer's delayed ACK (Nagle: ~40 ms).
+      beast::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
       auto session = std::make_shared<HttpSession>(std::move(socket), self);
       self->track(session, [weak = std::weak_ptr<HttpSession>(session)] {
         if (auto s = weak.lock()) s->force_close();
