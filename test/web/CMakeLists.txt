@@ -9,3 +9,6 @@ gannet_add_test(web_shore_test
   SOURCES shore_test.cpp
   DEPS gannet::web gannet::storage
   LABELS integration TIMEOUT 180)
+gannet_add_test(web_cli_test SOURCES shore_cli_test.cpp DEPS gannet_test_support LABELS integration)
+add_dependencies(web_cli_test gannet)
+target_compile_definitions(web_cli_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")
