@@ -144,7 +144,7 @@ void LiveHub::send_state(const LiveView& v) {
 void LiveHub::deliver_live(std::int64_t run, std::uint64_t up_to) {
   while (live_seq_ < up_to) {
     const auto events = source_->events_after(run, live_seq_, 1000);
-    if (events.empty()) break;
+    if (events.empty() || events.back().seq <= live_seq_) break;  // nothing new (yet)
     for (const auto& e : events) {
       if (e.seq <= live_seq_) continue;
       std::shared_ptr<const std::string> payload;
