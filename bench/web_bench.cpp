@@ -14,11 +14,13 @@
 #include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -68,6 +70,7 @@ struct Served {
     vehicle = std::make_unique<gannet::runtime::Vehicle>(o);
     gannet::web::ServerOptions so;
     so.token = kToken;
+    if (const char* t = std::getenv("GANNET_BENCH_IO_THREADS")) so.io_threads = static_cast<std::size_t>(std::atoi(t));
     api = std::make_unique<gannet::web::VehicleApi>(*vehicle, so);
     api->start();
   }
@@ -165,8 +168,17 @@ class Client : public std::enable_shared_from_this<Client> {
 
 /// A real-time run of `wall_s` seconds with an operator pause/resume every second (so that
 /// events keep coming), optionally watched by `clients` WebSocket clients.
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
+}
+
 void run_real_time(benchmark::State& state, int clients, double wall_s) {
   for (auto _ : state) {
+    const double cpu0 = process_cpu_s();
+    const auto wall0 = std::chrono::steady_clock::now();
     Served served(1.0);
     gannet::web::HttpClient http(served.url(), kToken);
     const auto plan_id = json::parse(http.post("/api/plans", hop_plan()).body)["plan_id"].get<std::string>();
@@ -179,7 +191,10 @@ void run_real_time(benchmark::State& state, int clients, double wall_s) {
       c->start(std::to_string(served.api->port()), R"({"type": "subscribe", "rate_hz": 5})");
       conns.push_back(c);
     }
-    std::thread io([&] { ioc.run(); });
+    // The clients' side has threads of its own, as separate machines would.
+    const int client_threads = std::getenv("GANNET_BENCH_CLIENT_THREADS") ? std::atoi(std::getenv("GANNET_BENCH_CLIENT_THREADS")) : 1;
+    std::vector<std::thread> io;
+    for (int i = 0; i < client_threads; ++i) io.emplace_back([&] { ioc.run(); });
     std::vector<std::pair<double, std::string>> script;
     for (int s = 1; s < static_cast<int>(wall_s); ++s) script.emplace_back(s, s % 2 ? "pause" : "resume");
     if (!served.vehicle->start(plan_id, script).ok()) state.SkipWithError("start failed");
@@ -189,8 +204,12 @@ void run_real_time(benchmark::State& state, int clients, double wall_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     for (auto& c : conns) c->close();
     ioc.stop();
-    io.join();
+    for (auto& t : io) t.join();
     const auto timing = served.vehicle->loop_timing();
+    // Everything in the process: control loop, server, and the clients' own parsing.
+    state.counters["process_cpu_pct"] =
+        100.0 * (process_cpu_s() - cpu0) /
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     std::lock_guard lock(mu);
     state.counters["clients"] = clients;
     state.counters["events_delivered"] = static_cast<double>(event_ms.size());
