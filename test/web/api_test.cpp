@@ -303,6 +303,17 @@ TEST(ApiStatic, ServesTheUiAndRefusesTraversal) {
   EXPECT_EQ(c.post("/index.html", "").status, 405u);
 }
 
+TEST_F(ApiTest, GarbageRequestsGet400AndTheServerCarriesOn) {
+  for (const std::string raw : {"GARBAGE\r\n\r\n", "GET /api/status HTTP/9.9\r\n\r\n",
+                                "GET /api/status HTTP/1.1\r\nContent-Length: nope\r\n\r\n",
+                                "POST /api/plans HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\nzz\r\n"}) {
+    const auto r = raw_exchange(served.url, raw);
+    EXPECT_TRUE(r.error || r.status == 400u) << raw << " -> " << r.status;
+  }
+  auto c = served.client();
+  EXPECT_EQ(c.get("/api/status").status, 200u);
+}
+
 TEST_F(ApiTest, KeepAliveServesManyRequestsOnOneConnection) {
   auto c = served.client();
   for (int i = 0; i < 50; ++i) ASSERT_EQ(c.get("/api/status").status, 200u) << i;
