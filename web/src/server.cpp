@@ -63,11 +63,13 @@ Request to_request(const http::request<http::string_body>& req) {
 }  // namespace
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
+  // First, so it is destroyed last: everything below (the resolver's endpoints with their
+  // strands and timers, the acceptor) refers to its services.
+  net::io_context ioc;
   ServerOptions options;
   Router router;
   WsResolver websocket;
   StaticFiles files;
-  net::io_context ioc;
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::optional<net::thread_pool> workers;
   tcp::acceptor acceptor;
@@ -510,6 +512,9 @@ void Server::Impl::do_accept() {
       if (ec == net::error::operation_aborted || self->stopping) return;
       fail(ec, "accept");
     } else {
+      // Small WebSocket frames must not wait for the peer's delayed ACK (Nagle: ~40 ms).
+      beast::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
       auto session = std::make_shared<HttpSession>(std::move(socket), self);
       self->track(session, [weak = std::weak_ptr<HttpSession>(session)] {
         if (auto s = weak.lock()) s->force_close();
