@@ -10,7 +10,7 @@
 // Exits 77 (ctest SKIP_RETURN_CODE) when web/ui/node_modules or /usr/bin/chromium is missing.
 // Screenshots go to the artifacts folder. --url URL targets an already running server instead
 // of starting one (it uploads and starts plans there: never point it at a vehicle at sea).
-import { spawn } from "node:child_process";
+import { spawn, spawnSync } from "node:child_process";
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
@@ -76,8 +76,13 @@ async function buildUi() {
 /// prints "listening on http://127.0.0.1:PORT/". Every server started is stopped in after().
 const servers = [];
 function startServer(extraArgs = []) {
+  return startGannet(["sim", "--serve", "127.0.0.1:0", "--speedup", "20", ...extraArgs]);
+}
+
+function startGannet(args) {
+  const extraArgs = args;
   return new Promise((ok, fail) => {
-    const proc = spawn(opts.gannet, ["sim", "--serve", "127.0.0.1:0", "--speedup", "20", ...extraArgs], {
+    const proc = spawn(opts.gannet, args, {
       cwd: opts.repo,
       env: { ...process.env, GANNET_TOKEN: TOKEN },
       stdio: ["ignore", "pipe", "pipe"],
@@ -441,6 +446,84 @@ test("with --protect-reads the UI says reads need the token, and recovers once i
   await p2.waitForSelector('[data-testid="mission-state"][data-state="idle"]', { timeout: 10000 });
   await p2.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 15000 });
   await p2.close();
+});
+
+// The shore station serves the same UI for several vehicles: a selector, routes under
+// /api/vehicles/NAME/… and /ws?vehicle=NAME. Two vehicles: a fresh simulator ("alpha") and
+// the one the tests above used ("bravo", two runs, last one aborted).
+const hasShore = !opts.url && /^\s+shore\s/m.test(spawnSync(opts.gannet, ["--help"], { encoding: "utf8" }).stdout ?? "");
+test("on a shore station: pick a vehicle, upload and start through the shore, follow it, abort", {
+  skip: hasShore ? false : "this gannet has no `shore` subcommand",
+}, async () => {
+  const alpha = await startServer();
+  const shoreDir = mkdtempSync(join(tmpdir(), "gannet-ui-shore-"));
+  const shore = await startGannet(["shore", "--vehicle", `alpha=${alpha.replace(/\/$/, "")}`,
+    "--vehicle", `bravo=${baseUrl.replace(/\/$/, "")}`, "--db", join(shoreDir, "shore.db"), "--listen", "127.0.0.1:0"]);
+  const p3 = await context.newPage();
+  p3.on("pageerror", (e) => pageErrors.push(`pageerror: ${e.message}`));
+  const $t = (id) => p3.locator(`[data-testid="${id}"]`);
+  const shoreApi = async (path, init) => {
+    const res = await fetch(new URL(path, shore), init);
+    return { status: res.status, body: await res.json().catch(() => null) };
+  };
+  // Both links up before the UI looks.
+  for (let i = 0; i < 100; i++) {
+    const v = (await shoreApi("/api/vehicles")).body?.vehicles ?? [];
+    if (v.length === 2 && v.every((x) => x.link === "up")) break;
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  await p3.goto(`${shore}?vehicle=alpha`);
+  await p3.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+  assert.equal(await p3.isVisible('[data-testid="vehicle-select"]'), true);
+  assert.deepEqual(await p3.$$eval('[data-testid="vehicle-select"] option', (os) => os.map((o) => o.value)), ["alpha", "bravo"]);
+  assert.equal(await $t("vehicle-select").inputValue(), "alpha");
+  await p3.waitForSelector('[data-testid="link-status"][data-link="up"]', { timeout: 10000 });
+  await p3.waitForSelector('[data-testid="mission-state"][data-state="idle"]', { timeout: 10000 });
+
+  await $t("token").fill(TOKEN);
+  await $t("tab-plan").click();
+  await $t("plan-file").setInputFiles(join(opts.repo, "missions/examples/harbour_survey.json"));
+  await p3.waitForFunction(() => document.querySelector('[data-testid="plan-editor"]').value.includes("harbour-survey"));
+  await $t("plan-upload").click();
+  await p3.waitForSelector('[data-testid="plan-verdict"][data-verified="true"]', { timeout: 15000 });
+  const id = await p3.$eval('[data-testid="plan-result"] table.kv td', (td) => td.textContent);
+  await p3.waitForFunction((v) => document.querySelector('[data-testid="plan-select"]').value === v, id, { timeout: 10000 });
+  await $t("btn-start").click();
+  await p3.waitForSelector('[data-testid="mission-state"][data-state="running"]', { timeout: 20000 });
+  // The command reached alpha itself, not only the shore's mirror.
+  assert.equal((await fetch(new URL("/api/status", alpha)).then((r) => r.json())).state, "running");
+  await $t("tab-mission").click();
+  await p3.waitForSelector('[data-testid="vehicle-marker"]', { timeout: 20000 });
+  const p0 = await p3.evaluate(() => { const m = document.querySelector('[data-testid="vehicle-marker"]'); return [Number(m.dataset.n), Number(m.dataset.e)]; });
+  await p3.waitForFunction(([n, e]) => {
+    const m = document.querySelector('[data-testid="vehicle-marker"]');
+    return Math.hypot(Number(m.dataset.n) - n, Number(m.dataset.e) - e) > 5;
+  }, p0, { timeout: 30000 });
+  await p3.waitForSelector('[data-testid="step-row"][data-step="survey"][data-state="running"]', { timeout: 30000 });
+  await p3.screenshot({ path: join(shotDir, "14-shore-alpha-running.png"), fullPage: true });
+
+  // bravo: the other vehicle, with its own state, run and plan.
+  await $t("vehicle-select").selectOption("bravo");
+  await p3.waitForFunction(() => new URLSearchParams(location.search).get("vehicle") === "bravo");
+  await p3.waitForSelector('[data-testid="mission-state"][data-state="aborted"]', { timeout: 15000 });
+  await p3.waitForSelector('[data-testid="step-row"][data-step="far"][data-state="failed"]', { timeout: 15000 });
+  await p3.screenshot({ path: join(shotDir, "15-shore-bravo.png"), fullPage: true });
+
+  // Back to alpha: abort through the shore, with the confirmation.
+  await $t("vehicle-select").selectOption("alpha");
+  await p3.waitForSelector('[data-testid="mission-state"][data-state="running"]', { timeout: 15000 });
+  await $t("btn-abort").click();
+  await $t("abort-confirm").click();
+  await p3.waitForSelector('[data-testid="mission-state"][data-state="aborted"]', { timeout: 60000 });
+  assert.equal((await fetch(new URL("/api/status", alpha)).then((r) => r.json())).state, "aborted");
+  // The log the UI shows is the shore's mirror of alpha's run, seq by seq.
+  await $t("tab-events").click();
+  const run = (await shoreApi("/api/vehicles/alpha/status")).body.run;
+  const mirror = (await shoreApi(`/api/vehicles/alpha/runs/${run}/events?after=0&limit=10000`)).body.events.map((e) => e.seq);
+  const ui = (await p3.$$eval('[data-testid="event-log"] tbody tr', (rs) => rs.map((r) => Number(r.dataset.seq)))).reverse();
+  assert.deepEqual(ui, mirror.filter((q) => q <= ui[ui.length - 1]));
+  await p3.screenshot({ path: join(shotDir, "16-shore-alpha-aborted.png"), fullPage: true });
+  await p3.close();
 });
 
 test("no page errors and no request left the servers", () => {
