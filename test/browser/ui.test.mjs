@@ -512,10 +512,20 @@ test("on a shore station: pick a vehicle, upload and start through the shore, fo
   // Back to alpha: abort through the shore, with the confirmation.
   await $t("vehicle-select").selectOption("alpha");
   await p3.waitForSelector('[data-testid="mission-state"][data-state="running"]', { timeout: 15000 });
+  // Every state the badge shows from here on, to see that it never goes back.
+  await p3.evaluate(() => {
+    const b = document.querySelector('[data-testid="mission-state"]');
+    window.stateTrail = [b.dataset.state];
+    new MutationObserver(() => window.stateTrail.push(b.dataset.state)).observe(b, { attributes: true });
+  });
   await $t("btn-abort").click();
   await $t("abort-confirm").click();
   await p3.waitForSelector('[data-testid="mission-state"][data-state="aborted"]', { timeout: 60000 });
   assert.equal((await fetch(new URL("/api/status", alpha)).then((r) => r.json())).state, "aborted");
+  // Telemetry the shore sends again from before the abort must not undo it, even briefly.
+  await p3.waitForTimeout(2500);
+  const trail = await p3.evaluate(() => window.stateTrail);
+  assert.ok(!trail.slice(trail.indexOf("aborted")).includes("running"), `badge went back: ${trail}`);
   // The log the UI shows is the shore's mirror of alpha's run, seq by seq.
   await $t("tab-events").click();
   const run = (await shoreApi("/api/vehicles/alpha/status")).body.run;

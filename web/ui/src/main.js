@@ -29,7 +29,8 @@ class App {
     this.plots = new Plots();
     this.stepProgress = new StepProgress();
     this.net = new NetView($("net-view"), $("net-info"), this.api);
-    this.upload = new PlanUpload(() => this.api, (id) => this.onPlanUploaded(id));
+    this.uploaded = new Map(); // vehicle -> (plan_id -> list entry), plans uploaded from this page
+    this.upload = new PlanUpload(() => this.api, (id, report) => this.onPlanUploaded(id, report));
     this.status = null;
     this.resetRun();
     this.feed = new LiveFeed(() => this.api.wsUrl(), () => ({ run: this.run, after: this.lastSeq }), {
@@ -54,6 +55,14 @@ class App {
     this.planId = null;
     this.loadingHistory = false;
     this.telemetryBuffer = [];
+    this.resetTelemetryClock();
+  }
+
+  /// Telemetry may be a repeat of an older sample (a shore resends its latest at the rate),
+  /// whose `state` predates a `state` message: such samples must not undo the change.
+  resetTelemetryClock() {
+    this.lastTelemetryT = -Infinity;
+    this.stateHoldT = -Infinity;
   }
 
   bindUi() {
@@ -185,6 +194,7 @@ class App {
     if (run === this.run) return;
     this.run = run;
     this.lastSeq = 0;
+    this.resetTelemetryClock();
     this.clearRunViews();
     this.stepProgress.restart();
     $("run-id").textContent = String(run);
@@ -241,7 +251,9 @@ class App {
       this.stepProgress.reset(plan.geometry ?? null, plan.plan ?? null);
       $("plan-name").textContent = plan.name ?? planId;
     } catch (e) {
-      this.showError(e, `Loading plan ${planId} failed`);
+      // Not an operator's command gone wrong: say it on the map, and try again next time.
+      if (this.planId === planId) this.planId = null;
+      this.map.notice(`Plan ${String(planId).slice(0, 12)}: no geometry to draw (${e.describe?.() ?? e}).`);
     }
   }
 
@@ -253,6 +265,9 @@ class App {
       this.showError(e, "Loading the plan list failed");
       return;
     }
+    // A plan this page uploaded is listed even if the list does not have it yet (a shore
+    // station lists the plans of its mirror, which learns of a plan when a run uses it).
+    for (const [id, p] of this.uploadedHere()) if (!list.some((q) => q.plan_id === id)) list.push(p);
     const sel = $("plan-select");
     const keep = selectId || sel.value || this.status?.plan_id;
     list.sort((a, b) => (b.stored_wall_ms ?? 0) - (a.stored_wall_ms ?? 0));
@@ -267,7 +282,13 @@ class App {
     if (id && !active) await this.showPlan(id);
   }
 
-  async onPlanUploaded(id) {
+  uploadedHere() {
+    if (!this.uploaded.has(this.vehicle)) this.uploaded.set(this.vehicle, new Map());
+    return this.uploaded.get(this.vehicle);
+  }
+
+  async onPlanUploaded(id, report) {
+    this.uploadedHere().set(id, { plan_id: id, name: report?.plan ?? id, stored_wall_ms: Date.now() });
     await this.refreshPlans(id);
     $("plan-select").value = id;
     await this.previewSelectedPlan();
@@ -391,8 +412,9 @@ class App {
   }
 
   onState(m) {
-    this.setState(m.state, m.state === "paused");
+    this.setState(m.state, m.paused || m.state === "paused");
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
+    this.stateHoldT = this.lastTelemetryT;
     this.refreshStatusSoon();
     this.refreshNetSoon();
   }
@@ -435,7 +457,8 @@ class App {
   applyTelemetry(m) {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
     this.plots.add(m);
-    if (m.state) this.setState(m.state, m.paused);
+    if (m.state && m.t > this.stateHoldT) this.setState(m.state, m.paused);
+    if (Number.isFinite(m.t)) this.lastTelemetryT = Math.max(this.lastTelemetryT, m.t);
     if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
