@@ -271,8 +271,12 @@ test("upload the example survey from a file, start it, the vehicle moves and ste
   await page.waitForFunction(() => document.querySelector('[data-testid="step-row"][data-step="survey"]')?.dataset.state === "running",
     null, { timeout: 30000 });
   assert.equal(await byTestId("current-step").textContent(), "survey");
-  const pct = parseFloat(await byTestId("mission-progress-text").textContent());
-  assert.ok(pct > 0 && pct < 100, `progress ${pct}`);
+  await page.waitForFunction(() => {
+    const pct = parseFloat(document.querySelector('[data-testid="mission-progress-text"]').textContent);
+    return pct > 0 && pct < 100;
+  }, null, { timeout: 20000 }).catch(async () => {
+    throw new Error(`mission progress is ${await byTestId("mission-progress-text").textContent()}, expected in (0, 100) %`);
+  });
   await page.waitForFunction(() => Number(document.querySelector(".plots").dataset.samples) > 10, null, { timeout: 20000 });
   assert.ok(await page.locator("path.track-est").getAttribute("d"), "estimated track drawn");
   // Task health as the server reports it, one row per task.
