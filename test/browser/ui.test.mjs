@@ -96,6 +96,7 @@ function startGannet(args) {
       if (m) {
         clearTimeout(timer);
         allowedOrigins.push(m[1], m[1].replace("http", "ws"));
+        proc.url = m[1];
         ok(m[1]);
       }
     });
@@ -103,7 +104,7 @@ function startGannet(args) {
     proc.on("exit", (code, sig) => {
       clearTimeout(timer);
       fail(new Error(`server exited early (code ${code}, signal ${sig}):\n${log}`));
-      if (code !== 0 && code !== null) pageErrors.push(`server ${extraArgs.join(" ")} died (code ${code}):\n${log}`);
+      if (code !== 0 && code !== null && !proc.stopping) pageErrors.push(`server ${extraArgs.join(" ")} died (code ${code}):\n${log}`);
     });
   });
 }
@@ -537,6 +538,18 @@ test("on a shore station: pick a vehicle, upload and start through the shore, fo
   const ui = (await p3.$$eval('[data-testid="event-log"] tbody tr', (rs) => rs.map((r) => Number(r.dataset.seq)))).reverse();
   assert.deepEqual(ui, mirror.filter((q) => q <= ui[ui.length - 1]));
   await p3.screenshot({ path: join(shotDir, "16-shore-alpha-aborted.png"), fullPage: true });
+
+  // alpha goes away: the shore's link to it drops, the UI says so, and a command is refused
+  // by the shore with 503 unreachable (never forwarded).
+  assert.equal(await $t("vehicle-link").getAttribute("data-link"), "up");
+  const alphaProc = servers.find((p) => p.url === alpha);
+  alphaProc.stopping = true;
+  alphaProc.kill("SIGTERM");
+  await p3.waitForSelector('[data-testid="vehicle-link"][data-link="down"]', { timeout: 20000 });
+  await $t("btn-pause").click();
+  await p3.waitForSelector('[data-testid="command-error"][data-status="503"]:not([hidden])', { timeout: 15000 });
+  assert.match(await $t("command-error").textContent(), /503 Vehicle unreachable/);
+  await p3.screenshot({ path: join(shotDir, "17-shore-link-down.png"), fullPage: true });
   await p3.close();
 });
 

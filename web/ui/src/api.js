@@ -46,6 +46,10 @@ export class ApiError extends Error {
         return `413 Too large: ${this.message}`;
       case 422:
         return `422 Invalid plan: ${this.message}`;
+      case 503:
+        return this.code === "unreachable"
+          ? `503 Vehicle unreachable: the shore station could not reach the vehicle, nothing was sent to it. (${this.message})`
+          : `503 ${this.code}: ${this.message}`;
       default:
         return `${this.status} ${this.code}: ${this.message}`;
     }

@@ -157,7 +157,17 @@ class App {
     if (v) {
       this.vehicles = v;
       this.renderVehicles();
+      const me = v.find((x) => x.name === this.vehicle);
+      if (me) this.setVehicleLink(me.link, me.error);
     }
+  }
+
+  /// Shore only: the shore station's link to the selected vehicle.
+  setVehicleLink(link, error) {
+    const e = $("vehicle-link");
+    e.hidden = !link;
+    e.dataset.link = link ?? "";
+    e.textContent = link === "up" ? "vehicle link up" : `vehicle link DOWN${error ? `: ${error}` : ""}`;
   }
 
   async selectVehicle(name) {
@@ -171,6 +181,8 @@ class App {
     }
     this.api = new Api(name, () => this.token());
     this.net.setApi(this.api);
+    const me = this.vehicles?.find((x) => x.name === name);
+    if (me) this.setVehicleLink(me.link, me.error);
     this.resetRun();
     this.clearRunViews();
     this.map.setGeometry(null);
@@ -316,6 +328,11 @@ class App {
 
   renderStatus(s) {
     this.setState(s.state, s.paused);
+    if (this.vehicle !== null && "link" in s) {
+      const me = this.vehicles?.find((x) => x.name === this.vehicle);
+      this.setVehicleLink(s.link, s.link === "down" ? me?.error : null);
+      if (me && me.link !== s.link) this.pollVehicles(); // the selector's text and the reason
+    }
     $("vehicle-name").textContent = s.vehicle ?? "—";
     $("plan-name").textContent = s.plan_name ?? (s.plan_id ? String(s.plan_id).slice(0, 12) : "—");
     $("run-id").textContent = s.run ?? "—";
