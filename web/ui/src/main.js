@@ -454,7 +454,7 @@ class App {
     const detail = m.detail && Object.keys(m.detail).length ? JSON.stringify(m.detail) : "";
     const row = el("tr", { "data-seq": m.seq, "data-kind": m.kind, class: `ev-${m.kind}` },
       el("td", {}, m.seq), el("td", {}, fmtNum(m.t, 2)), el("td", {}, m.kind ?? ""),
-      el("td", {}, m.name ?? ""), el("td", {}, m.step ?? ""), el("td", { class: "detail" }, detail));
+      el("td", {}, m.name ?? ""), el("td", {}, m.step ?? ""), el("td", { class: "detail", title: detail || null }, detail));
     tbody.prepend(row);
     while (tbody.rows.length > MAX_LOG_ROWS) tbody.deleteRow(tbody.rows.length - 1);
   }
