@@ -184,6 +184,7 @@ class App {
     const me = this.vehicles?.find((x) => x.name === name);
     if (me) this.setVehicleLink(me.link, me.error);
     this.resetRun();
+    this.status = null;
     this.clearRunViews();
     this.map.setGeometry(null);
     await this.refreshStatus();
@@ -222,10 +223,11 @@ class App {
     const est = [], tru = [];
     let from = 0;
     let lastPlotted = -Infinity;
+    const api = this.api;
     try {
       for (let page = 0; page < TELEMETRY_PAGES; page++) {
-        const body = await this.api.telemetry(run, from);
-        if (run !== this.run) return;
+        const body = await api.telemetry(run, from);
+        if (run !== this.run || api !== this.api) return;
         const rows = body?.telemetry ?? [];
         for (const m of rows) {
           // Plot at most 2 samples per mission second: a long run stays within the plot buffer.
@@ -243,7 +245,7 @@ class App {
     } catch (e) {
       if (!(e instanceof ApiError && e.status === 404)) this.showError(e, "Loading the telemetry history failed");
     } finally {
-      if (run === this.run) {
+      if (run === this.run && api === this.api) {
         this.loadingHistory = false;
         const buffered = this.telemetryBuffer;
         this.telemetryBuffer = [];
@@ -256,9 +258,10 @@ class App {
   async showPlan(planId) {
     if (planId === this.planId) return;
     this.planId = planId;
+    const api = this.api;
     try {
-      const plan = await this.api.plan(planId);
-      if (this.planId !== planId) return;
+      const plan = await api.plan(planId);
+      if (this.planId !== planId || api !== this.api) return;
       this.map.setGeometry(plan.geometry ?? null);
       this.stepProgress.reset(plan.geometry ?? null, plan.plan ?? null);
       $("plan-name").textContent = plan.name ?? planId;
@@ -270,10 +273,13 @@ class App {
   }
 
   async refreshPlans(selectId) {
+    const api = this.api;
     let list;
     try {
-      list = (await this.api.plans())?.plans ?? [];
+      list = (await api.plans())?.plans ?? [];
+      if (api !== this.api) return;
     } catch (e) {
+      if (api !== this.api) return;
       this.showError(e, "Loading the plan list failed");
       return;
     }
@@ -307,10 +313,13 @@ class App {
   }
 
   async refreshStatus() {
+    const api = this.api;
     let s;
     try {
-      s = await this.api.status();
+      s = await api.status();
+      if (api !== this.api) return; // another vehicle was chosen meanwhile
     } catch (e) {
+      if (api !== this.api) return;
       // Polled every 2 s: report on the badge, not in the command alert it would overwrite.
       this.readsUnauthorized = e.status === 401;
       const b = $("mission-state");
