@@ -29,7 +29,8 @@ class App {
     this.plots = new Plots();
     this.stepProgress = new StepProgress();
     this.net = new NetView($("net-view"), $("net-info"), this.api);
-    this.upload = new PlanUpload(() => this.api, (id) => this.onPlanUploaded(id));
+    this.uploaded = new Map(); // vehicle -> (plan_id -> list entry), plans uploaded from this page
+    this.upload = new PlanUpload(() => this.api, (id, report) => this.onPlanUploaded(id, report));
     this.status = null;
     this.resetRun();
     this.feed = new LiveFeed(() => this.api.wsUrl(), () => ({ run: this.run, after: this.lastSeq }), {
@@ -54,6 +55,14 @@ class App {
     this.planId = null;
     this.loadingHistory = false;
     this.telemetryBuffer = [];
+    this.resetTelemetryClock();
+  }
+
+  /// Telemetry may be a repeat of an older sample (a shore resends its latest at the rate),
+  /// whose `state` predates a `state` message: such samples must not undo the change.
+  resetTelemetryClock() {
+    this.lastTelemetryT = -Infinity;
+    this.stateHoldT = -Infinity;
   }
 
   bindUi() {
@@ -148,7 +157,17 @@ class App {
     if (v) {
       this.vehicles = v;
       this.renderVehicles();
+      const me = v.find((x) => x.name === this.vehicle);
+      if (me) this.setVehicleLink(me.link, me.error);
     }
+  }
+
+  /// Shore only: the shore station's link to the selected vehicle.
+  setVehicleLink(link, error) {
+    const e = $("vehicle-link");
+    e.hidden = !link;
+    e.dataset.link = link ?? "";
+    e.textContent = link === "up" ? "vehicle link up" : `vehicle link DOWN${error ? `: ${error}` : ""}`;
   }
 
   async selectVehicle(name) {
@@ -162,7 +181,10 @@ class App {
     }
     this.api = new Api(name, () => this.token());
     this.net.setApi(this.api);
+    const me = this.vehicles?.find((x) => x.name === name);
+    if (me) this.setVehicleLink(me.link, me.error);
     this.resetRun();
+    this.status = null;
     this.clearRunViews();
     this.map.setGeometry(null);
     await this.refreshStatus();
@@ -185,6 +207,7 @@ class App {
     if (run === this.run) return;
     this.run = run;
     this.lastSeq = 0;
+    this.resetTelemetryClock();
     this.clearRunViews();
     this.stepProgress.restart();
     $("run-id").textContent = String(run);
@@ -200,10 +223,11 @@ class App {
     const est = [], tru = [];
     let from = 0;
     let lastPlotted = -Infinity;
+    const api = this.api;
     try {
       for (let page = 0; page < TELEMETRY_PAGES; page++) {
-        const body = await this.api.telemetry(run, from);
-        if (run !== this.run) return;
+        const body = await api.telemetry(run, from);
+        if (run !== this.run || api !== this.api) return;
         const rows = body?.telemetry ?? [];
         for (const m of rows) {
           // Plot at most 2 samples per mission second: a long run stays within the plot buffer.
@@ -221,7 +245,7 @@ class App {
     } catch (e) {
       if (!(e instanceof ApiError && e.status === 404)) this.showError(e, "Loading the telemetry history failed");
     } finally {
-      if (run === this.run) {
+      if (run === this.run && api === this.api) {
         this.loadingHistory = false;
         const buffered = this.telemetryBuffer;
         this.telemetryBuffer = [];
@@ -234,25 +258,34 @@ class App {
   async showPlan(planId) {
     if (planId === this.planId) return;
     this.planId = planId;
+    const api = this.api;
     try {
-      const plan = await this.api.plan(planId);
-      if (this.planId !== planId) return;
+      const plan = await api.plan(planId);
+      if (this.planId !== planId || api !== this.api) return;
       this.map.setGeometry(plan.geometry ?? null);
       this.stepProgress.reset(plan.geometry ?? null, plan.plan ?? null);
       $("plan-name").textContent = plan.name ?? planId;
     } catch (e) {
-      this.showError(e, `Loading plan ${planId} failed`);
+      // Not an operator's command gone wrong: say it on the map, and try again next time.
+      if (this.planId === planId) this.planId = null;
+      this.map.notice(`Plan ${String(planId).slice(0, 12)}: no geometry to draw (${e.describe?.() ?? e}).`);
     }
   }
 
   async refreshPlans(selectId) {
+    const api = this.api;
     let list;
     try {
-      list = (await this.api.plans())?.plans ?? [];
+      list = (await api.plans())?.plans ?? [];
+      if (api !== this.api) return;
     } catch (e) {
+      if (api !== this.api) return;
       this.showError(e, "Loading the plan list failed");
       return;
     }
+    // A plan this page uploaded is listed even if the list does not have it yet (a shore
+    // station lists the plans of its mirror, which learns of a plan when a run uses it).
+    for (const [id, p] of this.uploadedHere()) if (!list.some((q) => q.plan_id === id)) list.push(p);
     const sel = $("plan-select");
     const keep = selectId || sel.value || this.status?.plan_id;
     list.sort((a, b) => (b.stored_wall_ms ?? 0) - (a.stored_wall_ms ?? 0));
@@ -267,17 +300,26 @@ class App {
     if (id && !active) await this.showPlan(id);
   }
 
-  async onPlanUploaded(id) {
+  uploadedHere() {
+    if (!this.uploaded.has(this.vehicle)) this.uploaded.set(this.vehicle, new Map());
+    return this.uploaded.get(this.vehicle);
+  }
+
+  async onPlanUploaded(id, report) {
+    this.uploadedHere().set(id, { plan_id: id, name: report?.plan ?? id, stored_wall_ms: Date.now() });
     await this.refreshPlans(id);
     $("plan-select").value = id;
     await this.previewSelectedPlan();
   }
 
   async refreshStatus() {
+    const api = this.api;
     let s;
     try {
-      s = await this.api.status();
+      s = await api.status();
+      if (api !== this.api) return; // another vehicle was chosen meanwhile
     } catch (e) {
+      if (api !== this.api) return;
       // Polled every 2 s: report on the badge, not in the command alert it would overwrite.
       this.readsUnauthorized = e.status === 401;
       const b = $("mission-state");
@@ -295,6 +337,11 @@ class App {
 
   renderStatus(s) {
     this.setState(s.state, s.paused);
+    if (this.vehicle !== null && "link" in s) {
+      const me = this.vehicles?.find((x) => x.name === this.vehicle);
+      this.setVehicleLink(s.link, s.link === "down" ? me?.error : null);
+      if (me && me.link !== s.link) this.pollVehicles(); // the selector's text and the reason
+    }
     $("vehicle-name").textContent = s.vehicle ?? "—";
     $("plan-name").textContent = s.plan_name ?? (s.plan_id ? String(s.plan_id).slice(0, 12) : "—");
     $("run-id").textContent = s.run ?? "—";
@@ -391,8 +438,9 @@ class App {
   }
 
   onState(m) {
-    this.setState(m.state, m.state === "paused");
+    this.setState(m.state, m.paused || m.state === "paused");
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
+    this.stateHoldT = this.lastTelemetryT;
     this.refreshStatusSoon();
     this.refreshNetSoon();
   }
@@ -415,7 +463,7 @@ class App {
     const detail = m.detail && Object.keys(m.detail).length ? JSON.stringify(m.detail) : "";
     const row = el("tr", { "data-seq": m.seq, "data-kind": m.kind, class: `ev-${m.kind}` },
       el("td", {}, m.seq), el("td", {}, fmtNum(m.t, 2)), el("td", {}, m.kind ?? ""),
-      el("td", {}, m.name ?? ""), el("td", {}, m.step ?? ""), el("td", { class: "detail" }, detail));
+      el("td", {}, m.name ?? ""), el("td", {}, m.step ?? ""), el("td", { class: "detail", title: detail || null }, detail));
     tbody.prepend(row);
     while (tbody.rows.length > MAX_LOG_ROWS) tbody.deleteRow(tbody.rows.length - 1);
   }
@@ -435,7 +483,8 @@ class App {
   applyTelemetry(m) {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
     this.plots.add(m);
-    if (m.state) this.setState(m.state, m.paused);
+    if (m.state && m.t > this.stateHoldT) this.setState(m.state, m.paused);
+    if (Number.isFinite(m.t)) this.lastTelemetryT = Math.max(this.lastTelemetryT, m.t);
     if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
