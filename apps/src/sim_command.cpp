@@ -255,7 +255,7 @@ int run_sim(const SimArgs& a) {
   const bool tty = ::isatty(2) != 0 && !a.quiet;
   int last_decile = -1;
   auto progress = [&](const runtime::LoopSnapshot& s) {
-    if (a.quiet) return;
+    if (a.quiet || (s.t_s == 0 && s.step.empty())) return;  // nothing published yet
     if (tty) {
       const int width = 30, filled = static_cast<int>(s.progress * width);
       std::fprintf(stderr, "\r[%.*s%*s] %3.0f%%  %-16.16s  sim %s  ETA %s%s", filled, "##############################",
