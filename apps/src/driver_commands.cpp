@@ -134,15 +134,6 @@ struct DriversOptions {
   bool json = false;
 };
 
-std::string_view health_name(tasks::HealthLevel l) {
-  switch (l) {
-    case tasks::HealthLevel::Ok: return "ok";
-    case tasks::HealthLevel::Degraded: return "degraded";
-    case tasks::HealthLevel::Fault: return "fault";
-    case tasks::HealthLevel::Stopped: return "stopped";
-  }
-  return "?";
-}
 
 int run_drivers(const DriversOptions& o) {
   std::ifstream in(o.config, std::ios::binary);
@@ -256,7 +247,7 @@ int run_drivers(const DriversOptions& o) {
       j["kind"] = "can_actuators";
       j["uri"] = a.bus->uri();
       j["state"] = std::string(drivers::can_bus_state_name(bs.state));
-      j["health"] = std::string(health_name(a.task->health().level));
+      j["health"] = std::string(tasks::health_level_name(a.task->health().level));
       j["reason"] = std::string(a.task->health().reason);
       j["tx_frames"] = bs.tx_frames;
       j["rx_frames"] = bs.rx_frames;

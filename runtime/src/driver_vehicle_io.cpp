@@ -8,15 +8,6 @@ namespace gannet::runtime {
 
 namespace {
 
-std::string_view health_name(tasks::HealthLevel l) {
-  switch (l) {
-    case tasks::HealthLevel::Ok: return "ok";
-    case tasks::HealthLevel::Degraded: return "degraded";
-    case tasks::HealthLevel::Fault: return "fault";
-    case tasks::HealthLevel::Stopped: return "stopped";
-  }
-  return "?";
-}
 
 class DriverVehicleIo final : public VehicleIo {
  public:
@@ -88,7 +79,7 @@ class DriverVehicleIo final : public VehicleIo {
     for (const auto& a : set_->actuators()) {
       const auto& h = a.task->health();
       out.push_back({a.name, "can_actuators", std::string(drivers::can_bus_state_name(a.bus->status().state)),
-                     std::string(health_name(h.level)), std::string(h.reason)});
+                     std::string(tasks::health_level_name(h.level)), std::string(h.reason)});
     }
     return out;
   }

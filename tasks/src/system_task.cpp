@@ -55,6 +55,16 @@ void SystemTask::raise(TaskEventKind kind, math::Time time, std::string_view cod
   if (!events_.push({kind, time, code})) ++dropped_events_;
 }
 
+std::string_view health_level_name(HealthLevel level) noexcept {
+  switch (level) {
+    case HealthLevel::Ok: return "ok";
+    case HealthLevel::Degraded: return "degraded";
+    case HealthLevel::Fault: return "fault";
+    case HealthLevel::Stopped: return "stopped";
+  }
+  return "?";
+}
+
 void SystemTask::set_health(HealthLevel level, std::string_view reason, math::Time now) noexcept {
   const HealthLevel old = health_.level;
   if (old == level && health_.reason == reason) return;

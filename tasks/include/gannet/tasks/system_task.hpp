@@ -44,6 +44,8 @@ struct TaskEvent {
 };
 
 enum class HealthLevel : std::uint8_t { Ok, Degraded, Fault, Stopped };
+/// "ok", "degraded", "fault", "stopped".
+std::string_view health_level_name(HealthLevel level) noexcept;
 
 /// Current health; `reason` is a static string literal ("" when Ok).
 struct TaskHealth {
