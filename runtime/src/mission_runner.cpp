@@ -379,7 +379,22 @@ void MissionRunner::guide_control_actuate() {
   }
   snap_.paused = paused;
   snap_.step = current;
-  (void)step_progress;
+  snap_.step_progress = step_progress;
+  snap_.step_eta_s = -1;
+  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+    if (!behaviours_[i] || mission_.steps[i].id != current) continue;
+    const missions::PlanStep& step = *mission_.steps[i].plan;
+    const double elapsed = step_clock_s_[i];
+    if (step_progress > 0.02)
+      snap_.step_eta_s = elapsed * (1 - step_progress) / step_progress;  // at the pace so far
+    else if (const double d = step.number("duration_s", -1); d > 0)
+      snap_.step_eta_s = std::max(0.0, d - elapsed);  // timed steps: wait, hold, station keep
+    if (const double d = step.number("duration_s", -1); d > 0 && step_progress <= 0) {
+      snap_.step_progress = std::clamp(elapsed / d, 0.0, 1.0);
+      snap_.step_eta_s = std::max(0.0, d - elapsed);
+    }
+    break;
+  }
 
   heading_.set_nav(nav_);
   heading_.set_command(g);

@@ -114,6 +114,8 @@ struct LoopSnapshot {
   std::string step;         ///< current step ("" when none)
   double progress = 0;      ///< 0..1 of the planned length
   double eta_s = 0;         ///< estimated mission time left
+  double step_progress = 0;  ///< 0..1 of the current motion step (its path's length; 0 when not a path)
+  double step_eta_s = -1;    ///< estimated time left of the current step; < 0 unknown
   bool paused = false;
 };
 
