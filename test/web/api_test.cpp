@@ -265,7 +265,8 @@ TEST(ApiAuth, ProtectedReadsNeedTheTokenToo) {
   ServedVehicle served(0, o);
   auto anonymous = served.client("");
   EXPECT_EQ(anonymous.get("/api/status").status, 401u);
-  EXPECT_EQ(anonymous.get("/").status, 401u);
+  // The UI's files (no vehicle data) stay open: a browser opening the page sends no token.
+  EXPECT_NE(anonymous.get("/").status, 401u);
   auto c = served.client();
   EXPECT_EQ(c.get("/api/status").status, 200u);
   WsClient ws;

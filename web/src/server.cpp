@@ -118,7 +118,9 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
       }
       const bool api = req.path == "/api" || req.path.rfind("/api/", 0) == 0 || req.path == "/ws";
       if (!api && !options.static_dir.empty() && (req.method == "GET" || req.method == "HEAD")) {
-        if (options.protect_reads && !authorized(req)) return unauthorized();
+        // The UI's files hold no vehicle data and a browser cannot send a bearer header when it
+        // opens a page: they are served without the token even with protect_reads (the UI then
+        // asks for the token and sends it with every read).
         return files.serve(req.path);
       }
       if (!api && !options.static_dir.empty()) {
