@@ -144,6 +144,8 @@ json status_json(const runtime::VehicleStatus& s) {
               {"step", l.step.empty() ? json(nullptr) : json(l.step)},
               {"progress_pct", num(l.progress * 100.0)},
               {"eta_s", num(l.eta_s)},
+              {"step_progress_pct", l.step.empty() ? json(nullptr) : num(l.step_progress * 100.0)},
+              {"step_eta_s", l.step_eta_s < 0 ? json(nullptr) : num(l.step_eta_s)},
               {"t", l.t_s},
               {"last_seq", s.last_seq},
               {"paused", l.paused},

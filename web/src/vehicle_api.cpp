@@ -78,6 +78,8 @@ class VehicleLiveSource final : public LiveSource {
       v.telemetry = loop_telemetry_json(s.loop, s.simulated);
       v.telemetry["progress_pct"] = std::isfinite(s.loop.progress) ? json(s.loop.progress * 100.0) : json(nullptr);
       v.telemetry["eta_s"] = std::isfinite(s.loop.eta_s) ? json(s.loop.eta_s) : json(nullptr);
+      v.telemetry["step_progress_pct"] = s.loop.step.empty() ? json(nullptr) : json(s.loop.step_progress * 100.0);
+      v.telemetry["step_eta_s"] = s.loop.step_eta_s < 0 ? json(nullptr) : json(s.loop.step_eta_s);
       v.telemetry["state"] = s.state;
       v.telemetry["paused"] = s.loop.paused;
     }
