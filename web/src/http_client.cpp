@@ -55,6 +55,16 @@ bool run_until(net::io_context& ioc, Pred done, std::chrono::steady_clock::time_
   return true;
 }
 
+// After a deadline passed with an operation still pending: its handler refers to the caller's
+// locals, so it must run (cancelled) before the caller returns.
+template <class Pred>
+void drain(net::io_context& ioc, Pred done) {
+  ioc.restart();
+  while (!done()) {
+    if (ioc.run_one_for(std::chrono::seconds(5)) == 0) break;
+  }
+}
+
 }  // namespace
 
 struct HttpClient::Impl {
@@ -85,6 +95,9 @@ struct HttpClient::Impl {
       });
     });
     if (!run_until(ioc, [&] { return done; }, std::chrono::steady_clock::now() + timeout + std::chrono::seconds(1))) {
+      resolver.cancel();
+      stream->close();
+      drain(ioc, [&] { return done; });
       stream.reset();
       return beast::error::timeout;
     }
@@ -110,8 +123,11 @@ struct HttpClient::Impl {
         done = true;
       });
     });
-    if (!run_until(ioc, [&] { return done; }, std::chrono::steady_clock::now() + timeout + std::chrono::seconds(1)))
+    if (!run_until(ioc, [&] { return done; }, std::chrono::steady_clock::now() + timeout + std::chrono::seconds(1))) {
+      stream->close();
+      drain(ioc, [&] { return done; });
       out.error = beast::error::timeout;
+    }
     if (out.error) {
       stream.reset();
       return out;
@@ -242,8 +258,13 @@ error_code WsClient::connect(const Url& url, std::string_view target, const std:
       });
     });
   });
-  if (!run_until(I.ioc, [&] { return done; }, std::chrono::steady_clock::now() + I.connect_timeout * 2))
+  if (!run_until(I.ioc, [&] { return done; }, std::chrono::steady_clock::now() + I.connect_timeout * 2)) {
+    resolver.cancel();
+    error_code ignored;
+    beast::get_lowest_layer(*I.ws).socket().close(ignored);
+    drain(I.ioc, [&] { return done; });
     result = beast::error::timeout;
+  }
   if (result) {
     error_code ignored;
     beast::get_lowest_layer(*I.ws).socket().close(ignored);
@@ -296,7 +317,7 @@ error_code WsClient::write(std::string_view text) {
   if (!run_until(I.ioc, [&] { return done; }, std::chrono::steady_clock::now() + I.idle_timeout)) {
     error_code ignored;
     beast::get_lowest_layer(*I.ws).socket().close(ignored);
-    run_until(I.ioc, [&] { return done; }, std::chrono::steady_clock::now() + std::chrono::seconds(1));
+    drain(I.ioc, [&] { return done; });
     return beast::error::timeout;
   }
   return result;
@@ -311,8 +332,7 @@ void WsClient::close() {
   run_until(I.ioc, [&] { return done && !I.reading; }, std::chrono::steady_clock::now() + std::chrono::seconds(2));
   error_code ignored;
   beast::get_lowest_layer(*I.ws).socket().close(ignored);
-  I.ioc.restart();
-  I.ioc.poll();
+  drain(I.ioc, [&] { return done; });
 }
 
 bool WsClient::is_open() const noexcept { return impl_->ws && impl_->ws->is_open(); }
