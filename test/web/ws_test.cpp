@@ -179,6 +179,25 @@ TEST(WebSocket, BadClientMessagesGetAnErrorNotADisconnect) {
   EXPECT_TRUE(ws.is_open());
 }
 
+TEST(WebSocket, ConnectionsOverTheLimitAreRefused) {
+  ServerOptions o;
+  o.max_connections = 2;
+  ServedVehicle served(0, o);
+  WsClient a, b, c;
+  ASSERT_FALSE(a.connect(served.url, "/ws"));
+  ASSERT_FALSE(b.connect(served.url, "/ws"));
+  EXPECT_TRUE(c.connect(served.url, "/ws"));
+  a.close();
+  // The slot comes back once the server has seen the close.
+  WsClient d;
+  bool connected = false;
+  for (int i = 0; i < 200 && !connected; ++i) {
+    connected = !d.connect(served.url, "/ws");
+    if (!connected) std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_TRUE(connected);
+}
+
 TEST(WebSocket, UnknownWebSocketPathIs404) {
   ServedVehicle served;
   WsClient ws;

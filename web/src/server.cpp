@@ -77,6 +77,14 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::atomic<std::uint16_t> bound_port{0};
   std::atomic<bool> stopping{false};
   std::atomic<std::uint64_t> next_ws_id{1};
+  std::atomic<std::size_t> connections{0};
+
+  /// One connection's place in `connections`, released when the last session holding it goes
+  /// (an HTTP session hands it to the WebSocket session it upgrades to).
+  std::shared_ptr<void> take_slot() {
+    ++connections;
+    return std::shared_ptr<void>(nullptr, [self = shared_from_this()](void*) { --self->connections; });
+  }
   bool started = false;
 
   // Live connections, so stop() can close them (weak: a closed session just disappears).
@@ -166,8 +174,9 @@ namespace {
 class WsSession final : public WsConnection, public std::enable_shared_from_this<WsSession> {
  public:
   WsSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> server, Request request,
-            std::shared_ptr<WsEndpoint> endpoint, std::uint64_t id)
-      : ws_(std::move(socket)),
+            std::shared_ptr<WsEndpoint> endpoint, std::uint64_t id, std::shared_ptr<void> slot)
+      : slot_(std::move(slot)),
+        ws_(std::move(socket)),
         server_(std::move(server)),
         request_(std::move(request)),
         endpoint_(std::move(endpoint)),
@@ -320,6 +329,7 @@ class WsSession final : public WsConnection, public std::enable_shared_from_this
     if (open_) endpoint_->on_close(shared_from_this());
   }
 
+  std::shared_ptr<void> slot_;
   websocket::stream<beast::tcp_stream> ws_;
   std::shared_ptr<Server::Impl> server_;
   Request request_;
@@ -342,8 +352,8 @@ class WsSession final : public WsConnection, public std::enable_shared_from_this
 
 class HttpSession final : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> server)
-      : stream_(std::move(socket)), server_(std::move(server)) {}
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> server, std::shared_ptr<void> slot)
+      : slot_(std::move(slot)), stream_(std::move(socket)), server_(std::move(server)) {}
 
   void run() {
     net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
@@ -454,7 +464,7 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
     }
     stream_.expires_never();  // the WebSocket stream keeps its own timeouts
     auto session = std::make_shared<WsSession>(stream_.release_socket(), server_, std::move(request), std::move(endpoint),
-                                               impl.next_ws_id++);
+                                               impl.next_ws_id++, std::move(slot_));
     impl.track(session, [weak = std::weak_ptr<WsSession>(session)] {
       if (auto s = weak.lock()) s->force_close();
     });
@@ -494,6 +504,7 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
     stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
   }
 
+  std::shared_ptr<void> slot_;
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
   std::shared_ptr<Server::Impl> server_;
@@ -514,8 +525,14 @@ void Server::Impl::do_accept() {
     } else {
       // Small WebSocket frames must not wait for the peer's delayed ACK (Nagle: ~40 ms).
       beast::error_code ignored;
+      if (self->connections >= self->options.max_connections) {
+        // Over the limit: refuse at once rather than let memory grow with every connection.
+        socket.close(ignored);
+        if (!self->stopping) self->do_accept();
+        return;
+      }
       socket.set_option(tcp::no_delay(true), ignored);
-      auto session = std::make_shared<HttpSession>(std::move(socket), self);
+      auto session = std::make_shared<HttpSession>(std::move(socket), self, self->take_slot());
       self->track(session, [weak = std::weak_ptr<HttpSession>(session)] {
         if (auto s = weak.lock()) s->force_close();
       });

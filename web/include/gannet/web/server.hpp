@@ -39,6 +39,8 @@ struct ServerOptions {
   /// is disconnected as too slow.
   std::size_t ws_queue_limit = 4096;
   std::size_t ws_message_max_bytes = 64u << 10;  ///< client -> server messages
+  /// Open connections (HTTP and WebSocket) at most; more are closed as soon as accepted.
+  std::size_t max_connections = 1024;
 };
 
 /// A WebSocket client as the application sees it. Every method is thread-safe and returns at
