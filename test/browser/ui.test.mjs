@@ -55,6 +55,7 @@ if (!opts.url && !(opts.gannet && existsSync(opts.gannet))) {
 const { chromium } = await import(pathToFileURL(playwrightEntry).href);
 const TOKEN = opts.token ?? `ui-test-${process.pid}`;
 const shotDir = join(opts.artifacts, "browser");
+rmSync(shotDir, { recursive: true, force: true }); // only this run's screenshots
 mkdirSync(shotDir, { recursive: true });
 
 let baseUrl = opts.url;
