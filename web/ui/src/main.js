@@ -58,11 +58,22 @@ class App {
     this.resetTelemetryClock();
   }
 
-  /// Telemetry may be a repeat of an older sample (a shore resends its latest at the rate),
-  /// whose `state` predates a `state` message: such samples must not undo the change.
+  /// The mission state comes from three places that can arrive out of order: `state`
+  /// messages (no time, always newest), telemetry and /api/status (both with mission time t;
+  /// a shore resends its latest sample, from before a state change, for a while). A state
+  /// with a time is taken only if it is newer than whatever set the current one.
   resetTelemetryClock() {
-    this.lastTelemetryT = -Infinity;
-    this.stateHoldT = -Infinity;
+    this.lastSeenT = -Infinity; // newest mission time seen in telemetry or status
+    this.stateT = -Infinity; // mission time the shown state is known at
+  }
+
+  acceptState(state, paused, t) {
+    if (Number.isFinite(t)) {
+      this.lastSeenT = Math.max(this.lastSeenT, t);
+      if (!(t > this.stateT)) return;
+      this.stateT = t;
+    }
+    this.setState(state, paused);
   }
 
   bindUi() {
@@ -336,7 +347,7 @@ class App {
   }
 
   renderStatus(s) {
-    this.setState(s.state, s.paused);
+    this.acceptState(s.state, s.paused, s.t);
     if (this.vehicle !== null && "link" in s) {
       const me = this.vehicles?.find((x) => x.name === this.vehicle);
       this.setVehicleLink(s.link, s.link === "down" ? me?.error : null);
@@ -438,9 +449,9 @@ class App {
   }
 
   onState(m) {
-    this.setState(m.state, m.paused || m.state === "paused");
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
-    this.stateHoldT = this.lastTelemetryT;
+    this.setState(m.state, m.paused || m.state === "paused");
+    this.stateT = this.lastSeenT; // nothing timed at or before now may undo it
     this.refreshStatusSoon();
     this.refreshNetSoon();
   }
@@ -483,8 +494,7 @@ class App {
   applyTelemetry(m) {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
     this.plots.add(m);
-    if (m.state && m.t > this.stateHoldT) this.setState(m.state, m.paused);
-    if (Number.isFinite(m.t)) this.lastTelemetryT = Math.max(this.lastTelemetryT, m.t);
+    if (m.state) this.acceptState(m.state, m.paused, m.t);
     if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
