@@ -173,6 +173,12 @@ class App {
     }
   }
 
+  /// The vehicle's own name; on a shore, the shore's name for it first when they differ.
+  showVehicleName(own) {
+    const shore = this.vehicle;
+    $("vehicle-name").textContent = shore && own && own !== shore ? `${shore} (${own})` : (shore ?? own ?? "—");
+  }
+
   /// Shore only: the shore station's link to the selected vehicle.
   setVehicleLink(link, error) {
     const e = $("vehicle-link");
@@ -196,6 +202,9 @@ class App {
     if (me) this.setVehicleLink(me.link, me.error);
     this.resetRun();
     this.status = null;
+    $("plan-select").value = ""; // this vehicle's own plan is chosen from its status
+    $("command-result").textContent = "";
+    this.hideError();
     this.clearRunViews();
     this.map.setGeometry(null);
     await this.refreshStatus();
@@ -353,7 +362,7 @@ class App {
       this.setVehicleLink(s.link, s.link === "down" ? me?.error : null);
       if (me && me.link !== s.link) this.pollVehicles(); // the selector's text and the reason
     }
-    $("vehicle-name").textContent = s.vehicle ?? "—";
+    this.showVehicleName(s.vehicle);
     $("plan-name").textContent = s.plan_name ?? (s.plan_id ? String(s.plan_id).slice(0, 12) : "—");
     $("run-id").textContent = s.run ?? "—";
     $("current-step").textContent = s.step ?? "—";
@@ -443,7 +452,7 @@ class App {
   }
 
   onHello(m) {
-    if (m.vehicle) $("vehicle-name").textContent = m.vehicle;
+    if (m.vehicle) this.showVehicleName(m.vehicle);
     if (m.state) this.setState(m.state, m.state === "paused");
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, null).then(() => this.refreshStatusSoon());
   }
