@@ -58,11 +58,22 @@ class App {
     this.resetTelemetryClock();
   }
 
-  /// Telemetry may be a repeat of an older sample (a shore resends its latest at the rate),
-  /// whose `state` predates a `state` message: such samples must not undo the change.
+  /// The mission state comes from three places that can arrive out of order: `state`
+  /// messages (no time, always newest), telemetry and /api/status (both with mission time t;
+  /// a shore resends its latest sample, from before a state change, for a while). A state
+  /// with a time is taken only if it is newer than whatever set the current one.
   resetTelemetryClock() {
-    this.lastTelemetryT = -Infinity;
-    this.stateHoldT = -Infinity;
+    this.lastSeenT = -Infinity; // newest mission time seen in telemetry or status
+    this.stateT = -Infinity; // mission time the shown state is known at
+  }
+
+  acceptState(state, paused, t) {
+    if (Number.isFinite(t)) {
+      this.lastSeenT = Math.max(this.lastSeenT, t);
+      if (!(t > this.stateT)) return;
+      this.stateT = t;
+    }
+    this.setState(state, paused);
   }
 
   bindUi() {
@@ -162,6 +173,12 @@ class App {
     }
   }
 
+  /// The vehicle's own name; on a shore, the shore's name for it first when they differ.
+  showVehicleName(own) {
+    const shore = this.vehicle;
+    $("vehicle-name").textContent = shore && own && own !== shore ? `${shore} (${own})` : (shore ?? own ?? "—");
+  }
+
   /// Shore only: the shore station's link to the selected vehicle.
   setVehicleLink(link, error) {
     const e = $("vehicle-link");
@@ -185,6 +202,9 @@ class App {
     if (me) this.setVehicleLink(me.link, me.error);
     this.resetRun();
     this.status = null;
+    $("plan-select").value = ""; // this vehicle's own plan is chosen from its status
+    $("command-result").textContent = "";
+    this.hideError();
     this.clearRunViews();
     this.map.setGeometry(null);
     await this.refreshStatus();
@@ -336,13 +356,13 @@ class App {
   }
 
   renderStatus(s) {
-    this.setState(s.state, s.paused);
+    this.acceptState(s.state, s.paused, s.t);
     if (this.vehicle !== null && "link" in s) {
       const me = this.vehicles?.find((x) => x.name === this.vehicle);
       this.setVehicleLink(s.link, s.link === "down" ? me?.error : null);
       if (me && me.link !== s.link) this.pollVehicles(); // the selector's text and the reason
     }
-    $("vehicle-name").textContent = s.vehicle ?? "—";
+    this.showVehicleName(s.vehicle);
     $("plan-name").textContent = s.plan_name ?? (s.plan_id ? String(s.plan_id).slice(0, 12) : "—");
     $("run-id").textContent = s.run ?? "—";
     $("current-step").textContent = s.step ?? "—";
@@ -432,15 +452,15 @@ class App {
   }
 
   onHello(m) {
-    if (m.vehicle) $("vehicle-name").textContent = m.vehicle;
+    if (m.vehicle) this.showVehicleName(m.vehicle);
     if (m.state) this.setState(m.state, m.state === "paused");
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, null).then(() => this.refreshStatusSoon());
   }
 
   onState(m) {
-    this.setState(m.state, m.paused || m.state === "paused");
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
-    this.stateHoldT = this.lastTelemetryT;
+    this.setState(m.state, m.paused || m.state === "paused");
+    this.stateT = this.lastSeenT; // nothing timed at or before now may undo it
     this.refreshStatusSoon();
     this.refreshNetSoon();
   }
@@ -483,8 +503,7 @@ class App {
   applyTelemetry(m) {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
     this.plots.add(m);
-    if (m.state && m.t > this.stateHoldT) this.setState(m.state, m.paused);
-    if (Number.isFinite(m.t)) this.lastTelemetryT = Math.max(this.lastTelemetryT, m.t);
+    if (m.state) this.acceptState(m.state, m.paused, m.t);
     if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
