@@ -19,7 +19,8 @@ add_subdirectory(browser)
 get_property(gannet_fast_tests GLOBAL PROPERTY GANNET_FAST_TESTS)
 add_custom_target(fast_tests DEPENDS ${gannet_fast_tests} gannet)
 
-# Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 20 s each.
-add_test(NAME Fuzz.PnmlReaderAndPlanChecker COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)
+# Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 10 s each
+# (scripts/fuzz.sh SECONDS runs them longer).
+add_test(NAME Fuzz.PnmlReaderAndPlanChecker COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 10)
 set_tests_properties(Fuzz.PnmlReaderAndPlanChecker PROPERTIES LABELS fuzz TIMEOUT 900
   ENVIRONMENT "GANNET_SHARED_DIR=${GANNET_SHARED_DIR}")

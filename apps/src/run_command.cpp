@@ -94,6 +94,7 @@ int run_onboard(RunArgs a) {
     }
   }
   if (a.serve.listen.empty()) a.serve.listen = "127.0.0.1:8080";
+  a.serve.option = "--listen";
   if (a.db.empty() && cfg.contains("db")) {
     if (!cfg["db"].is_string()) return fail_config(a.config, "/db", "expected a file name");
     a.db = cfg["db"].get<std::string>();

@@ -25,7 +25,7 @@ void add_serve_options(CLI::App& cmd, ServeArgs& a) {
       ->capture_default_str();
 }
 
-bool parse_listen(const std::string& text, std::string& address, std::uint16_t& port) {
+bool parse_listen(const std::string& text, std::string& address, std::uint16_t& port, const char* option) {
   const auto colon = text.rfind(':');
   const std::string host = colon == std::string::npos ? "127.0.0.1" : text.substr(0, colon);
   const std::string digits = colon == std::string::npos ? text : text.substr(colon + 1);
@@ -37,7 +37,7 @@ bool parse_listen(const std::string& text, std::string& address, std::uint16_t& 
     used = 0;
   }
   if (used == 0 || used != digits.size() || p > 65535 || host.empty()) {
-    std::fprintf(stderr, "gannet: --serve expects ADDR:PORT or PORT, e.g. 127.0.0.1:8080 (got \"%s\")\n", text.c_str());
+    std::fprintf(stderr, "gannet: %s expects ADDR:PORT or PORT, e.g. 127.0.0.1:8080 (got \"%s\")\n", option, text.c_str());
     return false;
   }
   address = host;
@@ -67,7 +67,7 @@ int wait_for_signal(double timeout_s) {
 
 std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const ServeArgs& a) {
   web::ServerOptions so;
-  if (!parse_listen(a.listen, so.address, so.port)) throw std::runtime_error("bad --serve address");
+  if (!parse_listen(a.listen, so.address, so.port, a.option)) throw std::runtime_error(std::string("bad ") + a.option + " address");
   const auto token = web::resolve_token(a.token);
   so.token = token.token;
   so.protect_reads = a.protect_reads;

@@ -25,14 +25,16 @@ struct ServeArgs {
   bool protect_reads = false;
   std::string ui_dir;  ///< default web/ui/dist of the source tree
   double telemetry_hz = 5.0;
+  const char* option = "--serve";  ///< the option `listen` came from, for messages
 };
 
 /// Adds --token, --protect-reads, --ui and --telemetry-rate to `cmd` (the caller adds its own
 /// --serve / --listen option into `a.listen`).
 void add_serve_options(CLI::App& cmd, ServeArgs& a);
 
-/// Splits "ADDR:PORT" / "PORT". False (and a message on stderr) if malformed.
-bool parse_listen(const std::string& text, std::string& address, std::uint16_t& port);
+/// Splits "ADDR:PORT" / "PORT". False (and a message on stderr naming `option`) if malformed.
+bool parse_listen(const std::string& text, std::string& address, std::uint16_t& port,
+                  const char* option = "--serve");
 
 /// Blocks SIGINT and SIGTERM in this thread and every thread it starts afterwards, so that
 /// wait_for_signal() receives them. Call before creating the Vehicle and the server.

@@ -28,7 +28,7 @@ struct ShoreArgs {
 int run_shore(const ShoreArgs& a) {
   web::ShoreOptions o;
   o.db_path = a.db;
-  if (!parse_listen(a.listen, o.server.address, o.server.port)) return kExitUsage;
+  if (!parse_listen(a.listen, o.server.address, o.server.port, "--listen")) return kExitUsage;
   const auto token = web::resolve_token(a.token);
   o.server.token = token.token;
   o.server.protect_reads = a.protect_reads;

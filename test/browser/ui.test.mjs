@@ -428,12 +428,9 @@ test("with a tile URL the map switches to lat/lon about the plan's origin", asyn
   await shot("12-tiles-mode");
 });
 
-// TODO, not a pass: with --protect-reads the server answers 401 to the UI's own files too (a
-// browser cannot send a bearer header when it opens a page), so the UI cannot load at all.
-// node:test runs it and reports it as todo; it counts once the server serves web/ui/dist openly.
-test("with --protect-reads the UI says reads need the token, and recovers once it is saved", {
-  todo: "server: --protect-reads also guards the static UI files (index.html 401)",
-}, async () => {
+// With --protect-reads the UI's own files load without a token (a browser cannot send a
+// bearer header when it opens a page); its reads get 401 until the operator saves the token.
+test("with --protect-reads the UI says reads need the token, and recovers once it is saved", async () => {
   if (opts.url) return; // needs a server of its own
   const url = await startServer(["--protect-reads"]);
   // A browser opens the page without a bearer header: the UI's files must load without one.

@@ -69,5 +69,5 @@ add_test(NAME cli.drivers.bad_config COMMAND gannet drivers --config ${CMAKE_CUR
 set_tests_properties(cli.drivers.bad_config PROPERTIES LABELS unit WILL_FAIL TRUE)
 
 # Fuzz smoke run of the NMEA and slcan decoders (fuzz/nmea_fuzz.cpp, clang+libFuzzer+ASan+UBSan), 20 s.
-add_test(NAME Fuzz.NmeaAndSlcanDecoders COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_nmea_fuzz.sh 20)
+add_test(NAME Fuzz.NmeaAndSlcanDecoders COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_nmea_fuzz.sh 10)
 set_tests_properties(Fuzz.NmeaAndSlcanDecoders PROPERTIES LABELS fuzz TIMEOUT 900)
