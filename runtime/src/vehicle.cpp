@@ -295,7 +295,9 @@ struct Vehicle::Impl {
       log_cycle(m, true);
       if (pace > 0 || (r.cycles() & 63u) == 0) {
         const auto now = Clock::now();
-        if (pace > 0 || now - last_publish > std::chrono::milliseconds(20)) {
+        // At most every 10 ms of wall time (every cycle of a 50 Hz real-time loop; not every
+        // cycle of a sped-up one): readers poll at 5 ms, and a publication copies the status.
+        if (now - last_publish >= std::chrono::milliseconds(10)) {
           last_publish = now;
           publish(m);
         }
