@@ -36,6 +36,7 @@ struct SimArgs {
   std::string current = "0@0";
   double speedup = 0;  // 0: as fast as possible
   bool realtime = false;
+  double after_s = 0;  // keep simulating this long after the end, holding station
   std::string db;
   std::string report;
   std::string svg;
@@ -61,7 +62,7 @@ json report_json(const runtime::RunReport& r) {
   json steps = json::array();
   for (const auto& s : r.steps) {
     steps.push_back({{"id", s.id},
-                     {"state", s.state},
+                     {"state", runtime::step_state_name(s.state)},
                      {"t_start", s.t_start < 0 ? json(nullptr) : json(std::round(s.t_start * 100) / 100)},
                      {"t_end", s.t_end < 0 ? json(nullptr) : json(std::round(s.t_end * 100) / 100)},
                      {"cross_track_rms_m", s.cross_track_rms_m < 0 ? json(nullptr) : json(s.cross_track_rms_m)},
@@ -83,6 +84,8 @@ json report_json(const runtime::RunReport& r) {
           {"docked", opt(r.docked)},
           {"dock_rel_speed_mps", opt(r.dock_rel_speed_mps)},
           {"miss_distance_m", opt(r.miss_distance_m)},
+          {"hold_after_max_m", opt(r.hold_after_max_m)},
+          {"time_limited", r.time_limited},
           {"cycles", r.cycles}};
 }
 
@@ -217,9 +220,10 @@ int run_sim(const SimArgs& a) {
   vo.sim.seed = a.seed;
   vo.log_telemetry_hz = a.log_rate_hz;
   vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
+  vo.sim.after_s = a.after_s;
   // Served runs are watched: real time unless --speedup says otherwise.
   vo.speedup = a.realtime ? 1.0 : a.speedup > 0 ? a.speedup : serving ? 1.0 : 0.0;
-  if (serving) block_stop_signals();  // before any thread starts: SIGINT/SIGTERM come to wait_for_signal
+  block_stop_signals();  // before any thread starts: SIGINT/SIGTERM come to wait_for_signal
   std::optional<runtime::Vehicle> car;
   try {
     car.emplace(vo);  // resumes a run left unfinished in --db (kill -9, power loss)
@@ -271,10 +275,18 @@ int run_sim(const SimArgs& a) {
   std::optional<runtime::RunReport> done;
   int signal = 0;
   if (mission_running) {
-    while (!(done = car->wait(serving ? 0.0 : 0.1)) && signal == 0) {
+    while (!(done = car->wait(0.0)) && signal == 0) {
       progress(car->status().loop);
-      if (serving) signal = wait_for_signal(0.1);
+      signal = wait_for_signal(0.1);
     }
+  }
+  if (!serving && signal != 0) {
+    // Ctrl-C: stop cleanly and still write what there is (report, track, log so far).
+    std::fprintf(stderr, "\ngannet sim: stopping (signal %d)%s\n", signal,
+                 !a.db.empty() ? "; the mission is checkpointed and resumes when started again with the same --db" : "");
+    car->stop();
+    done = car->last_report();
+    if (!done) return kExitFailure;
   }
   if (serving) {
     if (done) {
@@ -324,7 +336,7 @@ int run_sim(const SimArgs& a) {
     if (report.min_obstacle_distance_m) std::printf(", closest obstacle %.1f m", *report.min_obstacle_distance_m);
     std::printf("\n");
     for (const auto& s : report.steps)
-      std::printf("  %-18s %-8s %s -> %s%s\n", s.id.c_str(), s.state.c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
+      std::printf("  %-18s %-8s %s -> %s%s\n", s.id.c_str(), std::string(runtime::step_state_name(s.state)).c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
                   s.t_end < 0 ? "-" : clock_text(s.t_end).c_str(),
                   s.cross_track_rms_m < 0 ? "" : ("  cross-track RMS " + std::to_string(std::round(s.cross_track_rms_m * 100) / 100).substr(0, 4) + " m").c_str());
   }
@@ -348,6 +360,9 @@ void register_sim_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.01, 50.0))
       ->capture_default_str();
   sim->add_option("--report", a->report, "Write the run report (JSON)");
+  sim->add_option("--after", a->after_s,
+                  "Keep simulating S seconds of mission time after the end, holding station (report: hold_after_max_m)")
+      ->check(CLI::Range(0.0, 86400.0));
   sim->add_option("--svg", a->svg, "Draw plan, obstacles and true/estimated track (SVG)");
   sim->add_flag("--quiet", a->quiet, "No progress or summary");
   sim->add_option("--serve", a->serve.listen,

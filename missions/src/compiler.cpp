@@ -201,11 +201,10 @@ class Compiler {
       }
       cs.places.push_back(p);
     }
+    const std::vector<primitives::TransitionRole> roles = s.kind->transition_roles();
     for (engine::TransitionId i = 0; i < tpl.transition_count(); ++i) {
-      source_[map.transitions[i]] = {index, s.pointer};
-      const std::string& local = tpl.transition(i).id;
-      if (local == "start" || local == "raise" || local == "raise_again" || local == "pass")
-        cs.starts.push_back(map.transitions[i]);
+      source_[map.transitions[i]] = {index, s.pointer, roles[i]};
+      if (primitives::starts_step(roles[i])) cs.starts.push_back(map.transitions[i]);
     }
     for (PlaceId c : counters) cs.places.push_back(c);
     const PlaceId done = map.places[*tpl.find_place("done")];
@@ -258,6 +257,8 @@ class Compiler {
     const TransitionId fork = mission_transition(s.id + ".fork");
     const TransitionId join = mission_transition(s.id + ".join");
     b_.add_input(fork, entry);
+    source_[fork].role = primitives::TransitionRole::Begin;
+    source_[join].role = primitives::TransitionRole::End;
     CompiledStep& cs = out_.steps[static_cast<std::size_t>(index)];
     cs.ready = entry;
     cs.starts.push_back(fork);
@@ -281,6 +282,7 @@ class Compiler {
     b_.add_input(begin, entry);
     b_.add_output(begin, loop);
     b_.add_output(begin, count.back());
+    source_[begin].role = primitives::TransitionRole::Begin;
     CompiledStep& cs = out_.steps[static_cast<std::size_t>(index)];
     cs.ready = entry;
     cs.starts.push_back(begin);
@@ -301,6 +303,7 @@ class Compiler {
     b_.add_input(end, loop);
     b_.add_input(end, count[0]);
     b_.add_output(end, done);
+    source_[end].role = primitives::TransitionRole::End;
     return done;
   }
 

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "gannet/missions/plan.hpp"
+#include "gannet/primitives/behaviour.hpp"
 
 namespace gannet::missions {
 
@@ -260,7 +261,7 @@ class Parser {
     for (const auto& [name, v] : t.items()) {
       const std::string ptr = "/targets/" + escape_token(name);
       if (!expect_type(v, ptr, json::value_t::object, "an object {start, heading_deg, speed_mps}")) continue;
-      check_keys(v, ptr, {"start", "heading_deg", "speed_mps"}, "a target");
+      check_keys(v, ptr, {"start", "heading_deg", "speed_mps", "turn_rate_dps"}, "a target");
       PlanTarget target;
       target.name = name;
       target.pointer = ptr;
@@ -268,6 +269,7 @@ class Parser {
       else if (auto p = point(v["start"], ptr + "/start")) target.start = *p;
       target.heading_rad = number_field(v, ptr, "heading_deg", false, 0.0, 360.0, "deg").value_or(0.0) * kDeg;
       target.speed_mps = number_field(v, ptr, "speed_mps", false, 0.0, 50.0, "m/s").value_or(0.0);
+      target.turn_rate_rps = number_field(v, ptr, "turn_rate_dps", false, -30.0, 30.0, "deg/s").value_or(0.0) * kDeg;
       r_.plan.targets[name] = target;
     }
   }
@@ -366,15 +368,52 @@ class Parser {
       error("step.unknown_kind", ptr + "/do", "unknown primitive \"" + kind.get<std::string>() + "\" (known: " + registry.names() + ")");
       return std::nullopt;
     }
-    std::set<std::string> allowed{"id", "do", "timeout_s", "on_fail", "description"};
+    std::set<std::string> allowed{"id", "do", "timeout_s", "on_fail", "description", "tasks"};
     for (const PrimitiveParam& p : s.kind->params) allowed.insert(p.name);
     check_keys(j, ptr, allowed, ("a " + s.kind->name + " step").c_str());
     for (const PrimitiveParam& p : s.kind->params) param(j, ptr, p, s);
     s.timeout_s = number_field(j, ptr, "timeout_s", false, 0.0, 1e7, "s");
     if (s.timeout_s && *s.timeout_s <= 0) error("param.range", ptr + "/timeout_s", "timeout_s must be > 0 s");
     if (j.contains("on_fail")) on_fail(j["on_fail"], ptr + "/on_fail", s);
+    if (j.contains("tasks")) task_overrides(j["tasks"], ptr + "/tasks", s);
     (void)in_abort;
     return s;
+  }
+
+  /// A step's "tasks": {"<task>": {"<param>": value}} for the tasks of its composition, each
+  /// checked against the task's schema with the step's bound parameters (what the runtime
+  /// will configure, short of the vehicle file's values).
+  void task_overrides(const json& t, const std::string& ptr, PlanStep& s) {
+    if (!expect_type(t, ptr, json::value_t::object, "an object of task parameters by task name")) return;
+    for (const auto& [name, params] : t.items()) {
+      const std::string tp = ptr + "/" + escape_token(name);
+      const primitives::TaskUse* use = s.kind->find_task(name);
+      if (use == nullptr) {
+        std::string known;
+        for (const auto& u : s.kind->tasks) known += (known.empty() ? "" : ", ") + u.task;
+        error("step.unknown_task", tp,
+              s.kind->name + " runs no task \"" + name + "\"" + (known.empty() ? " (it runs none)" : " (it runs: " + known + ")"));
+        continue;
+      }
+      if (!expect_type(params, tp, json::value_t::object, "an object of parameters")) continue;
+      tasks::ParamSet values;
+      for (const auto& [k, v] : params.items()) {
+        if (v.is_boolean()) values[k] = v.get<bool>();
+        else if (v.is_number_integer()) values[k] = v.get<std::int64_t>();
+        else if (v.is_number()) values[k] = v.get<double>();
+        else if (v.is_string()) values[k] = v.get<std::string>();
+        else error("plan.type", tp + "/" + escape_token(k), "expected a number, a boolean or a string, found " + type_name(v));
+      }
+      primitives::StepArgs args;
+      for (const auto& [k, v] : s.numbers) args.numbers[k] = v;
+      for (const auto& [k, v] : s.texts) args.texts[k] = v;
+      for (const auto& [k, v] : s.points)
+        for (const auto& p : v) args.points[k].push_back({p.ned.north_m, p.ned.east_m});
+      tasks::ParamSet resolved;
+      for (const auto& d : primitives::resolve_task_params(*use, args, {}, values, resolved))
+        error(d.code, tp + d.pointer, d.message);
+      s.task_params[name] = std::move(values);
+    }
   }
 
   void on_fail(const json& v, const std::string& ptr, PlanStep& s) {
@@ -455,6 +494,13 @@ class Parser {
       }
       case ParamKind::Point:
         if (auto pt = point(v, pp)) s.points[p.name] = {*pt};
+        return;
+      case ParamKind::Boolean:
+        if (!v.is_boolean()) {
+          error("plan.type", pp, "expected true or false, found " + type_name(v) + " " + show(v));
+          return;
+        }
+        s.numbers[p.name] = v.get<bool>() ? 1.0 : 0.0;
         return;
       case ParamKind::PointList:
         s.points[p.name] = point_list(v, pp, p.min_items, p.name.c_str());

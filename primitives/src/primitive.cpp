@@ -2,6 +2,16 @@
 
 #include <stdexcept>
 
+#include "behaviours.hpp"
+#include "gannet/primitives/behaviour.hpp"
+#include "gannet/tasks/docking_guidance.hpp"
+#include "gannet/tasks/intercept_guidance.hpp"
+#include "gannet/tasks/los_guidance.hpp"
+#include "gannet/tasks/search_ball_guidance.hpp"
+#include "gannet/tasks/serret_frenet_guidance.hpp"
+#include "gannet/tasks/station_keeping.hpp"
+#include "gannet/tasks/target_tracker.hpp"
+
 namespace gannet::primitives {
 
 const PrimitiveParam* PrimitiveKind::find_param(std::string_view n) const noexcept {
@@ -10,10 +20,42 @@ const PrimitiveParam* PrimitiveKind::find_param(std::string_view n) const noexce
   return nullptr;
 }
 
-engine::Net PrimitiveKind::make_template() const {
+const TaskUse* PrimitiveKind::find_task(std::string_view task) const noexcept {
+  for (const TaskUse& t : tasks)
+    if (t.task == task) return &t;
+  return nullptr;
+}
+
+std::string_view role_name(TransitionRole role) noexcept {
+  switch (role) {
+    case TransitionRole::None: return "none";
+    case TransitionRole::Start: return "start";
+    case TransitionRole::Finish: return "finish";
+    case TransitionRole::Fail: return "fail";
+    case TransitionRole::Timeout: return "timeout";
+    case TransitionRole::Preempt: return "preempt";
+    case TransitionRole::Raise: return "raise";
+    case TransitionRole::Pass: return "pass";
+    case TransitionRole::Begin: return "begin";
+    case TransitionRole::End: return "end";
+  }
+  return "none";
+}
+
+namespace {
+
+/// Builds the template of `k` and, if `roles` is set, the role of each transition.
+engine::Net build_template(const PrimitiveKind& k, std::vector<TransitionRole>* roles) {
   using engine::PlaceId;
   using engine::TransitionId;
-  engine::NetBuilder b(name);
+  const Lifecycle lifecycle = k.lifecycle;
+  const bool motion = k.motion;
+  engine::NetBuilder b(k.name);
+  auto role = [&](TransitionId t, TransitionRole r) {
+    if (roles == nullptr) return;
+    if (roles->size() <= t) roles->resize(t + 1, TransitionRole::None);
+    (*roles)[t] = r;
+  };
   const PlaceId ready = b.add_place("ready");
   const PlaceId done = b.add_place("done");
   const PlaceId failed = b.add_place("failed");
@@ -31,19 +73,22 @@ engine::Net PrimitiveKind::make_template() const {
       b.add_inhibitor(start, paused);  // a paused mission starts nothing new
       if (actuators) b.add_input(start, *actuators);
       b.add_action(start, kActionStart);
-      auto finish = [&](const char* id, std::string_view event, PlaceId to) {
+      role(start, TransitionRole::Start);
+      auto finish = [&](const char* id, std::string_view event, PlaceId to, TransitionRole r) {
         const TransitionId t = b.add_transition(id);
+        role(t, r);
         b.add_input(t, running);
         b.add_output(t, to);
         if (actuators) b.add_output(t, *actuators);
         b.set_event(t, event);
         b.add_action(t, kActionStop);
       };
-      finish("finish", kEventDone, done);
-      finish("fail", kEventFailed, failed);
-      finish("time_out", kEventTimeout, failed);
+      finish("finish", kEventDone, done, TransitionRole::Finish);
+      finish("fail", kEventFailed, failed, TransitionRole::Fail);
+      finish("time_out", kEventTimeout, failed, TransitionRole::Timeout);
       // Abort preempts the running step: stop its tasks, give the actuators back.
       const TransitionId preempt = b.add_transition("preempt", kAbortPriority);
+      role(preempt, TransitionRole::Preempt);
       b.add_input(preempt, running);
       b.add_read(preempt, abort);
       if (actuators) b.add_output(preempt, *actuators);
@@ -54,12 +99,14 @@ engine::Net PrimitiveKind::make_template() const {
       const PlaceId signal = b.add_place("signal");
       // The signal place holds at most one token: raising an already raised signal keeps it.
       const TransitionId raise = b.add_transition("raise");
+      role(raise, TransitionRole::Raise);
       b.add_input(raise, ready);
       b.add_output(raise, done);
       b.add_inhibitor(raise, signal);
       b.add_output(raise, signal);
       b.add_inhibitor(raise, paused);
       const TransitionId again = b.add_transition("raise_again");
+      role(again, TransitionRole::Raise);
       b.add_input(again, ready);
       b.add_output(again, done);
       b.add_read(again, signal);
@@ -69,6 +116,7 @@ engine::Net PrimitiveKind::make_template() const {
     case Lifecycle::WaitSignal: {
       const PlaceId signal = b.add_place("signal");
       const TransitionId pass = b.add_transition("pass");
+      role(pass, TransitionRole::Pass);
       b.add_input(pass, ready);
       b.add_output(pass, done);
       b.add_read(pass, signal);
@@ -77,7 +125,64 @@ engine::Net PrimitiveKind::make_template() const {
     }
   }
   (void)failed;
-  return b.build();
+  engine::Net net = b.build();
+  if (roles != nullptr) roles->resize(net.transition_count(), TransitionRole::None);
+  return net;
+}
+
+}  // namespace
+
+engine::Net PrimitiveKind::make_template() const { return build_template(*this, nullptr); }
+
+std::vector<TransitionRole> PrimitiveKind::transition_roles() const {
+  std::vector<TransitionRole> roles;
+  (void)build_template(*this, &roles);
+  return roles;
+}
+
+double StepArgs::number(std::string_view name, double fallback) const {
+  auto it = numbers.find(name);
+  return it == numbers.end() ? fallback : it->second;
+}
+
+std::string_view StepArgs::text(std::string_view name) const {
+  auto it = texts.find(name);
+  return it == texts.end() ? std::string_view() : std::string_view(it->second);
+}
+
+const tasks::ParamSet& StepArgs::params_of(std::string_view task) const {
+  static const tasks::ParamSet kNone;
+  auto it = task_params.find(task);
+  return it == task_params.end() ? kNone : it->second;
+}
+
+math::Diagnostics resolve_task_params(const TaskUse& use, const StepArgs& step, const tasks::ParamSet& vehicle,
+                                      const tasks::ParamSet& overrides, tasks::ParamSet& out) {
+  tasks::ParamSet p = use.defaults;
+  for (const auto& [k, v] : vehicle) p[k] = v;
+  for (const ParamBinding& b : use.from_step) {
+    const tasks::ParamSpec* spec = use.schema->find(b.task_param);
+    if (spec == nullptr) continue;
+    std::string_view name = b.step_param;
+    int component = -1;  // a Point's north (0) or east (1)
+    if (name.ends_with(".n")) component = 0, name.remove_suffix(2);
+    else if (name.ends_with(".e")) component = 1, name.remove_suffix(2);
+    if (component >= 0) {
+      if (auto it = step.points.find(name); it != step.points.end() && !it->second.empty())
+        p[b.task_param] = it->second.front()[component];
+    } else if (auto n = step.numbers.find(name); n != step.numbers.end()) {
+      const double v = n->second * b.scale;
+      if (spec->type == tasks::ParamType::Integer) p[b.task_param] = static_cast<std::int64_t>(v);
+      else if (spec->type == tasks::ParamType::Boolean) p[b.task_param] = v != 0.0;
+      else p[b.task_param] = v;
+    } else if (auto t = step.texts.find(name); t != step.texts.end()) {
+      p[b.task_param] = t->second;
+    }
+  }
+  for (const auto& [k, v] : overrides) p[k] = v;
+  math::Diagnostics d = use.schema->validate(p);
+  if (d.empty()) out = use.schema->with_defaults(p);
+  return d;
 }
 
 const PrimitiveKind* PrimitiveRegistry::find(std::string_view n) const noexcept {
@@ -127,81 +232,140 @@ PrimitiveParam of_kind(std::string name, ParamKind kind, std::string description
   return p;
 }
 
+constexpr double kShipProcessIntensity = 0.05;
+
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
 }
 
+PrimitiveParam choice(std::string name, std::vector<std::string> choices, std::string fallback, std::string description) {
+  PrimitiveParam p = of_kind(std::move(name), ParamKind::Choice, std::move(description));
+  p.choices = std::move(choices);
+  p.required = fallback.empty();
+  if (!fallback.empty()) p.default_text = std::move(fallback);
+  return p;
+}
+
+PrimitiveParam path_law() {
+  return choice("guidance", {"ilos", "search_ball", "serret_frenet"}, "ilos",
+                "Path-following law (REFERENCE.md §2.3): integral LOS, the Morvarid search ball, or Serret-Frenet");
+}
+
+/// The three path laws, each started when the step's `guidance` selects it.
+std::vector<TaskUse> path_tasks(const std::vector<ParamBinding>& bindings) {
+  auto law = [&](const char* task, const tasks::ParamSchema& schema, const char* choice) {
+    TaskUse t{task, &schema, bindings};
+    t.when_param = "guidance";
+    t.when_value = choice;
+    return t;
+  };
+  return {law("guidance.ilos", tasks::LosGuidance::static_schema(), "ilos"),
+          law("guidance.search_ball", tasks::SearchBallGuidance::static_schema(), "search_ball"),
+          law("guidance.serret_frenet", tasks::SerretFrenetGuidance::static_schema(), "serret_frenet")};
+}
+
+/// The target tracker of intercept, its process noise set for vessels (a ship turning at 2°/s
+/// at 1.5 m/s accelerates at 0.05 m/s²; the thesis's q = 1 is for a 20 m/s torpedo and lets
+/// the velocity estimate wander by ~1 m/s at these speeds). Dock keeps the thesis's tracker:
+/// measured, its three-stage law docks more often with it (docs/validation.md).
+TaskUse ship_tracker() {
+  TaskUse t{"track.target", &tasks::TargetTracker::static_schema()};
+  t.defaults = {{"process_intensity", kShipProcessIntensity}};
+  return t;
+}
+
+PrimitiveParam target_timeout() {
+  return number("target_timeout_s", "s", 1.0, 3600.0, "Fail with target.lost after this long without a report of the target",
+                30.0);
+}
+
+PrimitiveKind kind(std::string name, std::string description, std::vector<PrimitiveParam> params, Lifecycle lifecycle,
+                   bool motion, std::vector<TaskUse> uses = {}, BehaviourFactory factory = nullptr) {
+  PrimitiveKind k;
+  k.name = std::move(name);
+  k.description = std::move(description);
+  k.params = std::move(params);
+  k.lifecycle = lifecycle;
+  k.motion = motion;
+  k.tasks = std::move(uses);
+  k.make_behaviour = factory;
+  return k;
+}
+
 PrimitiveRegistry make_builtin() {
+  using detail::make_dock;
   PrimitiveRegistry r;
-  r.add({"goto",
-         "Go to a point and finish within radius_m of it",
-         {of_kind("to", ParamKind::Point, "Destination"), speed(),
-          number("radius_m", "m", 0.5, 1000.0, "Arrival radius", 5.0)},
-         Lifecycle::Tasks,
-         true});
-  r.add({"hold_heading",
-         "Hold a heading at a speed for a duration",
-         {number("heading_deg", "deg", 0.0, 360.0, "Heading, from north, clockwise"), speed(),
-          number("duration_s", "s", 0.0, 86400.0, "How long", std::nullopt, true)},
-         Lifecycle::Tasks,
-         true});
-  r.add({"follow_path",
-         "Follow a path of waypoints at a speed",
-         {of_kind("path", ParamKind::PointList, "Waypoints, in order", 2), speed()},
-         Lifecycle::Tasks,
-         true});
+  r.add(kind("goto", "Go to a point and finish within radius_m of it",
+             {of_kind("to", ParamKind::Point, "Destination"), speed(),
+              number("radius_m", "m", 0.5, 1000.0, "Arrival radius", 5.0), path_law()},
+             Lifecycle::Tasks, true,
+             path_tasks({{"speed_mps", "speed_mps"}, {"radius_m", "arrival_radius_m"}}), detail::make_goto));
+  r.add(kind("hold_heading", "Hold a heading at a speed for a duration (the loop's heading and speed controllers)",
+             {number("heading_deg", "deg", 0.0, 360.0, "Heading, from north, clockwise"), speed(),
+              number("duration_s", "s", 0.0, 86400.0, "How long", std::nullopt, true)},
+             Lifecycle::Tasks, true, {}, detail::make_hold_heading));
+  r.add(kind("follow_path", "Follow a path of waypoints at a speed",
+             {of_kind("path", ParamKind::PointList, "Waypoints, in order", 2), speed(), path_law()}, Lifecycle::Tasks,
+             true, path_tasks({{"speed_mps", "speed_mps"}}), detail::make_follow_path));
   {
-    PrimitiveKind k{"survey_grid",
-                    "Lawn-mower survey covering a polygon",
-                    {of_kind("area", ParamKind::PointList, "Polygon to cover", 3),
-                     number("spacing_m", "m", 0.0, 10000.0, "Distance between transects", std::nullopt, true), speed(),
-                     number("heading_deg", "deg", 0.0, 360.0, "Transect direction (default: the longest edge)")},
-                    Lifecycle::Tasks,
-                    true};
-    k.params.back().required = false;
+    PrimitiveKind k = kind("survey_grid", "Lawn-mower survey covering a polygon",
+                           {of_kind("area", ParamKind::PointList, "Polygon to cover", 3),
+                            number("spacing_m", "m", 0.0, 10000.0, "Distance between transects", std::nullopt, true),
+                            speed(),
+                            number("heading_deg", "deg", 0.0, 360.0, "Transect direction (default: the longest edge)"),
+                            path_law()},
+                           Lifecycle::Tasks, true, path_tasks({{"speed_mps", "speed_mps"}}), detail::make_survey_grid);
+    k.params[3].required = false;
     r.add(std::move(k));
   }
-  r.add({"station_keep",
-         "Hold a point within a radius for a duration, drifting with minimal thrust inside it",
-         {of_kind("at", ParamKind::Point, "Station"), number("radius_m", "m", 0.5, 1000.0, "Watch circle radius", 5.0),
-          number("duration_s", "s", 0.0, 86400.0, "How long", std::nullopt, true)},
-         Lifecycle::Tasks,
-         true});
+  r.add(kind("station_keep", "Hold a point within a radius for a duration, drifting with minimal thrust inside it",
+             {of_kind("at", ParamKind::Point, "Station"), number("radius_m", "m", 0.5, 1000.0, "Watch circle radius", 5.0),
+              number("duration_s", "s", 0.0, 86400.0, "How long", std::nullopt, true)},
+             Lifecycle::Tasks, true,
+             {{"guidance.station_keep",
+               &tasks::StationKeeping::static_schema(),
+               {{"at.n", "north_m"}, {"at.e", "east_m"}, {"radius_m", "radius_m"}}}},
+             detail::make_station_keep));
+  r.add(kind("dock", "Dock alongside a moving target (three-stage LQR approach, REFERENCE.md §3)",
+             {of_kind("target", ParamKind::TargetRef, "Target to dock with"),
+              choice("side", {"port", "starboard"}, "", "Which side of the target to dock on"), target_timeout()},
+             Lifecycle::Tasks, true,
+             {{"track.target", &tasks::TargetTracker::static_schema()},
+              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}}},
+             make_dock));
+  PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
+             {of_kind("target", ParamKind::TargetRef, "Target to intercept"),
+              choice("guidance", {"pn", "pursuit", "lqr"}, "pn",
+                     "Guidance law (REFERENCE.md §3): proportional navigation, pursuit or LQR"),
+              number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water (default: 80 % of the vehicle's top speed)",
+                     std::nullopt, true),
+              target_timeout(),
+              number("capture_radius_m", "m", 0.5, 1000.0, "The step is done when the target has been passed within this", 5.0)},
+             Lifecycle::Tasks, true,
+             {ship_tracker(),
+              {"guidance.intercept",
+               &tasks::InterceptGuidance::static_schema(),
+               {{"guidance", "law"}, {"capture_radius_m", "capture_radius_m"}}}},
+             detail::make_intercept);
+  intercept.params[2].required = false;
+  r.add(std::move(intercept));
   {
-    PrimitiveParam side = of_kind("side", ParamKind::Choice, "Which side of the target to dock on");
-    side.choices = {"port", "starboard"};
-    r.add({"dock",
-           "Dock alongside a moving target (three-stage LQR approach)",
-           {of_kind("target", ParamKind::TargetRef, "Target to dock with"), side},
-           Lifecycle::Tasks,
-           true});
+    PrimitiveKind k = kind("wait", "Wait for a duration, keeping station where the wait began (or drifting)",
+                           {number("duration_s", "s", 0.0, 86400.0, "How long"),
+                            number("radius_m", "m", 0.5, 1000.0, "Watch circle radius", 5.0),
+                            of_kind("drift", ParamKind::Boolean, "Drift with the thrusters off instead of keeping station")},
+                           Lifecycle::Tasks, false,
+                           {{"guidance.station_keep", &tasks::StationKeeping::static_schema(), {{"radius_m", "radius_m"}}}},
+                           detail::make_wait);
+    k.params[1].required = false;
+    k.params[2].required = false;
+    k.params[2].default_number = 0.0;
+    r.add(std::move(k));
   }
-  {
-    PrimitiveParam guidance = of_kind("guidance", ParamKind::Choice, "Guidance law");
-    guidance.choices = {"pn", "pursuit", "lqr"};
-    guidance.required = false;
-    guidance.default_text = "pn";
-    r.add({"intercept",
-           "Intercept a moving target",
-           {of_kind("target", ParamKind::TargetRef, "Target to intercept"), guidance},
-           Lifecycle::Tasks,
-           true});
-  }
-  r.add({"wait",
-         "Wait for a duration (the vehicle holds its position)",
-         {number("duration_s", "s", 0.0, 86400.0, "How long")},
-         Lifecycle::Tasks,
-         false});
-  r.add({"signal",
-         "Raise a named signal (steps in other branches may wait for it)",
-         {of_kind("name", ParamKind::SignalName, "Signal name")},
-         Lifecycle::RaiseSignal,
-         false});
-  r.add({"wait_signal",
-         "Block until a named signal has been raised",
-         {of_kind("name", ParamKind::SignalName, "Signal name")},
-         Lifecycle::WaitSignal,
-         false});
+  r.add(kind("signal", "Raise a named signal (steps in other branches may wait for it)",
+             {of_kind("name", ParamKind::SignalName, "Signal name")}, Lifecycle::RaiseSignal, false));
+  r.add(kind("wait_signal", "Block until a named signal has been raised",
+             {of_kind("name", ParamKind::SignalName, "Signal name")}, Lifecycle::WaitSignal, false));
   return r;
 }
 

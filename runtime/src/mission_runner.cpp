@@ -8,8 +8,8 @@
 #include "gannet/math/angles.hpp"
 #include "gannet/missions/survey_grid.hpp"
 #include "gannet/primitives/primitive.hpp"
+#include "gannet/runtime/simulated_target.hpp"
 #include "gannet/runtime/vehicle_io.hpp"
-#include "step_behaviour.hpp"
 
 namespace gannet::runtime {
 
@@ -17,7 +17,62 @@ namespace {
 
 math::Duration seconds(double s) { return std::chrono::duration_cast<math::Duration>(std::chrono::duration<double>(s)); }
 
+using primitives::TransitionRole;
+
+/// A plan step's arguments as the primitives take them (plan-format independent), with its
+/// tasks' parameters resolved. Built once per mission.
+primitives::StepArgs step_args(const missions::PlanStep& st) {
+  primitives::StepArgs a;
+  a.id = st.id;
+  if (st.type != missions::PlanStep::Type::Primitive || st.kind == nullptr) return a;
+  for (const auto& [k, v] : st.numbers) a.numbers[k] = v;
+  for (const auto& [k, v] : st.texts) a.texts[k] = v;
+  for (const auto& [k, v] : st.points)
+    for (const auto& p : v) a.points[k].push_back({p.ned.north_m, p.ned.east_m});
+  if (st.survey) {
+    // Only the transects are straight lines to score; turns and transits are not.
+    std::vector<bool> on_transect(st.survey->waypoints.size(), false);
+    for (const auto& [first, last] : st.survey->transects)
+      for (std::size_t i = first; i < last && i < on_transect.size(); ++i) on_transect[i] = true;
+    for (std::size_t i = 0; i < st.survey->waypoints.size(); ++i)
+      a.generated_path.push_back({{st.survey->waypoints[i].north_m, st.survey->waypoints[i].east_m}, !on_transect[i]});
+  }
+  for (const primitives::TaskUse& use : st.kind->tasks) {
+    if (!use.when_param.empty() && a.text(use.when_param) != use.when_value) continue;
+    static const tasks::ParamSet kNone;
+    auto it = st.task_params.find(use.task);
+    tasks::ParamSet resolved;
+    const auto diags = primitives::resolve_task_params(use, a, {}, it == st.task_params.end() ? kNone : it->second, resolved);
+    if (!diags.empty())
+      throw std::invalid_argument("step " + st.id + ": task " + use.task + ": " + diags.front().to_string());
+    a.task_params[use.task] = std::move(resolved);
+  }
+  return a;
+}
+
 }  // namespace
+
+std::string_view step_state_name(StepState s) noexcept {
+  switch (s) {
+    case StepState::Pending: return "pending";
+    case StepState::Running: return "running";
+    case StepState::Done: return "done";
+    case StepState::Failed: return "failed";
+    case StepState::Aborted: return "aborted";
+    case StepState::Skipped: return "skipped";
+  }
+  return "pending";
+}
+
+bool parse_step_state(std::string_view text, StepState& out) noexcept {
+  for (StepState s : {StepState::Pending, StepState::Running, StepState::Done, StepState::Failed, StepState::Aborted,
+                      StepState::Skipped})
+    if (step_state_name(s) == text) {
+      out = s;
+      return true;
+    }
+  return false;
+}
 
 MissionRunner::MissionRunner(const missions::CompiledMission& mission, const drivers::VehicleDefinition& vehicle,
                              SimOptions options)
@@ -43,6 +98,18 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
       speed_(vehicle_.hull, vehicle_.thrusters),
       allocation_(vehicle_.hull, vehicle_.thrusters) {
   max_speed_mps_ = vehicle_.model_max_speed_mps();
+  {
+    // The sustainable turn rate: yaw damping against the full differential moment (one
+    // thruster ahead, the other astern), by bisection on the monotone damping polynomial.
+    const auto& h = vehicle_.hull;
+    const double moment = 0.5 * h.thruster_separation_m * (vehicle_.thrusters.max_forward_n + vehicle_.thrusters.max_reverse_n);
+    double lo = 0.0, hi = 10.0;
+    for (int i = 0; i < 60; ++i) {
+      const double r = 0.5 * (lo + hi);
+      (h.dr * r + h.dr2 * r * r + h.dr3 * r * r * r < moment ? lo : hi) = r;
+    }
+    max_turn_rate_rps_ = lo;
+  }
   live_ = options_.io && options_.io->live_navigation();
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
@@ -52,17 +119,38 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     if (!diags.empty()) throw std::runtime_error("cannot configure " + std::string(t->name()) + ": " + diags[0].to_string());
     t->start(math::Time{});
   }
+  if (const auto diags = hold_.configure({{"radius_m", options_.hold_radius_m}}); !diags.empty())
+    throw std::invalid_argument("hold radius: " + diags[0].to_string());
+  auto label = [&](std::string_view name) { return mission_.net.find_label(name); };
+  ev_geofence_ = label("geofence.breach");
+  ev_time_exceeded_ = label("mission.time_exceeded");
+  ev_nav_fault_ = label("navigation.fault");
+  ev_control_fault_ = label("control.fault");
+  ev_actuators_fault_ = label("actuators.fault");
   {
+    const math::Duration guidance_period = seconds(1.0 / options_.guidance_rate_hz);
     std::size_t k = 0;
-    for (auto [task, fault] : std::initializer_list<std::pair<tasks::SystemTask*, const char*>>{
-             {&ekf_, "navigation.fault"}, {&cf_, "navigation.fault"}, {&heading_, "control.fault"},
-             {&speed_, "control.fault"}, {&allocation_, "control.fault"}}) {
+    for (auto [task, fault] : std::initializer_list<std::pair<tasks::SystemTask*, std::optional<engine::LabelId>>>{
+             {&ekf_, ev_nav_fault_}, {&cf_, ev_nav_fault_}, {&heading_, ev_control_fault_},
+             {&speed_, ev_control_fault_}, {&allocation_, ev_control_fault_}}) {
       TaskSlot& slot = slots_[k++];
       slot.task = task;
+      slot.name = task->name().data();
       slot.fault_event = fault;
       slot.period = task->timing().period;
       slot.budget = task->timing().budget;
     }
+    TaskSlot& guidance = slots_[5];  // the running steps' behaviours and their tasks
+    guidance.name = "guidance";
+    guidance.fault_event = ev_control_fault_;
+    guidance.period = guidance_period;
+    guidance.budget = std::chrono::microseconds(100);
+    TaskSlot& hold = slots_[6];
+    hold.task = &hold_;
+    hold.name = "guidance.hold";
+    hold.fault_event = ev_control_fault_;
+    hold.period = guidance_period;
+    hold.budget = std::chrono::microseconds(20);
   }
   engine::Executor::Options eo;
   if (auto abort = mission_.net.find_label(missions::kEventAbort)) eo.fault_event = *abort;
@@ -71,13 +159,39 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   behaviours_.resize(mission_.steps.size());
   step_clock_s_.assign(mission_.steps.size(), 0.0);
   step_xt_.assign(mission_.steps.size(), {});
-  for (const auto& s : mission_.steps) records_.push_back({s.id, "pending", -1, -1});
+  for (const auto& s : mission_.steps) records_.push_back({s.id, StepState::Pending, -1, -1});
+  {
+    std::uint64_t k = 0;
+    for (const auto& [name, target] : plan_.targets)
+      targets_.push_back(std::make_unique<SimulatedTarget>(target, options_.seed * 7919u + ++k));
+  }
+  for (const auto& cs : mission_.steps) {
+    args_.push_back(step_args(*cs.plan));
+    step_events_.push_back({label(cs.id + ".done"), label(cs.id + ".failed"), label(cs.id + ".timeout")});
+    int target = -1;
+    for (std::size_t k = 0; k < targets_.size(); ++k)
+      if (!args_.back().text("target").empty() && targets_[k]->name() == args_.back().text("target")) target = static_cast<int>(k);
+    if (target >= 0) args_.back().target = targets_[static_cast<std::size_t>(target)].get();
+    step_target_.push_back(target);
+  }
+  roles_.resize(mission_.net.transition_count(), TransitionRole::None);
+  for (std::size_t t = 0; t < roles_.size() && t < mission_.transition_source.size(); ++t)
+    roles_[t] = mission_.transition_source[t].role;
+  for (const auto& p : plan_.limits.geofence) fence_.push_back(p.ned);
+  pending_.reserve(64);
+  io_events_.reserve(16);
   std::sort(options_.scripted_events.begin(), options_.scripted_events.end());
   planned_length_m_ = std::max(1.0, options_.planned_length_m);
   planned_duration_s_ = std::max(1.0, options_.planned_duration_s);
   time_limit_s_ = options_.time_limit_s > 0 ? options_.time_limit_s
                   : plan_.limits.max_duration_s ? *plan_.limits.max_duration_s + 600.0
                                                 : 4.0 * planned_duration_s_ + 600.0;
+  // Never shorter than the longest chain of step timeouts could need: a step with a timeout
+  // ends by it (the limit is also not applied while a step's own timeout is still to come).
+  double timeouts = 0;
+  for (const auto& cs : mission_.steps)
+    if (cs.plan->timeout_s) timeouts += *cs.plan->timeout_s;
+  if (options_.time_limit_s <= 0) time_limit_s_ = std::max(time_limit_s_, std::min(timeouts, 4.0 * 86400.0) + 600.0);
   last_pos_ = init.pos_ned_m;
   operator_events_.push_back(missions::kEventStart);  // gannet sim starts the mission at once
 }
@@ -87,13 +201,13 @@ MissionRunner::~MissionRunner() = default;
 void MissionRunner::post(std::string event) { posted_.push_back(std::move(event)); }
 
 template <class F>
-void MissionRunner::run_task(TaskSlot& slot, F&& update) {
-  if (now_ < slot.next) return;
+bool MissionRunner::run_task(TaskSlot& slot, F&& update) {
+  if (now_ < slot.next) return false;
   // Absolute deadlines: the next run is one period after this one was due, not after now; a
   // task more than a period late has missed deadlines (counted) and restarts from now.
   slot.next += slot.period;
   if (slot.next <= now_) {
-    ++slot.overruns;
+    if (slot.runs > 0) ++slot.overruns;
     slot.next = now_ + slot.period;
   }
   const bool measure = options_.task_timing_every <= 1 || slot.runs % options_.task_timing_every == 0;
@@ -107,14 +221,16 @@ void MissionRunner::run_task(TaskSlot& slot, F&& update) {
   } else {
     update();
   }
+  if (slot.task == nullptr) return true;
   tasks::TaskEvent e;
   while (slot.task->poll_event(e)) {
     if (e.kind == tasks::TaskEventKind::Fault || e.kind == tasks::TaskEventKind::Failed) {
       ++slot.faults;
       slot.reason = e.code.empty() ? "fault" : e.code.data();
-      pending_events_.emplace_back(slot.fault_event);
+      if (slot.fault_event) pending_.push_back(*slot.fault_event);
     }
   }
+  return true;
 }
 
 RunnerState MissionRunner::state() const {
@@ -165,9 +281,11 @@ std::vector<TaskHealth> MissionRunner::task_health() const {
   std::vector<TaskHealth> out;
   for (const TaskSlot& slot : slots_) {
     TaskHealth h;
-    h.name = std::string(slot.task->name());
-    const auto& health = slot.task->health();
-    h.state = !slot.task->running() ? "stopped" : health.level == tasks::HealthLevel::Fault ? "faulted" : "running";
+    h.name = slot.name;
+    static const tasks::TaskHealth kBehaviours{tasks::HealthLevel::Ok, {}, {}};
+    const tasks::TaskHealth& health = slot.task != nullptr ? slot.task->health() : kBehaviours;
+    const bool running = slot.task != nullptr ? slot.task->running() : std::any_of(behaviours_.begin(), behaviours_.end(), [](const auto& b) { return b != nullptr; });
+    h.state = !running ? "stopped" : health.level == tasks::HealthLevel::Fault ? "faulted" : "running";
     h.rate_hz = 1.0 / std::chrono::duration<double>(slot.period).count();
     h.budget_us = std::chrono::duration<double, std::micro>(slot.budget).count();
     const std::size_t n = std::min(slot.samples, slot.exec_us.size());
@@ -195,23 +313,38 @@ int MissionRunner::step_of(engine::TransitionId t) const {
   return t < mission_.transition_source.size() ? mission_.transition_source[t].step : -1;
 }
 
+void MissionRunner::post_now(engine::LabelId event) {
+  const bool used = executor_->post(event);
+  log_.push_back({++seq_, t_s_, used ? "event" : "ignored", std::string(mission_.net.label(event)), ""});
+}
+
 void MissionRunner::post_now(const std::string& event) {
   const auto label = mission_.net.find_label(event);
   const bool used = label && executor_->post(*label);
   log_.push_back({++seq_, t_s_, used ? "event" : "ignored", event, ""});
 }
 
+primitives::BehaviourSetup MissionRunner::setup(std::optional<std::size_t> resume_segment) const {
+  primitives::BehaviourSetup s;
+  s.now = now_;
+  s.nav = nav_;
+  s.fallback_pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
+  s.max_speed_mps = max_speed_mps_;
+  s.max_turn_rate_rps = max_turn_rate_rps_;
+  s.resume_segment = resume_segment;
+  return s;
+}
+
 void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   const int idx = step_of(t);
   if (idx < 0) return;
   const auto i = static_cast<std::size_t>(idx);
-  const std::string_view name = mission_.net.label(action);
-  if (name == primitives::kActionStart) {
-    const missions::PlanStep& step = *mission_.steps[i].plan;
-    BehaviourContext c{t_s_, 0, dt_s_, now_, &nav_, &plan_, max_speed_mps_};
-    behaviours_[i] = make_behaviour(step, nav_, c);
+  const TransitionRole role = roles_[t];
+  if (role == TransitionRole::Start) {
+    const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
+    behaviours_[i] = kind != nullptr && kind->make_behaviour != nullptr ? kind->make_behaviour(args_[i], setup(std::nullopt)) : nullptr;
     step_clock_s_[i] = 0;
-  } else if (name == primitives::kActionStop) {
+  } else if (mission_.net.label(action) == primitives::kActionStop) {
     behaviours_[i].reset();
   }
 }
@@ -222,22 +355,26 @@ void MissionRunner::on_fired(engine::TransitionId t, std::uint64_t) noexcept {
   log_.push_back({++seq_, t_s_, "fired", id, idx >= 0 ? mission_.steps[static_cast<std::size_t>(idx)].id : ""});
   if (idx < 0) return;
   StepRecord& rec = records_[static_cast<std::size_t>(idx)];
-  const std::string prefix = rec.id + ".";
-  if (id.rfind(prefix, 0) != 0) return;
-  const std::string local = id.substr(prefix.size());
   auto begin = [&] {
-    rec.state = "running";
+    rec.state = StepState::Running;
     if (rec.t_start < 0) rec.t_start = t_s_;
   };
-  auto end = [&](const char* state) {
+  auto end = [&](StepState state) {
     rec.state = state;
     rec.t_end = t_s_;
   };
-  if (local == "start" || local == "fork" || local == "begin") begin();
-  if (local == "raise" || local == "raise_again" || local == "pass") begin(), end("done");
-  if (local == "finish" || local == "join" || local == "end") end("done");
-  if (local == "fail" || local == "time_out") end("failed");
-  if (local == "preempt") end("aborted");
+  switch (roles_[t]) {
+    case TransitionRole::Start:
+    case TransitionRole::Begin: begin(); break;
+    case TransitionRole::Raise:
+    case TransitionRole::Pass: begin(), end(StepState::Done); break;
+    case TransitionRole::Finish:
+    case TransitionRole::End: end(StepState::Done); break;
+    case TransitionRole::Fail:
+    case TransitionRole::Timeout: end(StepState::Failed); break;
+    case TransitionRole::Preempt: end(StepState::Aborted); break;
+    case TransitionRole::None: break;
+  }
 }
 
 void MissionRunner::on_event_dropped(engine::LabelId e) noexcept {
@@ -292,110 +429,160 @@ math::Vec2 MissionRunner::position() const noexcept {
   return nav_.valid ? nav_.pos_ned_m : last_pos_;
 }
 
+math::Vec2 MissionRunner::est_position() const noexcept { return nav_.valid ? nav_.pos_ned_m : position(); }
+
 void MissionRunner::supervise() {
-  if (options_.io) options_.io->poll_events(pending_events_);
-  const auto& fence = plan_.limits.geofence;
-  if (fence.size() >= 3) {
-    std::vector<missions::Point2> poly;
-    for (const auto& p : fence) poly.push_back(p.ned);
+  if (options_.io) options_.io->poll_events(io_events_);
+  if (fence_.size() >= 3) {
     // Onboard the supervisor sees the estimate; the report counts true breaches.
-    const math::Vec2 est = nav_.valid ? nav_.pos_ned_m : position();
-    if (!geofence_reported_ && !missions::point_in_polygon({est.x(), est.y()}, poly)) {
+    const math::Vec2 est = est_position();
+    if (!geofence_reported_ && !missions::point_in_polygon({est.x(), est.y()}, fence_)) {
       geofence_reported_ = true;
-      pending_events_.push_back("geofence.breach");
+      if (ev_geofence_) pending_.push_back(*ev_geofence_);
     }
     const math::Vec2 tru = position();
-    const bool outside = !missions::point_in_polygon({tru.x(), tru.y()}, poly);
+    const bool outside = !missions::point_in_polygon({tru.x(), tru.y()}, fence_);
     if (outside && !was_outside_) ++breaches_;
     was_outside_ = outside;
   }
   if (plan_.limits.max_duration_s && !time_reported_ && t_s_ > *plan_.limits.max_duration_s) {
     time_reported_ = true;
-    pending_events_.push_back("mission.time_exceeded");
+    if (ev_time_exceeded_) pending_.push_back(*ev_time_exceeded_);
   }
 }
 
-void MissionRunner::guide_control_actuate() {
+void MissionRunner::guide() {
   const bool paused = executor_->tokens(mission_.places.paused) > 0;
-  tasks::GuidanceCommand g;
-  g.stamp = now_;
-  g.mode = tasks::GuidanceCommand::Mode::Stop;
-  std::string current;
-  double step_progress = 0;
   snap_.cross_track_m = 0;
   if (!restart_.empty() && nav_.valid) {  // after a restore: the running steps' behaviours
     for (const auto& [i, segment] : restart_) {
-      BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, now_, &nav_, &plan_, max_speed_mps_};
-      behaviours_[i] = make_behaviour(*mission_.steps[i].plan, nav_, c, segment);
+      const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
+      if (kind != nullptr && kind->make_behaviour != nullptr) behaviours_[i] = kind->make_behaviour(args_[i], setup(segment));
     }
     restart_.clear();
   }
-  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
-    StepBehaviour* b = behaviours_[i].get();
-    if (b == nullptr) continue;
-    const missions::PlanStep& step = *mission_.steps[i].plan;
-    if (paused) {  // timers frozen, no progress
-      if (b->motion() || current.empty()) current = step.id;
-      continue;
+  const math::Vec2 truth = position();
+  for (auto& target : targets_) target->set_time(t_s_, truth);
+  if (!paused)
+    for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+      if (!behaviours_[i]) continue;
+      step_clock_s_[i] += dt_s_;
+      const auto& timeout = mission_.steps[i].plan->timeout_s;
+      if (timeout && step_clock_s_[i] > *timeout && step_clock_s_[i] - dt_s_ <= *timeout && step_events_[i].timeout)
+        pending_.push_back(*step_events_[i].timeout);
     }
-    step_clock_s_[i] += dt_s_;
-    BehaviourContext c{t_s_, step_clock_s_[i], dt_s_, now_, &nav_, &plan_, max_speed_mps_};
-    tasks::GuidanceCommand out = g;
-    const auto status = b->update(c, out);
-    if (b->motion()) {
-      g = out;
-      current = step.id;
-      step_progress = b->progress();
-      // Scored on the true position: what the survey really covered.
-      if (auto xt = b->cross_track_at(position())) {
-        snap_.cross_track_m = *xt;
-        xt_sum2_ += *xt * *xt;
-        xt_max_ = std::max(xt_max_, std::abs(*xt));
-        ++xt_n_;
-        CrossTrack& sx = step_xt_[i];
-        sx.sum2 += *xt * *xt;
-        sx.max = std::max(sx.max, std::abs(*xt));
-        ++sx.n;
+  // The behaviours at the guidance period. While paused, timers are frozen and the vehicle
+  // holds station (control_actuate).
+  run_task(slots_[5], [&] {
+    if (paused) return;
+    const double dt = std::chrono::duration<double>(slots_[5].period).count();
+    tasks::GuidanceCommand motion{}, other{};
+    motion.stamp = other.stamp = now_;
+    motion.mode = tasks::GuidanceCommand::Mode::Stop;
+    other.mode = tasks::GuidanceCommand::Mode::Idle;
+    bool have_motion = false;
+    snap_.dock_stage = 0;
+    current_ = SIZE_MAX;
+    current_progress_ = 0;
+    for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+      primitives::Behaviour* b = behaviours_[i].get();
+      if (b == nullptr) continue;
+      tasks::GuidanceCommand out{};
+      out.stamp = now_;
+      const auto status = b->update({now_, dt, step_clock_s_[i], &nav_}, out);
+      if (b->motion()) {
+        motion = out;
+        have_motion = true;
+        current_ = i;
+        current_progress_ = b->progress();
+        snap_.dock_stage = b->dock_stage();
+      } else {
+        if (other.mode == tasks::GuidanceCommand::Mode::Idle) other = out;
+        if (current_ == SIZE_MAX) current_ = i;
       }
-      if (auto m = b->miss_distance_m()) miss_distance_ = std::min(miss_distance_.value_or(1e18), *m);
-      if (auto d = b->docked()) docked_ = *d || docked_.value_or(false);
-      if (auto r = b->dock_rel_speed_mps()) dock_rel_speed_ = *r;
-    } else if (current.empty()) {
-      current = step.id;
+      if (status == primitives::Behaviour::Status::Done) {
+        if (b->dock_stage() > 0 && step_target_[i] >= 0 && !live_) {
+          math::Vec2 tp, tv;
+          targets_[static_cast<std::size_t>(step_target_[i])]->truth(t_s_, tp, tv);
+          docked_ = true;
+          dock_rel_speed_ = (sim_.truth().vel_ned_mps - tv).norm();
+        }
+        if (step_events_[i].done) pending_.push_back(*step_events_[i].done);
+      } else if (status == primitives::Behaviour::Status::Failed) {
+        if (!b->failure().empty()) note("alarm", std::string(b->failure()), mission_.steps[i].id);
+        if (step_events_[i].failed) pending_.push_back(*step_events_[i].failed);
+      }
     }
-    if (status == StepBehaviour::Status::Done) pending_events_.push_back(step.id + ".done");
-    if (status == StepBehaviour::Status::Failed) pending_events_.push_back(step.id + ".failed");
-    if (step.timeout_s && step_clock_s_[i] > *step.timeout_s && step_clock_s_[i] - dt_s_ <= *step.timeout_s)
-      pending_events_.push_back(step.id + ".timeout");
-  }
-  // Paused, or nothing moving the vehicle after the end: hold position.
-  const bool ended = executor_->tokens(mission_.places.completed) > 0 || executor_->tokens(mission_.places.aborted) > 0;
-  if (paused || (ended && g.mode == tasks::GuidanceCommand::Mode::Stop)) {
-    if (!hold_point_) hold_point_ = nav_.valid ? nav_.pos_ned_m : position();
-    BehaviourContext c{t_s_, 0, dt_s_, now_, &nav_, &plan_, max_speed_mps_};
-    g = hold_point(c, *hold_point_, 3.0, std::min(0.8, max_speed_mps_));
-  } else {
-    hold_point_.reset();
+    // A motion step steers; else a step that keeps station beside the net (wait) does.
+    guidance_ = have_motion || other.mode == tasks::GuidanceCommand::Mode::Idle ? motion : other;
+  });
+  // Scoring on the true position, every period.
+  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+    const primitives::Behaviour* b = behaviours_[i].get();
+    if (b == nullptr || !b->motion()) continue;
+    if (auto xt = b->cross_track_at(truth)) {
+      snap_.cross_track_m = *xt;
+      xt_sum2_ += *xt * *xt;
+      xt_max_ = std::max(xt_max_, std::abs(*xt));
+      ++xt_n_;
+      CrossTrack& sx = step_xt_[i];
+      sx.sum2 += *xt * *xt;
+      sx.max = std::max(sx.max, std::abs(*xt));
+      ++sx.n;
+    }
+    if (step_target_[i] >= 0 && b->dock_stage() == 0 && !live_) {
+      math::Vec2 tp, tv;
+      targets_[static_cast<std::size_t>(step_target_[i])]->truth(t_s_, tp, tv);
+      miss_distance_ = std::min(miss_distance_.value_or(1e18), (tp - truth).norm());
+    }
   }
   snap_.paused = paused;
-  snap_.step = current;
-  snap_.step_progress = step_progress;
+  snap_.step = current_ < behaviours_.size() && behaviours_[current_] ? mission_.steps[current_].id : std::string();
+  snap_.step_progress = current_progress_;
   snap_.step_eta_s = -1;
-  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
-    if (!behaviours_[i] || mission_.steps[i].id != current) continue;
-    const missions::PlanStep& step = *mission_.steps[i].plan;
-    const double elapsed = step_clock_s_[i];
-    if (step_progress > 0.02)
-      snap_.step_eta_s = elapsed * (1 - step_progress) / step_progress;  // at the pace so far
-    else if (const double d = step.number("duration_s", -1); d > 0)
+  if (current_ < behaviours_.size() && behaviours_[current_]) {
+    const missions::PlanStep& step = *mission_.steps[current_].plan;
+    const double elapsed = step_clock_s_[current_];
+    const double d = step.number("duration_s", -1);
+    if (current_progress_ > 0.02)
+      snap_.step_eta_s = elapsed * (1 - current_progress_) / current_progress_;  // at the pace so far
+    else if (d > 0)
       snap_.step_eta_s = std::max(0.0, d - elapsed);  // timed steps: wait, hold, station keep
-    if (const double d = step.number("duration_s", -1); d > 0 && step_progress <= 0) {
+    if (d > 0 && current_progress_ <= 0) {
       snap_.step_progress = std::clamp(elapsed / d, 0.0, 1.0);
       snap_.step_eta_s = std::max(0.0, d - elapsed);
     }
-    break;
   }
+}
 
+void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
+  const bool paused = !finished_ && executor_->tokens(mission_.places.paused) > 0;
+  tasks::GuidanceCommand g = demand;
+  if (paused || (finished_ && !released_)) {
+    // Keep station where the pause began or the mission ended: the StationKeeping task.
+    if (!hold_point_) {
+      hold_point_ = est_position();
+      hold_.set_point(*hold_point_);
+      hold_.stop(now_);
+      hold_.start(now_);
+      slots_[6].next = now_;
+    }
+    run_task(slots_[6], [&] {
+      hold_.set_nav(nav_);
+      hold_.update(now_, slots_[6].period);
+    });
+    g = hold_.command();
+  } else {
+    if (hold_point_) {
+      hold_point_.reset();
+      hold_.stop(now_);
+    }
+    if (released_) {
+      g = {};
+      g.mode = tasks::GuidanceCommand::Mode::Stop;
+    }
+  }
+  g.stamp = now_;
   heading_.set_nav(nav_);
   heading_.set_command(g);
   run_task(slots_[2], [&] { heading_.update(now_, slots_[2].period); });
@@ -422,6 +609,17 @@ void MissionRunner::guide_control_actuate() {
 void MissionRunner::account() {
   const auto& tr = sim_.truth();
   const math::Vec2 pos = position();
+  snap_.t_s = t_s_;
+  constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+  snap_.true_pos = live_ ? math::Vec2(kUnknown, kUnknown) : pos;
+  snap_.true_heading_rad = live_ ? kUnknown : tr.heading_rad;
+  snap_.est_pos = est_position();
+  snap_.est_heading_rad = nav_.heading_rad;
+  snap_.speed_mps = live_ ? nav_.vel_ned_mps.norm() : tr.vel_ned_mps.norm();
+  snap_.cmd_port_n = command_.port_n;
+  snap_.cmd_stbd_n = command_.stbd_n;
+  snap_.holding = holding();
+  if (finished_) return;
   track_length_ += (pos - last_pos_).norm();
   last_pos_ = pos;
   if (nav_.valid && !live_) {
@@ -438,18 +636,28 @@ void MissionRunner::account() {
     true_track_.push_back(pos);
     est_track_.push_back(nav_.valid ? nav_.pos_ned_m : pos);
   }
-  snap_.t_s = t_s_;
-  constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
-  snap_.true_pos = live_ ? math::Vec2(kUnknown, kUnknown) : pos;
-  snap_.true_heading_rad = live_ ? kUnknown : tr.heading_rad;
-  snap_.est_pos = nav_.valid ? nav_.pos_ned_m : pos;
-  snap_.est_heading_rad = nav_.heading_rad;
-  snap_.speed_mps = live_ ? nav_.vel_ned_mps.norm() : tr.vel_ned_mps.norm();
-  snap_.cmd_port_n = command_.port_n;
-  snap_.cmd_stbd_n = command_.stbd_n;
   const double p = std::clamp(track_length_ / planned_length_m_, 0.0, 0.99);
   snap_.progress = p;
   snap_.eta_s = p > 0.05 ? t_s_ * (1 - p) / p : std::max(0.0, planned_duration_s_ - t_s_);
+}
+
+void MissionRunner::end_run(bool time_limited) {
+  finished_ = true;
+  time_limited_ = time_limited;
+  end_pos_ = position();
+  end_t_s_ = t_s_;
+  for (auto& r : records_)
+    if (r.state == StepState::Pending) r.state = StepState::Skipped;
+  if (time_limited) {
+    std::string running;
+    for (std::size_t i = 0; i < behaviours_.size(); ++i)
+      if (behaviours_[i]) running += (running.empty() ? "" : ",") + mission_.steps[i].id;
+    char detail[256];
+    std::snprintf(detail, sizeof detail,
+                  "{\"reason\":\"the simulation's time limit of %.0f s of mission time was reached\",\"limit_s\":%.1f}",
+                  time_limit_s_, time_limit_s_);
+    log_.push_back({++seq_, t_s_, "alarm", "mission.time_limit", running, detail});
+  }
 }
 
 bool MissionRunner::cycle() {
@@ -459,8 +667,10 @@ bool MissionRunner::cycle() {
   while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first <= t_s_)
     operator_events_.push_back(options_.scripted_events[scripted_next_++].second);
   // Decide: events of this period into the net, which runs to quiescence.
-  for (const auto& e : pending_events_) post_now(e);
-  pending_events_.clear();
+  for (const engine::LabelId e : pending_) post_now(e);
+  pending_.clear();
+  for (const auto& e : io_events_) post_now(e);
+  io_events_.clear();
   while (!operator_events_.empty()) {
     post_now(operator_events_.front());
     operator_events_.pop_front();
@@ -473,23 +683,53 @@ bool MissionRunner::cycle() {
   executor_->step();
   const bool completed = executor_->tokens(mission_.places.completed) > 0;
   const bool aborted = executor_->tokens(mission_.places.aborted) > 0;
-  guide_control_actuate();
+  guide();
+  control_actuate(guidance_);
   account();
   t_s_ += dt_s_;
   ++cycles_;
-  if (completed || aborted || t_s_ >= time_limit_s_) {
-    finished_ = true;
-    for (auto& r : records_)
-      if (r.state == "pending") r.state = "skipped";
+  if (completed || aborted) {
+    end_run(false);
     return false;
   }
+  if (t_s_ >= time_limit_s_) {
+    // Never cut a step short of its own timeout: it ends the step, and the net decides.
+    bool waiting = false;
+    for (std::size_t i = 0; i < behaviours_.size() && options_.time_limit_s <= 0; ++i)
+      if (behaviours_[i] && mission_.steps[i].plan->timeout_s && step_clock_s_[i] <= *mission_.steps[i].plan->timeout_s)
+        waiting = true;
+    if (!waiting) {
+      end_run(true);
+      return false;
+    }
+  }
   return true;
+}
+
+void MissionRunner::hold_cycle() {
+  if (!finished_) return;
+  sense_and_estimate();
+  tasks::GuidanceCommand g{};
+  g.mode = tasks::GuidanceCommand::Mode::Stop;
+  control_actuate(g);
+  if (!live_ && t_s_ - end_t_s_ <= options_.after_s + 1e-9)
+    hold_after_max_ = std::max(hold_after_max_.value_or(0.0), (position() - end_pos_).norm());
+  account();
+  t_s_ += dt_s_;
+  ++cycles_;
+}
+
+void MissionRunner::release() {
+  if (!finished_ || released_) return;
+  released_ = true;
+  note("operator", "release");
 }
 
 RunReport MissionRunner::run(const std::function<void(const LoopSnapshot&)>& progress, std::uint64_t every) {
   const auto started = std::chrono::steady_clock::now();
   while (cycle())
     if (progress && cycles_ % every == 0) progress(snap_);
+  while (t_s_ - end_t_s_ < options_.after_s - 1e-9) hold_cycle();
   wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return report();
 }
@@ -524,6 +764,8 @@ RunReport MissionRunner::report() const {
   r.docked = docked_;
   r.dock_rel_speed_mps = dock_rel_speed_;
   r.miss_distance_m = miss_distance_;
+  r.hold_after_max_m = hold_after_max_;
+  r.time_limited = time_limited_;
   r.cycles = cycles_;
   return r;
 }

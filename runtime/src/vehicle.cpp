@@ -84,6 +84,7 @@ struct Mission {
   std::unique_ptr<MissionRunner> runner;
   std::unique_ptr<storage::LogWriter> writer;
   std::size_t logged = 0;      ///< runner log entries already handed to the writer
+  bool final_checkpoint = false;  ///< the checkpoint at the end is written
   double next_telemetry = 0;   ///< mission time of the next telemetry row
   double next_checkpoint = 0;  ///< mission time of the next checkpoint (the first after cycle 0)
   Clock::time_point wall_start;
@@ -112,6 +113,8 @@ struct Vehicle::Impl {
   std::int64_t net_run = 0;
   std::string net_plan;
   bool mission_active = false;
+  bool holding = false;        ///< keeping station after the last mission's end
+  bool release_requested = false;
   bool stopping = false;
   std::uint64_t finished_runs = 0;
   std::thread thread;
@@ -137,6 +140,14 @@ struct Vehicle::Impl {
     return rechecked;
   }
 
+  /// An alarm for the status (the newest 32 are kept). Control thread or callers.
+  void raise_alarm(double t_s, std::string name, std::string message) {
+    std::lock_guard lock(mu);
+    status.alarms.push_back({t_s, std::move(name), std::move(message)});
+    if (status.alarms.size() > 32) status.alarms.erase(status.alarms.begin());
+    ++status.generation;
+  }
+
   // ---- control thread ----
   void log_cycle(Mission& m, bool emit) {
     MissionRunner& r = *m.runner;
@@ -146,11 +157,12 @@ struct Vehicle::Impl {
       std::vector<storage::EventRecord> fresh;
       for (; m.logged < log.size(); ++m.logged) {
         const auto& e = log[m.logged];
-        storage::EventRecord rec{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, "{}"};
-        if (!m.writer->push(rec))
-          std::fprintf(stderr, "gannet: run log queue full at event %llu\n", static_cast<unsigned long long>(e.seq));
+        storage::EventRecord rec{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, e.detail};
+        if (m.writer && !m.writer->push(rec)) raise_alarm(e.t_s, "log.queue_full", "run log queue full at event " + std::to_string(e.seq) + ": the entry is not in the database");
         fresh.push_back(std::move(rec));
       }
+      for (const auto& e : fresh)
+        if (e.kind == "alarm") raise_alarm(e.sim_time_s, e.name, e.step.empty() ? e.detail_json : "step " + e.step + ": " + e.detail_json);
       if (!fresh.empty()) {
         std::lock_guard lock(mu);
         for (auto& e : fresh) live.push_back(std::move(e));
@@ -167,7 +179,8 @@ struct Vehicle::Impl {
                                                 s.est_pos.x(), s.est_pos.y(), s.est_heading_rad, s.speed_mps, s.cmd_port_n,
                                                 s.cmd_stbd_n, s.cross_track_m, s.step});
     }
-    if (s.t_s >= m.next_checkpoint || r.finished()) {
+    if ((s.t_s >= m.next_checkpoint && !r.finished()) || (r.finished() && !m.final_checkpoint)) {
+      m.final_checkpoint = r.finished();
       m.next_checkpoint += opt.checkpoint_period_s;
       if (emit) m.writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, checkpoint_state(m).dump()});
     }
@@ -178,7 +191,7 @@ struct Vehicle::Impl {
     json inputs = json::array();
     for (const auto& [cycle, name] : r.inputs()) inputs.push_back({cycle, name});
     json steps = json::array();
-    for (const auto& s : r.steps()) steps.push_back({{"id", s.id}, {"state", s.state}, {"t_start", s.t_start}, {"t_end", s.t_end}});
+    for (const auto& s : r.steps()) steps.push_back({{"id", s.id}, {"state", step_state_name(s.state)}, {"t_start", s.t_start}, {"t_end", s.t_end}});
     const LoopSnapshot& s = r.snapshot();
     const RunnerState st = r.state();
     json clocks = st.step_clocks_s;
@@ -203,9 +216,12 @@ struct Vehicle::Impl {
     st.executor.marking = ex.at("marking").get<std::vector<engine::Tokens>>();
     st.executor.latched_events = ex.at("latched").get<decltype(st.executor.latched_events)>();
     st.executor.firings = ex.at("firings").get<std::uint64_t>();
-    for (const auto& s : j.at("steps"))
-      st.steps.push_back({s.at("id").get<std::string>(), s.at("state").get<std::string>(), s.at("t_start").get<double>(),
-                          s.at("t_end").get<double>()});
+    for (const auto& s : j.at("steps")) {
+      StepState state = StepState::Pending;
+      if (!parse_step_state(s.at("state").get<std::string>(), state))
+        throw std::invalid_argument("checkpoint: unknown step state \"" + s.at("state").get<std::string>() + "\"");
+      st.steps.push_back({s.at("id").get<std::string>(), state, s.at("t_start").get<double>(), s.at("t_end").get<double>()});
+    }
     st.step_clocks_s = j.at("clocks").get<std::vector<double>>();
     for (const auto& r : j.at("running"))
       st.running.emplace_back(r.at(0).get<std::size_t>(),
@@ -241,8 +257,7 @@ struct Vehicle::Impl {
   void finish(Mission& m) {
     log_cycle(m, true);
     m.writer->flush();
-    if (auto err = m.writer->error()) std::fprintf(stderr, "gannet: run log: %s\n", err->c_str());
-    m.writer.reset();
+    if (auto err = m.writer->error()) raise_alarm(m.runner->time_s(), "log.error", "run log: " + *err);
     RunReport rep = m.runner->report();
     rep.wall_time_s = std::chrono::duration<double>(Clock::now() - m.wall_start).count();
     try {
@@ -309,11 +324,78 @@ struct Vehicle::Impl {
       }
     }
     if (!more) {
+      if (m.sim.after_s > 0) hold(m, m.sim.after_s, pace);  // scored: the report's hold_after_max_m
       finish(m);
+      hold(m, -1, pace);
     } else {  // stopped with the mission unfinished: checkpoint it so a restart resumes here
+      log_cycle(m, true);
       m.writer->push(storage::Checkpoint{r.log().empty() ? 0 : r.log().back().seq, r.snapshot().t_s, checkpoint_state(m).dump()});
       m.writer->flush();
       m.writer.reset();
+      RunReport rep = r.report();
+      rep.outcome = "stopped";
+      rep.wall_time_s = std::chrono::duration<double>(Clock::now() - m.wall_start).count();
+      std::lock_guard lock(mu);
+      report = rep;
+      true_track = r.true_track();
+      est_track = r.est_track();
+    }
+  }
+
+  /// After the mission's end: keep station where it ended (REFERENCE: the vehicle is never
+  /// left uncontrolled) for `duration_s` of mission time (< 0: until released, a new mission
+  /// starts or the vehicle stops). Paced like the mission; a fast run holds in real time, so
+  /// an idle vehicle does not spin.
+  void hold(Mission& m, double duration_s, double pace) {
+    MissionRunner& r = *m.runner;
+    if (!r.holding()) return;
+    const double dt = 1.0 / m.sim.control_rate_hz;
+    const double hold_pace = duration_s >= 0 && pace <= 0 ? 0.0 : (pace > 0 ? pace : 1.0);
+    const double t0 = r.time_s();
+    const auto start = Clock::now();
+    std::uint64_t n = 0;
+    if (duration_s < 0) {
+      std::lock_guard lock(mu);
+      holding = true;
+      release_requested = false;
+    }
+    auto last_publish = Clock::now();
+    bool released = false;
+    while (duration_s < 0 || r.time_s() - t0 < duration_s - 1e-9) {
+      if (hold_pace > 0 || (n & 63u) == 0) {
+        std::lock_guard lock(mu);
+        if (stopping || (duration_s < 0 && starting != nullptr)) break;
+        if (release_requested) {
+          release_requested = false;
+          released = true;
+        }
+      }
+      if (released) {
+        r.release();
+        log_cycle(m, true);
+        break;
+      }
+      r.hold_cycle();
+      ++n;
+      if (duration_s >= 0) log_cycle(m, true);
+      if (const auto now = Clock::now(); now - last_publish >= std::chrono::milliseconds(10)) {
+        last_publish = now;
+        publish(m);
+      }
+      if (hold_pace > 0)
+        std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                                  std::chrono::duration<double>(static_cast<double>(n) * dt / hold_pace)));
+    }
+    if (duration_s < 0) {
+      {
+        std::lock_guard lock(mu);
+        holding = false;
+      }
+      publish(m);
+      if (m.writer) {
+        m.writer->flush();
+        m.writer.reset();
+      }
     }
   }
 
@@ -471,7 +553,7 @@ Vehicle::Vehicle(VehicleOptions options) : impl_(std::make_unique<Impl>(std::mov
   }
 }
 
-Vehicle::~Vehicle() {
+void Vehicle::stop() {
   Impl& I = *impl_;
   {
     std::lock_guard lock(I.mu);
@@ -479,6 +561,11 @@ Vehicle::~Vehicle() {
   }
   I.cv.notify_all();
   if (I.thread.joinable()) I.thread.join();
+}
+
+Vehicle::~Vehicle() {
+  Impl& I = *impl_;
+  stop();
   if (I.temp_db) {
     const std::string path = I.opt.db_path;
     I.db.reset();
@@ -578,6 +665,18 @@ CommandResult Vehicle::start(const std::string& plan_id, std::vector<std::pair<d
   I.starting = std::move(m);
   I.cv.notify_all();
   return {CommandResult::Code::Ok, "", run, "running"};
+}
+
+CommandResult Vehicle::release() {
+  Impl& I = *impl_;
+  std::lock_guard lock(I.mu);
+  if (!I.holding)
+    return {CommandResult::Code::Conflict,
+            I.mission_active ? "a mission is " + I.status.state + ": the vehicle is not holding station after an end"
+                             : "the vehicle is not holding station",
+            I.status.run, I.status.state};
+  I.release_requested = true;
+  return {CommandResult::Code::Ok, "", I.status.run, I.status.state};
 }
 
 CommandResult Vehicle::command(std::string_view name) {

@@ -1,6 +1,7 @@
 #include "gannet/tasks/intercept_guidance.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "gannet/tasks/dlqr.hpp"
@@ -63,6 +64,7 @@ const ParamSchema& InterceptGuidance::static_schema() {
       {"lqr_velocity_weight", ParamType::Real, "1", 0.0, 0.0, 1e9, "Q weight of the relative velocity"},
       {"lqr_control_weight", ParamType::Real, "1", 1.0, 1e-9, 1e9, "R = weight * I"},
       {"capture_radius_m", ParamType::Real, "m", 20.0, 0.0, 1e5, "Done is raised when the range opens after closing inside this"},
+      {"pass_margin_m", ParamType::Real, "m", 1.0, 0.0, 1e4, "... and has opened by this much beyond the closest approach"},
   };
   return schema;
 }
@@ -82,6 +84,7 @@ void InterceptGuidance::do_configure(const ParamSet& p) {
   kpn_ = param_real(p, "pn_gain", kpn_);
   max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
   capture_m_ = param_real(p, "capture_radius_m", capture_m_);
+  pass_margin_m_ = param_real(p, "pass_margin_m", pass_margin_m_);
   math::Mat<6, 6> f;
   math::Mat<6, 3> h;
   double_integrator_3d(param_real(p, "lqr_period_s", 1.0), f, h);
@@ -95,6 +98,7 @@ void InterceptGuidance::do_configure(const ParamSet& p) {
 
 void InterceptGuidance::do_start(math::Time now) noexcept {
   have_target_ = angle_only_ = closed_in_ = passed_ = false;
+  closest_m_ = std::numeric_limits<double>::infinity();
   cmd_ = {now};
 }
 
@@ -140,7 +144,10 @@ void InterceptGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcep
     const double range = rel_pos_.norm();
     const double closing = rel_pos_.dot(rel_vel_);
     if (range < capture_m_ && closing < 0.0) closed_in_ = true;
-    if (closed_in_ && !passed_ && closing > 0.0) {
+    if (closed_in_) closest_m_ = std::min(closest_m_, range);
+    // Passed: opening, and farther than the closest approach by the margin (a noisy range
+    // rate alone flips sign near the target).
+    if (closed_in_ && !passed_ && closing > 0.0 && range > closest_m_ + pass_margin_m_) {
       passed_ = true;
       raise(TaskEventKind::Done, now, "intercept.passed");
     }

@@ -3,9 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
 
 namespace gannet::tasks {
+
+namespace {
+/// Largest heading lean off the current line while stemming it.
+constexpr double kMaxLean_rad = 0.6;
+}  // namespace
 
 const ParamSchema& StationKeeping::static_schema() {
   static const ParamSchema schema{
@@ -17,6 +23,9 @@ const ParamSchema& StationKeeping::static_schema() {
       {"min_speed_mps", ParamType::Real, "m/s", 0.25, 0.0, 20.0, "lowest speed when returning (steerage)"},
       {"slow_gain", ParamType::Real, "1/s", 0.08, 0.001, 10.0, "speed = gain * distance near the station"},
       {"current_lead_s", ParamType::Real, "s", 10.0, 0.0, 600.0, "aim up-current by this many seconds of drift"},
+      {"active_current_mps", ParamType::Real, "m/s", 0.1, 0.0, 20.0,
+       "in an estimated current at least this strong, hold actively: bow into the current, stemming it"},
+      {"hold_gain", ParamType::Real, "1/s", 0.15, 0.001, 10.0, "active hold: ground-speed demand per metre from the station"},
   };
   return schema;
 }
@@ -29,6 +38,8 @@ void StationKeeping::do_configure(const ParamSet& p) {
   min_speed_ = std::min(approach_speed_, param_real(p, "min_speed_mps", min_speed_));
   gain_ = param_real(p, "slow_gain", gain_);
   lead_s_ = param_real(p, "current_lead_s", lead_s_);
+  active_current_ = param_real(p, "active_current_mps", active_current_);
+  hold_gain_ = param_real(p, "hold_gain", hold_gain_);
 }
 
 void StationKeeping::do_start(math::Time now) noexcept {
@@ -51,6 +62,25 @@ void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
     aim += lead;
   }
   const double d_station = (nav_.pos_ned_m - point_).norm();
+  if (nav_.current_valid && nav_.current_ned_mps.norm() >= active_current_) {
+    // Drifting would leave the circle within seconds: stem the current instead, bow into it
+    // (weathervaning, as a moored boat lies). Along the current line the speed through the
+    // water is the current's plus hold_gain × the distance to go (astern when past the
+    // station); across it the heading leans towards the line as line-of-sight guidance with
+    // a look-ahead of the radius.
+    const math::Vec2 bow = -nav_.current_ned_mps.normalized();
+    const math::Vec2 starboard(-bow.y(), bow.x());
+    const math::Vec2 e = point_ - nav_.pos_ned_m;
+    const double along = e.dot(bow), across = e.dot(starboard);
+    const double lean = std::clamp(std::atan2(across, radius_m_), -kMaxLean_rad, kMaxLean_rad);
+    out_.mode = GuidanceCommand::Mode::Setpoint;
+    out_.heading_rad = math::wrap_pi(math::bearing_of(bow) + lean);
+    out_.speed_mps = std::clamp(nav_.current_ned_mps.norm() + hold_gain_ * along, -0.5 * approach_speed_, approach_speed_);
+    returning_ = true;
+    const bool outside = d_station > 1.5 * radius_m_;
+    set_health(outside ? HealthLevel::Degraded : HealthLevel::Ok, outside ? "station.outside" : "", now);
+    return;
+  }
   const double d_aim = (aim - nav_.pos_ned_m).norm();
   if (returning_ && d_aim < return_fraction_ * radius_m_) returning_ = false;
   else if (!returning_ && d_station > radius_m_) returning_ = true;

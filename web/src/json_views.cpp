@@ -125,7 +125,7 @@ json status_json(const runtime::VehicleStatus& s) {
   const bool idle = !s.run.has_value();
   json steps = json::array();
   for (const auto& st : s.steps) {
-    steps.push_back({{"id", st.id}, {"state", st.state}, {"t_start", time_or_null(st.t_start)}, {"t_end", time_or_null(st.t_end)}});
+    steps.push_back({{"id", st.id}, {"state", runtime::step_state_name(st.state)}, {"t_start", time_or_null(st.t_start)}, {"t_end", time_or_null(st.t_end)}});
   }
   json tasks = json::array();
   for (const auto& t : s.tasks) {
@@ -149,6 +149,7 @@ json status_json(const runtime::VehicleStatus& s) {
               {"t", l.t_s},
               {"last_seq", s.last_seq},
               {"paused", l.paused},
+              {"holding", l.holding},
               {"position", {{"n", num(l.est_pos.x())}, {"e", num(l.est_pos.y())}}},
               {"heading_deg", num(heading_deg(l.est_heading_rad))},
               {"speed_mps", num(l.speed_mps)},

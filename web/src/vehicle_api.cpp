@@ -161,6 +161,13 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
     });
   }
 
+  r.add("POST", "/api/mission/release", Access::Command, [v, json_depth](const Request& req) {
+    auto parsed = parse_json_body(req.body, json_depth, json::object());
+    if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+    if (!std::get<json>(parsed).is_object()) return error_response(400, "bad_json", "body must be empty or {}");
+    return command_response(v->release());
+  });
+
   r.add("GET", "/api/runs", Access::Read, [v](const Request&) {
     json runs = json::array();
     for (const auto& run : v->runs()) runs.push_back(run_json(run));

@@ -16,6 +16,8 @@ namespace gannet::missions {
 struct SourceRef {
   int step = -1;        ///< index into CompiledMission::steps; -1 for mission-level nodes
   std::string pointer;  ///< JSON pointer of the step (or "" for the mission)
+  /// Transitions: what it does for its step (template roles, and Begin/End of composites).
+  primitives::TransitionRole role = primitives::TransitionRole::None;
 };
 
 /// One step as compiled: the net nodes the runtime and the verifier need.

@@ -25,12 +25,14 @@ struct PlanPoint {
   std::string pointer;
 };
 
-/// A moving target (mothership, vehicle to intercept): straight line at constant speed.
+/// A moving target (mothership, vehicle to intercept), scripted for simulation: from `start`
+/// on `heading_rad` at constant speed, turning at a constant rate (0: a straight line).
 struct PlanTarget {
   std::string name;
   PlanPoint start;
   double heading_rad = 0;
   double speed_mps = 0;
+  double turn_rate_rps = 0;  ///< positive turns to starboard
   std::string pointer;
 };
 
@@ -66,6 +68,9 @@ struct PlanStep {
   OnFail on_fail = OnFail::Abort;
   int retries = 0;                                     ///< OnFail::Retry
   std::optional<SurveyPath> survey;                    ///< survey_grid: the generated lawn-mower path
+  /// The step's "tasks" object: parameters for the system tasks of its composition, by task
+  /// name (validated against each task's schema).
+  std::map<std::string, tasks::ParamSet, std::less<>> task_params;
 
   // Parallel
   std::vector<std::vector<PlanStep>> branches;

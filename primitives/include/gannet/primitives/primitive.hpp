@@ -1,11 +1,17 @@
 #pragma once
 // Vehicle primitives (REFERENCE.md §1): parameterised elementary vehicle operations — go to a
 // point, hold a heading, follow a path, survey a grid, keep station, dock, intercept, wait,
-// raise or wait for a signal. Each kind declares (1) the parameter schema the plan validator
-// and the UI use, and (2) the Petri-net template the plan compiler instantiates per step.
-// The compiler knows primitives only through this registry: adding one touches this folder.
+// raise or wait for a signal. Each kind declares, in one place (CORAL's Vehicle Primitive):
+//   (1) the parameter schema the plan validator, the UI and the docs use;
+//   (2) the Petri-net template the plan compiler instantiates per step, with every
+//       transition's role as a typed value;
+//   (3) its composition: the system tasks it starts (tasks/), how step parameters feed their
+//       parameter schemas, and the behaviour that turns their events into the step's outcome.
+// The compiler and the runtime know primitives only through this registry: adding one
+// touches this folder.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -13,6 +19,7 @@
 #include <vector>
 
 #include "gannet/engine/net.hpp"
+#include "gannet/tasks/param_schema.hpp"
 
 namespace gannet::primitives {
 
@@ -26,6 +33,7 @@ enum class ParamKind : std::uint8_t {
   PointList,  ///< array of points, at least `min_items`
   TargetRef,  ///< name of an entry of the plan's "targets"
   SignalName, ///< a signal name (letters, digits, '_', '-', '.')
+  Boolean,    ///< JSON true/false (stored as 1/0 among the step's numbers)
 };
 
 /// One parameter of a primitive, as written in a plan step.
@@ -58,6 +66,56 @@ enum class Lifecycle : std::uint8_t {
   WaitSignal,
 };
 
+/// What a template transition does for its step: the compiler and the runtime act on these,
+/// never on transition ids.
+enum class TransitionRole : std::uint8_t {
+  None,
+  Start,    ///< ready -> running: the step's tasks start (action start_step)
+  Finish,   ///< running -> done on `<step>.done`
+  Fail,     ///< running -> failed on `<step>.failed`
+  Timeout,  ///< running -> failed on `<step>.timeout`
+  Preempt,  ///< running stopped by an abort
+  Raise,    ///< signal raised (ready -> done at once)
+  Pass,     ///< signal waited for (ready -> done)
+  Begin,    ///< a composite step (parallel fork, repeat) begins (compiler)
+  End,      ///< a composite step ends (parallel join, repeat end) (compiler)
+};
+/// "start", "finish", ... for messages and docs.
+std::string_view role_name(TransitionRole role) noexcept;
+/// True for roles that begin a step (Start, Raise, Pass, Begin).
+constexpr bool starts_step(TransitionRole r) noexcept {
+  return r == TransitionRole::Start || r == TransitionRole::Raise || r == TransitionRole::Pass || r == TransitionRole::Begin;
+}
+
+/// A step parameter that feeds a task parameter (composition): `task_param` of the task gets
+/// the step's `step_param` times `scale` (e.g. degrees to radians).
+struct ParamBinding {
+  std::string step_param;
+  std::string task_param;
+  double scale = 1.0;
+};
+
+/// A system task a primitive starts while its step runs.
+struct TaskUse {
+  std::string task;                   ///< the task's name(), e.g. "guidance.dock"
+  const tasks::ParamSchema* schema = nullptr;  ///< its parameter schema (the task's static_schema())
+  std::vector<ParamBinding> from_step{};
+  /// The primitive's own defaults for the task, over the task's (e.g. a target tracker tuned
+  /// for ships rather than for the thesis's torpedo); the vehicle file and the step override them.
+  tasks::ParamSet defaults{};
+  /// Started only when the step's Choice parameter `when_param` equals `when_value` ("":
+  /// always), e.g. follow_path's guidance law.
+  std::string when_param{};
+  std::string when_value{};
+};
+
+class Behaviour;
+struct StepArgs;
+struct BehaviourSetup;
+/// Builds a step's behaviour (allocates; at step start, off the loop's fast path). Null for
+/// kinds the net alone carries out (signals).
+using BehaviourFactory = std::unique_ptr<Behaviour> (*)(const StepArgs& args, const BehaviourSetup& setup);
+
 /// A registered primitive kind.
 struct PrimitiveKind {
   std::string name;          ///< plan "do" value
@@ -69,9 +127,16 @@ struct PrimitiveKind {
   /// of every compiled mission.
   bool motion = false;
 
+  /// The system tasks it starts (composition), and its behaviour's factory.
+  std::vector<TaskUse> tasks;
+  BehaviourFactory make_behaviour = nullptr;
+
   [[nodiscard]] const PrimitiveParam* find_param(std::string_view n) const noexcept;
+  [[nodiscard]] const TaskUse* find_task(std::string_view task) const noexcept;
   /// The template net (see Lifecycle). Built on demand; ids are local ("ready", "start", ...).
   [[nodiscard]] engine::Net make_template() const;
+  /// The role of each template transition, by its TransitionId in make_template().
+  [[nodiscard]] std::vector<TransitionRole> transition_roles() const;
 };
 
 /// Action labels the templates use; the runtime binds them to the step's tasks.

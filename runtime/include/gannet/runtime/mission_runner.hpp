@@ -1,7 +1,9 @@
 #pragma once
 // The onboard runtime: one control loop that senses, estimates, steps the mission net, guides,
 // controls and actuates (ARCHITECTURE.md, "onboard loop"). The compiled mission's transitions
-// start and stop the primitives' behaviours; their outcomes come back as net events.
+// start and stop the primitives' behaviours (primitives/behaviour.hpp: each built from the
+// system tasks of its kind's composition); their outcomes come back as net events. After the
+// mission ends the loop keeps station where it ended until released (hold()).
 
 #include <cstdint>
 #include <array>
@@ -19,14 +21,16 @@
 #include "gannet/missions/compiler.hpp"
 #include "gannet/tasks/complementary_navigation_task.hpp"
 #include "gannet/tasks/ekf_navigation_task.hpp"
+#include "gannet/primitives/behaviour.hpp"
 #include "gannet/tasks/heading_controller.hpp"
+#include "gannet/tasks/station_keeping.hpp"
 #include "gannet/tasks/speed_controller.hpp"
 #include "gannet/tasks/thrust_allocation.hpp"
 
 namespace gannet::runtime {
 
-class StepBehaviour;
 class VehicleIo;
+class SimulatedTarget;
 
 /// A system task's health and timing, for status (GET /api/status "tasks").
 struct TaskHealth {
@@ -58,7 +62,22 @@ struct SimOptions {
   /// Measure the tasks' execution time every N-th of their runs (1: every run, for real time;
   /// the default keeps the clock reads off most cycles of a fast simulation).
   unsigned task_timing_every = 16;
+  /// The running step's behaviour (its guidance tasks) runs at this rate; the heading and
+  /// speed controllers and the allocation at their own declared periods.
+  double guidance_rate_hz = 10.0;
+  /// Watch-circle radius of station keeping while paused and after the mission's end.
+  double hold_radius_m = 5.0;
+  /// Mission time to keep simulating after the end, holding station (gannet sim --after):
+  /// the report's hold_after_max_m is measured over it.
+  double after_s = 0.0;
 };
+
+/// A step's state, for status and report.
+enum class StepState : std::uint8_t { Pending, Running, Done, Failed, Aborted, Skipped };
+/// "pending", "running", "done", "failed", "aborted", "skipped".
+std::string_view step_state_name(StepState s) noexcept;
+/// The inverse of step_state_name (for checkpoints); false if unknown.
+bool parse_step_state(std::string_view text, StepState& out) noexcept;
 
 /// One entry of the run's event log (firings and events, in order).
 struct LogEntry {
@@ -67,12 +86,13 @@ struct LogEntry {
   std::string kind;  ///< "fired" (a transition), "event" (posted to the net), "dropped" (not used)
   std::string name;  ///< transition id or event name
   std::string step;  ///< step id, if any
+  std::string detail = "{}";  ///< JSON object: why (a failure's reason, a limit's figures)
 };
 
 /// Per-step outcome for the report.
 struct StepRecord {
   std::string id;
-  std::string state = "pending";  ///< pending | running | done | failed | skipped
+  StepState state = StepState::Pending;
   double t_start = -1;
   double t_end = -1;
   /// Path-following steps (goto, follow_path, survey_grid): cross-track error of the true
@@ -98,6 +118,11 @@ struct RunReport {
   std::optional<bool> docked;
   std::optional<double> dock_rel_speed_mps;
   std::optional<double> miss_distance_m;
+  /// Largest true distance from the end position while holding station after the end
+  /// (SimOptions::after_s > 0).
+  std::optional<double> hold_after_max_m;
+  /// The run was stopped by the simulator's time limit (a `mission.time_limit` log entry says why).
+  bool time_limited = false;
   std::uint64_t cycles = 0;
 };
 
@@ -117,6 +142,8 @@ struct LoopSnapshot {
   double step_progress = 0;  ///< 0..1 of the current motion step (its path's length; 0 when not a path)
   double step_eta_s = -1;    ///< estimated time left of the current step; < 0 unknown
   bool paused = false;
+  bool holding = false;      ///< keeping station after the mission's end (until released)
+  int dock_stage = 0;        ///< the current dock step's stage (1 approach .. 4 docked); 0 when not docking
 };
 
 /// What a checkpoint restores without replay (a run with real drivers in the loop): the net,
@@ -168,6 +195,15 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   [[nodiscard]] std::vector<TaskHealth> task_health() const;
   /// One control period. Returns false once the mission has ended (or the time limit hit).
   bool cycle();
+  /// After the end: one control period of station keeping where the mission ended (or, once
+  /// released, zero thrust). The net no longer runs; nothing is scored but the hold distance.
+  void hold_cycle();
+  /// Stops holding station: the thrusters are commanded to zero from the next period, on
+  /// purpose (logged as an "operator" entry "release").
+  void release();
+  [[nodiscard]] bool holding() const noexcept { return finished_ && !released_; }
+  /// Mission time at which the mission ended (valid once finished()).
+  [[nodiscard]] double end_time_s() const noexcept { return end_t_s_; }
   /// Runs cycles until the end; `progress` (if set) is called every `every_cycles` cycles.
   RunReport run(const std::function<void(const LoopSnapshot&)>& progress = {}, std::uint64_t every_cycles = 500);
 
@@ -189,6 +225,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void on_fired(engine::TransitionId t, std::uint64_t seq) noexcept override;
   void on_event_dropped(engine::LabelId e) noexcept override;
 
+  void post_now(engine::LabelId event);
   void post_now(const std::string& event);
   /// The scheduler: a task runs when its absolute deadline has come (period from its declared
   /// TaskTiming, no drift), its execution time is measured against its budget, and its Fault
@@ -196,7 +233,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// on_abort) instead of anything thrown.
   struct TaskSlot {
     tasks::SystemTask* task = nullptr;
-    const char* fault_event = "";
+    const char* name = "";
+    std::optional<engine::LabelId> fault_event;
     math::Duration period{}, budget{};
     math::Time next{};
     std::array<float, 128> exec_us{};
@@ -205,14 +243,18 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
     const char* reason = "";
   };
   template <class F>
-  void run_task(TaskSlot& slot, F&& update);
+  bool run_task(TaskSlot& slot, F&& update);
   void sense_and_estimate();
   void supervise();
-  void guide_control_actuate();
+  void guide();
+  void control_actuate(const tasks::GuidanceCommand& g);
   void account();
+  void end_run(bool time_limited);
   int step_of(engine::TransitionId t) const;
+  primitives::BehaviourSetup setup(std::optional<std::size_t> resume_segment) const;
   /// Where the vehicle is: the simulator's truth, or the estimate on live navigation.
   math::Vec2 position() const noexcept;
+  math::Vec2 est_position() const noexcept;
 
   const missions::CompiledMission& mission_;
   const missions::Plan& plan_;
@@ -224,9 +266,10 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double time_limit_s_ = 0;
   double planned_length_m_ = 1;
   double planned_duration_s_ = 1;
-  double max_speed_mps_ = 1;
+  double max_speed_mps_ = 1;  ///< the model's top speed (computed once: it solves the surge balance)
+  double max_turn_rate_rps_ = 0.5;  ///< the model's sustainable turn rate
   bool live_ = false;     ///< navigation from real sensors: no simulated plant
-  math::Time now_{};      ///< the loop's clock (mission time)  ///< the model's top speed (computed once: it solves the surge balance)
+  math::Time now_{};      ///< the loop's clock (mission time)
 
   drivers::SimulatedVehicle sim_;
   drivers::SimulatedSensorSuite sensors_;
@@ -235,10 +278,24 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   tasks::HeadingController heading_;
   tasks::SpeedController speed_;
   tasks::ThrustAllocation allocation_;
-  std::array<TaskSlot, 5> slots_{};  ///< ekf, cf, heading, speed, allocation
+  tasks::StationKeeping hold_;  ///< paused and after the end
+  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold.
+  std::array<TaskSlot, 7> slots_{};
   std::unique_ptr<engine::Executor> executor_;
 
-  std::vector<std::unique_ptr<StepBehaviour>> behaviours_;  ///< by compiled step index; null when not running
+  /// Per compiled step: its resolved arguments (built once), its behaviour while running,
+  /// its net events (interned).
+  std::vector<primitives::StepArgs> args_;
+  std::vector<std::unique_ptr<primitives::Behaviour>> behaviours_;
+  struct StepEvents {
+    std::optional<engine::LabelId> done, failed, timeout;
+  };
+  std::vector<StepEvents> step_events_;
+  std::vector<std::unique_ptr<SimulatedTarget>> targets_;
+  std::vector<int> step_target_;  ///< index into targets_, or -1
+  std::vector<primitives::TransitionRole> roles_;  ///< by transition
+  std::vector<missions::Point2> fence_;
+  std::optional<engine::LabelId> ev_geofence_, ev_time_exceeded_, ev_nav_fault_, ev_control_fault_, ev_actuators_fault_;
   std::vector<StepRecord> records_;
   std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
   /// After a restore: behaviours to re-create (with their path segment) once navigation is valid.
@@ -246,18 +303,25 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::deque<std::string> operator_events_;  ///< internal (start, scripted) events for the next cycle
   std::deque<std::string> posted_;           ///< post()ed events for the next cycle
   std::vector<std::pair<std::uint64_t, std::string>> inputs_;
-  std::vector<std::string> pending_events_;                 ///< from behaviours, posted next cycle
+  std::vector<engine::LabelId> pending_;     ///< from behaviours and supervisors, posted next cycle
+  std::vector<std::string> io_events_;       ///< from the drivers
   std::size_t scripted_next_ = 0;
   std::vector<LogEntry> log_;
   std::uint64_t seq_ = 0;
   math::ThrusterCommand command_{};
   math::NavState nav_{};
+  tasks::GuidanceCommand guidance_{};  ///< the running behaviours' last command
+  std::size_t current_ = SIZE_MAX;     ///< step shown as current
+  double current_progress_ = 0;
   LoopSnapshot snap_;
   bool finished_ = false;
+  bool released_ = false;
   bool geofence_reported_ = false;
   bool time_reported_ = false;
   bool was_outside_ = false;
   std::optional<math::Vec2> hold_point_;  ///< while paused or after the end: station to hold
+  math::Vec2 end_pos_ = math::Vec2::Zero();
+  double end_t_s_ = 0;
 
   // Report accumulators
   double track_length_ = 0;
@@ -275,7 +339,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::uint64_t cycles_ = 0;
   double wall_s_ = 0;
   std::optional<bool> docked_;
-  std::optional<double> dock_rel_speed_, miss_distance_;
+  std::optional<double> dock_rel_speed_, miss_distance_, hold_after_max_;
+  bool time_limited_ = false;
   std::vector<math::Vec2> true_track_, est_track_;
   double last_track_t_ = -1;
   math::Vec2 last_pos_ = math::Vec2::Zero();

@@ -103,6 +103,9 @@ class Vehicle {
   Vehicle(const Vehicle&) = delete;
   Vehicle& operator=(const Vehicle&) = delete;
 
+  /// Stops the control thread now (as the destructor does): an unfinished mission is
+  /// checkpointed, and last_report() then holds its report so far (outcome "stopped").
+  void stop();
   [[nodiscard]] const std::string& name() const noexcept;
   [[nodiscard]] const drivers::VehicleDefinition& definition() const noexcept;
 
@@ -119,6 +122,9 @@ class Vehicle {
   /// mission running or paused; Invalid for another name.
   CommandResult command(std::string_view name);
 
+  /// Stops holding station after a mission's end: the thrusters are set to zero on purpose
+  /// and the release is logged in the run's log. Conflict when the vehicle is not holding.
+  CommandResult release();
   /// The latest published status (a copy; cheap).
   [[nodiscard]] VehicleStatus status() const;
   /// Live events of run `run` with seq > after_seq, from memory if still there, else from the
@@ -133,7 +139,7 @@ class Vehicle {
   /// Blocks until the current mission has ended (or `timeout_s` of wall time passed; <0 waits
   /// forever). Returns its report, or nullopt when none ran / timed out.
   std::optional<RunReport> wait(double timeout_s = -1);
-  /// The report of the last ended run (or the running one so far), with its true/est track.
+  /// The report of the last ended run (or, after stop(), of the unfinished one so far).
   [[nodiscard]] std::optional<RunReport> last_report() const;
   /// Loop timing of the last ended run, when it was paced (speedup > 0).
   [[nodiscard]] std::optional<LoopTiming> loop_timing() const;

@@ -42,7 +42,8 @@ math::Vec2 saturate(const math::Vec2& u, double max_rate) noexcept;
 /// [α, β, α̇, β̇]; update(); read command(). Angle-only: pursuit steers on the line of sight,
 /// PN commands k_pn (α̇, β̇) (seed 002 appendix C); LQR needs range and reports Fault
 /// "intercept.lqr_needs_range" (the thesis did not run it either).
-/// Raises Done "intercept.passed" once the range opens after closing within capture_radius_m.
+/// Raises Done "intercept.passed" once the range opens (by pass_margin_m beyond the closest
+/// approach) after closing within capture_radius_m.
 /// noexcept and allocation-free after configure() (the LQR gain is solved there).
 class InterceptGuidance final : public SystemTask {
  public:
@@ -81,6 +82,8 @@ class InterceptGuidance final : public SystemTask {
   double kpn_ = 4.0;
   double max_rate_ = 0.5;
   double capture_m_ = 20.0;
+  double pass_margin_m_ = 1.0;
+  double closest_m_ = 0.0;
   math::Mat<3, 6> k_ = math::Mat<3, 6>::Zero();
   math::KinematicState3D own_{};
   math::Vec3 rel_pos_ = math::Vec3::Zero();

@@ -13,8 +13,12 @@ namespace gannet::tasks {
 /// Returning (Setpoint: heading to the aim point, speed min(approach_speed, gain·distance),
 /// at least min_speed) until it is within return_fraction·radius_m. With a valid current
 /// estimate the aim point is moved up-current by the drift expected while slowing down, so the
-/// drift carries the vehicle back across the centre. Health Degraded "station.outside" beyond
-/// 1.5·radius_m (current too strong for the duty cycle). noexcept, allocation-free.
+/// drift carries the vehicle back across the centre. In an estimated current of at least
+/// active_current_mps the duty cycle would leave the circle within seconds, so it holds
+/// actively instead: it asks for the ground velocity hold_gain·(station − position), flown
+/// through the water as that minus the current (at the station: bow into the current at the
+/// current's speed). Health Degraded "station.outside" beyond 1.5·radius_m. noexcept,
+/// allocation-free.
 class StationKeeping final : public SystemTask {
  public:
   std::string_view name() const noexcept override { return "guidance.station_keep"; }
@@ -22,6 +26,9 @@ class StationKeeping final : public SystemTask {
   static const ParamSchema& static_schema();
 
   void set_nav(const math::NavState& nav) noexcept { nav_ = nav; }
+  /// Moves the station (e.g. to where a mission ended) without reconfiguring: the real-time
+  /// path's way to hold a point found at run time.
+  void set_point(const math::Vec2& point_ned_m) noexcept { point_ = point_ned_m; }
   const GuidanceCommand& command() const noexcept { return out_; }
   bool returning() const noexcept { return returning_; }
   const math::Vec2& point_ned_m() const noexcept { return point_; }
@@ -38,6 +45,8 @@ class StationKeeping final : public SystemTask {
   double min_speed_ = 0.25;
   double gain_ = 0.08;
   double lead_s_ = 10.0;
+  double active_current_ = 0.1;
+  double hold_gain_ = 0.15;
   math::NavState nav_{};
   GuidanceCommand out_{};
   bool returning_ = false;

@@ -1,0 +1,196 @@
+// intercept and dock: the target's track (TargetTracker) feeding InterceptGuidance or the
+// three-stage LQR DockingGuidance (REFERENCE.md §3), whose turn-rate demands become heading
+// setpoints for the surface vehicle's heading and speed controllers.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "behaviours.hpp"
+#include "gannet/math/angles.hpp"
+#include "gannet/tasks/docking_guidance.hpp"
+#include "gannet/tasks/intercept_guidance.hpp"
+
+namespace gannet::primitives::detail {
+
+namespace {
+
+using tasks::GuidanceCommand;
+
+math::Duration seconds(double s) { return std::chrono::duration_cast<math::Duration>(std::chrono::duration<double>(s)); }
+
+/// Below this speed over ground the course is taken as the heading (the course of a vessel
+/// at rest is noise).
+constexpr double kCourseMinSpeed_mps = 0.3;
+
+/// The own vehicle as the kinematic model of REFERENCE.md §3 sees it: at the surface, moving
+/// along its course over ground at its speed over ground (so the relative velocity the laws
+/// use is the true one under a current).
+math::KinematicState3D kinematic(const math::NavState& nav) noexcept {
+  math::KinematicState3D k;
+  k.pos_ned_m = {nav.pos_ned_m.x(), nav.pos_ned_m.y(), 0.0};
+  const double sog = nav.vel_ned_mps.norm();
+  k.heading_rad = sog > kCourseMinSpeed_mps ? std::atan2(nav.vel_ned_mps.y(), nav.vel_ned_mps.x()) : nav.heading_rad;
+  k.speed_mps = sog;
+  return k;
+}
+
+/// Turns the laws' turn-rate demand into a heading setpoint for the heading controller: the
+/// course flown plus the turn the demand asks for over lead_s (so a saturated demand asks
+/// for at most max_lead_rad off the course, and the controller's own bandwidth does the
+/// rest, without a reference that winds up), plus the crab angle the vehicle flies at
+/// (heading − course), with the rate as the controller's feed-forward.
+class CourseReference {
+ public:
+  GuidanceCommand setpoint(const tasks::TurnRateCommand& c, const math::NavState& nav, double /*dt_s*/, math::Time now,
+                           double speed_mps) noexcept {
+    const math::KinematicState3D k = kinematic(nav);
+    const double lead = std::clamp(c.yaw_rate_rps * kLead_s, -kMaxLead_rad, kMaxLead_rad);
+    const double crab = nav.vel_ned_mps.norm() > kCourseMinSpeed_mps ? math::angle_difference(nav.heading_rad, k.heading_rad) : 0.0;
+    GuidanceCommand g;
+    g.stamp = now;
+    g.mode = GuidanceCommand::Mode::Setpoint;
+    g.heading_rad = math::wrap_pi(k.heading_rad + lead + crab);
+    g.yaw_rate_ff_rps = c.yaw_rate_rps;
+    g.speed_mps = speed_mps;
+    return g;
+  }
+
+ private:
+  static constexpr double kLead_s = 2.0;
+  static constexpr double kMaxLead_rad = 0.8;
+};
+
+/// What intercept and dock share: the target's track, its staleness, the course reference.
+class TargetBehaviour : public Behaviour {
+ protected:
+  TargetBehaviour(const StepArgs& a, tasks::SystemTask& guidance)
+      : source_(a.target), timeout_s_(a.number("target_timeout_s", 30.0)) {
+    ok_ = source_ != nullptr && tracker_.configure(a.params_of("track.target")).empty();
+    if (source_ == nullptr) failure_ = "target.none";
+    else if (!ok_) failure_ = "task.config";
+    tasks_ = {&tracker_, &guidance};
+  }
+
+  /// Feeds the tracker with the observations due; false (and the failure set) when the target
+  /// has not been reported for target_timeout_s.
+  bool track(const BehaviourInput& in) noexcept {
+    if (!tracker_.running()) tracker_.start(in.now);
+    tasks::TargetObservation obs;
+    while (source_->observe(in.now, *in.nav, obs)) {
+      tracker_.push(obs);
+      last_obs_ = in.step_time_s;
+      seen_ = true;
+    }
+    tracker_.update(in.now, seconds(in.dt_s));
+    if (in.step_time_s - (seen_ ? last_obs_ : 0.0) > timeout_s_) {
+      failure_ = "target.lost";
+      return false;
+    }
+    return true;
+  }
+
+  bool ok_ = false;
+  std::string_view failure_;
+  TargetSource* source_;
+  tasks::TargetTracker tracker_;
+  CourseReference course_;
+  std::array<tasks::SystemTask*, 2> tasks_{};
+
+ public:
+  std::string_view failure() const noexcept override { return failure_; }
+  std::span<tasks::SystemTask* const> tasks() const noexcept override { return tasks_; }
+
+ private:
+  double timeout_s_;
+  double last_obs_ = 0.0;
+  bool seen_ = false;
+};
+
+class Intercept final : public TargetBehaviour {
+ public:
+  Intercept(const StepArgs& a, const BehaviourSetup& s, double speed_mps) : TargetBehaviour(a, law_), speed_(speed_mps) {
+    tasks::ParamSet p = a.params_of("guidance.intercept");
+    p["max_turn_rate_rps"] = std::min(tasks::param_real(p, "max_turn_rate_rps", 0.5), 0.5 * s.max_turn_rate_rps);
+    if (ok_ && !law_.configure(p).empty()) {
+      ok_ = false;
+      failure_ = "task.config";
+    }
+  }
+  Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
+    if (!ok_ || !track(in)) return Status::Failed;
+    if (!law_.running()) law_.start(in.now);
+    const math::KinematicState3D own = kinematic(*in.nav);
+    tasks::TurnRateCommand c;
+    if (tracker_.initialised()) {
+      law_.set_own(own);
+      const math::Vec3 own_vel = own.speed_mps * math::body_x_ned(own.heading_rad, 0.0);
+      law_.set_target(tracker_.position_ned_m() - own.pos_ned_m, tracker_.velocity_ned_mps() - own_vel);
+      law_.update(in.now, seconds(in.dt_s));
+      c = law_.command();
+    }
+    g = course_.setpoint(c, *in.nav, in.dt_s, in.now, speed_);
+    tasks::TaskEvent e;
+    while (law_.poll_event(e)) {
+      if (e.kind == tasks::TaskEventKind::Done) return Status::Done;
+      if (e.kind == tasks::TaskEventKind::Fault || e.kind == tasks::TaskEventKind::Failed) {
+        failure_ = e.code;
+        return Status::Failed;
+      }
+    }
+    return Status::Running;
+  }
+
+ private:
+  tasks::InterceptGuidance law_;
+  double speed_;
+};
+
+class Dock final : public TargetBehaviour {
+ public:
+  Dock(const StepArgs& a, const BehaviourSetup& s) : TargetBehaviour(a, law_) {
+    tasks::ParamSet p = a.params_of("guidance.dock");
+    // The docking vehicle's own dynamics come from its model, not from the plan.
+    p["max_speed_mps"] = s.max_speed_mps;
+    p["speed_lag_per_s"] = s.speed_lag_per_s;
+    p["min_speed_mps"] = std::min(tasks::param_real(p, "min_speed_mps", 0.3), s.max_speed_mps);
+    p["max_turn_rate_rps"] = std::min(tasks::param_real(p, "max_turn_rate_rps", 0.5), 0.5 * s.max_turn_rate_rps);
+    if (ok_ && !law_.configure(p).empty()) {
+      ok_ = false;
+      failure_ = "task.config";
+    }
+  }
+  Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
+    if (!ok_ || !track(in)) return Status::Failed;
+    if (!law_.running()) law_.start(in.now);
+    tasks::TurnRateCommand c;
+    double speed = 0.0;
+    if (tracker_.initialised()) {
+      law_.set_own(kinematic(*in.nav));
+      law_.set_platform(tracker_.position_ned_m(), tracker_.velocity_ned_mps());
+      law_.update(in.now, seconds(in.dt_s));
+      c = law_.command();
+      speed = c.speed_mps;
+    }
+    g = course_.setpoint(c, *in.nav, in.dt_s, in.now, speed);
+    tasks::TaskEvent e;
+    while (law_.poll_event(e))
+      if (e.kind == tasks::TaskEventKind::Done) return Status::Done;
+    return Status::Running;
+  }
+  int dock_stage() const noexcept override { return static_cast<int>(law_.stage()); }
+
+ private:
+  tasks::DockingGuidance law_;
+};
+
+}  // namespace
+
+std::unique_ptr<Behaviour> make_intercept(const StepArgs& a, const BehaviourSetup& s) {
+  const double speed = a.numbers.count("speed_mps") ? a.number("speed_mps") : 0.8 * s.max_speed_mps;
+  return std::make_unique<Intercept>(a, s, speed);
+}
+
+std::unique_ptr<Behaviour> make_dock(const StepArgs& a, const BehaviourSetup& s) { return std::make_unique<Dock>(a, s); }
+
+}  // namespace gannet::primitives::detail
