@@ -13,6 +13,7 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/engine/pnml.hpp"
 #include "gannet/missions/checker.hpp"
+#include "gannet/missions/primitive_reference.hpp"
 #include "gannet/missions/report_json.hpp"
 
 namespace gannet::apps {
@@ -146,6 +147,48 @@ void register_plan_commands(CLI::App& app, int& exit_code) {
       std::fprintf(stderr, "gannet: the net was written, but verification failed\n");
     }
     exit_code = r->exit_code();
+  });
+
+  auto reference = std::make_shared<std::pair<std::string, bool>>(".", false);
+  auto* ref = plan->add_subcommand(
+      "reference", "Check (or --write) the primitives' reference generated from their registry: the step definitions of "
+                   "missions/plan.schema.json and the kind table of docs/plans.md");
+  ref->add_option("--source-dir", reference->first, "Source tree holding missions/ and docs/")->capture_default_str();
+  ref->add_flag("--write", reference->second, "Regenerate the files instead of checking them");
+  ref->callback([reference, &exit_code] {
+    namespace fs = std::filesystem;
+    const fs::path root = reference->first;
+    exit_code = 0;
+    for (const auto& [rel, regen] : std::initializer_list<std::pair<const char*, std::string (*)(std::string_view)>>{
+             {"missions/plan.schema.json", &missions::regenerate_plan_schema},
+             {"docs/plans.md", &missions::regenerate_plans_doc}}) {
+      const fs::path path = root / rel;
+      std::ifstream in(path);
+      if (!in) {
+        std::fprintf(stderr, "gannet plan reference: cannot read %s\n", path.c_str());
+        exit_code = kExitFailure;
+        return;
+      }
+      std::stringstream ss;
+      ss << in.rdbuf();
+      std::string fresh;
+      try {
+        fresh = regen(ss.str());
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "gannet plan reference: %s: %s\n", path.c_str(), e.what());
+        exit_code = kExitFailure;
+        return;
+      }
+      if (fresh == ss.str()) {
+        std::printf("%s: up to date\n", rel);
+      } else if (reference->second) {
+        std::ofstream(path) << fresh;
+        std::printf("%s: regenerated\n", rel);
+      } else {
+        std::printf("%s: differs from the primitives' registry (run gannet plan reference --write)\n", rel);
+        exit_code = kExitFailure;
+      }
+    }
   });
 }
 

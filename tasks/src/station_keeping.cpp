@@ -23,8 +23,9 @@ const ParamSchema& StationKeeping::static_schema() {
       {"min_speed_mps", ParamType::Real, "m/s", 0.25, 0.0, 20.0, "lowest speed when returning (steerage)"},
       {"slow_gain", ParamType::Real, "1/s", 0.08, 0.001, 10.0, "speed = gain * distance near the station"},
       {"current_lead_s", ParamType::Real, "s", 10.0, 0.0, 600.0, "aim up-current by this many seconds of drift"},
-      {"active_current_mps", ParamType::Real, "m/s", 0.1, 0.0, 20.0,
-       "in an estimated current at least this strong, hold actively: bow into the current, stemming it"},
+      {"min_drift_time_s", ParamType::Real, "s", 30.0, 0.0, 3600.0,
+       "hold actively (bow into the current, stemming it) when the current would carry the vehicle across the radius "
+       "in less than this"},
       {"hold_gain", ParamType::Real, "1/s", 0.15, 0.001, 10.0, "active hold: ground-speed demand per metre from the station"},
   };
   return schema;
@@ -38,7 +39,7 @@ void StationKeeping::do_configure(const ParamSet& p) {
   min_speed_ = std::min(approach_speed_, param_real(p, "min_speed_mps", min_speed_));
   gain_ = param_real(p, "slow_gain", gain_);
   lead_s_ = param_real(p, "current_lead_s", lead_s_);
-  active_current_ = param_real(p, "active_current_mps", active_current_);
+  min_drift_time_s_ = param_real(p, "min_drift_time_s", min_drift_time_s_);
   hold_gain_ = param_real(p, "hold_gain", hold_gain_);
 }
 
@@ -62,7 +63,7 @@ void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
     aim += lead;
   }
   const double d_station = (nav_.pos_ned_m - point_).norm();
-  if (nav_.current_valid && nav_.current_ned_mps.norm() >= active_current_) {
+  if (nav_.current_valid && nav_.current_ned_mps.norm() * min_drift_time_s_ > radius_m_) {
     // Drifting would leave the circle within seconds: stem the current instead, bow into it
     // (weathervaning, as a moored boat lies). Along the current line the speed through the
     // water is the current's plus hold_gain × the distance to go (astern when past the

@@ -13,9 +13,9 @@ namespace gannet::tasks {
 /// Returning (Setpoint: heading to the aim point, speed min(approach_speed, gain·distance),
 /// at least min_speed) until it is within return_fraction·radius_m. With a valid current
 /// estimate the aim point is moved up-current by the drift expected while slowing down, so the
-/// drift carries the vehicle back across the centre. In an estimated current of at least
-/// active_current_mps the duty cycle would leave the circle within seconds, so it holds
-/// actively instead: it asks for the ground velocity hold_gain·(station − position), flown
+/// drift carries the vehicle back across the centre. When the estimated current would carry
+/// the vehicle across the radius in less than min_drift_time_s, the duty cycle cannot keep up
+/// (turning back takes about that long), so it holds actively instead: it asks for the ground velocity hold_gain·(station − position), flown
 /// through the water as that minus the current (at the station: bow into the current at the
 /// current's speed). Health Degraded "station.outside" beyond 1.5·radius_m. noexcept,
 /// allocation-free.
@@ -45,7 +45,7 @@ class StationKeeping final : public SystemTask {
   double min_speed_ = 0.25;
   double gain_ = 0.08;
   double lead_s_ = 10.0;
-  double active_current_ = 0.1;
+  double min_drift_time_s_ = 30.0;
   double hold_gain_ = 0.15;
   math::NavState nav_{};
   GuidanceCommand out_{};
