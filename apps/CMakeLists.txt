@@ -4,6 +4,7 @@ add_executable(gannet
   src/net_commands.cpp
   src/vehicle_commands.cpp
   src/plan_commands.cpp
+  src/exchange_commands.cpp
   src/sim_command.cpp
   src/serve.cpp
   src/shore_command.cpp

@@ -10,6 +10,7 @@ gannet_add_library(missions
     src/skeleton.cpp
     src/checker.cpp
     src/report_json.cpp
+    src/qgc_plan.cpp
   PUBLIC_DEPS gannet::engine gannet::primitives gannet::math nlohmann_json::nlohmann_json
   PRIVATE_DEPS ${GeographicLib_LIBRARIES}
 )

@@ -16,6 +16,7 @@ gannet_add_library(web
     src/vehicle_api.cpp
     src/http_client.cpp
     src/shore.cpp
+    src/track_export.cpp
   PUBLIC_DEPS gannet::runtime gannet::storage Boost::headers Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE_DEPS gannet::engine gannet::missions
 )

@@ -20,5 +20,7 @@ void register_sim_command(CLI::App& app, int& exit_code);
 void register_run_command(CLI::App& app, int& exit_code);
 void register_driver_commands(CLI::App& app, int& exit_code);
 void register_shore_command(CLI::App& app, int& exit_code);
+/// `plan import|export` (on the `plan` group registered before it) and `log export`.
+void register_exchange_commands(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps

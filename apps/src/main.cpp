@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   gannet::apps::register_vehicle_commands(app, exit_code);
   gannet::apps::register_study_commands(app, exit_code);
   gannet::apps::register_plan_commands(app, exit_code);
+  gannet::apps::register_exchange_commands(app, exit_code);
   gannet::apps::register_sim_command(app, exit_code);
   gannet::apps::register_run_command(app, exit_code);
   gannet::apps::register_driver_commands(app, exit_code);

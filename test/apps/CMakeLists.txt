@@ -4,3 +4,7 @@ target_compile_definitions(cli_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>
 gannet_add_test(run_command_test SOURCES run_command_test.cpp DEPS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
 add_dependencies(run_command_test gannet)
 target_compile_definitions(run_command_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")
+gannet_add_test(exchange_cli_test SOURCES exchange_cli_test.cpp DEPS nlohmann_json::nlohmann_json gannet::storage gannet_test_support
+  LABELS integration TIMEOUT 180)
+add_dependencies(exchange_cli_test gannet)
+target_compile_definitions(exchange_cli_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")

@@ -2,7 +2,7 @@ gannet_add_test(web_unit_test
   SOURCES static_files_test.cpp json_body_test.cpp http_client_test.cpp
   DEPS gannet::web)
 gannet_add_test(web_api_test
-  SOURCES api_test.cpp ws_test.cpp
+  SOURCES api_test.cpp ws_test.cpp editor_api_test.cpp
   DEPS gannet::web gannet::storage
   LABELS integration TIMEOUT 120)
 gannet_add_test(web_shore_test

@@ -210,4 +210,61 @@ json net_json(const runtime::NetView& view) {
           {"transitions", std::move(transitions)}, {"arcs", std::move(arcs)}, {"dot", dot.str()}};
 }
 
+namespace {
+
+const char* param_kind_name(primitives::ParamKind k) {
+  switch (k) {
+    case primitives::ParamKind::Number: return "number";
+    case primitives::ParamKind::Integer: return "integer";
+    case primitives::ParamKind::Text: return "text";
+    case primitives::ParamKind::Choice: return "choice";
+    case primitives::ParamKind::Point: return "point";
+    case primitives::ParamKind::PointList: return "point_list";
+    case primitives::ParamKind::TargetRef: return "target";
+    case primitives::ParamKind::SignalName: return "signal";
+  }
+  return "unknown";
+}
+
+const char* lifecycle_name(primitives::Lifecycle l) {
+  switch (l) {
+    case primitives::Lifecycle::Tasks: return "tasks";
+    case primitives::Lifecycle::RaiseSignal: return "raise_signal";
+    case primitives::Lifecycle::WaitSignal: return "wait_signal";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+json primitives_json(const primitives::PrimitiveRegistry& registry) {
+  auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  json kinds = json::array();
+  for (const auto& k : registry.kinds()) {
+    json params = json::array();
+    for (const auto& p : k.params) {
+      json d = nullptr;
+      if (p.default_number) d = *p.default_number;
+      else if (p.default_text) d = *p.default_text;
+      params.push_back({{"name", p.name},
+                        {"kind", param_kind_name(p.kind)},
+                        {"unit", p.unit},
+                        {"required", p.required},
+                        {"default", d},
+                        {"min", opt(p.min)},
+                        {"max", opt(p.max)},
+                        {"exclusive_min", p.exclusive_min},
+                        {"choices", p.choices},
+                        {"min_items", p.min_items},
+                        {"description", p.description}});
+    }
+    kinds.push_back({{"name", k.name},
+                     {"description", k.description},
+                     {"lifecycle", lifecycle_name(k.lifecycle)},
+                     {"motion", k.motion},
+                     {"params", std::move(params)}});
+  }
+  return {{"primitives", std::move(kinds)}};
+}
+
 }  // namespace gannet::web

@@ -5,9 +5,13 @@
 #include <mutex>
 #include <utility>
 
+#include "gannet/missions/checker.hpp"
+#include "gannet/missions/qgc_plan.hpp"
 #include "gannet/missions/report_json.hpp"
+#include "gannet/primitives/primitive.hpp"
 #include "gannet/web/json_body.hpp"
 #include "gannet/web/json_views.hpp"
+#include "gannet/web/track_export.hpp"
 
 namespace gannet::web {
 
@@ -56,6 +60,48 @@ Response command_response(const runtime::CommandResult& r) {
     case runtime::CommandResult::Code::Invalid: return error_response(400, "bad_json", r.message);
   }
   return error_response(500, "internal", "unknown command result");
+}
+
+// The vehicle's own limits for any plan, as Vehicle::upload_plan checks them: a plan is
+// checked against the hull that will fly it.
+missions::VehicleLookup plan_lookup(const drivers::VehicleDefinition& d) {
+  const missions::VehicleLimits limits{d.model_max_speed_mps(), 2.0 * d.length_m};
+  return [limits](const std::string&) -> std::optional<missions::VehicleLimits> { return limits; };
+}
+
+// One run with its plan's origin, every telemetry row and every event, for an export.
+std::optional<RunTrack> run_track(const runtime::Vehicle& v, std::int64_t run) {
+  RunTrack t;
+  bool found = false;
+  for (const auto& r : v.runs())
+    if (r.id == run) {
+      t.run = r;
+      found = true;
+    }
+  if (!found) return std::nullopt;
+  if (const auto plan = v.plan(t.run.plan_hash)) {
+    t.plan_name = plan->name;
+    if (const auto o = plan_origin(plan->plan_json)) {
+      t.origin_lat_deg = o->first;
+      t.origin_lon_deg = o->second;
+    }
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  double from = -inf;
+  while (true) {
+    auto page = v.telemetry(run, from, inf, 10000);
+    if (page.empty()) break;
+    from = std::nextafter(page.back().sim_time_s, inf);
+    t.telemetry.insert(t.telemetry.end(), page.begin(), page.end());
+  }
+  std::uint64_t after = 0;
+  while (true) {
+    auto page = v.events_after(run, after, 10000);
+    if (page.empty()) break;
+    after = page.back().seq;
+    t.events.insert(t.events.end(), page.begin(), page.end());
+  }
+  return t;
 }
 
 class VehicleLiveSource final : public LiveSource {
@@ -118,6 +164,38 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
     return error_response(422, "invalid_plan",
                           upload.report.valid() ? "plan failed verification" : "plan failed checking", details,
                           {{"report", std::move(report)}});
+  });
+
+  r.add("GET", "/api/primitives", Access::Read, [](const Request&) {
+    return json_response(primitives_json(primitives::PrimitiveRegistry::builtin()));
+  });
+
+  // The editor's live check: the same checker as an upload, nothing stored, so it is a read.
+  r.add("POST", "/api/plans/check", Access::Read, [v, json_depth](const Request& req) {
+    auto parsed = parse_json_body(req.body, json_depth);
+    if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+    const auto report = missions::check_plan(req.body, "check", plan_lookup(v->definition()));
+    json geometry = nullptr;
+    // Drawn even for an invalid plan: what parsed (a survey whose lines could be generated) is
+    // what the editor previews beside the errors.
+    if (report.plan) geometry = missions::plan_geometry_json(*report.plan);
+    return json_response({{"report", missions::check_report_json(report)}, {"geometry", std::move(geometry)}});
+  });
+
+  // The editor opens a QGroundControl .plan through this: converted for this vehicle, not stored.
+  r.add("POST", "/api/plans/import", Access::Read, [v, json_depth](const Request& req) {
+    auto parsed = parse_json_body(req.body, json_depth);
+    if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+    missions::QgcImportOptions o;
+    o.vehicle = v->name();
+    o.max_speed_mps = v->definition().model_max_speed_mps();
+    if (const auto name = req.query_param("name"); name && !name->empty()) o.name = *name;
+    const auto conv = missions::import_qgc_plan(req.body, req.query_param("name").value_or("upload.plan"), o);
+    const json warnings = missions::diagnostics_json(conv.warnings);
+    if (!conv.ok())
+      return error_response(422, "invalid_plan", "not a QGroundControl plan Gannet can import",
+                            missions::diagnostics_json(conv.errors), {{"warnings", warnings}});
+    return json_response({{"plan", conv.plan}, {"warnings", warnings}});
   });
 
   r.add("GET", "/api/plans", Access::Read, [v](const Request&) {
@@ -202,6 +280,24 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
     json out = json::array();
     for (const auto& t : rows) out.push_back(telemetry_json(t));
     return json_response({{"run", *run}, {"telemetry", std::move(out)}, {"more", more}});
+  });
+
+  r.add("GET", "/api/runs/{id}/export", Access::Read, [v](const Request& req) {
+    const auto run = run_param(req);
+    if (!run || !run_exists(*v, *run)) return error_response(404, "not_found", "no run " + req.params.at("id"));
+    const auto format_name = req.query_param("format").value_or("geojson");
+    const auto format = parse_track_format(format_name);
+    if (!format) return bad_param("format", "expected geojson, gpx or csv, found " + format_name);
+    auto track = run_track(*v, *run);
+    if (!track) return error_response(404, "not_found", "no run " + req.params.at("id"));
+    auto file = export_track(*track, *format);
+    if (!file.ok()) return error_response(422, "unsupported", file.error);
+    Response res;
+    res.body = std::move(file.text);
+    res.content_type = track_mime_type(*format);
+    res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + std::to_string(*run) + "." +
+                                                        track_extension(*format) + "\"");
+    return res;
   });
 
   r.add("GET", "/api/net", Access::Read, [v](const Request&) {

@@ -6,6 +6,7 @@ import { Api, ApiError, fetchConfig, fetchVehicles, loadToken, saveToken } from 
 import { LiveFeed } from "./live.js";
 import { MissionMap } from "./map.js";
 import { NetView } from "./net.js";
+import { PlanEditor } from "./plan_editor.js";
 import { PlanUpload } from "./plan_upload.js";
 import { Plots } from "./plots.js";
 import { StepProgress } from "./step_progress.js";
@@ -31,6 +32,13 @@ class App {
     this.net = new NetView($("net-view"), $("net-info"), this.api);
     this.uploaded = new Map(); // vehicle -> (plan_id -> list entry), plans uploaded from this page
     this.upload = new PlanUpload(() => this.api, (id, report) => this.onPlanUploaded(id, report));
+    this.editor = new PlanEditor($("panel-editor"), {
+      api: () => this.api,
+      map: this.map,
+      vehicleName: () => this.status?.vehicle ?? this.vehicle,
+      onUploaded: (id, report) => this.onPlanUploaded(id, report, { preview: false }),
+      start: (id) => { $("plan-select").value = id; return this.start(); },
+    });
     this.status = null;
     this.resetRun();
     this.feed = new LiveFeed(() => this.api.wsUrl(), () => ({ run: this.run, after: this.lastSeq }), {
@@ -112,6 +120,7 @@ class App {
     }
     this.tab = "mission";
     for (const t of tabs) t.tabIndex = t.getAttribute("aria-selected") === "true" ? 0 : -1;
+    for (const b of document.querySelectorAll("[data-format]")) b.addEventListener("click", () => this.downloadTrack(b.dataset.format));
     $("net-refresh").addEventListener("click", () => this.net.refresh());
     $("net-zoom-in").addEventListener("click", () => this.net.zoom(1.25));
     $("net-zoom-out").addEventListener("click", () => this.net.zoom(0.8));
@@ -121,6 +130,7 @@ class App {
   }
 
   showTab(name) {
+    const was = this.tab;
     this.tab = name;
     for (const t of document.querySelectorAll('[role="tab"]')) {
       const on = t.id === `tab-${name}`;
@@ -130,6 +140,53 @@ class App {
     }
     if (name === "net") this.net.refresh();
     else this.setWide(false);
+    if (name === "editor" && was !== "editor") this.editor.activate();
+    if (was === "editor" && name !== "editor") {
+      this.editor.deactivate();
+      this.restorePlanView();
+    }
+  }
+
+  /// The map shows the run's (or the selected) plan again after the editor drew its own.
+  async restorePlanView() {
+    const id = this.planId;
+    this.planId = null; // showPlan skips the plan it shows already
+    this.map.setGeometry(null, { fit: false });
+    if (id) await this.showPlan(id);
+    else await this.previewSelectedPlan();
+  }
+
+  /// Downloads the current run's track as GeoJSON, GPX or CSV (GET /api/runs/{id}/export),
+  /// through fetch so that the token goes with it on servers that protect reads.
+  async downloadTrack(format) {
+    const out = $("download-result");
+    const run = this.run ?? this.status?.run;
+    if (run == null) {
+      out.textContent = "No run yet.";
+      return;
+    }
+    const headers = {};
+    if (this.token()) headers.Authorization = `Bearer ${this.token()}`;
+    try {
+      const res = await fetch(this.api.url(`/runs/${run}/export?format=${format}`), { headers, cache: "no-store" });
+      if (!res.ok) {
+        const body = await res.json().catch(() => null);
+        out.textContent = `${res.status}: ${body?.error?.message ?? res.statusText}`;
+        out.dataset.state = "error";
+        return;
+      }
+      const blob = await res.blob();
+      const a = el("a", { href: URL.createObjectURL(blob), download: `run-${run}.${format}` });
+      document.body.append(a);
+      a.click();
+      a.remove();
+      setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+      out.textContent = `run-${run}.${format}: ${blob.size} bytes`;
+      out.dataset.state = "ok";
+    } catch (e) {
+      out.textContent = `Download failed: ${e.message ?? e}`;
+      out.dataset.state = "error";
+    }
   }
 
   /// Widens the side panel (for the net) over most of the map, and back.
@@ -325,11 +382,11 @@ class App {
     return this.uploaded.get(this.vehicle);
   }
 
-  async onPlanUploaded(id, report) {
+  async onPlanUploaded(id, report, { preview = true } = {}) {
     this.uploadedHere().set(id, { plan_id: id, name: report?.plan ?? id, stored_wall_ms: Date.now() });
     await this.refreshPlans(id);
     $("plan-select").value = id;
-    await this.previewSelectedPlan();
+    if (preview) await this.previewSelectedPlan();
   }
 
   async refreshStatus() {

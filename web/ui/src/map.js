@@ -107,6 +107,7 @@ export class MissionMap {
     this.estTrack = [];
     this.trueTrack = [];
     this.lastVehicle = null;
+    this.onRecreate = []; // callbacks (leafletMap) after the map is rebuilt for another frame
     this.create(null);
   }
 
@@ -116,6 +117,7 @@ export class MissionMap {
       this.map.remove();
     }
     const useTiles = Boolean(this.config.tiles && origin);
+    this.origin = useTiles ? origin : null;
     this.proj = makeProjection(useTiles ? origin : null);
     this.map = L.map(this.el, {
       crs: useTiles ? L.CRS.EPSG3857 : L.CRS.Simple,
@@ -168,12 +170,15 @@ export class MissionMap {
     this.noticeEl.textContent = text ?? "";
   }
 
-  /// Draws GEOMETRY of GET /api/plans/{id} (docs/api.md); null clears the plan.
-  setGeometry(geometry) {
+  /// Draws GEOMETRY of GET /api/plans/{id} (docs/api.md); null clears the plan. `fit: false`
+  /// keeps the view (the plan editor redraws on every check).
+  setGeometry(geometry, { fit = true } = {}) {
     const needGeo = Boolean(this.config.tiles && geometry?.origin);
-    if (needGeo !== this.proj.geo) {
-      this.create(needGeo ? geometry.origin : null);
+    const origin = needGeo ? geometry.origin : null;
+    if (needGeo !== this.proj.geo || (needGeo && (origin.lat !== this.origin?.lat || origin.lon !== this.origin?.lon))) {
+      this.create(origin);
       this.redrawTracks();
+      for (const f of this.onRecreate) f(this.map);
     }
     this.geometry = geometry;
     this.planLayer.clearLayers();
@@ -225,7 +230,7 @@ export class MissionMap {
     // Paths share one SVG in insertion order: keep the tracks above the plan just drawn.
     this.trueLine.bringToFront();
     this.estLine.bringToFront();
-    this.fitPlan();
+    if (fit) this.fitPlan();
   }
 
   fitPlan() {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gannet/missions/plan.hpp"
+#include "gannet/primitives/primitive.hpp"
 #include "gannet/runtime/vehicle.hpp"
 #include "gannet/storage/records.hpp"
 
@@ -35,5 +36,8 @@ namespace gannet::web {
 [[nodiscard]] nlohmann::json run_json(const storage::RunRecord& r);
 /// GET /api/net (DOT with the marking).
 [[nodiscard]] nlohmann::json net_json(const runtime::NetView& view);
+/// GET /api/primitives: every kind of `registry` with its parameter schema (the single source
+/// the UI's step forms are generated from).
+[[nodiscard]] nlohmann::json primitives_json(const primitives::PrimitiveRegistry& registry);
 
 }  // namespace gannet::web
