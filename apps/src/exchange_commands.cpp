@@ -228,7 +228,7 @@ int run_log_export(const LogExportArgs& a) {
 void register_exchange_commands(CLI::App& app, int& exit_code) {
   CLI::App* plan = app.get_subcommand("plan");
   auto ia = std::make_shared<ImportArgs>();
-  auto* imp = plan->add_subcommand("import", "Convert a QGroundControl .plan file into a Gannet plan (docs/plans.md)");
+  auto* imp = plan->add_subcommand("import", "Convert a QGroundControl .plan file into a Gannet plan (docs/exchange.md)");
   imp->add_option("FILE", ia->file, "QGroundControl plan (.plan JSON)")->required();
   imp->add_option("-o,--output", ia->output, "Gannet plan to write (default: standard output)");
   imp->add_option("--vehicle", ia->vehicle, "Vehicle of the plan (built-in name or vehicle file)")->capture_default_str();

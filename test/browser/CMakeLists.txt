@@ -10,10 +10,16 @@ if(GANNET_NODE)
     COMMAND ${GANNET_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/ui.test.mjs
             --gannet $<TARGET_FILE:gannet> --repo ${CMAKE_SOURCE_DIR}
             --artifacts ${CMAKE_BINARY_DIR}/test-artifacts)
+  add_test(NAME browser.editor
+    COMMAND ${GANNET_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/editor.test.mjs
+            --gannet $<TARGET_FILE:gannet> --repo ${CMAKE_SOURCE_DIR}
+            --artifacts ${CMAKE_BINARY_DIR}/test-artifacts)
+  set_tests_properties(browser.editor PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
   # Unit tests of UI modules in plain node, no browser: the JSON-pointer locator (plan errors
   # -> editor selection) and the current step's progress estimate.
   add_test(NAME browser.ui_units COMMAND ${GANNET_NODE} --test
-           ${CMAKE_CURRENT_SOURCE_DIR}/pointer.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/step_progress.test.mjs)
+           ${CMAKE_CURRENT_SOURCE_DIR}/pointer.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/step_progress.test.mjs
+           ${CMAKE_CURRENT_SOURCE_DIR}/plan_model.test.mjs)
   set_tests_properties(browser.ui_units PROPERTIES LABELS browser TIMEOUT 60)
 else()
   add_test(NAME browser.ui COMMAND sh -c "echo 'SKIP: node not found'; exit 77")

@@ -1,4 +1,4 @@
-// QGroundControl .plan import and export (docs/plans.md, "QGroundControl plans") against
+// QGroundControl .plan import and export (docs/exchange.md) against
 // .plan files written by hand in QGC's documented format (test/missions/qgc/).
 #include "gannet/missions/qgc_plan.hpp"
 

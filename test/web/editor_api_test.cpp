@@ -154,7 +154,7 @@ TEST_F(EditorApiTest, ARunExportsAsGeoJsonGpxAndCsv) {
   const auto id = served.upload(plan.dump());
   auto c = served.client();
   ASSERT_EQ(c.post("/api/mission/start", json{{"plan_id", id}}.dump()).status, 202u);
-  ASSERT_TRUE(served.vehicle->wait(60));
+  ASSERT_TRUE(served.vehicle->wait(60).has_value());
   const auto g = c.get("/api/runs/1/export?format=geojson");
   ASSERT_EQ(g.status, 200u) << g.body;
   EXPECT_EQ(g.content_type, "application/geo+json");
@@ -188,7 +188,7 @@ TEST_F(EditorApiTest, GpxOfALocalPlanIsRefusedWithTheReason) {
   const auto id = served.upload(short_plan(5));
   auto c = served.client();
   ASSERT_EQ(c.post("/api/mission/start", json{{"plan_id", id}}.dump()).status, 202u);
-  ASSERT_TRUE(served.vehicle->wait(60));
+  ASSERT_TRUE(served.vehicle->wait(60).has_value());
   const auto r = c.get("/api/runs/1/export?format=gpx");
   ASSERT_EQ(r.status, 422u) << r.body;
   EXPECT_NE(body(r)["error"]["message"].get<std::string>().find("no \"origin\""), std::string::npos);

@@ -17,6 +17,7 @@
 #include "gannet/storage/database.hpp"
 #include "gannet/web/json_body.hpp"
 #include "gannet/web/json_views.hpp"
+#include "gannet/web/track_export.hpp"
 
 namespace gannet::web {
 
@@ -740,6 +741,35 @@ Router Shore::Impl::routes() {
   r.add("GET", "/api/vehicles/{name}/net", Access::Read, [=](const Request& req) {
     Link* l = link_of(req);
     return l ? forward(l->vehicle(), self->options, "GET", "/api/net", "") : no_vehicle(req);
+  });
+
+  // The plan editor's routes and run exports are the vehicle's own: asked of it, with the query.
+  auto query_of = [](const Request& req) {
+    const auto q = req.target.find('?');
+    return q == std::string::npos ? std::string() : req.target.substr(q);
+  };
+  r.add("GET", "/api/vehicles/{name}/primitives", Access::Read, [=](const Request& req) {
+    Link* l = link_of(req);
+    return l ? forward(l->vehicle(), self->options, "GET", "/api/primitives", "") : no_vehicle(req);
+  });
+  for (const char* what : {"check", "import"}) {
+    r.add("POST", std::string("/api/vehicles/{name}/plans/") + what, Access::Read, [=](const Request& req) {
+      Link* l = link_of(req);
+      return l ? forward(l->vehicle(), self->options, "POST", std::string("/api/plans/") + what + query_of(req), req.body)
+               : no_vehicle(req);
+    });
+  }
+  r.add("GET", "/api/vehicles/{name}/runs/{id}/export", Access::Read, [=](const Request& req) {
+    Link* l = link_of(req);
+    if (!l) return no_vehicle(req);
+    const auto id = positive_id(req.params.at("id"));
+    if (!id) return error_response(404, "not_found", "no run " + req.params.at("id"));
+    const std::string run = std::to_string(*id);
+    auto res = forward(l->vehicle(), self->options, "GET", "/api/runs/" + run + "/export" + query_of(req), "");
+    const auto format = parse_track_format(req.query_param("format").value_or("geojson"));
+    if (res.status == 200 && format)
+      res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + run + "." + track_extension(*format) + "\"");
+    return res;
   });
 
   r.add("POST", "/api/vehicles/{name}/plans", Access::Command, [=](const Request& req) {

@@ -610,6 +610,9 @@ export class PlanEditor {
   }
 
   stepCard(step, ptr) {
+    if (!step || typeof step !== "object" || Array.isArray(step)) {
+      return el("div", { class: "ed-step has-error", "data-pointer": ptr, "data-testid": "ed-step" }, `not a step: ${JSON.stringify(step)}`);
+    }
     const card = el("div", { class: `ed-step${ptr === this.selected ? " selected" : ""}`, "data-pointer": ptr, "data-testid": "ed-step", "data-id": step?.id ?? "" });
     const btn = (text, title, fn) => {
       const b = el("button", { type: "button", title, "aria-label": title }, text);
@@ -699,13 +702,14 @@ export class PlanEditor {
 
   check(now = false) {
     clearTimeout(this.checkTimer);
+    // Numbered when scheduled: an answer to an older plan is dropped even if it arrives first.
+    const seq = ++this.checkSeq;
     this.verdict.dataset.state = "checking";
-    this.checkTimer = setTimeout(() => this.runCheck(), now ? 0 : CHECK_DEBOUNCE_MS);
+    this.checkTimer = setTimeout(() => this.runCheck(seq), now ? 0 : CHECK_DEBOUNCE_MS);
   }
 
-  async runCheck() {
-    if (!this.plan) return;
-    const seq = ++this.checkSeq;
+  async runCheck(seq) {
+    if (!this.plan || seq !== this.checkSeq) return;
     const text = this.text();
     let body;
     try {
@@ -750,7 +754,10 @@ export class PlanEditor {
       return;
     }
     const byPointer = new Map();
-    for (const n of this.panel.querySelectorAll("[data-pointer]")) if (!byPointer.has(n.dataset.pointer)) byPointer.set(n.dataset.pointer, n);
+    for (const n of this.panel.querySelectorAll("[data-pointer]")) {
+      if (this.issues.contains(n) || n.closest(".ed-field-errors")) continue; // the lists themselves
+      if (!byPointer.has(n.dataset.pointer)) byPointer.set(n.dataset.pointer, n);
+    }
     const place = (d, kind) => {
       const at = nearestPointer(d.pointer ?? "", (p) => byPointer.has(p));
       const host = at === null ? null : byPointer.get(at);

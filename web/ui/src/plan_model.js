@@ -118,7 +118,8 @@ export function pointFromNe(plan, [n, e], like = null) {
 }
 
 function round(v, unit) {
-  return Math.round(v / unit) * unit;
+  // Through toFixed: 1.2, not 1.2000000000000002, in the saved plan.
+  return Number((Math.round(v / unit) * unit).toFixed(Math.max(0, Math.ceil(-Math.log10(unit)))));
 }
 
 /// Every point the editor can drag, with its pointer and what it belongs to:
@@ -164,6 +165,11 @@ export function errorPosition(plan, ptr) {
     if (Array.isArray(v) && v.length) {
       const first = pointNe(plan, v[0]);
       if (first) return first;
+    }
+    // A step's own field (its speed, its id): where the step is on the map.
+    if (v && typeof v === "object" && !Array.isArray(v) && (v.do || v.id)) {
+      const at = pointNe(plan, v.to ?? v.at ?? (Array.isArray(v.path) ? v.path[0] : null) ?? (Array.isArray(v.area) ? v.area[0] : null));
+      if (at) return at;
     }
     p = p.slice(0, p.lastIndexOf("/"));
   }

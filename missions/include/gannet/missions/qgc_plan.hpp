@@ -1,6 +1,7 @@
 #pragma once
 // QGroundControl `.plan` files (QGC's documented JSON plan format: fileType "Plan", mission
-// items, geoFence, rallyPoints) to and from Gannet plans (format 1, docs/plans.md).
+// items, geoFence, rallyPoints) to and from Gannet plans (format 1, docs/plans.md); the mapping
+// is tabled in docs/exchange.md.
 //
 // Import maps what has an equivalent and reports everything else as a warning with the QGC
 // item's JSON pointer (altitude, camera triggering, commands Gannet has no primitive for), so
