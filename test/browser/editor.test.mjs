@@ -179,6 +179,7 @@ test("a survey polygon drawn on the map shows the server's transects", async () 
   assert.equal(await page.locator("path.plan-path.kind-survey_grid").count(), 1);
   const lines = Number((await byTestId("ed-survey-lines").textContent()).match(/(\d+) survey lines/)[1]);
   assert.ok(lines >= 7 && lines <= 9, `survey lines ${lines}`); // 160 m (or 200 m) across at 20 m spacing
+  assert.match(await byTestId("ed-verdict").textContent(), /^✔ valid and verified · \d+ m · .+ · \d+ survey lines( · \d+ warnings?)?$/);
   // Spacing changed in the form: the server regenerates the lines.
   await checked(() => page.locator('[data-testid="ed-field"][data-pointer="/steps/0/spacing_m"] input').fill("40"));
   const fewer = Number((await byTestId("ed-survey-lines").textContent()).match(/(\d+) survey lines/)[1]);

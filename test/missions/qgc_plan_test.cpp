@@ -241,14 +241,16 @@ TEST_P(QgcRoundTrip, ImportExportImportKeepsThePlan) {
   ASSERT_TRUE(exported.ok()) << dump(exported.errors);
   EXPECT_TRUE(exported.warnings.empty()) << dump(exported.warnings);
   EXPECT_EQ(exported.plan["fileType"], "Plan");
-  const auto second = import_qgc_plan(exported.plan.dump(), "exported.plan", {.max_speed_mps = 2.57});
+  QgcImportOptions again;
+  again.max_speed_mps = 2.57;
+  const auto second = import_qgc_plan(exported.plan.dump(), "exported.plan", again);
   ASSERT_TRUE(second.ok()) << dump(second.errors);
   EXPECT_EQ(normalised(second.plan), normalised(first.plan)) << exported.plan.dump(1);
 }
 
 INSTANTIATE_TEST_SUITE_P(HandWrittenPlans, QgcRoundTrip,
                          ::testing::Values("rover_waypoints.plan", "survey_fence.plan", "jump_loop.plan", "loiter.plan"),
-                         [](const auto& info) { return info.param.substr(0, info.param.find('.')); });
+                         [](const ::testing::TestParamInfo<std::string>& p) { return p.param.substr(0, p.param.find('.')); });
 
 TEST(QgcExport, SurveyCarriesTheLinesGannetFlies) {
   const auto first = import_file("survey_fence.plan");

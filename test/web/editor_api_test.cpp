@@ -93,13 +93,9 @@ TEST_F(EditorApiTest, CheckOfAValidPlanNeedsNoTokenAndStoresNothing) {
 }
 
 TEST_F(EditorApiTest, CheckReportsEveryErrorAtItsPointer) {
-  const json plan = {{"gannet_plan", 1},
-                     {"name", "bad"},
-                     {"vehicle", "delfim"},
-                     {"steps",
-                      {{{"id", "a"}, {"do", "goto"}, {"to", {{"n", 10}, {"e", 0}}}, {"speed_mps", -1}},
-                       {{"id", "b"}, {"do", "survey_grid"}, {"area", {{{"n", 0}, {"e", 0}}, {{"n", 10}, {"e", 0}}}},
-                        {"spacing_m", 5}, {"speed_mps", 1}}}}}};
+  const json plan = json::parse(R"({"gannet_plan": 1, "name": "bad", "vehicle": "delfim", "steps": [
+      {"id": "a", "do": "goto", "to": {"n": 10, "e": 0}, "speed_mps": -1},
+      {"id": "b", "do": "survey_grid", "area": [{"n": 0, "e": 0}, {"n": 10, "e": 0}], "spacing_m": 5, "speed_mps": 1}]})");
   const auto r = served.client("").post("/api/plans/check", plan.dump());
   ASSERT_EQ(r.status, 200u) << r.body;
   const auto j = body(r);

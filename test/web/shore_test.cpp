@@ -119,6 +119,35 @@ TEST(Shore, MirrorsRunsAndServesThemWithTheVehiclesIds) {
   for (std::size_t i = 0; i < seqs.size(); ++i) EXPECT_EQ(seqs[i], reference[i].seq);
 }
 
+TEST(Shore, ForwardsThePlanEditorsRoutesAndRunExportsToTheVehicle) {
+  ServedVehicle served;
+  const std::string id = served.upload(short_plan(5));
+  auto c = served.client();
+  ASSERT_EQ(c.post("/api/mission/start", json{{"plan_id", id}}.dump()).status, 202u);
+  served.vehicle->wait(30);
+  TempDir dir;
+  Shore shore(shore_options(dir, served.url));
+  shore.start();
+  HttpClient sc(*parse_url("http://127.0.0.1:" + std::to_string(shore.port())), "");
+  const auto prims = sc.get("/api/vehicles/delfim/primitives");
+  ASSERT_EQ(prims.status, 200u) << prims.body;
+  EXPECT_EQ(body(prims), body(c.get("/api/primitives")));
+  const auto check = sc.post("/api/vehicles/delfim/plans/check", short_plan());
+  ASSERT_EQ(check.status, 200u) << check.body;
+  EXPECT_EQ(body(check)["report"]["verified"], true);
+  const auto imported = sc.post("/api/vehicles/delfim/plans/import?name=loop",
+                                read_file(fs::path(GANNET_SOURCE_DIR) / "test" / "missions" / "qgc" / "jump_loop.plan"));
+  ASSERT_EQ(imported.status, 200u) << imported.body;
+  EXPECT_EQ(body(imported)["plan"]["name"], "loop");
+  const auto csv = sc.get("/api/vehicles/delfim/runs/1/export?format=csv");
+  ASSERT_EQ(csv.status, 200u) << csv.body;
+  EXPECT_EQ(csv.content_type, "text/csv");
+  EXPECT_EQ(csv.headers.at("content-disposition"), "attachment; filename=\"run-1.csv\"");
+  EXPECT_EQ(csv.body, c.get("/api/runs/1/export?format=csv").body);
+  EXPECT_EQ(sc.get("/api/vehicles/nosuch/primitives").status, 404u);
+  shore.stop();
+}
+
 TEST(Shore, UnreachableVehicleIsDownAndCommandsAnswer503) {
   TempDir dir;
   // A port nothing listens on: bind one, learn it, close it.

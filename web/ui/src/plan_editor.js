@@ -735,13 +735,14 @@ export class PlanEditor {
     const state = !r.valid ? "invalid" : r.verified ? "verified" : "unverified";
     this.verdict.dataset.state = state;
     const s = r.stats ?? {};
-    this.verdict.replaceChildren(
+    this.verdict.replaceChildren(...[
       el("strong", { "data-testid": "ed-verdict-text" },
         state === "verified" ? "✔ valid and verified" : state === "invalid" ? `✘ invalid: ${r.errors.length} error${r.errors.length === 1 ? "" : "s"}` : "✘ valid, verification FAILED"),
       " · ", el("span", { "data-testid": "ed-length" }, `${Number(s.length_m ?? 0).toFixed(0)} m`),
       " · ", el("span", { "data-testid": "ed-duration" }, fmtDuration(s.duration_s)),
       s.survey_lines ? el("span", { "data-testid": "ed-survey-lines" }, ` · ${s.survey_lines} survey lines`) : null,
-      r.warnings?.length ? ` · ${r.warnings.length} warning${r.warnings.length === 1 ? "" : "s"}` : null);
+      r.warnings?.length ? ` · ${r.warnings.length} warning${r.warnings.length === 1 ? "" : "s"}` : null,
+    ].filter((c) => c !== null)); // replaceChildren would write "null"
   }
 
   /// Every error and warning at its field (the nearest element with its pointer), and listed.
