@@ -216,7 +216,7 @@ TEST_F(LogExportCli, GpxIsVersion11WithTracksAndWaypoints) {
     if (w["type"] == "step_boundary") ++boundaries;
     else if (w["type"].get<std::string>().rfind("event ", 0) == 0) ++events;
   }
-  EXPECT_EQ(boundaries, 7u);  // six steps start, then the last one ends
+  EXPECT_EQ(boundaries, 6u);  // one per step started (the log ends inside the last step)
   EXPECT_EQ(events, database.events_after(1, 0, 100000).size());
 }
 
@@ -228,7 +228,7 @@ TEST_F(LogExportCli, CsvHasATrackRowPerSampleAndAnEventRowPerEvent) {
   const auto telemetry = database.telemetry(1, -1e9, 1e9, 100000);
   EXPECT_EQ(j["counts"]["track"], telemetry.size());
   EXPECT_EQ(j["counts"]["event"], database.events_after(1, 0, 100000).size());
-  EXPECT_EQ(j["counts"]["step_boundary"], 7);
+  EXPECT_EQ(j["counts"]["step_boundary"], 6);
   for (std::size_t i = 0; i < telemetry.size(); i += 50) {
     EXPECT_NEAR(j["track"][i][0].get<double>(), telemetry[i].est_n_m, 1e-3);
     const auto [lat, lon] = approx_lat_lon(38.7, -9.4, telemetry[i].est_n_m, telemetry[i].est_e_m);

@@ -16,9 +16,16 @@ def main():
         except ImportError:
             sys.exit(77)
         with open(path, encoding="utf-8") as f:
-            doc = geojson.load(f)
-        out["valid"] = doc.is_valid
-        out["errors"] = doc.errors()
+            text = f.read()
+        checked = geojson.loads(text)
+        out["valid"] = checked.is_valid
+        out["errors"] = checked.errors()
+        for feat in checked["features"]:
+            if feat["geometry"] is not None and not feat["geometry"].is_valid:
+                out["valid"] = False
+        # python-geojson rounds coordinates to 6 decimals (~0.1 m) when it builds geometries:
+        # it validates the file; the values compared are the file's own.
+        doc = json.loads(text)
         out["type"] = doc["type"]
         out["gannet"] = doc.get("gannet")
         out["tracks"] = {}
@@ -27,8 +34,6 @@ def main():
         for feat in doc["features"]:
             props = feat["properties"]
             geom = feat["geometry"]
-            if geom is not None and not geom.is_valid:
-                out["valid"] = False
             if props["feature"] in ("true_track", "estimated_track"):
                 out["tracks"][props["feature"]] = list(geom["coordinates"])
             elif props["feature"] == "event":

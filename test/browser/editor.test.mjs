@@ -288,6 +288,37 @@ test("a QGroundControl .plan opens in the editor through the import route", asyn
   await shot("04-qgc");
 });
 
+test("on lat/lon with tiles: the imported plan is drawn about its origin and clicks add points there", async () => {
+  // The tiles 404 on this server (no tile server here): the map still switches to Web Mercator.
+  const tiles = new URL("tiles/{z}/{x}/{y}.png", baseUrl).href;
+  await page.goto(`${baseUrl}?tiles=${encodeURIComponent(tiles)}`);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 15000 });
+  await byTestId("tab-editor").click();
+  await page.waitForSelector('[data-testid="ed-add-kind"] option', { state: "attached", timeout: 10000 });
+  await checked(() => page.setInputFiles('[data-testid="ed-file"]', join(opts.repo, "test/missions/qgc/survey_fence.plan")));
+  await page.waitForSelector('#map[data-mode="tiles"]', { timeout: 10000 });
+  assert.equal(await page.locator('[data-testid="ed-point"][data-role="geofence"]').count(), 4);
+  assert.equal(await page.locator("path.plan-path.kind-survey_grid").count(), 1);
+  // The first fence vertex is drawn where its lat/lon is on the Web-Mercator map.
+  const [lat, lon] = [38.699, -9.4015];
+  const drawn = await page.evaluate(() => {
+    const m = document.querySelector('[data-testid="ed-point"][data-pointer="/limits/geofence/0"]');
+    const r = m.getBoundingClientRect(), box = document.getElementById("map").getBoundingClientRect();
+    const ll = window.gannet.map.map.containerPointToLatLng([r.left + r.width / 2 - box.left, r.top + r.height / 2 - box.top]);
+    return [ll.lat, ll.lng];
+  });
+  assert.ok(Math.abs(drawn[0] - lat) < 2e-5 && Math.abs(drawn[1] - lon) < 2e-5, `vertex drawn at ${drawn}`);
+  await page.evaluate(() => window.gannet.map.map.setView(window.gannet.map.proj.toLatLng([120, 100]), 17));
+  await byTestId("ed-tool-goto").click();
+  await checked(() => clickMap(120, 100));
+  const plan = await editorPlan();
+  const added = plan.steps[plan.steps.length - 1];
+  assert.equal(added.do, "goto");
+  assert.ok(Math.abs(added.to.n - 120) < 2 && Math.abs(added.to.e - 100) < 2, `goto at ${JSON.stringify(added.to)}`);
+  assert.equal(await verdict(), "verified");
+  await shot("05-tiles");
+});
+
 test("no page errors and no request left the server", () => {
   assert.deepEqual(pageErrors, []);
 });

@@ -102,7 +102,7 @@ TEST_F(EditorApiTest, CheckReportsEveryErrorAtItsPointer) {
   EXPECT_EQ(j["report"]["valid"], false);
   EXPECT_EQ(j["report"]["verified"], false);
   std::set<std::pair<std::string, std::string>> errors;
-  for (const auto& e : j["report"]["errors"]) errors.insert({e["code"], e["pointer"]});
+  for (const auto& e : j["report"]["errors"]) errors.insert({e["code"].get<std::string>(), e["pointer"].get<std::string>()});
   EXPECT_TRUE(errors.count({"param.range", "/steps/0/speed_mps"})) << j["report"]["errors"].dump();
   EXPECT_TRUE(errors.count({"param.too_few_points", "/steps/1/area"})) << j["report"]["errors"].dump();
   EXPECT_EQ(body(served.client().get("/api/plans"))["plans"].size(), 0u);
