@@ -264,6 +264,44 @@ test("upload and start from the editor: the vehicle flies the plan", async () =>
   await shot("03-running");
 });
 
+test("a stored plan opens again; parallel branches with signals are edited as nested lists", async () => {
+  const id = await byTestId("ed-result").getAttribute("data-plan-id");
+  const before = await editorPlan();
+  await checked(() => byTestId("ed-new").click());
+  assert.equal((await editorPlan()).steps.length, 0);
+  await checked(() => page.selectOption('[data-testid="ed-stored"]', id));
+  assert.deepEqual(await editorPlan(), before);
+  // A fork after the last step: one branch raises s1, the other waits for it.
+  await page.locator('[data-testid="ed-step"][data-pointer="/steps/2"]').click({ position: { x: 5, y: 5 } });
+  await checked(() => byTestId("ed-add-parallel").click());
+  assert.deepEqual((await editorPlan()).steps[3].parallel, [[], []]);
+  await page.selectOption('[data-testid="ed-add-kind"]', "signal");
+  await checked(() => page.locator('[data-pointer="/steps/3/parallel/0"] [data-testid="ed-add-here"]').click());
+  await page.selectOption('[data-testid="ed-add-kind"]', "wait_signal");
+  await checked(() => page.locator('[data-pointer="/steps/3/parallel/1"] [data-testid="ed-add-here"]').click());
+  let plan = await editorPlan();
+  assert.equal(plan.steps[3].parallel[0][0].do, "signal");
+  assert.equal(plan.steps[3].parallel[1][0].do, "wait_signal");
+  // Their names are missing: each error is at the nested step's field.
+  assert.equal(await verdict(), "invalid");
+  const nameField = page.locator('[data-testid="ed-field"][data-pointer="/steps/3/parallel/1/0/name"]');
+  assert.ok(await nameField.locator('[data-testid="ed-error"]').count() >= 1, "error at the wait_signal's name");
+  await page.locator('[data-testid="ed-field"][data-pointer="/steps/3/parallel/0/0/name"] input').fill("s1");
+  await checked(() => nameField.locator("input").fill("s1"));
+  assert.equal(await verdict(), "verified");
+  // Waiting for a signal nobody raises: the checker's signal.never_raised, at that field.
+  await checked(() => nameField.locator("input").fill("s2"));
+  const codes = await nameField.locator('[data-testid="ed-error"]').evaluateAll((es) => es.map((e) => e.dataset.code));
+  assert.ok(codes.includes("signal.never_raised"), `codes at the field: ${codes}`);
+  await checked(() => nameField.locator("input").fill("s1"));
+  // Reordered: the fork moves up one place.
+  await checked(() => page.locator('[data-testid="ed-step"][data-pointer="/steps/3"] button[title="Move up"]').first().click());
+  plan = await editorPlan();
+  assert.ok(Array.isArray(plan.steps[2].parallel), "the fork is now third");
+  assert.equal(await verdict(), "verified");
+  await shot("03b-parallel");
+});
+
 test("the run's track downloads as GeoJSON from the Mission tab", async () => {
   await byTestId("tab-mission").click();
   const [download] = await Promise.all([page.waitForEvent("download", { timeout: 15000 }), byTestId("download-geojson").click()]);

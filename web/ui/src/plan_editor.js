@@ -92,6 +92,7 @@ export class PlanEditor {
     $("ed-new").addEventListener("click", () => this.load(newPlan(this.vehicleName()), "new plan"));
     this.fileInput.addEventListener("change", (e) => this.openFile(e.target.files?.[0]));
     this.storedSelect.addEventListener("change", () => this.openStored(this.storedSelect.value));
+    this.storedSelect.addEventListener("focus", () => this.refreshStored());
     $("ed-save").addEventListener("click", () => this.save());
     $("ed-upload").addEventListener("click", () => this.upload(false));
     $("ed-start").addEventListener("click", () => this.upload(true));
@@ -248,6 +249,7 @@ export class PlanEditor {
       this.say("ok", `Plan uploaded: ${body.plan_id}${thenStart ? "; starting…" : ""}`);
       this.result.dataset.planId = body.plan_id;
       await this.app.onUploaded(body.plan_id, body.report);
+      await this.refreshStored();
       if (thenStart) await this.app.start(body.plan_id);
     } catch (e) {
       this.say("error", e.describe?.() ?? String(e));
