@@ -108,6 +108,13 @@ TEST(PlanImportCli, ARoundTripThroughExportKeepsTheSteps) {
     EXPECT_EQ(a.value("limits", json()), b.value("limits", json())) << name;
     EXPECT_EQ(a.value("obstacles", json()), b.value("obstacles", json())) << name;
     EXPECT_EQ(a["origin"], b["origin"]);
+    // Both plans conform to the published JSON Schema too.
+    const CliRun v = gannet::test::run_command(
+        "/usr/bin/python3", (fs::path(GANNET_SOURCE_DIR) / "test" / "apps" / "validate_plan.py").string() + " " +
+                                (fs::path(GANNET_SOURCE_DIR) / "missions" / "plan.schema.json").string() + " " + first.string() +
+                                " " + second.string(),
+        "validate_plan");
+    EXPECT_EQ(v.exit_code, 0) << v.out << v.err;
   }
   fs::remove_all(dir);
 }
