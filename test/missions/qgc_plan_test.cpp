@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -212,6 +213,65 @@ TEST(QgcImport, AMissionWithNothingToFlyIsAnError) {
   j["mission"]["items"] = json::array({{{"type", "SimpleItem"}, {"command", 206}, {"params", {25, 0, 1, 0, 0, 0, 0}}}});
   const auto r = import_json(j);
   EXPECT_TRUE(codes(r.errors).count({"qgc.no_items", "/mission/items"}));
+}
+
+// Any mutation of a valid file (a member deleted, a value of another type or out of range, the
+// text cut short) is converted or refused with at least one error: never a throw, never a plan
+// without steps. Deterministic (fixed seed), 4 × 500 mutations.
+TEST(QgcImport, MutatedFilesAreConvertedOrRefusedNeverThrown) {
+  std::mt19937 rng(20261218);
+  const std::vector<json> replacements = {nullptr, "x", -1e9, 1e308, json::array(), json::object(), true, 0, -1};
+  std::size_t refused = 0, converted = 0;
+  for (const char* name : {"rover_waypoints.plan", "survey_fence.plan", "jump_loop.plan", "loiter.plan"}) {
+    const std::string text = read(kData / name);
+    const json doc = json::parse(text);
+    std::vector<json::json_pointer> nodes;
+    std::function<void(const json&, const json::json_pointer&)> collect = [&](const json& j, const json::json_pointer& at) {
+      if (!at.empty()) nodes.push_back(at);
+      if (j.is_object())
+        for (const auto& [k, v] : j.items()) collect(v, at / k);
+      else if (j.is_array())
+        for (std::size_t i = 0; i < j.size(); ++i) collect(j[i], at / i);
+    };
+    collect(doc, json::json_pointer());
+    for (int round = 0; round < 500; ++round) {
+      std::string input;
+      if (round % 10 == 9) {
+        input = text.substr(0, std::uniform_int_distribution<std::size_t>(0, text.size() - 1)(rng));
+      } else {
+        json m = doc;
+        for (int k = 0; k < 1 + round % 3; ++k) {
+          const auto& at = nodes[std::uniform_int_distribution<std::size_t>(0, nodes.size() - 1)(rng)];
+          if (!m.contains(at)) continue;
+          if (rng() % 4 == 0) {
+            json& parent = m[at.parent_pointer()];
+            if (parent.is_object()) parent.erase(at.back());
+            else if (parent.is_array()) parent.erase(static_cast<std::size_t>(std::stoul(at.back())));
+          } else {
+            m[at] = replacements[rng() % replacements.size()];
+          }
+        }
+        input = m.dump();
+      }
+      QgcConversion r;
+      ASSERT_NO_THROW(r = import_qgc_plan(input, name, {})) << input;
+      if (r.ok()) {
+        ++converted;
+        ASSERT_TRUE(r.plan.is_object());
+        ASSERT_FALSE(r.plan["steps"].empty()) << input;
+        // What it produced is a plan the checker reads without throwing (valid or not).
+        ASSERT_NO_THROW((void)check(r.plan));
+      } else {
+        ++refused;
+        for (const auto& e : r.errors) EXPECT_FALSE(e.code.empty());
+      }
+    }
+  }
+  RecordProperty("refused", static_cast<int>(refused));
+  RecordProperty("converted", static_cast<int>(converted));
+  // Both outcomes occur: the mutations reach the checks, and not every file is refused.
+  EXPECT_GT(refused, 200u);
+  EXPECT_GT(converted, 200u);
 }
 
 // Ids are renumbered by a round trip and defaults are written out; the rest must survive.
