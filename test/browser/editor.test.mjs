@@ -323,6 +323,10 @@ test("a QGroundControl .plan opens in the editor through the import route", asyn
   assert.match(await byTestId("ed-result").textContent(), /QGroundControl with 5 warning/);
   assert.equal(await verdict(), "verified");
   assert.equal(await page.locator('[data-testid="ed-point"][data-role="geofence"]').count(), 4);
+  // Save downloads exactly the plan being edited.
+  const [saved] = await Promise.all([page.waitForEvent("download", { timeout: 15000 }), byTestId("ed-save").click()]);
+  assert.equal(saved.suggestedFilename(), "survey_fence.json");
+  assert.deepEqual(JSON.parse(readFileSync(await saved.path(), "utf8")), plan);
   await shot("04-qgc");
 });
 
