@@ -417,98 +417,104 @@ class Importer {
   void geofence(const json& fence, json& plan) {
     json obstacles = json::array();
     bool have_fence = false;
-    if (const json* polygons = array(fence, "/geoFence", "polygons", false)) {
-      for (std::size_t i = 0; i < polygons->size(); ++i) {
-        const std::string ptr = "/geoFence/polygons/" + std::to_string(i);
-        const json& p = (*polygons)[i];
-        if (!p.is_object()) {
-          error("qgc.type", ptr, "expected a fence polygon object, found " + describe(p));
-          continue;
-        }
-        const json* pts = array(p, ptr, "polygon", true);
-        if (pts == nullptr) continue;
-        std::vector<LatLon> vertices;
-        for (std::size_t k = 0; k < pts->size(); ++k)
-          if (const auto v = lat_lon((*pts)[k], ptr + "/polygon/" + std::to_string(k))) vertices.push_back(*v);
-        if (vertices.size() != pts->size()) continue;
-        if (vertices.size() < 3) {
-          error("qgc.range", ptr + "/polygon", "a fence polygon needs at least 3 vertices, found " + std::to_string(vertices.size()));
-          continue;
-        }
-        const bool inclusion = !p.contains("inclusion") || p["inclusion"] == true;
-        if (inclusion) {
-          if (have_fence) {
-            warn("qgc.extra_fence", ptr, "Gannet has one geofence: only the first inclusion area is used");
-            continue;
-          }
-          json g = json::array();
-          for (const auto& v : vertices) g.push_back(point_json(v));
-          plan["limits"]["geofence"] = std::move(g);
-          have_fence = true;
-        } else {
-          // The enclosing circle about the vertices' centroid: never smaller than the polygon.
-          double cn = 0, ce = 0;
-          std::vector<std::pair<double, double>> ned;
-          for (const auto& v : vertices) {
-            double e, n, u;
-            geo_->Forward(v.lat, v.lon, 0.0, e, n, u);
-            ned.emplace_back(n, e);
-            cn += n;
-            ce += e;
-          }
-          cn /= static_cast<double>(ned.size());
-          ce /= static_cast<double>(ned.size());
-          double radius = 0;
-          for (const auto& [n, e] : ned) radius = std::max(radius, std::hypot(n - cn, e - ce));
-          double lat, lon, h;
-          geo_->Reverse(ce, cn, 0.0, lat, lon, h);
-          const double r = std::ceil(radius * 10.0) / 10.0;
-          warn("qgc.polygon_as_circle", ptr,
-               "exclusion polygon becomes an obstacle circle of radius " + fmt(r) + " m enclosing it");
-          obstacles.push_back({{"center", point_json({lat, lon})}, {"radius_m", r}});
-        }
+    if (const json* polygons = array(fence, "/geoFence", "polygons", false))
+      fence_polygons(*polygons, plan, obstacles, have_fence);
+    if (const json* circles = array(fence, "/geoFence", "circles", false))
+      fence_circles(*circles, plan, obstacles, have_fence);
+    if (!obstacles.empty()) plan["obstacles"] = std::move(obstacles);
+  }
+
+  void fence_polygons(const json& polygons, json& plan, json& obstacles, bool& have_fence) {
+    for (std::size_t i = 0; i < polygons.size(); ++i) {
+      const std::string ptr = "/geoFence/polygons/" + std::to_string(i);
+      const json& p = polygons[i];
+      if (!p.is_object()) {
+        error("qgc.type", ptr, "expected a fence polygon object, found " + describe(p));
+        continue;
       }
-    }
-    if (const json* circles = array(fence, "/geoFence", "circles", false)) {
-      for (std::size_t i = 0; i < circles->size(); ++i) {
-        const std::string ptr = "/geoFence/circles/" + std::to_string(i);
-        const json& c = (*circles)[i];
-        const json* circle = c.is_object() ? object(c, ptr, "circle", true) : nullptr;
-        if (!c.is_object()) error("qgc.type", ptr, "expected a fence circle object, found " + describe(c));
-        if (circle == nullptr) continue;
-        const auto center = position(*circle, ptr + "/circle", "center", true);
-        const json* radius = member(*circle, ptr + "/circle", "radius", true);
-        if (!center || radius == nullptr) continue;
-        if (!radius->is_number() || !(radius->get<double>() > 0)) {
-          error("qgc.range", ptr + "/circle/radius", "a fence circle's radius must be > 0 m, found " + describe(*radius));
-          continue;
-        }
-        const double r = radius->get<double>();
-        const bool inclusion = !c.contains("inclusion") || c["inclusion"] == true;
-        if (!inclusion) {
-          obstacles.push_back({{"center", point_json(*center)}, {"radius_m", r}});
-          continue;
-        }
+      const json* pts = array(p, ptr, "polygon", true);
+      if (pts == nullptr) continue;
+      std::vector<LatLon> vertices;
+      for (std::size_t k = 0; k < pts->size(); ++k)
+        if (const auto v = lat_lon((*pts)[k], ptr + "/polygon/" + std::to_string(k))) vertices.push_back(*v);
+      if (vertices.size() != pts->size()) continue;
+      if (vertices.size() < 3) {
+        error("qgc.range", ptr + "/polygon", "a fence polygon needs at least 3 vertices, found " + std::to_string(vertices.size()));
+        continue;
+      }
+      const bool inclusion = !p.contains("inclusion") || p["inclusion"] == true;
+      if (inclusion) {
         if (have_fence) {
           warn("qgc.extra_fence", ptr, "Gannet has one geofence: only the first inclusion area is used");
           continue;
         }
-        // A 36-gon inscribed in the circle: the fence never grows beyond QGC's.
-        double cn, ce, u;
-        geo_->Forward(center->lat, center->lon, 0.0, ce, cn, u);
         json g = json::array();
-        for (int k = 0; k < 36; ++k) {
-          const double a = 2 * std::numbers::pi * k / 36;
-          double lat, lon, h;
-          geo_->Reverse(ce + r * std::sin(a), cn + r * std::cos(a), 0.0, lat, lon, h);
-          g.push_back(point_json({lat, lon}));
-        }
-        warn("qgc.circle_as_polygon", ptr, "inclusion circle becomes a 36-sided geofence polygon inscribed in it");
+        for (const auto& v : vertices) g.push_back(point_json(v));
         plan["limits"]["geofence"] = std::move(g);
         have_fence = true;
+      } else {
+        // The enclosing circle about the vertices' centroid: never smaller than the polygon.
+        double cn = 0, ce = 0;
+        std::vector<std::pair<double, double>> ned;
+        for (const auto& v : vertices) {
+          double e, n, u;
+          geo_->Forward(v.lat, v.lon, 0.0, e, n, u);
+          ned.emplace_back(n, e);
+          cn += n;
+          ce += e;
+        }
+        cn /= static_cast<double>(ned.size());
+        ce /= static_cast<double>(ned.size());
+        double radius = 0;
+        for (const auto& [n, e] : ned) radius = std::max(radius, std::hypot(n - cn, e - ce));
+        double lat, lon, h;
+        geo_->Reverse(ce, cn, 0.0, lat, lon, h);
+        const double r = std::ceil(radius * 10.0) / 10.0;
+        warn("qgc.polygon_as_circle", ptr,
+             "exclusion polygon becomes an obstacle circle of radius " + fmt(r) + " m enclosing it");
+        obstacles.push_back({{"center", point_json({lat, lon})}, {"radius_m", r}});
       }
     }
-    if (!obstacles.empty()) plan["obstacles"] = std::move(obstacles);
+  }
+
+  void fence_circles(const json& circles, json& plan, json& obstacles, bool& have_fence) {
+    for (std::size_t i = 0; i < circles.size(); ++i) {
+      const std::string ptr = "/geoFence/circles/" + std::to_string(i);
+      const json& c = circles[i];
+      const json* circle = c.is_object() ? object(c, ptr, "circle", true) : nullptr;
+      if (!c.is_object()) error("qgc.type", ptr, "expected a fence circle object, found " + describe(c));
+      if (circle == nullptr) continue;
+      const auto center = position(*circle, ptr + "/circle", "center", true);
+      const json* radius = member(*circle, ptr + "/circle", "radius", true);
+      if (!center || radius == nullptr) continue;
+      if (!radius->is_number() || !(radius->get<double>() > 0)) {
+        error("qgc.range", ptr + "/circle/radius", "a fence circle's radius must be > 0 m, found " + describe(*radius));
+        continue;
+      }
+      const double r = radius->get<double>();
+      const bool inclusion = !c.contains("inclusion") || c["inclusion"] == true;
+      if (!inclusion) {
+        obstacles.push_back({{"center", point_json(*center)}, {"radius_m", r}});
+        continue;
+      }
+      if (have_fence) {
+        warn("qgc.extra_fence", ptr, "Gannet has one geofence: only the first inclusion area is used");
+        continue;
+      }
+      // A 36-gon inscribed in the circle: the fence never grows beyond QGC's.
+      double cn, ce, u;
+      geo_->Forward(center->lat, center->lon, 0.0, ce, cn, u);
+      json g = json::array();
+      for (int k = 0; k < 36; ++k) {
+        const double a = 2 * std::numbers::pi * k / 36;
+        double lat, lon, h;
+        geo_->Reverse(ce + r * std::sin(a), cn + r * std::cos(a), 0.0, lat, lon, h);
+        g.push_back(point_json({lat, lon}));
+      }
+      warn("qgc.circle_as_polygon", ptr, "inclusion circle becomes a 36-sided geofence polygon inscribed in it");
+      plan["limits"]["geofence"] = std::move(g);
+      have_fence = true;
+    }
   }
 
   void rally_points(const json& rally, json& plan) {
