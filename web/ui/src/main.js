@@ -339,7 +339,8 @@ class App {
     try {
       const plan = await api.plan(planId);
       if (this.planId !== planId || api !== this.api) return;
-      this.map.setGeometry(plan.geometry ?? null);
+      // The editor owns the map while its tab is open; leaving it draws this plan again.
+      if (this.tab !== "editor") this.map.setGeometry(plan.geometry ?? null);
       this.stepProgress.reset(plan.geometry ?? null, plan.plan ?? null);
       $("plan-name").textContent = plan.name ?? planId;
     } catch (e) {
