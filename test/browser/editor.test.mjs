@@ -321,6 +321,8 @@ test("a QGroundControl .plan opens in the editor through the import route", asyn
   assert.equal(plan.name, "survey_fence");
   assert.deepEqual(plan.steps.map((s) => s.do), ["goto", "survey_grid", "goto"]);
   assert.match(await byTestId("ed-result").textContent(), /QGroundControl with 5 warning/);
+  const warned = await page.$$eval('[data-testid="ed-import-warnings"] li', (ls) => ls.map((l) => l.dataset.pointerQgc));
+  assert.ok(warned.includes("/mission/items/2/command") && warned.includes("/geoFence/polygons/1"), `warnings at ${warned}`);
   assert.equal(await verdict(), "verified");
   assert.equal(await page.locator('[data-testid="ed-point"][data-role="geofence"]').count(), 4);
   // Save downloads exactly the plan being edited.

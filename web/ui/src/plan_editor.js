@@ -199,8 +199,11 @@ export class PlanEditor {
         const { body } = await this.app.api().request("POST", `/plans/import?name=${encodeURIComponent(name)}`, text);
         this.load(body.plan, `${file.name} (QGroundControl)`);
         if (body.warnings?.length) {
-          this.say("warn", `Imported ${file.name} from QGroundControl with ${body.warnings.length} warning(s): ` +
-            body.warnings.map((w) => `${w.pointer} ${w.message}`).join("; "));
+          // What had no equivalent, each at its pointer in the .plan (nothing is dropped silently).
+          this.say("warn", `Imported ${file.name} from QGroundControl with ${body.warnings.length} warning(s):`);
+          this.result.append(el("ul", { class: "issues", "data-testid": "ed-import-warnings" },
+            ...body.warnings.map((w) => el("li", { "data-pointer-qgc": w.pointer, "data-code": w.code },
+              el("code", {}, w.pointer), " ", w.message))));
         }
       } catch (e) {
         const details = (e.details ?? []).map((d) => `${d.pointer} ${d.message}`).join("; ");
