@@ -519,6 +519,9 @@ export class PlanEditor {
         hint.textContent = bad ? `${bad}${spec.unit ? " " + spec.unit : ""}` : "";
         write(v === undefined || Number.isFinite(v) ? v : input.value);
       });
+    } else if (spec.kind === "boolean") {
+      input = el("input", { type: "checkbox", checked: value === true || (value === undefined && spec.default === true) });
+      input.addEventListener("change", () => write(input.checked));
     } else if (spec.kind === "point") {
       const ne = pointNe(this.plan, value);
       input = el("span", { class: "ed-point-field" },
