@@ -3,3 +3,4 @@ gannet_add_test(survey_grid_test SOURCES survey_grid_test.cpp DEPS gannet::missi
 add_test(NAME PlanSchema.ExamplesConform COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/validate_schema.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(PlanSchema.ExamplesConform PROPERTIES LABELS unit)
 gannet_add_test(primitive_reference_test SOURCES primitive_reference_test.cpp DEPS gannet::missions)
+gannet_add_test(qgc_plan_test SOURCES qgc_plan_test.cpp DEPS gannet::missions)
