@@ -9,6 +9,7 @@ add_executable(gannet
   src/shore_command.cpp
   src/run_command.cpp
   src/driver_commands.cpp
+  src/hil_command.cpp
   src/study_commands.cpp
 )
 target_include_directories(gannet PRIVATE src)

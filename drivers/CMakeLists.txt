@@ -34,6 +34,9 @@ gannet_add_library(drivers
     src/nmea_samples.cpp
     src/nav_source.cpp
     src/driver_set.cpp
+    # hardware in the loop (gannet hil)
+    src/nmea_encoder.cpp
+    src/hil_boat.cpp
   # Real drivers are system tasks (tasks/system_task.hpp): drivers -> tasks (math only), no cycle.
   PUBLIC_DEPS gannet::math gannet::tasks
   PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers Threads::Threads

@@ -20,5 +20,6 @@ void register_sim_command(CLI::App& app, int& exit_code);
 void register_run_command(CLI::App& app, int& exit_code);
 void register_driver_commands(CLI::App& app, int& exit_code);
 void register_shore_command(CLI::App& app, int& exit_code);
+void register_hil_command(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps

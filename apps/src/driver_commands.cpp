@@ -115,6 +115,7 @@ int run_nmea_decode(const NmeaDecodeOptions& o) {
   summary["detail"] = {{"bad_checksum", s.bad_checksum},     {"no_checksum", s.no_checksum},
                        {"bad_framing", s.bad_framing},       {"bad_field", s.bad_field},
                        {"too_few_fields", s.too_few_fields}, {"garbage_bytes", s.garbage_bytes}};
+  summary["warnings"] = {{"bad_field", s.bad_field_warnings}};
   if (o.json) {
     summary["rejects"] = rejects;
     std::cout << Json{{"summary", summary}}.dump() << '\n';
@@ -123,7 +124,8 @@ int run_nmea_decode(const NmeaDecodeOptions& o) {
               << " rejected by checksum (" << s.bad_checksum << " wrong, " << s.no_checksum
               << " missing), " << s.malformed() << " malformed (" << s.bad_framing << " framing, "
               << s.bad_field << " bad field, " << s.too_few_fields << " too few fields), "
-              << s.unsupported << " unsupported, " << s.garbage_bytes << " bytes outside sentences\n";
+              << s.unsupported << " unsupported, " << s.garbage_bytes << " bytes outside sentences, "
+              << s.bad_field_warnings << " accepted with a bad_field warning (time or date dropped)\n";
   }
   return kExitOk;
 }
@@ -231,6 +233,7 @@ int run_drivers(const DriversOptions& o) {
       last[i] = {st.gps_fixes, st.headings, st.dopplers};
       j["accepted"] = st.accepted;
       j["rejected"] = st.rejected;
+      j["warnings"] = st.warnings;
       if (st.gps_fixes > 0) {
         j["last_lat_deg"] = st.last_lat_deg;
         j["last_lon_deg"] = st.last_lon_deg;

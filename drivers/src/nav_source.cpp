@@ -124,6 +124,7 @@ class NmeaCore : public SourceCore {
       if (f == NmeaFeed::Rejected) ++tally.rejected;
       if (f != NmeaFeed::Accepted) continue;
       ++tally.accepted;
+      if (decoder_.sentence().warning != NmeaReject::None) ++tally.warnings;
       if (hold_new_epoch) {
         std::optional<NmeaTimeOfDay> t;
         std::visit([&t](const auto& d) {
@@ -143,7 +144,7 @@ class NmeaCore : public SourceCore {
   }
 
   struct Tally {
-    std::uint64_t bytes = 0, accepted = 0, rejected = 0, fixes = 0, headings = 0, dopplers = 0;
+    std::uint64_t bytes = 0, accepted = 0, rejected = 0, warnings = 0, fixes = 0, headings = 0, dopplers = 0, imus = 0;
     std::optional<double> lat_deg, lon_deg, heading_deg;
   };
 
@@ -164,6 +165,10 @@ class NmeaCore : public SourceCore {
       channels_->push(*s.doppler);
       ++tally.dopplers;
     }
+    if (s.imu) {
+      channels_->push(*s.imu);
+      ++tally.imus;
+    }
   }
 
   void publish(const Tally& t, math::Time now) {
@@ -171,10 +176,12 @@ class NmeaCore : public SourceCore {
       st.bytes += t.bytes;
       st.accepted += t.accepted;
       st.rejected += t.rejected;
+      st.warnings += t.warnings;
       st.gps_fixes += t.fixes;
       st.headings += t.headings;
       st.dopplers += t.dopplers;
-      if (t.fixes + t.headings + t.dopplers > 0) st.last_sample = now;
+      st.imus += t.imus;
+      if (t.fixes + t.headings + t.dopplers + t.imus > 0) st.last_sample = now;
       if (t.lat_deg) {
         st.last_lat_deg = *t.lat_deg;
         st.last_lon_deg = *t.lon_deg;

@@ -189,10 +189,11 @@ bool parse_status(std::string_view s, bool& valid) noexcept {
 
 using R = NmeaReject;
 
-R parse_gga(const Fields& f, NmeaGga& g) noexcept {
+R parse_gga(const Fields& f, NmeaGga& g, std::uint8_t& warning_field) noexcept {
   if (f.size() < 10) return R::TooFewFields;
-  if (!parse_time(f[1], g.utc) ||
-      !parse_coordinate(f[2], f[3], 'N', 'S', 90.0, g.lat_rad) ||
+  // A malformed time costs the time only (as gpsd does): the position stands on its own fields.
+  if (!parse_time(f[1], g.utc)) warning_field = 1;
+  if (!parse_coordinate(f[2], f[3], 'N', 'S', 90.0, g.lat_rad) ||
       !parse_coordinate(f[4], f[5], 'E', 'W', 180.0, g.lon_rad) ||
       !parse_int(f[6], g.quality, 0) || g.quality < 0 || g.quality > 9 ||
       !parse_int(f[7], g.satellites, -1) || !parse_double(f[8], g.hdop) ||
@@ -203,15 +204,18 @@ R parse_gga(const Fields& f, NmeaGga& g) noexcept {
   return R::None;
 }
 
-R parse_rmc(const Fields& f, NmeaRmc& r) noexcept {
+R parse_rmc(const Fields& f, NmeaRmc& r, std::uint8_t& warning_field) noexcept {
   if (f.size() < 10) return R::TooFewFields;
-  if (!parse_time(f[1], r.utc) || !parse_status(f[2], r.status_valid) ||
+  if (!parse_status(f[2], r.status_valid) ||
       !parse_coordinate(f[3], f[4], 'N', 'S', 90.0, r.lat_rad) ||
       !parse_coordinate(f[5], f[6], 'E', 'W', 180.0, r.lon_rad) ||
       !parse_knots(f[7], r.speed_mps) || !parse_angle_deg(f[8], r.course_rad) ||
-      !parse_date6(f[9], r.date) || !parse_east_west(f[10], f[11], r.magnetic_variation_rad) ||
-      !parse_char(f[12], r.mode))
+      !parse_east_west(f[10], f[11], r.magnetic_variation_rad) || !parse_char(f[12], r.mode))
     return R::BadField;
+  // Receivers hit by the GPS week rollover send dates like "2208-1" next to a good position
+  // (gpsd's gp-320fw regression log): drop the date or time, keep the fix, warn.
+  if (!parse_time(f[1], r.utc)) warning_field = 1;
+  if (!parse_date6(f[9], r.date) && warning_field == 0) warning_field = 9;
   return R::None;
 }
 
@@ -315,6 +319,16 @@ R parse_zda(const Fields& f, NmeaZda& z) noexcept {
   return R::None;
 }
 
+R parse_imu(const Fields& f, NmeaImu& m) noexcept {
+  if (f.size() < 5) return R::TooFewFields;
+  double r_deg_s = 0.0;
+  if (!parse_time(f[1], m.utc) || !parse_double(f[2], r_deg_s) || !parse_double(f[3], m.accel_forward_mps2) ||
+      !parse_double(f[4], m.accel_starboard_mps2))
+    return R::BadField;
+  m.yaw_rate_rps = std::isnan(r_deg_s) ? kNmeaAbsent : deg_to_rad(r_deg_s);
+  return R::None;
+}
+
 template <class T, class F>
 R decode_as(const Fields& f, NmeaSentence& out, NmeaType type, F parse) noexcept {
   T data{};
@@ -322,6 +336,20 @@ R decode_as(const Fields& f, NmeaSentence& out, NmeaType type, F parse) noexcept
   if (r != R::None) return r;
   out.type = type;
   out.data = data;
+  return R::None;
+}
+
+/// A position sentence (GGA, RMC): a malformed date or time field is a warning, not a reject.
+template <class T, class F>
+R decode_fix_as(const Fields& f, NmeaSentence& out, NmeaType type, F parse) noexcept {
+  T data{};
+  std::uint8_t warning_field = 0;
+  const R r = parse(f, data, warning_field);
+  if (r != R::None) return r;
+  out.type = type;
+  out.data = data;
+  out.warning = warning_field != 0 ? R::BadField : R::None;
+  out.warning_field = warning_field;
   return R::None;
 }
 
@@ -339,6 +367,7 @@ std::string_view nmea_type_name(NmeaType type) noexcept {
     case NmeaType::Rot: return "ROT";
     case NmeaType::Vbw: return "VBW";
     case NmeaType::Zda: return "ZDA";
+    case NmeaType::Imu: return "IMU";
   }
   return "?";
 }
@@ -362,13 +391,17 @@ NmeaReject parse_nmea_body(std::string_view body, NmeaSentence& out) noexcept {
   if (address.empty()) return R::BadField;
   for (const char c : address)
     if (!((c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'))) return R::BadField;
-  // Proprietary ("PGRME", "PUBX") and encapsulated AIS ("AIVDM" arrives with '!') sentences
+  if (address == "PGANIMU") {
+    out.talker = {'P', 'G'};
+    return decode_as<NmeaImu>(f, out, NmeaType::Imu, parse_imu);
+  }
+  // Other proprietary ("PGRME", "PUBX") and encapsulated AIS ("AIVDM" arrives with '!') sentences
   // are valid NMEA we do not decode.
   if (address.size() != 5 || address[0] == 'P') return R::Unsupported;
   out.talker = {address[0], address[1]};
   const std::string_view fmt = address.substr(2);
-  if (fmt == "GGA") return decode_as<NmeaGga>(f, out, NmeaType::Gga, parse_gga);
-  if (fmt == "RMC") return decode_as<NmeaRmc>(f, out, NmeaType::Rmc, parse_rmc);
+  if (fmt == "GGA") return decode_fix_as<NmeaGga>(f, out, NmeaType::Gga, parse_gga);
+  if (fmt == "RMC") return decode_fix_as<NmeaRmc>(f, out, NmeaType::Rmc, parse_rmc);
   if (fmt == "VTG") return decode_as<NmeaVtg>(f, out, NmeaType::Vtg, parse_vtg);
   if (fmt == "GSA") return decode_as<NmeaGsa>(f, out, NmeaType::Gsa, parse_gsa);
   if (fmt == "GST") return decode_as<NmeaGst>(f, out, NmeaType::Gst, parse_gst);
@@ -419,6 +452,7 @@ NmeaFeed NmeaDecoder::commit() noexcept {
   sentence_ = parsed;
   last_reject_ = NmeaReject::None;
   ++stats_.accepted;
+  if (parsed.warning == NmeaReject::BadField) ++stats_.bad_field_warnings;
   return NmeaFeed::Accepted;
 }
 
@@ -530,6 +564,10 @@ std::string nmea_sentence_json(const NmeaSentence& s, std::uint64_t line) {
   if (line > 0) j["line"] = line;
   j["type"] = std::string(nmea_type_name(s.type));
   j["talker"] = std::string(s.talker.data(), 2);
+  if (s.warning != NmeaReject::None) {
+    j["warning"] = std::string(nmea_reject_name(s.warning));
+    j["warning_field"] = s.warning_field;
+  }
   std::visit(
       [&j](const auto& d) {
         using T = std::decay_t<decltype(d)>;
@@ -594,6 +632,11 @@ std::string nmea_sentence_json(const NmeaSentence& s, std::uint64_t line) {
           j["ground_long_mps"] = mps(d.ground_long_mps);
           j["ground_trans_mps"] = mps(d.ground_trans_mps);
           j["ground_valid"] = d.ground_valid;
+        } else if constexpr (std::is_same_v<T, NmeaImu>) {
+          j["time"] = time_json(d.utc);
+          j["yaw_rate_deg_s"] = deg(d.yaw_rate_rps);
+          j["accel_forward_mps2"] = rounded(d.accel_forward_mps2);
+          j["accel_starboard_mps2"] = rounded(d.accel_starboard_mps2);
         } else if constexpr (std::is_same_v<T, NmeaZda>) {
           j["time"] = time_json(d.utc);
           j["date"] = date_json(d.date);

@@ -55,6 +55,14 @@ NmeaSamples NmeaSampleAssembler::on_sentence(const NmeaSentence& s, math::Time r
       h.yaw_rate_valid = false;
       out.heading = h;
     }
+  } else if (const auto* m = std::get_if<NmeaImu>(&s.data)) {
+    if (!std::isnan(m->yaw_rate_rps) && !std::isnan(m->accel_forward_mps2) && !std::isnan(m->accel_starboard_mps2)) {
+      math::ImuSample i;
+      i.stamp = received;
+      i.yaw_rate_rps = m->yaw_rate_rps;
+      i.accel_body_mps2 = math::Vec2(m->accel_forward_mps2, m->accel_starboard_mps2);
+      out.imu = i;
+    }
   } else if (const auto* v = std::get_if<NmeaVbw>(&s.data)) {
     if (v->water_valid && !std::isnan(v->water_long_mps) && !std::isnan(v->water_trans_mps)) {
       math::DopplerSample d;

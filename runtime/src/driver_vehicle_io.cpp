@@ -34,9 +34,11 @@ class DriverVehicleIo final : public VehicleIo {
       math::GpsFix g;
       math::HeadingSample h;
       math::DopplerSample d;
+      math::ImuSample m;
       while (ch.pop(g)) g.stamp += shift, sink.push(g);
       while (ch.pop(h)) h.stamp += shift, sink.push(h);
       while (ch.pop(d)) d.stamp += shift, sink.push(d);
+      while (ch.pop(m)) m.stamp += shift, sink.push(m);
     }
   }
 

@@ -254,6 +254,7 @@ void MissionRunner::sense_and_estimate() {
       void push(const math::GpsFix& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::HeadingSample& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::DopplerSample& s) noexcept override { ekf.push(s), cf.push(s); }
+      void push(const math::ImuSample& s) noexcept override { ekf.push(s), cf.push(s); }
     } filters(ekf_, cf_);
     options_.io->sense(now, filters);
   } else {

@@ -17,8 +17,9 @@ set_tests_properties(cli.vehicle_test.rejects_bad_thrust PROPERTIES LABELS unit 
 
 # Real device drivers (issue 7). Integration tests run real peers (gpsd via gpsfake, python-can
 # slcan) on loopback and skip with a message when a peer is not installed.
+# gpsd_logs_test.cpp reads gpsd's regression logs in place from ${GANNET_SHARED_DIR}/gpsd-logs.
 gannet_add_test(drivers_nmea_test
-  SOURCES nmea_decoder_test.cpp
+  SOURCES nmea_decoder_test.cpp gpsd_logs_test.cpp
   DEPS gannet::drivers gannet_test_support nlohmann_json::nlohmann_json
 )
 

@@ -252,8 +252,83 @@ TEST(NmeaDecoder, RmcTwoDigitYearsPivotAtEighty) {
   EXPECT_EQ(*c.date, year_month_day{year{1980} / January / 1});
 }
 
-TEST(NmeaDecoder, RmcImpossibleDateIsBadField) {
-  EXPECT_EQ(only_reject(feed_all(with_checksum("GPRMC,000000,A,,,,,,,300223,,"))), NmeaReject::BadField);
+TEST(NmeaDecoder, RmcImpossibleDateIsABadFieldWarning) {
+  NmeaDecoder d;
+  const auto r = feed_all(d, with_checksum("GPRMC,000000,A,,,,,,,300223,,"));
+  ASSERT_EQ(r.accepted.size(), 1u);
+  EXPECT_EQ(r.accepted[0].warning, NmeaReject::BadField);
+  EXPECT_EQ(r.accepted[0].warning_field, 9);
+  EXPECT_FALSE(std::get<NmeaRmc>(r.accepted[0].data).date.has_value());
+  EXPECT_EQ(d.stats().bad_field_warnings, 1u);
+  EXPECT_EQ(d.stats().bad_field, 0u);
+}
+
+// The RMC of gpsd's GPS-320FW week-rollover log (gp-320fw-2019-04-06-overflow.log, line 14)
+// with the date field as the issue reports it from that receiver: "2208-1". gpsd keeps the
+// position (its .chk: lat 48.149963333, lon 11.584666667) and drops the date.
+TEST(NmeaDecoder, RmcWithRolloverDateKeepsPositionAsBadFieldWarning) {
+  NmeaDecoder d;
+  const auto r = feed_all(d, with_checksum("GPRMC,235724.02,A,4808.9978,N,01135.0800,E,000.0,000.0,2208-1,003.0,E,A"));
+  ASSERT_EQ(r.accepted.size(), 1u);
+  EXPECT_TRUE(r.rejected.empty());
+  const auto& rmc = std::get<NmeaRmc>(r.accepted[0].data);
+  EXPECT_NEAR(deg(rmc.lat_rad), 48.149963333, 1e-9);
+  EXPECT_NEAR(deg(rmc.lon_rad), 11.584666667, 1e-9);
+  EXPECT_TRUE(rmc.status_valid);
+  ASSERT_TRUE(rmc.utc.has_value());
+  EXPECT_EQ(rmc.utc->count(), 86244 * 1000 + 20);
+  EXPECT_FALSE(rmc.date.has_value());
+  EXPECT_NEAR(deg(rmc.magnetic_variation_rad), 3.0, 1e-12);
+  EXPECT_EQ(r.accepted[0].warning, NmeaReject::BadField);
+  EXPECT_EQ(r.accepted[0].warning_field, 9);
+  EXPECT_EQ(d.stats().accepted, 1u);
+  EXPECT_EQ(d.stats().bad_field_warnings, 1u);
+  EXPECT_EQ(d.stats().malformed(), 0u);
+  const json j = json::parse(nmea_sentence_json(r.accepted[0]));
+  EXPECT_EQ(j["warning"], "bad_field");
+  EXPECT_EQ(j["warning_field"], 9);
+  EXPECT_TRUE(j["date"].is_null());
+}
+
+TEST(NmeaDecoder, GgaWithMalformedTimeKeepsPositionAsBadFieldWarning) {
+  NmeaDecoder d;
+  const auto r = feed_all(d, with_checksum("GPGGA,23:57:24,4808.9978,N,01135.0800,E,1,04,01.4,00464.4,M,0046.2,M,,"));
+  ASSERT_EQ(r.accepted.size(), 1u);
+  const auto& g = std::get<NmeaGga>(r.accepted[0].data);
+  EXPECT_FALSE(g.utc.has_value());
+  EXPECT_NEAR(deg(g.lat_rad), 48.149963333, 1e-9);
+  EXPECT_EQ(g.quality, 1);
+  EXPECT_EQ(r.accepted[0].warning_field, 1);
+  EXPECT_EQ(d.stats().bad_field_warnings, 1u);
+}
+
+TEST(NmeaDecoder, RmcWithMalformedTimeKeepsPositionAndDate) {
+  const auto r = feed_all(with_checksum("GPRMC,2357x4,A,4808.9978,N,01135.0800,E,000.0,000.0,060419,003.0,E,A"));
+  ASSERT_EQ(r.accepted.size(), 1u);
+  const auto& rmc = std::get<NmeaRmc>(r.accepted[0].data);
+  EXPECT_FALSE(rmc.utc.has_value());
+  ASSERT_TRUE(rmc.date.has_value());
+  EXPECT_EQ(*rmc.date, std::chrono::year_month_day{std::chrono::year{2019} / std::chrono::April / 6});
+  EXPECT_EQ(r.accepted[0].warning_field, 1);
+}
+
+TEST(NmeaDecoder, RmcWithMalformedDateAndBadPositionIsRejected) {
+  NmeaDecoder d;
+  EXPECT_EQ(only_reject(feed_all(d, with_checksum("GPRMC,235724.02,A,4860.0000,N,01135.0800,E,0,0,2208-1,,"))),
+            NmeaReject::BadField);
+  EXPECT_EQ(d.stats().bad_field, 1u);
+  EXPECT_EQ(d.stats().bad_field_warnings, 0u);
+}
+
+TEST(NmeaDecoder, RmcWithMalformedDateAndBadChecksumIsRejectedByChecksum) {
+  std::string line = with_checksum("GPRMC,235724.02,A,4808.9978,N,01135.0800,E,000.0,000.0,2208-1,003.0,E,A");
+  line[line.size() - 3] = line[line.size() - 3] == '0' ? '1' : '0';
+  EXPECT_EQ(only_reject(feed_all(line)), NmeaReject::BadChecksum);
+}
+
+TEST(NmeaDecoder, ZdaWithMalformedDateIsStillRejected) {
+  // ZDA carries nothing but the date and time: no position to keep.
+  EXPECT_EQ(only_reject(feed_all(with_checksum("GPZDA,235724.02,31,02,2019,00,00"))), NmeaReject::BadField);
 }
 
 TEST(NmeaDecoder, RmcStatusOtherThanAOrVIsBadField) {

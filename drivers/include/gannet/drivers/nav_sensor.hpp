@@ -22,9 +22,11 @@ struct NavSensorStatus {
   std::uint64_t bytes = 0;
   std::uint64_t accepted = 0;       ///< sentences / reports decoded
   std::uint64_t rejected = 0;       ///< checksum, malformed, unparseable
+  std::uint64_t warnings = 0;       ///< accepted with a malformed time/date field (NmeaSentence::warning)
   std::uint64_t gps_fixes = 0;
   std::uint64_t headings = 0;
   std::uint64_t dopplers = 0;
+  std::uint64_t imus = 0;
   std::uint64_t reconnects = 0;
   std::uint64_t queue_overruns = 0;
   double last_lat_deg = 0.0;        ///< of the last fix, for display
@@ -43,10 +45,11 @@ class NavSensorChannels {
   bool pop(math::GpsFix& out) noexcept { return gps_.pop(out); }
   bool pop(math::HeadingSample& out) noexcept { return heading_.pop(out); }
   bool pop(math::DopplerSample& out) noexcept { return doppler_.pop(out); }
+  bool pop(math::ImuSample& out) noexcept { return imu_.pop(out); }
   NavSensorStatus status() const {
     std::lock_guard lock(mutex_);
     NavSensorStatus s = status_;
-    s.queue_overruns = gps_.overruns() + heading_.overruns() + doppler_.overruns();
+    s.queue_overruns = gps_.overruns() + heading_.overruns() + doppler_.overruns() + imu_.overruns();
     return s;
   }
 
@@ -54,6 +57,7 @@ class NavSensorChannels {
   void push(const math::GpsFix& s) noexcept { (void)gps_.push(s); }
   void push(const math::HeadingSample& s) noexcept { (void)heading_.push(s); }
   void push(const math::DopplerSample& s) noexcept { (void)doppler_.push(s); }
+  void push(const math::ImuSample& s) noexcept { (void)imu_.push(s); }
   template <class F>
   void update_status(F&& f) {
     std::lock_guard lock(mutex_);
@@ -64,6 +68,7 @@ class NavSensorChannels {
   SpscQueue<math::GpsFix, kQueueSize> gps_;
   SpscQueue<math::HeadingSample, kQueueSize> heading_;
   SpscQueue<math::DopplerSample, kQueueSize> doppler_;
+  SpscQueue<math::ImuSample, kQueueSize> imu_;
   mutable std::mutex mutex_;
   NavSensorStatus status_;
 };

@@ -2,7 +2,8 @@
 // NMEA 0183 decoding, fed one byte at a time (the ArduPilot AP_GPS_NMEA::_decode(char) model):
 // nothing is committed until the sentence's checksum has been verified.
 //
-// Decoded sentences: GGA, RMC, VTG, GSA, GST, HDT, HDG, ROT, VBW, ZDA from any talker
+// Decoded sentences: GGA, RMC, VTG, GSA, GST, HDT, HDG, ROT, VBW, ZDA from any talker, and
+// Gannet's proprietary PGANIMU (IMU)
 // (GP, GN, GL, GA, GB, HE, HC, VD, VW, II, ...). Values are SI and radians (math/frames.hpp):
 // speeds m/s, angles rad, rates rad/s; a field the device left empty is NaN (or absent
 // optional / -1 for counts). Latitude north and longitude east are positive.
@@ -122,19 +123,19 @@ struct NmeaZda {
   int zone_minutes = 0;
 };
 
-enum class NmeaType : std::uint8_t { Gga, Rmc, Vtg, Gsa, Gst, Hdt, Hdg, Rot, Vbw, Zda };
+/// PGANIMU: a levelled IMU's yaw rate and horizontal body acceleration (Gannet's proprietary
+/// sentence, written by `gannet hil`; nmea_encoder.hpp has the format).
+struct NmeaImu {
+  std::optional<NmeaTimeOfDay> utc;
+  double yaw_rate_rps = kNmeaAbsent;       ///< positive to starboard
+  double accel_forward_mps2 = kNmeaAbsent;
+  double accel_starboard_mps2 = kNmeaAbsent;
+};
+
+enum class NmeaType : std::uint8_t { Gga, Rmc, Vtg, Gsa, Gst, Hdt, Hdg, Rot, Vbw, Zda, Imu };
 
 /// Three-letter formatter ("GGA") of a type.
 std::string_view nmea_type_name(NmeaType type) noexcept;
-
-/// One accepted sentence.
-struct NmeaSentence {
-  NmeaType type = NmeaType::Gga;
-  std::array<char, 2> talker{};  ///< e.g. {'G','N'}
-  std::variant<NmeaGga, NmeaRmc, NmeaVtg, NmeaGsa, NmeaGst, NmeaHdt, NmeaHdg, NmeaRot, NmeaVbw,
-               NmeaZda>
-      data;
-};
 
 /// Why the decoder dropped a sentence.
 enum class NmeaReject : std::uint8_t {
@@ -142,11 +143,26 @@ enum class NmeaReject : std::uint8_t {
   BadChecksum,     ///< the transmitted checksum does not match
   NoChecksum,      ///< the line ended before a '*hh' checksum
   BadFraming,      ///< control/binary byte, overlong, cut off by a new '$', bad hex digit
-  BadField,        ///< checksum fine but a field is not what the sentence allows
+  BadField,        ///< checksum fine but a field is not what the sentence allows (as a
+                   ///< warning on an accepted GGA/RMC: its time or date field only)
   TooFewFields,    ///< checksum fine but the sentence is truncated
   Unsupported,     ///< checksum fine, a type this decoder does not decode (GSV, TXT, P...)
 };
 std::string_view nmea_reject_name(NmeaReject reason) noexcept;
+
+/// One accepted sentence.
+struct NmeaSentence {
+  NmeaType type = NmeaType::Gga;
+  std::array<char, 2> talker{};  ///< e.g. {'G','N'}
+  std::variant<NmeaGga, NmeaRmc, NmeaVtg, NmeaGsa, NmeaGst, NmeaHdt, NmeaHdg, NmeaRot, NmeaVbw,
+               NmeaZda, NmeaImu>
+      data;
+  /// BadField when a GGA/RMC was accepted although its time (or RMC date) field was malformed:
+  /// that field reads as absent, the position and the rest are good (gpsd does the same).
+  NmeaReject warning = NmeaReject::None;
+  std::uint8_t warning_field = 0;  ///< 1-based field number of the warning, 0 if none
+};
+
 
 /// Counters since construction (or reset()).
 struct NmeaStats {
@@ -158,6 +174,9 @@ struct NmeaStats {
   std::uint64_t too_few_fields = 0;
   std::uint64_t unsupported = 0;
   std::uint64_t garbage_bytes = 0;  ///< bytes outside any sentence (binary protocols, noise)
+  /// Accepted GGA/RMC whose time or date field was malformed (NmeaSentence::warning); these are
+  /// in `accepted`, not in `bad_field`.
+  std::uint64_t bad_field_warnings = 0;
 
   std::uint64_t rejected_checksum() const noexcept { return bad_checksum + no_checksum; }
   std::uint64_t malformed() const noexcept { return bad_framing + bad_field + too_few_fields; }

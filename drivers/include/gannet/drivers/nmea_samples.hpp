@@ -10,6 +10,7 @@
 //                                           else yaw_rate_valid = false)
 //   HDG (only while no HDT is seen)      -> HeadingSample, magnetic + deviation + variation
 //   VBW with water speed valid           -> DopplerSample (longitudinal, transverse)
+//   PGANIMU (all fields present)         -> ImuSample
 // Stamps are the arrival time given by the caller (a receiver's latency is the filters'
 // business). Pure and allocation-free.
 
@@ -25,6 +26,7 @@ struct NmeaSamples {
   std::optional<math::GpsFix> gps;
   std::optional<math::HeadingSample> heading;
   std::optional<math::DopplerSample> doppler;
+  std::optional<math::ImuSample> imu;
   double lat_rad = 0.0;  ///< of `gps`, for display
   double lon_rad = 0.0;
 };

@@ -24,6 +24,8 @@ class NavSink {
   virtual void push(const math::GpsFix& s) noexcept = 0;
   virtual void push(const math::HeadingSample& s) noexcept = 0;
   virtual void push(const math::DopplerSample& s) noexcept = 0;
+  /// IMU samples (nav drivers sending PGANIMU); a sink without an IMU input ignores them.
+  virtual void push(const math::ImuSample&) noexcept {}
 };
 
 /// Health of one driver, for status.

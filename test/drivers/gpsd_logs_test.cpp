@@ -1,0 +1,163 @@
+#include "gannet/drivers/nmea_decoder.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "gannet/math/angles.hpp"
+
+// The decoder against real receivers: gpsd's regression logs (GANNET_SHARED_DIR/gpsd-logs,
+// read in place) and gpsd's own decoding of them (the .chk files). Every TPV that gpsd built
+// from a GGA or RMC of the log must be decoded by us at the same UTC time of day, to the
+// 1e-9° gpsd prints, and with the same date where the RMC carries one.
+
+namespace gannet::drivers {
+namespace {
+
+using nlohmann::json;
+
+const std::filesystem::path kLogs = std::filesystem::path(GANNET_SHARED_DIR) / "gpsd-logs";
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+struct Position {
+  double lat_deg = 0.0;
+  double lon_deg = 0.0;
+  std::optional<std::chrono::year_month_day> date;
+};
+
+/// "2019-04-06T23:57:24.020Z" -> milliseconds of the day and the date.
+bool parse_iso(const std::string& t, std::int64_t& ms, std::chrono::year_month_day& date) {
+  int y = 0, mo = 0, d = 0, hh = 0, mm = 0;
+  double ss = 0.0;
+  if (std::sscanf(t.c_str(), "%d-%d-%dT%d:%d:%lfZ", &y, &mo, &d, &hh, &mm, &ss) != 6) return false;
+  ms = (static_cast<std::int64_t>(hh) * 3600 + mm * 60) * 1000 + std::llround(ss * 1000.0);
+  date = std::chrono::year_month_day{std::chrono::year{y}, std::chrono::month{static_cast<unsigned>(mo)},
+                                     std::chrono::day{static_cast<unsigned>(d)}};
+  return true;
+}
+
+/// UTC times (ms of day) of the log's GGA/RMC lines with a correct checksum and a latitude:
+/// the fixes gpsd could have taken from a sentence we decode, found without our decoder.
+std::set<std::int64_t> raw_fix_times(const std::string& log) {
+  std::set<std::int64_t> out;
+  std::istringstream in(log);
+  std::string line;
+  while (std::getline(in, line)) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == '\n')) line.pop_back();
+    const auto star = line.rfind('*');
+    if (line.size() < 7 || line[0] != '$' || star == std::string::npos || star + 3 != line.size()) continue;
+    const std::string type = line.substr(3, 3);
+    if (type != "GGA" && type != "RMC") continue;
+    unsigned sum = 0;
+    for (std::size_t i = 1; i < star; ++i) sum ^= static_cast<unsigned char>(line[i]);
+    if (std::strtoul(line.substr(star + 1).c_str(), nullptr, 16) != sum) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line.substr(1, star - 1));
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    const std::size_t lat = type == "GGA" ? 2 : 3;
+    if (f.size() <= lat + 1 || f[lat].empty() || f[1].size() < 6) continue;
+    const int hh = std::stoi(f[1].substr(0, 2)), mm = std::stoi(f[1].substr(2, 2));
+    const double s = std::stod(f[1].substr(4));
+    out.insert((static_cast<std::int64_t>(hh) * 3600 + mm * 60) * 1000 + std::llround(s * 1000.0));
+  }
+  return out;
+}
+
+class GpsdLog : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(GpsdLog, EveryGpsdFixFromGgaOrRmcIsDecodedAtTheSamePosition) {
+  const auto log_path = kLogs / (std::string(GetParam()) + ".log");
+  if (!std::filesystem::exists(log_path)) GTEST_SKIP() << "no " << log_path;
+  const std::string log = read_file(log_path);
+  const std::string chk = read_file(kLogs / (std::string(GetParam()) + ".log.chk"));
+  ASSERT_FALSE(log.empty());
+  ASSERT_FALSE(chk.empty());
+
+  NmeaDecoder d;
+  std::multimap<std::int64_t, Position> decoded;
+  for (const char c : log) {
+    if (d.feed(c) != NmeaFeed::Accepted) continue;
+    const NmeaSentence& s = d.sentence();
+    std::optional<NmeaTimeOfDay> utc;
+    Position p;
+    if (const auto* g = std::get_if<NmeaGga>(&s.data)) {
+      utc = g->utc, p.lat_deg = math::rad_to_deg(g->lat_rad), p.lon_deg = math::rad_to_deg(g->lon_rad);
+    } else if (const auto* r = std::get_if<NmeaRmc>(&s.data)) {
+      utc = r->utc, p.lat_deg = math::rad_to_deg(r->lat_rad), p.lon_deg = math::rad_to_deg(r->lon_rad);
+      p.date = r->date;
+    }
+    if (utc && !std::isnan(p.lat_deg) && !std::isnan(p.lon_deg)) decoded.emplace(utc->count(), p);
+  }
+  const std::set<std::int64_t> raw = raw_fix_times(log);
+
+  std::size_t tpvs = 0, compared = 0, dates = 0;
+  std::istringstream in(chk);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] != '{') continue;
+    const json j = json::parse(line, nullptr, false);
+    if (j.is_discarded() || j.value("class", "") != "TPV" || !j.contains("time") || !j.contains("lat") ||
+        !j.contains("lon"))
+      continue;
+    ++tpvs;
+    std::int64_t ms = 0;
+    std::chrono::year_month_day date{};
+    ASSERT_TRUE(parse_iso(j["time"].get<std::string>(), ms, date)) << j["time"];
+    if (!raw.contains(ms)) continue;  // gpsd took it from GLL, GNS or a proprietary sentence
+    const auto [lo, hi] = decoded.equal_range(ms);
+    ASSERT_NE(lo, hi) << GetParam() << ": gpsd's fix at " << j["time"] << " was not decoded";
+    const double lat = j["lat"].get<double>(), lon = j["lon"].get<double>();
+    bool same = false;
+    bool date_checked = false;
+    for (auto it = lo; it != hi; ++it) {
+      // gpsd prints 9 decimals: half a unit of the last digit plus rounding.
+      if (std::abs(it->second.lat_deg - lat) <= 6e-10 && std::abs(it->second.lon_deg - lon) <= 6e-10) same = true;
+      if (it->second.date) {
+        EXPECT_EQ(*it->second.date, date) << GetParam() << " " << j["time"];
+        date_checked = true;
+      }
+    }
+    EXPECT_TRUE(same) << GetParam() << " " << j["time"] << ": gpsd " << lat << ", " << lon << "; ours "
+                      << lo->second.lat_deg << ", " << lo->second.lon_deg;
+    ++compared;
+    dates += date_checked ? 1 : 0;
+  }
+  std::printf("%s: %zu TPV with time, %zu compared (%zu with an RMC date); decoder %llu accepted, "
+              "%llu rejected by checksum, %llu malformed, %llu unsupported, %llu bad_field warnings\n",
+              GetParam(), tpvs, compared, dates, static_cast<unsigned long long>(d.stats().accepted),
+              static_cast<unsigned long long>(d.stats().rejected_checksum()),
+              static_cast<unsigned long long>(d.stats().malformed()),
+              static_cast<unsigned long long>(d.stats().unsupported),
+              static_cast<unsigned long long>(d.stats().bad_field_warnings));
+  EXPECT_GT(compared, 0u) << GetParam() << ": no gpsd fix came from a GGA or RMC";
+}
+
+INSTANTIATE_TEST_SUITE_P(ReceiverLogs, GpsdLog,
+                         ::testing::Values("gp-320fw-2019-04-06-overflow", "bu353s4", "furuno_gl_ga", "garmin17n",
+                                           "haicom-305N", "mt3339", "neo-m8n", "nmea-rtk", "quectel-L70",
+                                           "skytraq-A8", "sl869", "st-teseo-liv3f", "telit-he910", "ublox-neo-m8n",
+                                           "ublox-zed-f9p-nmea"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace gannet::drivers
