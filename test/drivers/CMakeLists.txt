@@ -47,6 +47,12 @@ gannet_add_test(drivers_actuator_test
   SOURCES actuator_protocol_test.cpp thruster_node_test.cpp
   DEPS gannet::drivers gannet_test_support
 )
+# gannet hil's boat: NMEA encoder round trips, thruster nodes on CAN driving the model, the
+# sensors' text read back by the onboard decoder (loopback bus, fake clock).
+gannet_add_test(drivers_hil_test
+  SOURCES hil_boat_test.cpp
+  DEPS gannet::drivers
+)
 gannet_add_test(drivers_nav_test
   SOURCES nmea_samples_test.cpp driver_set_test.cpp
   DEPS gannet::drivers
