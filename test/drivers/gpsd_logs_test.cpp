@@ -105,7 +105,7 @@ TEST_P(GpsdLog, EveryGpsdFixFromGgaOrRmcIsDecodedAtTheSamePosition) {
   }
   const std::set<std::int64_t> raw = raw_fix_times(log);
 
-  std::size_t tpvs = 0, compared = 0, dates = 0;
+  std::size_t tpvs = 0, compared = 0, dates = 0, rollovers = 0;
   std::istringstream in(chk);
   std::string line;
   while (std::getline(in, line)) {
@@ -128,7 +128,11 @@ TEST_P(GpsdLog, EveryGpsdFixFromGgaOrRmcIsDecodedAtTheSamePosition) {
       // gpsd prints 9 decimals: half a unit of the last digit plus rounding.
       if (std::abs(it->second.lat_deg - lat) <= 6e-10 && std::abs(it->second.lon_deg - lon) <= 6e-10) same = true;
       if (it->second.date) {
-        EXPECT_EQ(*it->second.date, date) << GetParam() << " " << j["time"];
+        // gpsd moves dates it judges to be before a week-number rollover by 1024 weeks (the
+        // neo-m8n log's 2015-03-18 is reported as 2034-11-01); the wire date is ours.
+        const auto moved = std::chrono::year_month_day{std::chrono::sys_days{*it->second.date} + std::chrono::weeks{1024}};
+        EXPECT_TRUE(*it->second.date == date || moved == date) << GetParam() << " " << j["time"];
+        rollovers += (moved == date) ? 1 : 0;
         date_checked = true;
       }
     }
@@ -137,9 +141,9 @@ TEST_P(GpsdLog, EveryGpsdFixFromGgaOrRmcIsDecodedAtTheSamePosition) {
     ++compared;
     dates += date_checked ? 1 : 0;
   }
-  std::printf("%s: %zu TPV with time, %zu compared (%zu with an RMC date); decoder %llu accepted, "
+  std::printf("%s: %zu TPV with time, %zu compared (%zu with an RMC date, %zu of them moved 1024 weeks by gpsd); decoder %llu accepted, "
               "%llu rejected by checksum, %llu malformed, %llu unsupported, %llu bad_field warnings\n",
-              GetParam(), tpvs, compared, dates, static_cast<unsigned long long>(d.stats().accepted),
+              GetParam(), tpvs, compared, dates, rollovers, static_cast<unsigned long long>(d.stats().accepted),
               static_cast<unsigned long long>(d.stats().rejected_checksum()),
               static_cast<unsigned long long>(d.stats().malformed()),
               static_cast<unsigned long long>(d.stats().unsupported),
@@ -147,13 +151,14 @@ TEST_P(GpsdLog, EveryGpsdFixFromGgaOrRmcIsDecodedAtTheSamePosition) {
   EXPECT_GT(compared, 0u) << GetParam() << ": no gpsd fix came from a GGA or RMC";
 }
 
+// The NMEA logs of the collection; skytraq-A8 and ublox-neo-m8n are binary protocols (Skytraq
+// 0xA8, UBX), sounder.log has its positions in GLL only, the ais-* logs are AIVDM.
 INSTANTIATE_TEST_SUITE_P(ReceiverLogs, GpsdLog,
                          ::testing::Values("gp-320fw-2019-04-06-overflow", "bu353s4", "furuno_gl_ga", "garmin17n",
-                                           "haicom-305N", "mt3339", "neo-m8n", "nmea-rtk", "quectel-L70",
-                                           "skytraq-A8", "sl869", "st-teseo-liv3f", "telit-he910", "ublox-neo-m8n",
-                                           "ublox-zed-f9p-nmea"),
-                         [](const auto& info) {
-                           std::string n = info.param;
+                                           "haicom-305N", "mt3339", "neo-m8n", "nmea-rtk", "quectel-L70", "sl869",
+                                           "st-teseo-liv3f", "telit-he910", "ublox-zed-f9p-nmea"),
+                         [](const ::testing::TestParamInfo<const char*>& p) {
+                           std::string n = p.param;
                            for (char& c : n)
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return n;
