@@ -217,7 +217,7 @@ int run_hil(const HilArgs& a) {
   int signal = 0;
   while (signal == 0) {
     const math::Time now = clock();
-    if (a.duration_s > 0 && math::to_seconds(now) >= a.duration_s) break;
+    if (a.duration_s > 0 && math::to_seconds(now.time_since_epoch()) >= a.duration_s) break;
     gnss_text.clear();
     sensor_text.clear();
     boat->step(now, gnss_text, sensor_text);
@@ -230,7 +230,7 @@ int run_hil(const HilArgs& a) {
     if (truth && now >= next_truth) {
       const auto& tr = boat->truth();
       const auto applied = boat->applied_thrust_n();
-      std::fprintf(truth, "%.3f,%.4f,%.4f,%.3f,%.4f,%.1f,%.1f\n", math::to_seconds(now), tr.pos_ned_m.x(),
+      std::fprintf(truth, "%.3f,%.4f,%.4f,%.3f,%.4f,%.1f,%.1f\n", math::to_seconds(now.time_since_epoch()), tr.pos_ned_m.x(),
                    tr.pos_ned_m.y(), math::rad_to_deg(tr.heading_rad), tr.vel_ned_mps.norm(), applied.x(),
                    applied.y());
       next_truth += std::chrono::milliseconds(100);
@@ -246,7 +246,7 @@ int run_hil(const HilArgs& a) {
   std::fprintf(stderr,
                "gannet hil: stopped after %.1f s: %llu fixes, %llu headings, %llu imu, %llu doppler; %llu setpoints, "
                "%llu frames in, %llu out; %llu bytes dropped (no reader)\n",
-               math::to_seconds(clock()), static_cast<unsigned long long>(s.fixes),
+               math::to_seconds(clock().time_since_epoch()), static_cast<unsigned long long>(s.fixes),
                static_cast<unsigned long long>(s.headings), static_cast<unsigned long long>(s.imus),
                static_cast<unsigned long long>(s.dopplers), static_cast<unsigned long long>(s.setpoints),
                static_cast<unsigned long long>(s.frames_in), static_cast<unsigned long long>(s.frames_out),

@@ -33,6 +33,7 @@ void ActuatorTask::do_start(math::Time now) noexcept {
   status_ = {};
   status_time_ = {};
   started_ = now;
+  updated_ = false;
   next_heartbeat_ = now;
   bus_state_ = CanBusState::Active;
   set_health(HealthLevel::Ok, "", now);
@@ -51,6 +52,19 @@ math::ThrusterCommand ActuatorTask::applied() const noexcept {
 }
 
 void ActuatorTask::do_update(math::Time now, math::Duration /*dt*/) noexcept {
+  // Not updated for longer than the status timeout (the onboard loop idles between missions,
+  // while real nodes keep sending): the receive queue holds only old frames (a full queue keeps
+  // the oldest). Drop them and watch afresh from now, with the same grace as at start.
+  if (updated_ && now - last_update_ > status_timeout_) {
+    CanFrame stale;
+    while (bus_.receive(stale)) {
+    }
+    status_ = {};
+    status_time_ = {};
+    started_ = now;
+  }
+  updated_ = true;
+  last_update_ = now;
   CanEvent e;
   while (bus_.poll_event(e))
     if (e.kind == CanEventKind::StateChanged || e.kind == CanEventKind::ErrorFrame ||

@@ -27,6 +27,13 @@ class DriverVehicleIo final : public VehicleIo {
 
   bool live_navigation() const noexcept override { return !set_->nav().empty(); }
 
+  std::optional<math::GeodeticPosition> driver_origin() const noexcept override {
+    if (set_->nav().empty()) return std::nullopt;
+    return set_->plane().origin();
+  }
+
+  void set_mission_origin(const math::GeodeticPosition& origin) noexcept override { mission_plane_.emplace(origin); }
+
   void sense(math::Time loop_now, NavSink& sink) noexcept override {
     const math::Duration shift = loop_now - set_->io().now();
     for (auto& n : set_->nav()) {
@@ -35,7 +42,15 @@ class DriverVehicleIo final : public VehicleIo {
       math::HeadingSample h;
       math::DopplerSample d;
       math::ImuSample m;
-      while (ch.pop(g)) g.stamp += shift, sink.push(g);
+      while (ch.pop(g)) {
+        g.stamp += shift;
+        if (mission_plane_) {
+          // The drivers project about the config's origin; the mission frame is the plan's.
+          const auto p = set_->plane().to_geodetic({g.pos_ned_m.x(), g.pos_ned_m.y(), 0.0});
+          g.pos_ned_m = mission_plane_->to_ned_horizontal(p.lat_rad, p.lon_rad);
+        }
+        sink.push(g);
+      }
       while (ch.pop(h)) h.stamp += shift, sink.push(h);
       while (ch.pop(d)) d.stamp += shift, sink.push(d);
       while (ch.pop(m)) m.stamp += shift, sink.push(m);
@@ -88,6 +103,7 @@ class DriverVehicleIo final : public VehicleIo {
 
  private:
   std::unique_ptr<drivers::DriverSet> set_;
+  std::optional<math::LocalTangentPlane> mission_plane_;
   math::Time last_{};
   std::mutex events_mu_;
   std::vector<std::string> events_;

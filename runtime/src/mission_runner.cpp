@@ -44,6 +44,8 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
       allocation_(vehicle_.hull, vehicle_.thrusters) {
   max_speed_mps_ = vehicle_.model_max_speed_mps();
   live_ = options_.io && options_.io->live_navigation();
+  if (options_.io && plan_.origin_lat_deg && plan_.origin_lon_deg)
+    options_.io->set_mission_origin({math::deg_to_rad(*plan_.origin_lat_deg), math::deg_to_rad(*plan_.origin_lon_deg), 0.0});
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   sim_.reset(math::Time{}, init);

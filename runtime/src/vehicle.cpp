@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "gannet/engine/pnml.hpp"
+#include "gannet/math/angles.hpp"
 #include "gannet/runtime/vehicle_io.hpp"
 #include "gannet/storage/database.hpp"
 #include "gannet/storage/log_writer.hpp"
@@ -490,10 +491,41 @@ Vehicle::~Vehicle() {
 const std::string& Vehicle::name() const noexcept { return impl_->opt.vehicle.name; }
 const drivers::VehicleDefinition& Vehicle::definition() const noexcept { return impl_->opt.vehicle; }
 
+namespace {
+
+/// One frame (the plan's origin): with latitude/longitude navigation a plan needs an origin,
+/// and a vehicle config origin far from the plan's is reported.
+void check_frame(missions::CheckReport& report, const VehicleIo& io) {
+  const auto driver_origin = io.driver_origin();
+  if (!driver_origin) return;
+  const missions::Plan& plan = *report.plan;
+  if (!plan.origin_lat_deg || !plan.origin_lon_deg) {
+    report.errors.push_back({"point.needs_origin", "/origin",
+                             "this vehicle navigates by latitude/longitude (its nav drivers): the plan needs an "
+                             "\"origin\" {lat, lon} to place its points",
+                             ""});
+    report.invalid_ = true;
+    return;
+  }
+  const math::Vec2 offset = math::LocalTangentPlane(*driver_origin)
+                                .to_ned_horizontal(math::deg_to_rad(*plan.origin_lat_deg), math::deg_to_rad(*plan.origin_lon_deg));
+  if (offset.norm() > kOriginWarningDistanceM) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg,
+                  "the plan's origin is %.1f km from the vehicle config's origin (%.6f, %.6f): the mission is flown "
+                  "in the plan's frame; check that this plan is meant for this vehicle",
+                  offset.norm() / 1000.0, math::rad_to_deg(driver_origin->lat_rad), math::rad_to_deg(driver_origin->lon_rad));
+    report.warnings.push_back({"origin.far_from_vehicle", "/origin", msg, ""});
+  }
+}
+
+}  // namespace
+
 UploadResult Vehicle::upload_plan(std::string_view text, std::string_view source) {
   Impl& I = *impl_;
   UploadResult out;
   auto report = std::make_shared<missions::CheckReport>(missions::check_plan(text, source, I.lookup()));
+  if (report->valid() && report->plan && I.opt.sim.io) check_frame(*report, *I.opt.sim.io);
   if (report->valid() && report->verified()) {
     out.plan_id = content_hash(text);
     std::ostringstream pnml;

@@ -198,4 +198,59 @@ TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) {
   fs::remove_all(dir);
 }
 
+// One frame: with a latitude/longitude navigation source, a plan without an origin is refused
+// at upload (point.needs_origin at /origin) and one whose origin is far from the vehicle
+// config's is accepted with a warning. The nav driver need not be reachable for this.
+TEST(GannetRun, LatLonNavigationNeedsThePlanOriginAndWarnsWhenItIsFar) {
+  const fs::path dir = fs::temp_directory_path() / ("gannet_frame_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const json config = {{"format", "gannet-vehicle-config-1"},
+                       {"vehicle", "morvarid"},
+                       {"origin", {{"lat_deg", 38.53}, {"lon_deg", -28.63}, {"height_m", 0}}},
+                       {"db", (dir / "run.db").string()},
+                       {"drivers", {{{"name", "gnss"}, {"kind", "nav"}, {"uri", "tcp://127.0.0.1:9"}}}}};
+  std::ofstream(dir / "vehicle.json") << config.dump(2);
+  Process onboard;
+  spawn(onboard, {"run", "--config", (dir / "vehicle.json").string(), "--listen", "127.0.0.1:0"}, dir / "run.err");
+  char line[512] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, onboard.out), nullptr) << read_text(dir / "run.err");
+  int port = 0;
+  ASSERT_EQ(std::sscanf(line, "listening on http://127.0.0.1:%d/", &port), 1) << line;
+
+  const std::string no_origin = R"({"gannet_plan": 1, "name": "no-origin", "vehicle": "morvarid",
+    "steps": [{"id": "leg", "do": "goto", "to": {"n": 40, "e": 0}, "speed_mps": 1.0, "timeout_s": 300}]})";
+  const std::string refused = http(port, "POST", "/api/plans", no_origin, "hil-test-token");
+  ASSERT_NE(refused.find(" 422 "), std::string::npos) << refused;
+  const json details = body_of(refused)["error"]["details"];
+  bool found = false;
+  for (const auto& d : details) found |= d["code"] == "point.needs_origin" && d["pointer"] == "/origin";
+  EXPECT_TRUE(found) << details.dump();
+
+  // 0.1° of latitude north of the config's origin: about 11 km.
+  const std::string far = R"({"gannet_plan": 1, "name": "far", "vehicle": "morvarid", "origin": {"lat": 38.63, "lon": -28.63},
+    "steps": [{"id": "leg", "do": "goto", "to": {"n": 40, "e": 0}, "speed_mps": 1.0, "timeout_s": 300}]})";
+  const std::string accepted = http(port, "POST", "/api/plans", far, "hil-test-token");
+  ASSERT_NE(accepted.find(" 201 "), std::string::npos) << accepted;
+  const json warnings = body_of(accepted)["report"]["warnings"];
+  found = false;
+  for (const auto& w : warnings)
+    found |= w["code"] == "origin.far_from_vehicle" && w["pointer"] == "/origin" &&
+             w["message"].get<std::string>().find("11.1 km") != std::string::npos;
+  EXPECT_TRUE(found) << warnings.dump();
+
+  // Near the config's origin (300 m): no warning.
+  const std::string near = R"({"gannet_plan": 1, "name": "near", "vehicle": "morvarid", "origin": {"lat": 38.5327, "lon": -28.63},
+    "steps": [{"id": "leg", "do": "goto", "to": {"n": 40, "e": 0}, "speed_mps": 1.0, "timeout_s": 300}]})";
+  const std::string ok = http(port, "POST", "/api/plans", near, "hil-test-token");
+  ASSERT_NE(ok.find(" 201 "), std::string::npos) << ok;
+  for (const auto& w : body_of(ok)["report"]["warnings"]) EXPECT_NE(w["code"], "origin.far_from_vehicle") << w.dump();
+
+  ::kill(onboard.pid, SIGTERM);
+  int st = 0;
+  ::waitpid(onboard.pid, &st, 0);
+  onboard.pid = -1;
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  fs::remove_all(dir);
+}
+
 }  // namespace

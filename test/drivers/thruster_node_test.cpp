@@ -253,6 +253,50 @@ TEST(ActuatorTask, ReportsTheEmergencyStopAsDegraded) {
   EXPECT_EQ(r.task.health().reason, "actuator.estop");
 }
 
+// Real nodes keep sending status while the onboard loop idles between missions; the queue
+// fills with old frames. The next mission's first updates must not see them as stale status.
+TEST(ActuatorTask, AnIdleGapDoesNotFaultOnTheFramesQueuedMeanwhile) {
+  TaskRig r("idle-gap");
+  const math::Duration dt = 20ms;
+  Time t{};
+  for (int k = 0; k < 100; ++k, t += dt) {
+    r.task.update(t, dt);
+    r.port.step(t);
+    r.stbd.step(t);
+  }
+  EXPECT_EQ(r.task.health().level, tasks::HealthLevel::Ok);
+  for (int k = 0; k < 1000; ++k, t += dt) {  // 20 s idle: 400 status frames, more than the queue holds
+    r.port.step(t);
+    r.stbd.step(t);
+  }
+  (void)r.events();
+  for (int k = 0; k < 100; ++k, t += dt) {
+    r.task.update(t, dt);
+    r.port.step(t);
+    r.stbd.step(t);
+    ASSERT_EQ(r.task.health().level, tasks::HealthLevel::Ok) << k << " " << r.task.health().reason;
+  }
+  for (const auto& e : r.events()) EXPECT_NE(e.kind, tasks::TaskEventKind::Fault) << e.code;
+}
+
+// A gap within the timeout is not a restart: a node that stopped sending is still caught.
+TEST(ActuatorTask, AShortGapStillCatchesASilentNode) {
+  TaskRig r("short-gap");
+  const math::Duration dt = 20ms;
+  Time t{};
+  for (int k = 0; k < 100; ++k, t += dt) {
+    r.task.update(t, dt);
+    r.port.step(t);
+    r.stbd.step(t);
+  }
+  for (int k = 0; k < 30; ++k, t += dt) {  // 0.6 s: port keeps sending, the updates go on
+    r.task.update(t, dt);
+    r.port.step(t);
+  }
+  EXPECT_EQ(r.task.health().level, tasks::HealthLevel::Fault);
+  EXPECT_EQ(r.task.health().reason, "actuator.status_timeout");
+}
+
 TEST(ActuatorTask, UpdateAllocatesNothing) {
   TaskRig r("task-alloc");
   r.task.set_command({Time{}, 10.0, 10.0});

@@ -11,6 +11,8 @@
 //   Degraded "actuator.estop"        the nodes report the emergency stop latched
 //   Degraded "can.error_passive"     the bus is error-passive or error-warning
 //   FaultCleared / Recovered when the condition is gone.
+// An update after a gap longer than status_timeout_s (the loop idled) discards the frames
+// queued meanwhile and watches afresh, with the start's grace.
 
 #include <array>
 #include <optional>
@@ -60,6 +62,8 @@ class ActuatorTask final : public tasks::SystemTask {
   std::array<std::optional<actuator::Status>, 2> status_{};
   std::array<math::Time, 2> status_time_{};
   math::Time started_{};
+  math::Time last_update_{};
+  bool updated_ = false;
   math::Time next_heartbeat_{};
   CanBusState bus_state_ = CanBusState::Active;
   std::uint8_t counter_ = 0;

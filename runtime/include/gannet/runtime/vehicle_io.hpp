@@ -9,13 +9,20 @@
 //     loopback bus, the simulated vehicle still moves, driven by the thrust the nodes report.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "gannet/drivers/driver_set.hpp"
+#include "gannet/math/geodesy.hpp"
 #include "gannet/math/signals.hpp"
 
 namespace gannet::runtime {
+
+/// A plan whose origin is farther than this from the vehicle config's origin (the drivers'
+/// projection origin) is reported at upload ("origin.far_from_vehicle", a warning): the
+/// mission is still flown in the plan's frame, but the plan is likely meant for another place.
+inline constexpr double kOriginWarningDistanceM = 5000.0;
 
 /// Receives the samples of one sense() (the loop's filters).
 class NavSink {
@@ -42,6 +49,12 @@ class VehicleIo {
   virtual ~VehicleIo() = default;
   /// True when navigation comes from real sensors (no simulated plant, no true state).
   [[nodiscard]] virtual bool live_navigation() const noexcept = 0;
+  /// The origin the drivers project latitude/longitude about (the vehicle config's), when
+  /// navigation is live; nullopt otherwise.
+  [[nodiscard]] virtual std::optional<math::GeodeticPosition> driver_origin() const noexcept { return std::nullopt; }
+  /// One frame: from now on, sense() gives positions in NED about `origin` (the plan's),
+  /// whatever origin the drivers project about. Called by the loop at mission start.
+  virtual void set_mission_origin(const math::GeodeticPosition& /*origin*/) noexcept {}
   /// Hands every sample that arrived up to now to `sink`, re-stamped on the loop's clock
   /// `loop_now` (keeping each sample's age).
   virtual void sense(math::Time loop_now, NavSink& sink) noexcept = 0;
