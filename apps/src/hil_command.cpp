@@ -202,7 +202,7 @@ int run_hil(const HilArgs& a) {
   if (!a.truth.empty()) {
     truth = std::fopen(a.truth.c_str(), "w");
     if (!truth) return fail("--truth: cannot write " + a.truth);
-    std::fputs("t_s,n_m,e_m,heading_deg,speed_mps,port_n,stbd_n\n", truth);
+    std::fputs("t_s,wall_ms,n_m,e_m,heading_deg,speed_mps,port_n,stbd_n\n", truth);
   }
   io.start();
   std::printf("gannet hil: boat %s at %.7f,%.7f; nmea %s%s%s; can %s\n", resolved.vehicle->name.c_str(), origin[0],
@@ -230,7 +230,11 @@ int run_hil(const HilArgs& a) {
     if (truth && now >= next_truth) {
       const auto& tr = boat->truth();
       const auto applied = boat->applied_thrust_n();
-      std::fprintf(truth, "%.3f,%.4f,%.4f,%.3f,%.4f,%.1f,%.1f\n", math::to_seconds(now.time_since_epoch()), tr.pos_ned_m.x(),
+      const auto wall_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+      std::fprintf(truth, "%.3f,%lld,%.4f,%.4f,%.3f,%.4f,%.1f,%.1f\n", math::to_seconds(now.time_since_epoch()),
+                   static_cast<long long>(wall_ms), tr.pos_ned_m.x(),
                    tr.pos_ned_m.y(), math::rad_to_deg(tr.heading_rad), tr.vel_ned_mps.norm(), applied.x(),
                    applied.y());
       next_truth += std::chrono::milliseconds(100);

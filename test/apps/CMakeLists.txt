@@ -6,6 +6,7 @@ add_dependencies(run_command_test gannet)
 target_compile_definitions(run_command_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")
 # gannet hil + gannet run --config on an slcan pty and an NMEA pty, the survey flown in real time
 # (about 4 minutes), cross-track compared with gannet sim's.
-gannet_add_test(hil_mission_test SOURCES hil_mission_test.cpp DEPS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 600)
+find_package(SQLite3 REQUIRED)
+gannet_add_test(hil_mission_test SOURCES hil_mission_test.cpp DEPS nlohmann_json::nlohmann_json SQLite::SQLite3 LABELS integration TIMEOUT 600)
 add_dependencies(hil_mission_test gannet)
 target_compile_definitions(hil_mission_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")

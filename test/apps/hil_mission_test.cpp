@@ -1,8 +1,9 @@
 // A whole mission with the onboard stack on real protocols: `gannet hil` is the boat (thruster
 // nodes on an slcan pty, NMEA sensors on a pty), `gannet run --config` reads them with its
 // serial:// and slcan:// drivers (Gannet reads the pty directly; no gpsd in this loop), the
-// plan is uploaded through the API and flown to `completed` in real time. Its survey
-// cross-track RMS is compared with `gannet sim`'s for the same plan and seed.
+// plan is uploaded through the API and flown to `completed` in real time. Its transect
+// cross-track RMS on the true track (the boat's, from gannet hil --truth) is compared with
+// `gannet sim`'s for the same plan and seed (its true track from its run log), same measure.
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -23,6 +24,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <sqlite3.h>
 
 namespace {
 
@@ -101,35 +103,126 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
-TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) {
-  const fs::path dir = fs::temp_directory_path() / ("gannet_hil_" + std::to_string(::getpid()));
+struct Point {
+  double n = 0, e = 0;
+};
+struct Leg {
+  Point a, b;
+};
+
+/// The survey's transects: consecutive waypoints at least `min_length_m` apart (the turns
+/// between transects are shorter).
+std::vector<Leg> transects(const std::vector<Point>& w, double min_length_m) {
+  std::vector<Leg> out;
+  for (std::size_t i = 1; i < w.size(); ++i)
+    if (std::hypot(w[i].n - w[i - 1].n, w[i].e - w[i - 1].e) >= min_length_m) out.push_back({w[i - 1], w[i]});
+  return out;
+}
+
+struct Rms {
+  double rms_m = 0;
+  std::size_t n = 0;
+};
+
+/// Cross-track RMS of the track points that lie abreast a transect (their projection falls
+/// on it), each against the nearest such transect: the same measure for both runs.
+Rms transect_rms(const std::vector<Point>& track, const std::vector<Leg>& legs) {
+  double sum2 = 0;
+  std::size_t n = 0;
+  for (const Point& p : track) {
+    double best = 1e18;
+    for (const Leg& l : legs) {
+      const double dn = l.b.n - l.a.n, de = l.b.e - l.a.e, len = std::hypot(dn, de);
+      const double along = ((p.n - l.a.n) * dn + (p.e - l.a.e) * de) / len;
+      if (along < 0 || along > len) continue;
+      best = std::min(best, std::abs(((p.e - l.a.e) * dn - (p.n - l.a.n) * de) / len));
+    }
+    if (best < 1e17) sum2 += best * best, ++n;
+  }
+  return {n ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0, n};
+}
+
+/// The true track of the survey step from a `gannet sim --db` run log.
+std::vector<Point> sim_true_track(const fs::path& db_path) {
+  std::vector<Point> out;
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(db_path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return out;
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db, "SELECT true_n_m, true_e_m FROM telemetry WHERE step = 'survey' ORDER BY sim_time_s", -1, &st,
+                         nullptr) == SQLITE_OK) {
+    while (sqlite3_step(st) == SQLITE_ROW) out.push_back({sqlite3_column_double(st, 0), sqlite3_column_double(st, 1)});
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return out;
+}
+
+int free_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(s, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  socklen_t len = sizeof addr;
+  ::getsockname(s, reinterpret_cast<sockaddr*>(&addr), &len);
+  ::close(s);
+  return ntohs(addr.sin_port);
+}
+
+bool have_gpsd() { return std::system("test -x /usr/sbin/gpsd") == 0; }
+
+/// Flies test/apps/data/hil_survey.json through `gannet hil` and `gannet run --config`. The
+/// vehicle config's origin is 1 km north of the plan's: the drivers project about it, the
+/// mission frame is the plan's (a mix-up would put the boat 1 km outside the geofence).
+/// With `via_gpsd`, the GNSS sentences go to their own pty, read by a real gpsd (3.22) that
+/// Gannet's gpsd:// client watches; heading, IMU and Doppler stay on the serial pty.
+void fly_survey(bool via_gpsd) {
+  const fs::path dir = fs::temp_directory_path() / ("gannet_hil_" + std::to_string(::getpid()) + (via_gpsd ? "_gpsd" : ""));
   fs::create_directories(dir);
   const fs::path plan = kSource / "test/apps/data/hil_survey.json";
 
   // The boat: bounded by --duration even if this test dies.
   Process boat;
-  spawn(boat, {"hil", "--vehicle", "morvarid", "--origin", "38.53,-28.63", "--start", "0,0,0", "--seed", "1",
-               "--nmea", (dir / "nmea").string(), "--can-pty", (dir / "can").string(), "--duration", "500", "--truth",
-               (dir / "truth.csv").string()},
-        dir / "hil.err");
+  std::vector<std::string> hil_args = {"hil", "--vehicle", "morvarid", "--origin", "38.53,-28.63", "--start", "0,0,0",
+                                       "--seed", "1", "--nmea", (dir / "nmea").string(), "--can-pty",
+                                       (dir / "can").string(), "--duration", "500", "--truth", (dir / "truth.csv").string()};
+  if (via_gpsd) hil_args.insert(hil_args.end(), {"--gnss", (dir / "gnss").string()});
+  spawn(boat, hil_args, dir / "hil.err");
   char line[512] = {};
   ASSERT_NE(std::fgets(line, sizeof line, boat.out), nullptr) << read_text(dir / "hil.err");
   ASSERT_NE(std::string(line).find("gannet hil: boat morvarid"), std::string::npos) << line;
   ASSERT_TRUE(fs::is_symlink(dir / "nmea"));
   ASSERT_TRUE(fs::is_symlink(dir / "can"));
 
-  // The onboard process: its frame is the plan's origin; navigation and thrusters from drivers.
-  const json config = {
-      {"format", "gannet-vehicle-config-1"},
-      {"vehicle", "morvarid"},
-      {"origin", {{"lat_deg", 38.53}, {"lon_deg", -28.63}, {"height_m", 0}}},
-      {"db", (dir / "run.db").string()},
-      {"drivers",
-       {{{"name", "nav"}, {"kind", "nav"}, {"uri", "serial://" + (dir / "nmea").string() + "?baud=115200"}},
-        {{"name", "thrusters"},
-         {"kind", "can_actuators"},
-         {"uri", "slcan://" + (dir / "can").string() + "?bitrate=500000"},
-         {"params", {{"period_s", 0.05}, {"status_timeout_s", 0.3}}}}}}};
+  Process gpsd;
+  int gpsd_port = 0;
+  if (via_gpsd) {
+    gpsd_port = free_port();
+    // Bounded by timeout(1); -b: read only, never reconfigure the "receiver".
+    const std::string cmd = "exec timeout 500 /usr/sbin/gpsd -N -n -b -S " + std::to_string(gpsd_port) + " -F " +
+                            (dir / "gpsd.sock").string() + " " + (dir / "gnss").string() + " 2>" +
+                            (dir / "gpsd.err").string();
+    gpsd.pid = ::fork();
+    ASSERT_GE(gpsd.pid, 0);
+    if (gpsd.pid == 0) {
+      ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+  }
+
+  // The onboard process: navigation and thrusters from drivers.
+  json nav = json::array();
+  nav.push_back({{"name", via_gpsd ? "sensors" : "nav"}, {"kind", "nav"}, {"uri", "serial://" + (dir / "nmea").string() + "?baud=115200"}});
+  if (via_gpsd) nav.push_back({{"name", "gnss"}, {"kind", "nav"}, {"uri", "gpsd://127.0.0.1:" + std::to_string(gpsd_port)}});
+  nav.push_back({{"name", "thrusters"},
+                 {"kind", "can_actuators"},
+                 {"uri", "slcan://" + (dir / "can").string() + "?bitrate=500000"},
+                 {"params", {{"period_s", 0.05}, {"status_timeout_s", 0.3}}}});
+  const json config = {{"format", "gannet-vehicle-config-1"},
+                       {"vehicle", "morvarid"},
+                       {"origin", {{"lat_deg", 38.539}, {"lon_deg", -28.63}, {"height_m", 0}}},
+                       {"db", (dir / "run.db").string()},
+                       {"drivers", nav}};
   std::ofstream(dir / "vehicle.json") << config.dump(2);
   Process onboard;
   spawn(onboard, {"run", "--config", (dir / "vehicle.json").string(), "--listen", "127.0.0.1:0", "--log-rate", "10"},
@@ -159,20 +252,33 @@ TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) {
   ASSERT_EQ(state, "completed") << status.dump() << "\n" << read_text(dir / "run.err");
   // Live navigation: no true state in the onboard process.
   EXPECT_FALSE(status.contains("true_position") && !status["true_position"].is_null()) << status.dump();
-  for (const auto& t : status["tasks"])
-    if (std::string(t.value("name", "")).rfind("driver.", 0) == 0) EXPECT_EQ(t.value("health", "ok"), "ok") << t.dump();
-
-  // The survey's cross-track as the onboard loop scored it (on its estimate), every logged row.
-  const json tel = body_of(http(port, "GET", "/api/runs/" + std::to_string(run) + "/telemetry?limit=100000"));
-  double sum2 = 0;
-  std::size_t n = 0;
-  for (const auto& row : tel["telemetry"]) {
-    if (row.value("step", "") != "survey" || !row["cross_track_m"].is_number()) continue;
-    sum2 += std::pow(row["cross_track_m"].get<double>(), 2);
-    ++n;
+  std::size_t drivers_seen = 0;
+  for (const auto& t : status["tasks"]) {
+    if (std::string(t.value("name", "")).rfind("driver.", 0) != 0) continue;
+    ++drivers_seen;
+    EXPECT_EQ(t.value("faults", -1), 0) << t.dump();
+    EXPECT_TRUE(t["state"] == "connected" || t["state"] == "active") << t.dump();
   }
-  ASSERT_GT(n, 500u);  // 10 rows/s over a survey of about 150 s
-  const double hil_rms = std::sqrt(sum2 / static_cast<double>(n));
+  EXPECT_EQ(drivers_seen, via_gpsd ? 3u : 2u) << status.dump();
+
+  // The survey's legs (the plan's geometry as the vehicle serves it) and the mission's window.
+  const json stored = body_of(http(port, "GET", "/api/plans/" + id));
+  std::vector<Point> waypoints;
+  for (const auto& path : stored["geometry"]["paths"])
+    if (path["step"] == "survey")
+      for (const auto& p : path["points"]) waypoints.push_back({p[0].get<double>(), p[1].get<double>()});
+  const std::vector<Leg> legs = transects(waypoints, 30.0);
+  ASSERT_EQ(legs.size(), 2u) << stored["geometry"].dump();
+  const json events = body_of(http(port, "GET", "/api/runs/" + std::to_string(run) + "/events?limit=10000"))["events"];
+  ASSERT_GE(events.size(), 2u);
+  const std::int64_t wall_from = events.front()["wall_ms"], wall_to = events.back()["wall_ms"];
+  // The onboard loop's own figure, on its estimate (it has no truth), for the record.
+  const json tel = body_of(http(port, "GET", "/api/runs/" + std::to_string(run) + "/telemetry?limit=100000"));
+  double est_sum2 = 0;
+  std::size_t est_n = 0;
+  for (const auto& row : tel["telemetry"])
+    if (row.value("step", "") == "survey" && row["cross_track_m"].is_number() && row["cross_track_m"] != 0.0)
+      est_sum2 += std::pow(row["cross_track_m"].get<double>(), 2), ++est_n;
 
   ::kill(onboard.pid, SIGTERM);
   int st = 0;
@@ -183,19 +289,54 @@ TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) {
   ::waitpid(boat.pid, &st, 0);
   boat.pid = -1;
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << read_text(dir / "hil.err");
+  if (via_gpsd) {
+    ::kill(gpsd.pid, SIGTERM);
+    ::waitpid(gpsd.pid, nullptr, 0);
+    gpsd.pid = -1;
+  }
   const std::string hil_err = read_text(dir / "hil.err");
 
-  // The same plan and seed in `gannet sim` (simulated sensors, scored on the true track).
-  const std::string cmd = kGannet.string() + " sim " + plan.string() + " --seed 1 --quiet --report " +
-                          (dir / "sim.json").string() + " 2>&1";
+  // The boat's true track during the mission (gannet hil --truth, 10 Hz, wall-clock stamped).
+  std::vector<Point> hil_track;
+  {
+    std::ifstream in(dir / "truth.csv");
+    std::string row;
+    std::getline(in, row);
+    while (std::getline(in, row)) {
+      double t = 0, n = 0, e = 0;
+      long long wall = 0;
+      if (std::sscanf(row.c_str(), "%lf,%lld,%lf,%lf", &t, &wall, &n, &e) == 4 && wall >= wall_from && wall <= wall_to)
+        hil_track.push_back({n, e});
+    }
+  }
+  ASSERT_GT(hil_track.size(), 1000u);  // about 150 s at 10 Hz
+
+  // The same plan and seed in `gannet sim`: its true track from its run log at 10 Hz.
+  const std::string cmd = kGannet.string() + " sim " + plan.string() + " --seed 1 --quiet --log-rate 10 --db " +
+                          (dir / "sim.db").string() + " --report " + (dir / "sim.json").string() + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const json report = json::parse(read_text(dir / "sim.json"));
   ASSERT_EQ(report["outcome"], "completed");
-  const double sim_rms = report["survey_cross_track_rms_m"].get<double>();
-  std::printf("survey cross-track RMS: hil %.3f m (%zu rows, estimate), sim %.3f m (truth)\n%s", hil_rms, n, sim_rms,
-              hil_err.c_str());
-  EXPECT_NEAR(hil_rms, sim_rms, 0.3);
+  const std::vector<Point> sim_track = sim_true_track(dir / "sim.db");
+  ASSERT_GT(sim_track.size(), 1000u);
+
+  const Rms hil = transect_rms(hil_track, legs), sim = transect_rms(sim_track, legs);
+  std::printf("%s: transect cross-track RMS on the true track: hil %.3f m (%zu of %zu points on the legs), sim %.3f m "
+              "(%zu of %zu); the loops' own survey figures: onboard %.3f m (estimate, %zu rows), sim %.3f m (truth)\n%s",
+              via_gpsd ? "gpsd" : "direct", hil.rms_m, hil.n, hil_track.size(), sim.rms_m, sim.n, sim_track.size(),
+              est_n ? std::sqrt(est_sum2 / static_cast<double>(est_n)) : -1.0, est_n,
+              report["survey_cross_track_rms_m"].get<double>(), hil_err.c_str());
+  EXPECT_GT(hil.n, 800u);
+  EXPECT_GT(sim.n, 800u);
+  EXPECT_NEAR(hil.rms_m, sim.rms_m, 0.3);
   fs::remove_all(dir);
+}
+
+TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) { fly_survey(false); }
+
+TEST(GannetHil, TheSameWithGpsdBetweenTheReceiverAndTheOnboardStack) {
+  if (!have_gpsd()) GTEST_SKIP() << "gpsd not installed (apt-get install gpsd)";
+  fly_survey(true);
 }
 
 // One frame: with a latitude/longitude navigation source, a plan without an origin is refused
