@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -89,6 +90,11 @@ std::string http(int port, const std::string& method, const std::string& path, c
   while ((n = ::recv(s, buf, sizeof buf, 0)) > 0) resp.append(buf, static_cast<std::size_t>(n));
   ::close(s);
   return resp;
+}
+
+/// j[key] as a string, "" when absent or not a string (telemetry's step is null between steps).
+std::string str(const json& j, const char* key) {
+  return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();
 }
 
 json body_of(const std::string& resp) {
@@ -247,14 +253,14 @@ void fly_survey(bool via_gpsd) {
          std::chrono::steady_clock::now() - t0 < std::chrono::seconds(420)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     status = body_of(http(port, "GET", "/api/status"));
-    state = status.value("state", "");
+    state = str(status, "state");
   }
   ASSERT_EQ(state, "completed") << status.dump() << "\n" << read_text(dir / "run.err");
   // Live navigation: no true state in the onboard process.
   EXPECT_FALSE(status.contains("true_position") && !status["true_position"].is_null()) << status.dump();
   std::size_t drivers_seen = 0;
   for (const auto& t : status["tasks"]) {
-    if (std::string(t.value("name", "")).rfind("driver.", 0) != 0) continue;
+    if (str(t, "name").rfind("driver.", 0) != 0) continue;
     ++drivers_seen;
     EXPECT_EQ(t.value("faults", -1), 0) << t.dump();
     EXPECT_TRUE(t["state"] == "connected" || t["state"] == "active") << t.dump();
@@ -277,7 +283,7 @@ void fly_survey(bool via_gpsd) {
   double est_sum2 = 0;
   std::size_t est_n = 0;
   for (const auto& row : tel["telemetry"])
-    if (row.value("step", "") == "survey" && row["cross_track_m"].is_number() && row["cross_track_m"] != 0.0)
+    if (str(row, "step") == "survey" && row["cross_track_m"].is_number() && row["cross_track_m"] != 0.0)
       est_sum2 += std::pow(row["cross_track_m"].get<double>(), 2), ++est_n;
 
   ::kill(onboard.pid, SIGTERM);
@@ -337,6 +343,70 @@ TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) { fly_surv
 TEST(GannetHil, TheSameWithGpsdBetweenTheReceiverAndTheOnboardStack) {
   if (!have_gpsd()) GTEST_SKIP() << "gpsd not installed (apt-get install gpsd)";
   fly_survey(true);
+}
+
+// The boat's CAN side against an independent slcan implementation: python-can on the boat's
+// pty sends setpoints as a controller would; the nodes apply them, report status at 10 Hz and
+// heartbeats, and stop (watchdog bit, zero thrust) once the setpoints stop.
+TEST(GannetHil, ThrusterNodesAnswerAPythonCanController) {
+  if (std::system("/usr/bin/python3 -c 'import can, serial' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "python3-can not installed for /usr/bin/python3 (apt-get install python3-can)";
+  const fs::path dir = fs::temp_directory_path() / ("gannet_hil_can_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  Process boat;
+  spawn(boat, {"hil", "--vehicle", "morvarid", "--nmea", (dir / "nmea").string(), "--can-pty", (dir / "can").string(), "--duration", "20"},
+        dir / "hil.err");
+  char line[512] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, boat.out), nullptr) << read_text(dir / "hil.err");
+  const std::string cmd = "/usr/bin/python3 " + (kSource / "test/drivers/peers/hil_thruster_peer.py").string() +
+                          " --channel " + (dir / "can").string() + " --seconds 3 --port-n 100 --stbd-n -50";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  ASSERT_EQ(::pclose(p), 0) << out;
+  const json r = json::parse(out);
+  for (const auto& [node, thrust] : {std::pair{"1", 100.0}, std::pair{"2", -50.0}}) {
+    const json& s = r["status"][node];
+    EXPECT_GE(s["count"].get<int>(), 25) << r.dump();  // 10 Hz for 3 s
+    EXPECT_NEAR(s["thrust_n"].get<double>(), thrust, 0.05) << r.dump();
+    EXPECT_EQ(s["faults"].get<int>(), 0) << r.dump();
+    const json& q = r["silent"][node];
+    EXPECT_EQ(q["thrust_n"].get<double>(), 0.0) << r.dump();
+    EXPECT_EQ(q["faults"].get<int>() & 1, 1) << r.dump();  // watchdog
+  }
+  for (const char* node : {"1", "2"}) {
+    const json& beats = r["heartbeats"][node];
+    EXPECT_GE(beats.size(), 3u) << r.dump();
+    EXPECT_NE(std::find(beats.begin(), beats.end(), 1), beats.end()) << r.dump();  // operational
+    EXPECT_EQ(beats.back(), 2) << r.dump();                                          // stopped
+  }
+  ::kill(boat.pid, SIGTERM);
+  int st = 0;
+  ::waitpid(boat.pid, &st, 0);
+  boat.pid = -1;
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  fs::remove_all(dir);
+}
+
+// gannet hil refuses bad options with one clear line and exit 64.
+TEST(GannetHil, BadOptionsAreOneClearErrorAndExit64) {
+  for (const auto& [args, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"--can-pty /tmp/x", "--nmea"},
+           {"--nmea /tmp/gannet_hil_bad_n --can-pty /tmp/gannet_hil_bad_c --origin 95,0", "--origin"},
+           {"--nmea /tmp/gannet_hil_bad_n --can-pty /tmp/gannet_hil_bad_c --current 0.2", "--current"},
+           {"--nmea /tmp/gannet_hil_bad_n --can-pty /tmp/gannet_hil_bad_c --vehicle nosuchboat", "nosuchboat"},
+           {"--nmea /tmp/gannet_hil_bad_n", "--can-pty"},
+           {"--nmea /tmp/gannet_hil_bad_n --can-pty /tmp/gannet_hil_bad_c --gnss-rate 20", "--gnss-rate"}}) {
+    const std::string cmd = kGannet.string() + " hil " + args + " 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+    const int st = ::pclose(p);
+    EXPECT_EQ(WEXITSTATUS(st), 64) << args << ": " << out;
+    EXPECT_NE(out.find(expect), std::string::npos) << args << ": " << out;
+  }
 }
 
 // One frame: with a latitude/longitude navigation source, a plan without an origin is refused
