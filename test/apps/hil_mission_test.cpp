@@ -189,7 +189,7 @@ void fly_survey(bool via_gpsd) {
 
   // The boat: bounded by --duration even if this test dies.
   Process boat;
-  std::vector<std::string> hil_args = {"hil", "--vehicle", "morvarid", "--origin", "38.53,-28.63", "--start", "0,0,0",
+  std::vector<std::string> hil_args = {"hil", "--vehicle", "morvarid", "--origin", "38.53,-28.63", "--start", "-10,-20,0",
                                        "--seed", "1", "--nmea", (dir / "nmea").string(), "--can-pty",
                                        (dir / "can").string(), "--duration", "500", "--truth", (dir / "truth.csv").string()};
   if (via_gpsd) hil_args.insert(hil_args.end(), {"--gnss", (dir / "gnss").string()});
@@ -223,7 +223,9 @@ void fly_survey(bool via_gpsd) {
   nav.push_back({{"name", "thrusters"},
                  {"kind", "can_actuators"},
                  {"uri", "slcan://" + (dir / "can").string() + "?bitrate=500000"},
-                 {"params", {{"period_s", 0.05}, {"status_timeout_s", 0.3}}}});
+                 // 1 s instead of the default 0.3 s: a shared CI machine is no real-time system,
+                 // and two loaded processes have been seen stalling together for over 0.3 s.
+                 {"params", {{"period_s", 0.05}, {"status_timeout_s", 1.0}}}});
   const json config = {{"format", "gannet-vehicle-config-1"},
                        {"vehicle", "morvarid"},
                        {"origin", {{"lat_deg", 38.539}, {"lon_deg", -28.63}, {"height_m", 0}}},
