@@ -182,8 +182,9 @@ bool have_gpsd() { return std::system("test -x /usr/sbin/gpsd") == 0; }
 /// mission frame is the plan's (a mix-up would put the boat 1 km outside the geofence).
 /// With `via_gpsd`, the GNSS sentences go to their own pty, read by a real gpsd (3.22) that
 /// Gannet's gpsd:// client watches; heading, IMU and Doppler stay on the serial pty.
-void fly_survey(bool via_gpsd) {
-  const fs::path dir = fs::temp_directory_path() / ("gannet_hil_" + std::to_string(::getpid()) + (via_gpsd ? "_gpsd" : ""));
+void fly_survey(bool via_gpsd, bool kill_halfway = false) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("gannet_hil_" + std::to_string(::getpid()) + (via_gpsd ? "_gpsd" : "") + (kill_halfway ? "_kill" : ""));
   fs::create_directories(dir);
   const fs::path plan = kSource / "test/apps/data/hil_survey.json";
 
@@ -251,13 +252,46 @@ void fly_survey(bool via_gpsd) {
   json status;
   std::string state;
   const auto t0 = std::chrono::steady_clock::now();
+  bool killed = false;
   while (state != "completed" && state != "aborted" && state != "failed" &&
          std::chrono::steady_clock::now() - t0 < std::chrono::seconds(420)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     status = body_of(http(port, "GET", "/api/status"));
     state = str(status, "state");
+    if (kill_halfway && !killed && status.value("t", 0.0) >= 60.0) {
+      // Power loss halfway along the first transect; the boat drifts on (its nodes stop the
+      // thrusters after 500 ms without setpoints) until the onboard process is back.
+      killed = true;
+      ::kill(onboard.pid, SIGKILL);
+      ::waitpid(onboard.pid, nullptr, 0);
+      onboard.pid = -1;
+      std::fclose(onboard.out);
+      onboard.out = nullptr;
+      spawn(onboard, {"run", "--config", (dir / "vehicle.json").string(), "--listen", "127.0.0.1:0", "--log-rate", "10"},
+            dir / "run2.err");
+      ASSERT_NE(std::fgets(line, sizeof line, onboard.out), nullptr) << read_text(dir / "run2.err");
+      ASSERT_EQ(std::sscanf(line, "listening on http://127.0.0.1:%d/", &port), 1) << line;
+      state.clear();
+    }
   }
   ASSERT_EQ(state, "completed") << status.dump() << "\n" << read_text(dir / "run.err");
+  if (kill_halfway) {
+    ASSERT_TRUE(killed);
+    EXPECT_EQ(status["run"], run) << status.dump();
+    // The log: one resumed entry, the survey started once, seqs 1..N without gaps.
+    const json ev = body_of(http(port, "GET", "/api/runs/" + std::to_string(run) + "/events?limit=10000"))["events"];
+    std::size_t resumed = 0, survey_starts = 0;
+    std::int64_t expect_seq = 1;
+    for (const auto& e : ev) {
+      EXPECT_EQ(e["seq"].get<std::int64_t>(), expect_seq++) << e.dump();
+      resumed += str(e, "kind") == "resumed" ? 1u : 0u;
+      survey_starts += str(e, "kind") == "fired" && str(e, "name") == "survey.start" ? 1u : 0u;
+    }
+    EXPECT_EQ(resumed, 1u) << ev.dump();
+    EXPECT_EQ(survey_starts, 1u) << ev.dump();
+    std::printf("killed at t >= 60 s and restarted: %zu events, completed at t = %.1f s\n%s", ev.size(),
+                status.value("t", 0.0), read_text(dir / "run2.err").c_str());
+  }
   // Live navigation: no true state in the onboard process.
   EXPECT_FALSE(status.contains("true_position") && !status["true_position"].is_null()) << status.dump();
   std::size_t drivers_seen = 0;
@@ -318,6 +352,10 @@ void fly_survey(bool via_gpsd) {
     }
   }
   ASSERT_GT(hil_track.size(), 1000u);  // about 150 s at 10 Hz
+  if (kill_halfway) {  // the restart changes the flight; its cross-track is not compared
+    fs::remove_all(dir);
+    return;
+  }
 
   // The same plan and seed in `gannet sim`: its true track from its run log at 10 Hz.
   const std::string cmd = kGannet.string() + " sim " + plan.string() + " --seed 1 --quiet --log-rate 10 --db " +
@@ -341,6 +379,11 @@ void fly_survey(bool via_gpsd) {
 }
 
 TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) { fly_survey(false); }
+
+// kill -9 of the onboard process halfway along the first transect, then a restart with the
+// same config and run log: the run is restored from its checkpoint (docs/runtime.md, "with real
+// drivers in the loop") and flown to completed.
+TEST(GannetHil, KilledHalfwayTheOnboardStackRestoresTheRunAndCompletesIt) { fly_survey(false, true); }
 
 TEST(GannetHil, TheSameWithGpsdBetweenTheReceiverAndTheOnboardStack) {
   if (!have_gpsd()) GTEST_SKIP() << "gpsd not installed (apt-get install gpsd)";
