@@ -111,6 +111,8 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     max_turn_rate_rps_ = lo;
   }
   live_ = options_.io && options_.io->live_navigation();
+  if (options_.io && plan_.origin_lat_deg && plan_.origin_lon_deg)
+    options_.io->set_mission_origin({math::deg_to_rad(*plan_.origin_lat_deg), math::deg_to_rad(*plan_.origin_lon_deg), 0.0});
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   sim_.reset(math::Time{}, init);
@@ -391,6 +393,7 @@ void MissionRunner::sense_and_estimate() {
       void push(const math::GpsFix& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::HeadingSample& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::DopplerSample& s) noexcept override { ekf.push(s), cf.push(s); }
+      void push(const math::ImuSample& s) noexcept override { ekf.push(s), cf.push(s); }
     } filters(ekf_, cf_);
     options_.io->sense(now, filters);
   } else {

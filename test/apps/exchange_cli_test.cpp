@@ -103,7 +103,9 @@ TEST(PlanImportCli, ARoundTripThroughExportKeepsTheSteps) {
     for (std::size_t k = 0; k < a["steps"].size(); ++k) {
       EXPECT_EQ(a["steps"][k].value("do", "repeat"), b["steps"][k].value("do", "repeat")) << name << " step " << k;
       for (const char* f : {"to", "at", "area", "speed_mps", "spacing_m", "heading_deg", "duration_s", "repeat"})
-        if (a["steps"][k].contains(f)) EXPECT_EQ(a["steps"][k][f], b["steps"][k][f]) << name << " step " << k << " " << f;
+        if (a["steps"][k].contains(f)) {
+          EXPECT_EQ(a["steps"][k][f], b["steps"][k][f]) << name << " step " << k << " " << f;
+        }
     }
     EXPECT_EQ(a.value("limits", json()), b.value("limits", json())) << name;
     EXPECT_EQ(a.value("obstacles", json()), b.value("obstacles", json())) << name;

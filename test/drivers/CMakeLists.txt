@@ -17,8 +17,9 @@ set_tests_properties(cli.vehicle_test.rejects_bad_thrust PROPERTIES LABELS unit 
 
 # Real device drivers (issue 7). Integration tests run real peers (gpsd via gpsfake, python-can
 # slcan) on loopback and skip with a message when a peer is not installed.
+# gpsd_logs_test.cpp reads gpsd's regression logs in place from ${GANNET_SHARED_DIR}/gpsd-logs.
 gannet_add_test(drivers_nmea_test
-  SOURCES nmea_decoder_test.cpp
+  SOURCES nmea_decoder_test.cpp gpsd_logs_test.cpp
   DEPS gannet::drivers gannet_test_support nlohmann_json::nlohmann_json
 )
 
@@ -45,6 +46,12 @@ gannet_add_test(drivers_can_integration_test
 gannet_add_test(drivers_actuator_test
   SOURCES actuator_protocol_test.cpp thruster_node_test.cpp
   DEPS gannet::drivers gannet_test_support
+)
+# gannet hil's boat: NMEA encoder round trips, thruster nodes on CAN driving the model, the
+# sensors' text read back by the onboard decoder (loopback bus, fake clock).
+gannet_add_test(drivers_hil_test
+  SOURCES hil_boat_test.cpp
+  DEPS gannet::drivers
 )
 gannet_add_test(drivers_nav_test
   SOURCES nmea_samples_test.cpp driver_set_test.cpp
