@@ -19,6 +19,9 @@ math::Duration seconds(double s) { return std::chrono::duration_cast<math::Durat
 
 using primitives::TransitionRole;
 
+/// Below this surge speed the vehicle counts as at rest (where a hold anchors its station).
+constexpr double kRestSpeed_mps = 0.25;
+
 /// A plan step's arguments as the primitives take them (plan-format independent), with its
 /// tasks' parameters resolved. Built once per mission.
 primitives::StepArgs step_args(const missions::PlanStep& st) {
@@ -145,7 +148,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     TaskSlot& guidance = slots_[5];  // the running steps' behaviours and their tasks
     guidance.name = "guidance";
     guidance.fault_event = ev_control_fault_;
-    guidance.period = guidance_period;
+    guidance.period = dt_;  // each behaviour keeps its own period (schedule())
     guidance.budget = std::chrono::microseconds(100);
     TaskSlot& hold = slots_[6];
     hold.task = &hold_;
@@ -159,6 +162,9 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   executor_ = std::make_unique<engine::Executor>(mission_.net, static_cast<engine::ExecutorHost*>(this), eo);
   executor_->add_observer(static_cast<engine::ExecutorObserver*>(this));
   behaviours_.resize(mission_.steps.size());
+  behaviour_period_.assign(mission_.steps.size(), seconds(1.0 / options_.guidance_rate_hz));
+  behaviour_next_.assign(mission_.steps.size(), math::Time{});
+  last_command_.assign(mission_.steps.size(), tasks::GuidanceCommand{});
   step_clock_s_.assign(mission_.steps.size(), 0.0);
   step_xt_.assign(mission_.steps.size(), {});
   for (const auto& s : mission_.steps) records_.push_back({s.id, StepState::Pending, -1, -1});
@@ -301,6 +307,20 @@ std::vector<TaskHealth> MissionRunner::task_health() const {
     h.reason = health.reason.empty() ? slot.reason : std::string(health.reason);
     out.push_back(std::move(h));
   }
+  // The running steps' own tasks (guidance laws, target trackers), run in the guidance slot.
+  for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+    if (!behaviours_[i]) continue;
+    for (const tasks::SystemTask* t : behaviours_[i]->tasks()) {
+      TaskHealth h;
+      h.name = mission_.steps[i].id + "." + std::string(t->name());
+      const auto& health = t->health();
+      h.state = !t->running() ? "stopped" : health.level == tasks::HealthLevel::Fault ? "faulted" : "running";
+      h.rate_hz = options_.guidance_rate_hz;
+      h.budget_us = std::chrono::duration<double, std::micro>(t->timing().budget).count();
+      h.reason = std::string(health.reason);
+      out.push_back(std::move(h));
+    }
+  }
   if (options_.io)
     for (const auto& d : options_.io->health())
       out.push_back({"driver." + d.name, d.state, 0, 0, 0, 0, d.health == "fault" ? 1u : 0u, d.reason});
@@ -337,6 +357,13 @@ primitives::BehaviourSetup MissionRunner::setup(std::optional<std::size_t> resum
   return s;
 }
 
+void MissionRunner::schedule(std::size_t i) {
+  behaviour_period_[i] = seconds(1.0 / options_.guidance_rate_hz);
+  if (behaviours_[i])
+    for (const tasks::SystemTask* t : behaviours_[i]->tasks()) behaviour_period_[i] = std::min(behaviour_period_[i], t->timing().period);
+  behaviour_next_[i] = now_;
+}
+
 void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   const int idx = step_of(t);
   if (idx < 0) return;
@@ -345,6 +372,7 @@ void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   if (role == TransitionRole::Start) {
     const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
     behaviours_[i] = kind != nullptr && kind->make_behaviour != nullptr ? kind->make_behaviour(args_[i], setup(std::nullopt)) : nullptr;
+    schedule(i);
     step_clock_s_[i] = 0;
   } else if (mission_.net.label(action) == primitives::kActionStop) {
     behaviours_[i].reset();
@@ -461,6 +489,7 @@ void MissionRunner::guide() {
     for (const auto& [i, segment] : restart_) {
       const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
       if (kind != nullptr && kind->make_behaviour != nullptr) behaviours_[i] = kind->make_behaviour(args_[i], setup(segment));
+      schedule(i);
     }
     restart_.clear();
   }
@@ -478,7 +507,6 @@ void MissionRunner::guide() {
   // holds station (control_actuate).
   run_task(slots_[5], [&] {
     if (paused) return;
-    const double dt = std::chrono::duration<double>(slots_[5].period).count();
     tasks::GuidanceCommand motion{}, other{};
     motion.stamp = other.stamp = now_;
     motion.mode = tasks::GuidanceCommand::Mode::Stop;
@@ -490,9 +518,18 @@ void MissionRunner::guide() {
     for (std::size_t i = 0; i < behaviours_.size(); ++i) {
       primitives::Behaviour* b = behaviours_[i].get();
       if (b == nullptr) continue;
+      if (now_ < behaviour_next_[i]) {  // between its own periods: its last command stands
+        if (b->motion()) motion = last_command_[i], have_motion = true, current_ = i, current_progress_ = b->progress();
+        else if (other.mode == tasks::GuidanceCommand::Mode::Idle) other = last_command_[i];
+        continue;
+      }
+      behaviour_next_[i] += behaviour_period_[i];
+      if (behaviour_next_[i] <= now_) behaviour_next_[i] = now_ + behaviour_period_[i];
+      const double dt = std::chrono::duration<double>(behaviour_period_[i]).count();
       tasks::GuidanceCommand out{};
       out.stamp = now_;
       const auto status = b->update({now_, dt, step_clock_s_[i], &nav_}, out);
+      last_command_[i] = out;
       if (b->motion()) {
         motion = out;
         have_motion = true;
@@ -565,10 +602,19 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
     // Keep station where the pause began or the mission ended: the StationKeeping task.
     if (!hold_point_) {
       hold_point_ = est_position();
+      hold_anchored_ = false;
       hold_.set_point(*hold_point_);
       hold_.stop(now_);
       hold_.start(now_);
       slots_[6].next = now_;
+    }
+    // The station is where the vehicle comes to rest (it brakes from cruise speed first), not
+    // where the pause or the end found it: holding the latter would turn it back to a point
+    // it coasted past.
+    if (!hold_anchored_) {
+      hold_point_ = est_position();
+      hold_.set_point(*hold_point_);
+      hold_anchored_ = nav_.valid && nav_.vel_water_body_mps.x() <= kRestSpeed_mps;
     }
     run_task(slots_[6], [&] {
       hold_.set_nav(nav_);

@@ -89,6 +89,12 @@ void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
     out_.mode = GuidanceCommand::Mode::Setpoint;
     out_.heading_rad = math::bearing_of(aim - nav_.pos_ned_m);
     out_.speed_mps = std::clamp(gain_ * d_aim, min_speed_, approach_speed_);
+  } else if (nav_.vel_water_body_mps.x() > min_speed_) {
+    // Still under way (a pause or the end of a step at speed): brake to rest on the heading
+    // first; coasting from cruise speed would carry the vehicle far past the radius.
+    out_.mode = GuidanceCommand::Mode::Setpoint;
+    out_.heading_rad = nav_.heading_rad;
+    out_.speed_mps = 0.0;
   } else {
     out_.mode = GuidanceCommand::Mode::Stop;
   }

@@ -132,7 +132,7 @@ TEST_P(GpsdLog, EveryGpsdFixFromGgaOrRmcIsDecodedAtTheSamePosition) {
         // neo-m8n log's 2015-03-18 is reported as 2034-11-01); the wire date is ours.
         const auto moved = std::chrono::year_month_day{std::chrono::sys_days{*it->second.date} + std::chrono::weeks{1024}};
         EXPECT_TRUE(*it->second.date == date || moved == date) << GetParam() << " " << j["time"];
-        rollovers += (moved == date) ? 1 : 0;
+        rollovers += (moved == date) ? 1u : 0u;
         date_checked = true;
       }
     }

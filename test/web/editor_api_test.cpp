@@ -42,10 +42,17 @@ TEST_F(EditorApiTest, PrimitivesAreTheRegistrysSchemasOpenToRead) {
       else EXPECT_TRUE(got["min"].is_null());
       if (want.max) EXPECT_EQ(got["max"].get<double>(), *want.max);
       else EXPECT_TRUE(got["max"].is_null());
-      if (want.default_number) EXPECT_EQ(got["default"].get<double>(), *want.default_number);
+      if (want.default_number && want.kind == primitives::ParamKind::Boolean) EXPECT_EQ(got["default"], *want.default_number != 0.0);
+      else if (want.default_number) EXPECT_EQ(got["default"].get<double>(), *want.default_number);
       else if (want.default_text) EXPECT_EQ(got["default"], *want.default_text);
       else EXPECT_TRUE(got["default"].is_null());
       EXPECT_EQ(got["min_items"], want.min_items);
+    }
+    // The composition: each task the kind starts, with its parameter schema.
+    ASSERT_EQ(k["tasks"].size(), kind.tasks.size()) << kind.name;
+    for (std::size_t t = 0; t < kind.tasks.size(); ++t) {
+      EXPECT_EQ(k["tasks"][t]["task"], kind.tasks[t].task);
+      EXPECT_EQ(k["tasks"][t]["params"].size(), kind.tasks[t].schema->specs().size());
     }
   }
 }

@@ -62,8 +62,10 @@ struct SimOptions {
   /// Measure the tasks' execution time every N-th of their runs (1: every run, for real time;
   /// the default keeps the clock reads off most cycles of a fast simulation).
   unsigned task_timing_every = 16;
-  /// The running step's behaviour (its guidance tasks) runs at this rate; the heading and
-  /// speed controllers and the allocation at their own declared periods.
+  /// A running step's behaviour runs at the fastest declared period of its tasks (ILOS and
+  /// station keeping 20 ms, the target tracker and the dock and intercept laws 100 ms), or at
+  /// this rate when it has none (hold_heading); the heading and speed controllers and the
+  /// allocation at their own declared periods.
   double guidance_rate_hz = 10.0;
   /// Watch-circle radius of station keeping while paused and after the mission's end.
   double hold_radius_m = 5.0;
@@ -252,6 +254,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void end_run(bool time_limited);
   int step_of(engine::TransitionId t) const;
   primitives::BehaviourSetup setup(std::optional<std::size_t> resume_segment) const;
+  /// A new behaviour's period (its tasks' fastest) and first deadline (now).
+  void schedule(std::size_t step);
   /// Where the vehicle is: the simulator's truth, or the estimate on live navigation.
   math::Vec2 position() const noexcept;
   math::Vec2 est_position() const noexcept;
@@ -287,6 +291,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// its net events (interned).
   std::vector<primitives::StepArgs> args_;
   std::vector<std::unique_ptr<primitives::Behaviour>> behaviours_;
+  std::vector<math::Duration> behaviour_period_;  ///< by step: its tasks' fastest period
+  std::vector<math::Time> behaviour_next_;        ///< by step: its next update (absolute deadline)
+  std::vector<tasks::GuidanceCommand> last_command_;  ///< by step: its last command
   struct StepEvents {
     std::optional<engine::LabelId> done, failed, timeout;
   };
@@ -320,6 +327,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   bool time_reported_ = false;
   bool was_outside_ = false;
   std::optional<math::Vec2> hold_point_;  ///< while paused or after the end: station to hold
+  bool hold_anchored_ = false;            ///< the vehicle has come to rest at hold_point_
   math::Vec2 end_pos_ = math::Vec2::Zero();
   double end_t_s_ = 0;
 
