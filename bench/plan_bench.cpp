@@ -2,9 +2,11 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <string>
 
 #include "gannet/missions/checker.hpp"
+#include "gannet/missions/compiler.hpp"
 
 namespace gannet::missions {
 namespace {
@@ -19,6 +21,18 @@ std::string long_path_plan(int waypoints) {
                         {"vehicle", "boat"},
                         {"steps", nlohmann::json::array({{{"id", "path"}, {"do", "follow_path"}, {"speed_mps", 1.0}, {"path", path}}})}}
       .dump();
+}
+
+// `steps` goto steps in a row: the imported survey / generated inspection plan. Sequential
+// plans must check in time linear in their length.
+std::string sequential_goto_plan(int steps) {
+  nlohmann::json seq = nlohmann::json::array();
+  for (int k = 0; k < steps; ++k)
+    seq.push_back({{"id", "g" + std::to_string(k)},
+                   {"do", "goto"},
+                   {"to", {{"n", 10.0 * (k % 50)}, {"e", 10.0 * (k / 50 % 50)}}},
+                   {"speed_mps", 1.0}});
+  return nlohmann::json{{"gannet_plan", 1}, {"name", "sequential"}, {"vehicle", "boat"}, {"steps", seq}}.dump();
 }
 
 // 8 branches of 20 steps; each branch raises a signal the next one waits for, mid-branch.
@@ -58,6 +72,48 @@ void run(benchmark::State& state, const std::string& text) {
 
 void BM_CheckPath10kWaypoints(benchmark::State& state) { run(state, long_path_plan(10'000)); }
 BENCHMARK(BM_CheckPath10kWaypoints)->Unit(benchmark::kMillisecond);
+
+// Check (parse, validate, compile, verify) of N sequential goto steps, default method: the
+// sweep shows the slope (time per step should stay flat from 1k to 20k).
+void BM_CheckSequentialGoto(benchmark::State& state) {
+  const std::string text = sequential_goto_plan(static_cast<int>(state.range(0)));
+  run(state, text);
+  // Seconds of check per plan step (printed with an SI prefix: "12u" is 12 µs).
+  state.counters["s_per_step"] = benchmark::Counter(
+      static_cast<double>(state.range(0)), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_CheckSequentialGoto)
+    ->Arg(1'000)
+    ->Arg(2'000)
+    ->Arg(5'000)
+    ->Arg(10'000)
+    ->Arg(20'000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
+
+// Compile alone (parse + validate + compile, no verification) of the same plans.
+void BM_CompileSequentialGoto(benchmark::State& state) {
+  const std::string text = sequential_goto_plan(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    ParseResult parsed = parse_plan(text, "bench.json", kVehicles);
+    if (!parsed.errors.empty()) {
+      state.SkipWithError("plan did not parse");
+      break;
+    }
+    const CompiledMission m = compile_plan(std::make_shared<Plan>(std::move(parsed.plan)));
+    benchmark::DoNotOptimize(m.net.transition_count());
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_CompileSequentialGoto)
+    ->Arg(1'000)
+    ->Arg(2'000)
+    ->Arg(5'000)
+    ->Arg(10'000)
+    ->Arg(20'000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
 
 void BM_CheckParallel8x20Signals(benchmark::State& state) { run(state, parallel_plan(8, 20)); }
 BENCHMARK(BM_CheckParallel8x20Signals)->Unit(benchmark::kMillisecond);

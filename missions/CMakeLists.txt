@@ -5,6 +5,7 @@ find_package(GeographicLib REQUIRED)
 gannet_add_library(missions
   SOURCES
     src/survey_grid.cpp
+    src/json_reader.cpp
     src/plan_parser.cpp
     src/compiler.cpp
     src/skeleton.cpp

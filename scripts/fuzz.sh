@@ -11,7 +11,7 @@ if ! command -v clang++ >/dev/null; then echo "fuzz: clang++ not installed" >&2;
 flags=(-std=c++20 -O1 -g1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
        -Iengine/include -Imath/include -Iprimitives/include -Imissions/include -I/usr/include/eigen3)
 engine_src=(engine/src/net.cpp engine/src/executor.cpp engine/src/invariants.cpp engine/src/analyser.cpp engine/src/pnml.cpp)
-missions_src=(primitives/src/primitive.cpp missions/src/survey_grid.cpp missions/src/plan_parser.cpp
+missions_src=(primitives/src/primitive.cpp missions/src/survey_grid.cpp missions/src/json_reader.cpp missions/src/plan_parser.cpp
               missions/src/compiler.cpp missions/src/skeleton.cpp missions/src/checker.cpp)
 # Each source compiled once (shared by both fuzzers), in parallel, and only when it changed.
 mkdir -p "$out/obj"
@@ -24,18 +24,20 @@ fi
 mv "$out/obj/flags.new" "$out/obj/flags"
 objects() { for f in "$@"; do echo "$out/obj/$(echo "$f" | tr / _).o"; done; }
 export out
-printf '%s\n' fuzz/pnml_fuzz.cpp fuzz/plan_fuzz.cpp "${engine_src[@]}" "${missions_src[@]}" |
+printf '%s\n' fuzz/pnml_fuzz.cpp fuzz/plan_fuzz.cpp fuzz/json_reader_fuzz.cpp "${engine_src[@]}" "${missions_src[@]}" |
   xargs -P "$(nproc)" -I{} sh -c 'o="$out/obj/$(echo {} | tr / _).o"; [ "$o" -nt {} ] || clang++ "$@" -c {} -o "$o"' sh "${flags[@]}"
 clang++ "${flags[@]}" $(objects fuzz/pnml_fuzz.cpp "${engine_src[@]}") -lpugixml -o "$out/pnml_fuzz"
 clang++ "${flags[@]}" $(objects fuzz/plan_fuzz.cpp "${missions_src[@]}" "${engine_src[@]}") -lpugixml -lGeographicLib \
   -o "$out/plan_fuzz"
+clang++ "${flags[@]}" $(objects fuzz/json_reader_fuzz.cpp missions/src/json_reader.cpp) -o "$out/json_reader_fuzz"
 
-mkdir -p "$out/corpus_pnml" "$out/corpus_plan"
+mkdir -p "$out/corpus_pnml" "$out/corpus_plan" "$out/corpus_json_reader"
 shared="${GANNET_SHARED_DIR:-../shared}"
 for f in "$shared"/mcc/models/{ERK,Eratosthenes,SwimmingPool,AutonomousCar}*.pnml; do [ -f "$f" ] && cp "$f" "$out/corpus_pnml/"; done
 cp missions/examples/*.json "$out/corpus_plan/"
+cp missions/examples/*.json "$out/corpus_json_reader/"
 status=0
-for t in pnml plan; do
+for t in pnml plan json_reader; do
   echo "fuzz: $t for ${seconds}s"
   if ! "$out/${t}_fuzz" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
        -print_final_stats=1 "$out/corpus_$t" > "$out/$t.log" 2>&1; then

@@ -45,10 +45,11 @@ json to_json(const Net& net, const AnalysisResult& r) {
       {"edges", r.edges},
       {"deadlocks", r.deadlocks},
       {"deadlock_trace", r.deadlocks > 0 ? trace : json(nullptr)},
+      {"deadlock_free", opt(r.deadlock_free_verdict())},
       {"bounded", opt(r.bounded)},
       {"max_tokens_place", r.max_tokens_place},
       {"max_tokens_marking", r.max_tokens_marking},
-      {"one_safe", r.complete ? json(r.one_safe) : json(nullptr)},
+      {"one_safe", opt(r.one_safe)},
       {"live", opt(r.live)},
       {"quasi_live", opt(r.quasi_live)},
       {"dead_transitions", r.complete ? dead : json(nullptr)},
@@ -77,10 +78,11 @@ void print_text(const Net& net, const AnalysisResult& r, std::FILE* out) {
                static_cast<unsigned long long>(r.states), static_cast<unsigned long long>(r.edges),
                r.complete ? "" : " -- INCOMPLETE", r.seconds);
   std::fprintf(out, "bounded: %s   one-safe: %s   max tokens: %llu in a place, %llu in a marking\n",
-               yes_no(r.bounded).c_str(), r.complete ? (r.one_safe ? "yes" : "no") : "unknown",
+               yes_no(r.bounded).c_str(), yes_no(r.one_safe).c_str(),
                static_cast<unsigned long long>(r.max_tokens_place),
                static_cast<unsigned long long>(r.max_tokens_marking));
-  std::fprintf(out, "deadlocks: %llu", static_cast<unsigned long long>(r.deadlocks));
+  std::fprintf(out, "deadlock-free: %s   deadlocks: %llu", yes_no(r.deadlock_free_verdict()).c_str(),
+               static_cast<unsigned long long>(r.deadlocks));
   if (r.deadlocks > 0) std::fprintf(out, "  (shortest: %s)", engine::format_trace(net, r.deadlock_trace).c_str());
   std::fprintf(out, "\nlive: %s   quasi-live: %s", yes_no(r.live).c_str(), yes_no(r.quasi_live).c_str());
   if (r.complete && !r.dead_transitions.empty()) {

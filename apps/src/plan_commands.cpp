@@ -50,13 +50,14 @@ void print_text(const missions::CheckReport& r) {
   std::printf("\n");
   if (r.verification.ran) {
     const auto& v = r.verification;
-    auto yn = [](bool b) { return b ? "yes" : "NO"; };
+    auto yn = [](std::optional<bool> b) { return !b ? "unknown" : *b ? "yes" : "NO"; };
     std::printf("  net: %zu places, %zu transitions; %s verification, %llu states (%.3f s)\n", r.mission->net.place_count(),
                 r.mission->net.transition_count(), v.method.c_str(), static_cast<unsigned long long>(v.states), v.seconds);
     std::printf("  bounded %s, one-safe %s, deadlock-free %s, can always finish %s, abort always reachable %s,\n"
-                "  can complete %s, one actuator owner %s, dead steps %zu\n",
+                "  can complete %s, one actuator owner %s, dead steps %s\n",
                 yn(v.bounded), yn(v.one_safe), yn(v.deadlock_free), yn(v.can_always_finish), yn(v.abort_always_reachable),
-                yn(v.can_complete), yn(v.single_actuator_owner), v.dead_steps.size());
+                yn(v.can_complete), yn(v.single_actuator_owner),
+                v.dead_steps ? std::to_string(v.dead_steps->size()).c_str() : "unknown");
   }
 }
 

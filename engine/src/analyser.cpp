@@ -357,14 +357,18 @@ struct FlatNet {
   std::vector<Change> changes;
   std::vector<std::vector<TransitionId>> triggered_by;  // place -> transitions needing tokens there
   std::vector<TransitionId> always_candidates;          // transitions needing no tokens
+  std::vector<bool> inhibited;                          // place -> some transition has an inhibitor arc on it
+  // place -> highest priority of an unconditional transition with an input or read arc on it
+  std::vector<std::int32_t> preemptor_priority;
   bool use_triggers = false;
   bool has_priorities = false;
-  bool monotone = true;
 
   explicit FlatNet(const Net& net) {
     const std::size_t nt = net.transition_count();
     t.resize(nt);
     triggered_by.resize(net.place_count());
+    inhibited.assign(net.place_count(), false);
+    preemptor_priority.assign(net.place_count(), std::numeric_limits<std::int32_t>::min());
     const std::int32_t p0 = nt > 0 ? net.transition(0).priority : 0;
     for (TransitionId i = 0; i < nt; ++i) {
       const Transition& tr = net.transition(i);
@@ -380,7 +384,11 @@ struct FlatNet {
       f.priority = tr.priority;
       f.unconditional = tr.unconditional();
       has_priorities |= tr.priority != p0;
-      monotone &= tr.inhibitors.empty();
+      for (const Arc& a : tr.inhibitors) inhibited[a.place] = true;
+      if (tr.unconditional()) {
+        for (const Arc& a : tr.inputs) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
+        for (const Arc& a : tr.reads) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
+      }
       // Net change per place (inputs and outputs are merged per place by NetBuilder).
       f.ch_b = static_cast<std::uint32_t>(changes.size());
       f.sum_delta = 0;
@@ -405,7 +413,6 @@ struct FlatNet {
       else
         always_candidates.push_back(i);
     }
-    monotone &= !has_priorities;
     use_triggers = nt > 64;
   }
 
@@ -630,7 +637,12 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   const std::size_t nt = net.transition_count();
   r.places = np;
   r.transitions = nt;
-  r.invariants = compute_p_invariants(net, options.invariant_rows);
+  if (options.compute_invariants) {
+    r.invariants = compute_p_invariants(net, options.invariant_rows);
+  } else {
+    r.invariants.bounds.assign(np, std::nullopt);
+    r.invariants.complete = false;
+  }
   r.queries.reserve(options.queries.size());
   for (const ReachQuery& q : options.queries) r.queries.push_back({q.name, std::nullopt, 0, {}});
 
@@ -641,11 +653,11 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   std::vector<std::uint32_t> widths(np);
   for (PlaceId p = 0; p < np; ++p) {
     const auto& b = r.invariants.bounds[p];
-    widths[p] = b ? bits_for(*b) : std::max<std::uint32_t>(8, bits_for(m0[p]));
+    widths[p] = b ? bits_for(*b) : std::max<std::uint32_t>(std::max<std::uint32_t>(1, options.initial_width_bits), bits_for(m0[p]));
     widths[p] = std::max(widths[p], bits_for(m0[p]));
   }
   StateStore store{Layout(widths)};
-  const bool check_covering = flat.monotone && !r.invariants.covers_all();
+  const bool check_covering = options.detect_unbounded && !r.invariants.covers_all();
 
   Column<std::uint32_t> parent, via;
   Column<std::uint64_t> offsets;
@@ -788,24 +800,36 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
             sum > std::numeric_limits<Tokens>::max() ? std::numeric_limits<Tokens>::max() : static_cast<Tokens>(sum));
 
         if (check_covering) {
-          // A new marking strictly covering a BFS ancestor proves unboundedness (monotone nets).
+          // A new marking strictly covering a BFS ancestor, by a path that provably repeats,
+          // proves unboundedness (analyser.hpp).
           std::copy(m, m + np, nm.begin());
           for (std::uint32_t c = f.ch_b; c < f.ch_e; ++c) {
             const auto& ch = flat.changes[c];
             nm[ch.place] = ch.increase ? m[ch.place] + ch.amount : m[ch.place] - ch.amount;
           }
-          for (std::uint32_t a = static_cast<std::uint32_t>(i); a != kNoState && !stopped; a = parent[a]) {
+          // Walk up the BFS tree, keeping the lowest priority on the path from ancestor a to
+          // the new marking (the path's transitions are via[] of the nodes below a).
+          std::int32_t lowest = f.priority;
+          for (std::uint32_t a = static_cast<std::uint32_t>(i); !stopped;) {
             store.decode(a, anc);
-            bool ge = true, gt = false;
+            bool ge = true, gt = false, repeats = true;
             for (PlaceId p = 0; p < np && ge; ++p) {
               ge = nm[p] >= anc[p];
-              gt |= nm[p] > anc[p];
+              if (nm[p] > anc[p]) {
+                gt = true;
+                // The path fires again from the bigger marking if no inhibitor tests a grown
+                // place and no unconditional transition that could preempt the path reads one.
+                repeats = repeats && !flat.inhibited[p] && flat.preemptor_priority[p] <= lowest;
+              }
             }
-            if (ge && gt) {
+            if (ge && gt && repeats) {
               r.bounded = false;
               r.unbounded_trace = trace_to(j, parent, via);
               stopped = true;
             }
+            if (parent[a] == kNoState) break;
+            lowest = std::min(lowest, flat.t[via[a]].priority);
+            a = parent[a];
           }
           if (stopped) break;
         }
@@ -821,7 +845,8 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   r.states = store.size();
   r.complete = !stopped;
   if (r.complete) r.bounded = true;
-  r.one_safe = r.max_tokens_place <= 1;
+  if (r.max_tokens_place > 1) r.one_safe = false;
+  else if (r.complete) r.one_safe = true;
   r.marking_bits = store.layout().bits();
   r.state_bytes = store.bytes();
 

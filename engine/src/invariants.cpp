@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 namespace gannet::engine {
 
@@ -199,6 +201,53 @@ InvariantAnalysis compute_p_invariants(const Net& net, std::size_t max_rows) {
     result.invariants.push_back(std::move(p));
   }
   return result;
+}
+
+namespace {
+
+/// An exact non-negative sum of 128-bit products: the low 128 bits and a carry count.
+struct WideSum {
+  UInt128 low = 0;
+  std::uint64_t high = 0;
+  void add(std::uint64_t a, std::uint64_t b) noexcept {
+    const UInt128 p = static_cast<UInt128>(a) * b;  // exact: both factors below 2^64
+    low += p;
+    if (low < p) ++high;
+  }
+  friend bool operator==(const WideSum&, const WideSum&) = default;
+};
+
+}  // namespace
+
+InvariantCheck check_p_invariant(const Net& net, std::span<const std::pair<PlaceId, std::uint64_t>> weights) {
+  std::vector<std::uint64_t> y(net.place_count(), 0);
+  for (const auto& [p, w] : weights) {
+    if (p >= y.size()) throw std::out_of_range("check_p_invariant: no place " + std::to_string(p));
+    if (y[p] > std::numeric_limits<std::uint64_t>::max() - w)
+      throw std::invalid_argument("check_p_invariant: the weight of place " + std::to_string(p) + " exceeds 2^64-1");
+    y[p] += w;
+  }
+  InvariantCheck out;
+  WideSum value;
+  const auto places = net.places();
+  for (PlaceId p = 0; p < y.size(); ++p)
+    if (y[p] != 0) value.add(y[p], places[p].initial);
+  const bool fits = value.high == 0 && value.low <= std::numeric_limits<std::uint64_t>::max();
+  out.value = fits ? static_cast<std::uint64_t>(value.low) : std::numeric_limits<std::uint64_t>::max();
+  for (TransitionId t = 0; t < net.transition_count(); ++t) {
+    const Transition& tr = net.transition(t);
+    WideSum produced, consumed;
+    for (const Arc& a : tr.outputs)
+      if (y[a.place] != 0) produced.add(y[a.place], a.weight);
+    for (const Arc& a : tr.inputs)
+      if (y[a.place] != 0) consumed.add(y[a.place], a.weight);
+    if (!(produced == consumed)) {
+      out.violated_by = t;
+      return out;
+    }
+  }
+  out.invariant = true;
+  return out;
 }
 
 }  // namespace gannet::engine

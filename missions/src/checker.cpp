@@ -6,6 +6,7 @@
 #include <set>
 
 #include "gannet/engine/analyser.hpp"
+#include "gannet/engine/invariants.hpp"
 #include "gannet/missions/skeleton.hpp"
 
 namespace gannet::missions {
@@ -174,6 +175,21 @@ std::vector<Tokens> replay(const engine::Net& net, const std::vector<TransitionI
 
 std::string quote(const std::string& id) { return "`" + id + "`"; }
 
+/// Analyser options for compiled nets and skeletons: the nets are built to be one-safe, so
+/// packed fields start at one bit (and widen if a place ever holds more); the P-invariants the
+/// checker needs are known vectors, checked directly, so the Farkas computation is skipped.
+engine::AnalysisOptions compiled_net_options(std::uint64_t max_states) {
+  engine::AnalysisOptions o;
+  o.max_states = max_states;
+  o.compute_invariants = false;
+  o.initial_width_bits = 1;
+  // Bounded by construction (each place one-safe or a counter the compiler sizes); the
+  // exploration itself reports a place that grows past its field. Looking for covered
+  // ancestors would cost a walk up the BFS tree per state.
+  o.detect_unbounded = false;
+  return o;
+}
+
 class Verifier {
  public:
   Verifier(const CompiledMission& m, CheckReport& report, const CheckOptions& options)
@@ -183,57 +199,79 @@ class Verifier {
     const auto started = std::chrono::steady_clock::now();
     Verification& v = report_.verification;
     v.ran = true;
+    if (options_.method == CheckOptions::Method::Compositional) {
+      compositional();
+    } else if (!exhaustive() && options_.method == CheckOptions::Method::Auto) {
+      report_.errors.resize(errors_before_);
+      v = Verification{};
+      v.ran = true;
+      compositional();
+    }
+    if (!v.complete)
+      error("verify.state_space_too_large", "",
+            std::string(v.method == "compositional" ? "even the plan's synchronisation skeleton" : "the compiled net") +
+                " has more than " + std::to_string(options_.max_states) +
+                " reachable markings; verification is incomplete, unknown verdicts are reported as null "
+                "(reduce parallel branches or raise --max-states)");
+    // One motion primitive owns the actuators at a time: a place invariant of the net.
+    actuator_invariant();
+    v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  }
+
+ private:
+  /// The exploration budget of the exhaustive method. Auto tries it only while it stays cheap:
+  /// at most `exhaustive_states` markings and at most `exhaustive_place_states` place visits
+  /// (each marking costs work proportional to the net), so a long sequential plan, whose
+  /// state count grows with its length, goes to the skeleton instead of paying states x places.
+  std::uint64_t exhaustive_budget() const {
+    if (options_.method == CheckOptions::Method::Exhaustive) return options_.max_states;
+    const std::uint64_t places = std::max<std::uint64_t>(1, m_.net.place_count());
+    return std::max<std::uint64_t>(1, std::min({options_.max_states, options_.exhaustive_states,
+                                                options_.exhaustive_place_states / places}));
+  }
+
+  /// Every reachable marking of the compiled net. Returns false when the full net's
+  /// exploration stopped at its budget (Auto then falls back to the skeleton).
+  bool exhaustive() {
+    Verification& v = report_.verification;
+    errors_before_ = report_.errors.size();
     const auto& g = m_.places;
     const PlaceId completed = g.completed, aborted = g.aborted, active = g.active, idle = g.idle;
     auto final = [=](std::span<const Tokens> mk) { return mk[completed] > 0 || mk[aborted] > 0; };
 
     // 1. The net as it runs, operator and supervisors free to act at any time.
-    engine::AnalysisOptions full;
-    full.max_states = options_.method == CheckOptions::Method::Exhaustive ? options_.max_states
-                                                                          : std::min(options_.max_states, options_.exhaustive_states);
-    if (options_.method == CheckOptions::Method::Compositional) {
-      compositional(started);
-      return;
-    }
+    engine::AnalysisOptions full = compiled_net_options(exhaustive_budget());
     full.is_final = final;
     full.queries.push_back({"can_always_finish", {}, final});
     full.queries.push_back({"abort_always_reachable", [=](std::span<const Tokens> mk) { return mk[active] > 0; },
                             [=](std::span<const Tokens> mk) { return mk[aborted] > 0; }});
     const engine::AnalysisResult r = engine::analyse(m_.net, full);
-    if (!r.complete && options_.method == CheckOptions::Method::Auto) {
-      compositional(started);
-      return;
-    }
     v.method = "exhaustive";
-    v.complete = r.complete;
     v.states = r.states;
-    if (!r.complete) {
-      error("verify.state_space_too_large", "",
-            "the compiled net has more than " + std::to_string(full.max_states) +
-                " reachable markings; verification is incomplete (reduce parallel branches or raise --max-states)");
-      finish(started);
-      return;
-    }
-    v.bounded = r.bounded == true;
+    if (!r.complete && options_.method == CheckOptions::Method::Auto) return false;
+    v.bounded = r.bounded;
     v.one_safe = r.one_safe;
-    if (!v.one_safe) error("verify.not_one_safe", "", "a place of the compiled net can hold more than one token");
-    v.can_always_finish = r.queries[0].holds == true;
-    v.abort_always_reachable = r.queries[1].holds == true;
-    if (!v.can_always_finish)
+    if (v.one_safe == false) error("verify.not_one_safe", "", "a place of the compiled net can hold more than one token");
+    v.can_always_finish = r.queries[0].holds;
+    v.abort_always_reachable = r.queries[1].holds;
+    if (v.can_always_finish == false)
       error("verify.cannot_finish", pointer_of_trace(r.queries[0].trace),
             "from some reachable state the mission can neither complete nor abort: " +
                 explain_marking(m_.net, replay(m_.net, r.queries[0].trace)) + trace_text(m_.net, r.queries[0].trace));
-    if (!v.abort_always_reachable)
+    if (v.abort_always_reachable == false)
       error("verify.abort_unreachable", pointer_of_trace(r.queries[1].trace),
             "abort cannot be reached from some running state" + trace_text(m_.net, r.queries[1].trace));
 
     // A step is dead when it can never be reached (its entry place is never marked).
     Diagnostics dead_errors;
-    for (const CompiledStep& s : m_.steps) {
-      if (!s.ready || s.plan->type != PlanStep::Type::Primitive) continue;
-      if (r.place_max[*s.ready] == 0) {
-        v.dead_steps.push_back(s.id);
-        dead_errors.push_back({"verify.dead_step", s.pointer, "step " + quote(s.id) + " can never start", report_.plan->source});
+    if (r.complete) {
+      v.dead_steps.emplace();
+      for (const CompiledStep& s : m_.steps) {
+        if (!s.ready || s.plan->type != PlanStep::Type::Primitive) continue;
+        if (r.place_max[*s.ready] == 0) {
+          v.dead_steps->push_back(s.id);
+          dead_errors.push_back({"verify.dead_step", s.pointer, "step " + quote(s.id) + " can never start", report_.plan->source});
+        }
       }
     }
 
@@ -242,87 +280,123 @@ class Verifier {
     std::vector<bool> drop(m_.net.transition_count(), false);
     for (TransitionId t : m_.control_transitions) drop[t] = true;
     const engine::Net progress = without(m_.net, drop);
-    engine::AnalysisOptions popt;
-    popt.max_states = options_.max_states;
+    engine::AnalysisOptions popt = compiled_net_options(exhaustive_budget());
     popt.is_final = final;
     popt.queries.push_back({"can_complete", [=](std::span<const Tokens> mk) { return mk[idle] > 0; },
                             [=](std::span<const Tokens> mk) { return mk[completed] > 0; }});
     const engine::AnalysisResult p = engine::analyse(progress, popt);
-    v.deadlock_free = p.complete && p.deadlocks == p.final_deadlocks && r.deadlocks == r.final_deadlocks;
-    v.can_complete = p.complete && p.queries[0].holds == true;
-    if (p.complete && p.deadlocks != p.final_deadlocks) {
+    v.states += p.states;
+    v.complete = r.complete && p.complete;
+    v.deadlock_free = both(p.deadlock_free_verdict(), r.deadlock_free_verdict());
+    v.can_complete = p.queries[0].holds;
+    if (p.deadlock_free_verdict() == false) {
       for (TransitionId t : p.deadlock_trace) v.deadlock_trace.push_back(progress.transition(t).id);
       const auto mk = replay(progress, p.deadlock_trace);
       error("verify.deadlock", pointer_of_marking(mk), "deadlock: " + explain_marking(progress, mk) + trace_text(progress, p.deadlock_trace));
-    } else if (!v.can_complete && p.complete) {
+    } else if (v.can_complete == false) {
       error("verify.cannot_complete", "", "the mission can never complete (every run aborts)");
     }
-
     report_.errors.insert(report_.errors.end(), dead_errors.begin(), dead_errors.end());
-
-    // 3. One motion primitive owns the actuators at a time: a P-invariant of the net.
-    actuator_invariant();
-    finish(started);
+    return true;
   }
 
- private:
+  /// true when both are, false when either is, else unknown.
+  static std::optional<bool> both(std::optional<bool> a, std::optional<bool> b) {
+    if (a == false || b == false) return false;
+    if (a == true && b == true) return true;
+    return std::nullopt;
+  }
+
   // Exhaustive exploration of the plan's synchronisation skeletons (main mission and
   // on_abort) instead of the full net; see skeleton.hpp for why the verdicts carry over.
-  void compositional(std::chrono::steady_clock::time_point started) {
+  void compositional() {
     Verification& v = report_.verification;
     v.method = "compositional";
     const Plan& plan = *m_.plan;
     const Skeleton main = build_skeleton(plan);
     Plan abort_plan;
     abort_plan.name = plan.name + ".on_abort";
-    abort_plan.steps = plan.on_abort;  // copies: the skeleton keeps pointers into abort_plan only briefly
-    const Skeleton abort = build_skeleton(abort_plan);
+    abort_plan.steps = plan.on_abort;  // copies: positions point into abort_plan, mapped back by id below
+    const Skeleton abort = build_abort_skeleton(abort_plan);
 
-    auto explore = [&](const Skeleton& sk) {
-      engine::AnalysisOptions o;
-      o.max_states = options_.max_states;
+    auto explore = [&](const Skeleton& sk, bool always_ends) {
+      engine::AnalysisOptions o = compiled_net_options(options_.max_states);
       const PlaceId done = sk.completed;
-      o.is_final = [done](std::span<const Tokens> mk) { return mk[done] > 0; };
+      const std::optional<PlaceId> failed = sk.ended_by_failure;
+      const auto ended = [done, failed](std::span<const Tokens> mk) { return mk[done] > 0 || (failed && mk[*failed] > 0); };
+      o.is_final = ended;
+      if (always_ends) o.queries.push_back({"always_ends", {}, ended});
       return engine::analyse(sk.net, o);
     };
-    const engine::AnalysisResult rm = explore(main);
-    const engine::AnalysisResult ra = explore(abort);
+    const engine::AnalysisResult rm = explore(main, false);
+    const engine::AnalysisResult ra = explore(abort, true);
     v.complete = rm.complete && ra.complete;
     v.states = rm.states + ra.states;
-    if (!v.complete) {
-      error("verify.state_space_too_large", "",
-            "even the plan's synchronisation skeleton has more than " + std::to_string(options_.max_states) +
-                " reachable markings; verification is incomplete (reduce parallel branches or raise --max-states)");
-      finish(started);
-      return;
+
+    // What carries the skeleton's verdicts over to the full net, checked on this plan's net.
+    v.checks = check_skeleton_argument(m_);
+    const std::optional<bool> abort_ends = ra.queries[0].holds;
+    v.checks.push_back({"on_abort_always_ends", abort_ends == true,
+                        abort_ends == std::nullopt ? "unknown: the on_abort skeleton was not explored to the end"
+                        : *abort_ends             ? ""
+                                                  : "from some marking of the on_abort skeleton its end cannot be reached"});
+    bool structure_ok = true;
+    for (const ArgumentCheck& c : v.checks) {
+      if (c.name == "on_abort_always_ends") continue;
+      structure_ok = structure_ok && c.holds;
+      if (!c.holds) error("verify.argument", "", "the skeleton argument does not hold for this plan (" + c.name + "): " + c.detail);
     }
-    v.bounded = rm.bounded == true && ra.bounded == true;
-    v.one_safe = rm.one_safe && ra.one_safe;  // templates are one-safe (verified per primitive in tests)
-    const bool main_ok = rm.deadlocks == rm.final_deadlocks;
-    const bool abort_ok = ra.deadlocks == ra.final_deadlocks;
-    v.deadlock_free = main_ok && abort_ok;
-    v.can_complete = main_ok && rm.final_deadlocks > 0;
-    // While the mission runs, abort is always enabled (it needs only `active`) and drains the
-    // main mission; so finishing and aborting are always possible iff on_abort always ends.
-    v.abort_always_reachable = abort_ok;
-    v.can_always_finish = abort_ok;
-    if (!main_ok) {
+    const auto steps_ok = std::find_if(v.checks.begin(), v.checks.end(),
+                                       [](const ArgumentCheck& c) { return c.name == "steps_as_instantiated"; })->holds;
+    const std::optional<bool> argument = both(structure_ok, abort_ends);
+    // Some run of on_abort from its start reaches its end (completing, or by a failure).
+    std::optional<bool> abort_reaches_end;
+    if (ra.place_max[abort.completed] > 0 || ra.place_max[*abort.ended_by_failure] > 0) abort_reaches_end = true;
+    else if (ra.complete) abort_reaches_end = false;
+
+    v.bounded = both(rm.bounded, ra.bounded);
+    // Skeleton places one-safe, and every step one-safe whenever its skeleton place is.
+    v.one_safe = both(both(rm.one_safe, ra.one_safe), steps_ok);
+    const std::optional<bool> main_ok = rm.deadlock_free_verdict();
+    const std::optional<bool> abort_ok = ra.deadlock_free_verdict();
+    // Steps block only at waits and joins (steps_as_instantiated), failures and aborts end in
+    // on_abort (drain_completes): then the full net deadlocks iff a skeleton does.
+    v.deadlock_free = both(both(main_ok, abort_ok), structure_ok);
+    // The skeleton's final marking is reachable iff the mission can complete.
+    if (rm.final_deadlocks > 0) v.can_complete = true;
+    else if (rm.complete) v.can_complete = false;
+    // From a running marking: abort is enabled (abort_enabled_while_active), the drain ends
+    // and starts on_abort from its one start marking (one_phase_token, drain_completes); so
+    // aborting is always possible iff on_abort can end from its start. Finishing is always
+    // possible iff on_abort can end from every marking it reaches (on_abort_always_ends): its
+    // start is reachable from every running marking, and before the start the mission can
+    // start, after the end it is final.
+    v.abort_always_reachable = both(structure_ok, abort_reaches_end);
+    v.can_always_finish = argument;
+    if (main_ok == false) {
       for (TransitionId t : rm.deadlock_trace) v.deadlock_trace.push_back(main.net.transition(t).id);
       error("verify.deadlock", "", "deadlock: " + explain_waits(main, replay(main.net, rm.deadlock_trace)));
-    } else if (!v.can_complete) {
+    } else if (v.can_complete == false) {
       error("verify.cannot_complete", "", "the mission can never complete");
     }
-    if (!abort_ok)
+    if (v.abort_always_reachable == false)
+      error("verify.abort_unreachable", "", "abort cannot be reached: on_abort can never end from its start");
+    if (abort_ok == false || abort_ends == false)
       error("verify.cannot_finish", "", "on_abort can get stuck, so an aborted mission may never finish: " +
-                                            explain_waits(abort, replay(abort.net, ra.deadlock_trace)));
-    for (const auto& [step, place] : main.positions) {
-      if (rm.place_max[place] == 0) {
-        v.dead_steps.push_back(step->id);
-        error("verify.dead_step", step->pointer, "step " + quote(step->id) + " can never start");
-      }
+                                            explain_waits(abort, replay(abort.net, abort_ok == false ? ra.deadlock_trace
+                                                                                                     : ra.queries[0].trace)));
+    if (v.complete) {
+      v.dead_steps.emplace();
+      auto dead = [&](const Skeleton& sk, const engine::AnalysisResult& r) {
+        for (const auto& [step, place] : sk.positions) {
+          if (r.place_max[place] != 0) continue;
+          v.dead_steps->push_back(step->id);
+          error("verify.dead_step", step->pointer, "step " + quote(step->id) + " can never start");
+        }
+      };
+      dead(main, rm);
+      dead(abort, ra);
     }
-    actuator_invariant();
-    finish(started);
   }
 
   std::string explain_waits(const Skeleton& sk, const std::vector<Tokens>& mk) const {
@@ -335,23 +409,30 @@ class Verifier {
     return describe_waits(compiled);
   }
 
+  // One motion step owns the actuators: y = actuators + every motion step's running place is
+  // a place invariant with value 1. The compiler builds the net so that it is; checking the one
+  // known vector against the incidence matrix is linear in the net, where computing every
+  // P-invariant is not.
   void actuator_invariant() {
     Verification& v = report_.verification;
-    const auto inv = engine::compute_p_invariants(m_.net);
-    std::vector<std::pair<PlaceId, std::uint64_t>> expected{{m_.places.actuators, 1}};
+    std::vector<std::pair<PlaceId, std::uint64_t>> y{{m_.places.actuators, 1}};
     for (const CompiledStep& s : m_.steps)
-      if (s.running && s.plan->kind != nullptr && s.plan->kind->motion) expected.emplace_back(*s.running, 1);
-    std::sort(expected.begin(), expected.end());
-    v.single_actuator_owner = std::any_of(inv.invariants.begin(), inv.invariants.end(), [&](const engine::PInvariant& i) {
-      return i.weights == expected && i.value == 1;
-    });
-    if (!v.single_actuator_owner)
-      error("verify.actuator_invariant", "", "the compiled net does not keep 'one motion step owns the actuators' as a P-invariant");
+      if (s.running && s.plan->kind != nullptr && s.plan->kind->motion) y.emplace_back(*s.running, 1);
+    const engine::InvariantCheck c = engine::check_p_invariant(m_.net, y);
+    v.single_actuator_owner = c.invariant && c.value == 1;
+    if (v.single_actuator_owner) return;
+    std::string why;
+    if (!c.invariant) {
+      const TransitionId t = *c.violated_by;
+      why = "transition " + quote(m_.net.transition(t).id) + " changes the number of actuator owners";
+      error("verify.actuator_invariant", m_.transition_source[t].pointer,
+            "the compiled net does not keep 'one motion step owns the actuators': " + why);
+    } else {
+      error("verify.actuator_invariant", "",
+            "the compiled net starts with " + std::to_string(c.value) + " actuator owners instead of 1");
+    }
   }
 
-  void finish(std::chrono::steady_clock::time_point started) {
-    report_.verification.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  }
   void error(std::string code, std::string pointer, std::string message) {
     report_.errors.push_back({std::move(code), std::move(pointer), std::move(message), report_.plan->source});
   }
@@ -462,6 +543,7 @@ class Verifier {
   const CompiledMission& m_;
   CheckReport& report_;
   const CheckOptions& options_;
+  std::size_t errors_before_ = 0;
 };
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <regex>
 #include <set>
 
+#include "gannet/missions/json_reader.hpp"
 #include "gannet/missions/plan.hpp"
 
 namespace gannet::missions {
@@ -54,34 +55,12 @@ class Parser {
   Parser(std::string_view source, const VehicleLookup& vehicles) : vehicles_(vehicles) { r_.plan.source = source; }
 
   ParseResult run(std::string_view text) {
-    json doc;
-    try {
-      doc = json::parse(text.begin(), text.end());
-    } catch (const json::parse_error& e) {
-      // Locate the byte offset as line and column for the operator.
-      std::size_t line = 1, col = 1;
-      const std::size_t upto = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
-      for (std::size_t i = 0; i < upto; ++i) {
-        if (text[i] == '\n') {
-          ++line;
-          col = 1;
-        } else {
-          ++col;
-        }
-      }
-      std::string what = e.what();
-      if (auto p = what.find("syntax error "); p != std::string::npos) what = what.substr(p);
-      error("plan.json", "", "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(col) +
-                                 ": " + what);
-      return std::move(r_);
-    } catch (const json::exception& e) {
-      // e.g. a number too large for a double ("1e999"): found by fuzzing.
-      std::string what = e.what();
-      if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
-      error("plan.json", "", "malformed JSON: " + what);
+    JsonDocument doc = read_json(text, r_.plan.source);
+    if (!doc.ok()) {
+      r_.errors.push_back(std::move(*doc.error));
       return std::move(r_);
     }
-    top(doc);
+    top(doc.value);
     return std::move(r_);
   }
 

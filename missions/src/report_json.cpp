@@ -56,24 +56,31 @@ json diagnostics_json(const Diagnostics& ds) {
   return a;
 }
 
+namespace {
+json verdict(std::optional<bool> b) { return b ? json(*b) : json(nullptr); }
+}  // namespace
+
 json check_report_json(const CheckReport& r) {
   const auto& v = r.verification;
   json verification = nullptr;
   if (v.ran) {
     verification = {{"method", v.method},
                     {"complete", v.complete},
-                    {"bounded", v.bounded},
-                    {"one_safe", v.one_safe},
-                    {"deadlock_free", v.deadlock_free},
-                    {"can_always_finish", v.can_always_finish},
-                    {"abort_always_reachable", v.abort_always_reachable},
-                    {"can_complete", v.can_complete},
+                    {"bounded", verdict(v.bounded)},
+                    {"one_safe", verdict(v.one_safe)},
+                    {"deadlock_free", verdict(v.deadlock_free)},
+                    {"can_always_finish", verdict(v.can_always_finish)},
+                    {"abort_always_reachable", verdict(v.abort_always_reachable)},
+                    {"can_complete", verdict(v.can_complete)},
                     {"single_actuator_owner", v.single_actuator_owner},
-                    {"dead_steps", v.dead_steps},
+                    {"dead_steps", v.dead_steps ? json(*v.dead_steps) : json(nullptr)},
                     {"deadlock_trace", v.deadlock_trace},
                     {"states", v.states},
                     {"seconds", v.seconds},
                     {"passed", v.passed()}};
+    json checks = json::array();
+    for (const auto& c : v.checks) checks.push_back({{"name", c.name}, {"passed", c.holds}, {"detail", c.detail}});
+    verification["checks"] = checks;
   }
   json out = {{"plan", r.plan->name},
               {"source", r.plan->source},

@@ -18,7 +18,7 @@ TEST(Analyser, ChainHasOneStatePerPositionAndEndsInADeadlock) {
   EXPECT_EQ(r.edges, 4u);
   EXPECT_EQ(r.deadlocks, 1u);
   EXPECT_EQ(format_trace(net, r.deadlock_trace), "t0 t1 t2 t3");
-  EXPECT_TRUE(r.one_safe);
+  EXPECT_EQ(r.one_safe, true);
   EXPECT_EQ(r.live, std::optional<bool>(false));
   EXPECT_EQ(r.quasi_live, std::optional<bool>(true));
   EXPECT_FALSE(r.deadlock_free());
@@ -273,13 +273,204 @@ TEST(Analyser, AgreesWithBruteForceOnRandomNets) {
         if (seen.size() > 5000) overflow = true;
       }
     }
-    if (overflow || !r.complete) {
-      EXPECT_TRUE(overflow || r.bounded == false) << "seed " << seed;
+    if (overflow) {
+      // More than 5000 states: the analyser stopped too, and never claims "bounded".
+      EXPECT_FALSE(r.complete) << "seed " << seed;
+      EXPECT_NE(r.bounded, std::optional<bool>(true)) << "seed " << seed;
       continue;
     }
+    // Finite state space: no false "unbounded" from the covering check.
+    ASSERT_TRUE(r.complete) << "seed " << seed;
+    EXPECT_EQ(r.bounded, std::optional<bool>(true)) << "seed " << seed;
     EXPECT_EQ(r.states, seen.size()) << "seed " << seed;
     EXPECT_EQ(r.edges, edges) << "seed " << seed;
   }
+}
+
+// The analyser's firing rule, from scratch: enabled, and no enabled unconditional transition
+// of higher priority.
+bool firable_by_definition(const Net& net, TransitionId t, const std::vector<Tokens>& m) {
+  if (!testing::enabled_by_definition(net.transition(t), m)) return false;
+  for (const Transition& u : net.transitions())
+    if (u.unconditional() && u.priority > net.transition(t).priority && testing::enabled_by_definition(u, m)) return false;
+  return true;
+}
+
+TEST(Analyser, UnboundedVerdictsOnNetsWithInhibitorsAndPrioritiesCarryAPumpingWitness) {
+  // Whenever the analyser says "unbounded" on a random net with inhibitor arcs and priorities,
+  // its trace must contain a segment that fires again and again from where it ends, each time
+  // growing the marking: replayed here 20 times with the firing rule evaluated from scratch.
+  int unbounded = 0, unknown = 0, bounded = 0;
+  for (std::uint32_t seed = 1; seed <= 400; ++seed) {
+    const Net net = testing::random_net(seed, 5, 6);
+    AnalysisOptions options;
+    options.max_states = 3000;
+    options.liveness = false;
+    const AnalysisResult r = analyse(net, options);
+    if (r.bounded == true) {
+      ++bounded;
+      EXPECT_TRUE(r.complete) << "seed " << seed;
+      continue;
+    }
+    if (r.bounded == std::nullopt) {
+      ++unknown;
+      EXPECT_FALSE(r.complete) << "seed " << seed;
+      continue;
+    }
+    ++unbounded;
+    // Markings along the trace.
+    std::vector<std::vector<Tokens>> ms{net.initial_marking()};
+    for (TransitionId t : r.unbounded_trace) {
+      ASSERT_TRUE(firable_by_definition(net, t, ms.back())) << "seed " << seed;
+      auto next = ms.back();
+      for (const Arc& a : net.transition(t).inputs) next[a.place] -= a.weight;
+      for (const Arc& a : net.transition(t).outputs) next[a.place] += a.weight;
+      ms.push_back(next);
+    }
+    bool pumps = false;
+    for (std::size_t a = 0; a + 1 < ms.size() && !pumps; ++a) {
+      const auto& from = ms[a];
+      const auto& to = ms.back();
+      bool ge = true;
+      for (std::size_t p = 0; p < from.size(); ++p) ge = ge && to[p] >= from[p];
+      if (!ge || to == from) continue;
+      std::vector<Tokens> m = to;
+      bool ok = true;
+      for (int round = 0; round < 20 && ok; ++round) {
+        const std::vector<Tokens> before = m;
+        for (std::size_t k = a; k < r.unbounded_trace.size() && ok; ++k) {
+          const TransitionId t = r.unbounded_trace[k];
+          ok = firable_by_definition(net, t, m);
+          for (const Arc& arc : net.transition(t).inputs) m[arc.place] -= arc.weight;
+          for (const Arc& arc : net.transition(t).outputs) m[arc.place] += arc.weight;
+        }
+        bool grew = false;
+        for (std::size_t p = 0; p < m.size(); ++p) grew = grew || m[p] > before[p];
+        ok = ok && grew;
+      }
+      pumps = ok;
+    }
+    EXPECT_TRUE(pumps) << "seed " << seed << ": " << format_trace(net, r.unbounded_trace);
+  }
+  // The sample exercises all three answers.
+  EXPECT_GT(unbounded, 20);
+  EXPECT_GT(bounded, 20);
+  EXPECT_GT(unknown, 0);
+}
+
+TEST(Analyser, DetectsUnboundednessPastAnInhibitorArcOnAnotherPlace) {
+  NetBuilder b("guarded_pump");
+  const PlaceId on = b.add_place("on", 1), water = b.add_place("water"), stop = b.add_place("stop");
+  const TransitionId pump = b.add_transition("pump");
+  b.add_input(pump, on);
+  b.add_output(pump, on);
+  b.add_output(pump, water);
+  b.add_inhibitor(pump, stop);  // `stop` never fills: the pump runs forever
+  const Net net = b.build();
+  const AnalysisResult r = analyse(net);
+  EXPECT_EQ(r.bounded, std::optional<bool>(false));
+  EXPECT_EQ(format_trace(net, r.unbounded_trace), "pump");
+}
+
+TEST(Analyser, InhibitorOnTheGrowingPlaceIsNotMistakenForUnboundedness) {
+  // tick covers its ancestor each time, but the inhibitor on `count` stops it at 5.
+  NetBuilder b("capped");
+  const PlaceId count = b.add_place("count");
+  const TransitionId tick = b.add_transition("tick");
+  b.add_output(tick, count);
+  b.add_inhibitor(tick, count, 5);
+  const AnalysisResult r = analyse(b.build());
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.bounded, std::optional<bool>(true));
+  EXPECT_EQ(r.max_tokens_place, 5u);
+}
+
+TEST(Analyser, HigherPriorityConsumerIsNotMistakenForUnboundedness) {
+  // `make` (priority 0) puts a token in `p`, which covers the empty start; but `take`
+  // (priority 1, unconditional) empties `p` before `make` can fire again.
+  NetBuilder b("drained");
+  const PlaceId p = b.add_place("p");
+  const TransitionId make = b.add_transition("make", 0);
+  b.add_output(make, p);
+  const TransitionId take = b.add_transition("take", 1);
+  b.add_input(take, p);
+  const AnalysisResult r = analyse(b.build());
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.bounded, std::optional<bool>(true));
+  EXPECT_EQ(r.states, 2u);
+}
+
+TEST(Analyser, GrowthThatAnInhibitorMightStopIsReportedUnknownNotBounded) {
+  // `water` grows without end, but another transition tests it with an inhibitor arc, so the
+  // covering argument does not apply: the verdict must stay unknown at the state bound.
+  NetBuilder b("watched_pump");
+  const PlaceId on = b.add_place("on", 1), water = b.add_place("water"), dry = b.add_place("dry");
+  const TransitionId pump = b.add_transition("pump");
+  b.add_input(pump, on);
+  b.add_output(pump, on);
+  b.add_output(pump, water);
+  const TransitionId alarm = b.add_transition("alarm");
+  b.add_inhibitor(alarm, water);
+  b.add_input(alarm, dry);
+  AnalysisOptions options;
+  options.max_states = 200;
+  const AnalysisResult r = analyse(b.build(), options);
+  EXPECT_FALSE(r.complete);
+  EXPECT_EQ(r.bounded, std::nullopt);
+  EXPECT_EQ(r.states, 200u);
+}
+
+TEST(Analyser, IncompleteExplorationLeavesEveryVerdictUnknownUnlessRefuted) {
+  AnalysisOptions options;
+  options.max_states = 10;
+  const AnalysisResult r = analyse(chain(100), options);
+  ASSERT_FALSE(r.complete);
+  EXPECT_EQ(r.one_safe, std::nullopt);
+  EXPECT_EQ(r.deadlock_free_verdict(), std::nullopt);
+  EXPECT_FALSE(r.deadlock_free());
+  EXPECT_EQ(r.bounded, std::nullopt);
+  EXPECT_TRUE(r.dead_transitions.empty());
+
+  // Two tokens seen in a place refute one-safety even in an incomplete exploration; a dead end
+  // found refutes deadlock freedom.
+  NetBuilder b("two");
+  const PlaceId src = b.add_place("src", 2), dst = b.add_place("dst");
+  const TransitionId move = b.add_transition("move");
+  b.add_input(move, src);
+  b.add_output(move, dst);
+  for (int i = 0; i < 50; ++i) {
+    const PlaceId q = b.add_place("q" + std::to_string(i), 1);
+    const TransitionId flip = b.add_transition("flip" + std::to_string(i));
+    b.add_input(flip, q);
+  }
+  options.max_states = 20;
+  const AnalysisResult two = analyse(b.build(), options);
+  ASSERT_FALSE(two.complete);
+  EXPECT_EQ(two.one_safe, std::optional<bool>(false));
+}
+
+TEST(Analyser, DeadEndFoundBeforeTheBoundRefutesDeadlockFreedom) {
+  // The dead end is the first successor of the start; the u* transitions then open 2^8
+  // markings, far beyond the bound of 20.
+  AnalysisOptions options;
+  options.max_states = 20;
+  NetBuilder b("stuck_then_wide");
+  const PlaceId a = b.add_place("a", 1), dead = b.add_place("dead");
+  const TransitionId t = b.add_transition("to_dead");
+  b.add_input(t, a);
+  b.add_output(t, dead);
+  std::vector<PlaceId> c;
+  for (int i = 0; i < 8; ++i) c.push_back(b.add_place("c" + std::to_string(i), 1));
+  for (int i = 0; i < 8; ++i) {
+    const TransitionId u = b.add_transition("u" + std::to_string(i));
+    b.add_input(u, c[static_cast<std::size_t>(i)]);
+    b.add_read(u, a);
+  }
+  // to_dead empties `a`, which every u reads: nothing can fire there.
+  const AnalysisResult r = analyse(b.build(), options);
+  ASSERT_FALSE(r.complete);
+  EXPECT_GE(r.deadlocks, 1u);
+  EXPECT_EQ(r.deadlock_free_verdict(), std::optional<bool>(false));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <random>
 
 #include "gannet/engine/pnml.hpp"
 #include "test_nets.hpp"
@@ -119,6 +120,80 @@ TEST(Invariants, RowLimitMarksResultIncompleteButBoundsStaySound) {
       EXPECT_GE(*cut.bounds[p], *full.bounds[p]);
     }
   }
+}
+
+TEST(CheckPInvariant, AcceptsTheLockAndCriticalSectionsOfAMutex) {
+  NetBuilder b("mutex");
+  const PlaceId lock = b.add_place("lock", 1);
+  std::vector<std::pair<PlaceId, std::uint64_t>> y{{lock, 1}};
+  for (int i = 0; i < 3; ++i) {
+    const PlaceId idle = b.add_place("idle" + std::to_string(i), 1), crit = b.add_place("crit" + std::to_string(i));
+    const TransitionId enter = b.add_transition("enter" + std::to_string(i));
+    b.add_input(enter, idle);
+    b.add_input(enter, lock);
+    b.add_output(enter, crit);
+    b.add_read(enter, idle);  // read and inhibitor arcs move nothing
+    const TransitionId leave = b.add_transition("leave" + std::to_string(i));
+    b.add_input(leave, crit);
+    b.add_output(leave, idle);
+    b.add_output(leave, lock);
+    b.add_inhibitor(leave, lock, 2);
+    y.emplace_back(crit, 1);
+  }
+  const Net net = b.build();
+  const InvariantCheck ok = check_p_invariant(net, y);
+  EXPECT_TRUE(ok.invariant);
+  EXPECT_EQ(ok.value, 1u);
+  EXPECT_EQ(ok.violated_by, std::nullopt);
+
+  // Without one critical section the lock count changes when that process enters.
+  y.pop_back();
+  const InvariantCheck bad = check_p_invariant(net, y);
+  EXPECT_FALSE(bad.invariant);
+  ASSERT_TRUE(bad.violated_by.has_value());
+  EXPECT_EQ(net.transition(*bad.violated_by).id, "enter2");
+}
+
+TEST(CheckPInvariant, IsExactForWeightsNear2To64) {
+  // 2^63 * 2 wraps to 0 in 64-bit arithmetic; the check must still see the change.
+  NetBuilder b("wide");
+  const PlaceId p = b.add_place("p", 1), q = b.add_place("q");
+  const TransitionId t = b.add_transition("t");
+  b.add_input(t, p);
+  b.add_output(t, q, 2);
+  const Net net = b.build();
+  const std::uint64_t big = std::uint64_t{1} << 63;
+  const std::vector<std::pair<PlaceId, std::uint64_t>> y{{p, 0}, {q, big}};
+  EXPECT_FALSE(check_p_invariant(net, y).invariant);
+  const std::vector<std::pair<PlaceId, std::uint64_t>> z{{p, big}, {q, big / 2}};
+  const InvariantCheck c = check_p_invariant(net, z);
+  EXPECT_TRUE(c.invariant);
+  EXPECT_EQ(c.value, big);
+}
+
+TEST(CheckPInvariant, AgreesWithTheFarkasInvariantsAndADenseCheckOnRandomNets) {
+  std::mt19937 rng(7);
+  int invariants = 0, refuted = 0;
+  for (std::uint32_t seed = 1; seed <= 200; ++seed) {
+    const Net net = testing::random_net(seed, 6, 6);
+    for (const PInvariant& inv : compute_p_invariants(net).invariants) {
+      const InvariantCheck c = check_p_invariant(net, inv.weights);
+      EXPECT_TRUE(c.invariant) << "seed " << seed;
+      EXPECT_EQ(c.value, inv.value) << "seed " << seed;
+      ++invariants;
+    }
+    // Random small vectors against the dense definition above.
+    for (int k = 0; k < 10; ++k) {
+      PInvariant guess;
+      for (PlaceId p = 0; p < net.place_count(); ++p)
+        if (const auto w = rng() % 3; w != 0) guess.weights.emplace_back(p, w);
+      const bool dense = is_invariant(net, guess);
+      EXPECT_EQ(check_p_invariant(net, guess.weights).invariant, dense) << "seed " << seed;
+      refuted += dense ? 0 : 1;
+    }
+  }
+  EXPECT_GT(invariants, 50);
+  EXPECT_GT(refuted, 1000);
 }
 
 }  // namespace

@@ -3,14 +3,19 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "gannet/engine/analyser.hpp"
 #include "gannet/engine/executor.hpp"
 #include "gannet/engine/pnml.hpp"
+#include "gannet/missions/json_reader.hpp"
+#include "gannet/missions/report_json.hpp"
 
 namespace gannet::missions {
 namespace {
@@ -70,6 +75,42 @@ TEST(PlanCheckErrors, NumberTooLargeIsAJsonErrorNotACrash) {
   ASSERT_EQ(r.errors.size(), 1u);
   EXPECT_EQ(r.errors[0].code, "plan.json");
   EXPECT_NE(r.errors[0].message.find("number overflow"), std::string::npos) << r.errors[0].message;
+}
+
+TEST(JsonReader, AcceptsTheDepthLimitAndRefusesOneLevelMoreWithLineAndColumn) {
+  const std::string ok = std::string(kMaxJsonDepth, '[') + std::string(kMaxJsonDepth, ']');
+  const JsonDocument a = read_json(ok, "ok.json");
+  EXPECT_TRUE(a.ok());
+  const std::string deep = "\n  " + std::string(kMaxJsonDepth + 1, '[') + std::string(kMaxJsonDepth + 1, ']');
+  const JsonDocument b = read_json(deep, "deep.json");
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.error->code, "plan.json");
+  EXPECT_EQ(b.error->source, "deep.json");
+  // The 65th bracket: line 2, after two spaces and 64 brackets.
+  EXPECT_NE(b.error->message.find("line 2, column 67"), std::string::npos) << b.error->message;
+  EXPECT_NE(b.error->message.find("nested deeper than the limit of 64"), std::string::npos) << b.error->message;
+}
+
+TEST(JsonReader, BracketsInsideStringsDoNotCount) {
+  const std::string text = R"({"name": ")" + std::string(200, '[') + R"(\"]", "x": [[1]]})";
+  const JsonDocument d = read_json(text, "s.json");
+  ASSERT_TRUE(d.ok()) << d.error->message;
+  EXPECT_EQ(d.value["x"][0][0], 1);
+}
+
+TEST(PlanCheckErrors, DeeplyNestedJsonIsAnErrorNotACrash) {
+  // 200 kB of nested brackets: once a stack overflow on the command-line path.
+  for (const char* open : {"[", "{\"a\":"}) {
+    std::string text;
+    while (text.size() < 200'000) text += open;
+    const CheckReport r = check_plan(text, "nested.json", kVehicles);
+    EXPECT_FALSE(r.valid());
+    EXPECT_EQ(r.exit_code(), 2);
+    ASSERT_EQ(r.errors.size(), 1u);
+    EXPECT_EQ(r.errors[0].code, "plan.json");
+    EXPECT_EQ(r.errors[0].source, "nested.json");
+    EXPECT_NE(r.errors[0].message.find("nested deeper than the limit of 64"), std::string::npos) << r.errors[0].message;
+  }
 }
 
 TEST(PlanCheckErrors, MissingTopLevelFields) {
@@ -280,8 +321,8 @@ TEST(PlanVerification, CrossedSignalsDeadlockIsExplainedInPlanTerms) {
   EXPECT_TRUE(r.valid());
   EXPECT_FALSE(r.verified());
   EXPECT_EQ(r.exit_code(), 3);
-  EXPECT_FALSE(r.verification.deadlock_free);
-  EXPECT_FALSE(r.verification.can_complete);
+  EXPECT_EQ(r.verification.deadlock_free, false);
+  EXPECT_EQ(r.verification.can_complete, false);
   ASSERT_FALSE(r.errors.empty());
   EXPECT_EQ(r.errors[0].code, "verify.deadlock");
   const std::string& m = r.errors[0].message;
@@ -289,7 +330,8 @@ TEST(PlanVerification, CrossedSignalsDeadlockIsExplainedInPlanTerms) {
   EXPECT_NE(m.find("step `b1` waits for signal `s2`, which only step `a2` raises, after `a1`"), std::string::npos) << m;
   EXPECT_EQ(r.verification.deadlock_trace, (std::vector<std::string>{"mission.start", "p.fork"}));
   // a1 and b1 are reached (and block); what comes after them never starts.
-  EXPECT_EQ(r.verification.dead_steps, (std::vector<std::string>{"a2", "b2"}));
+  ASSERT_TRUE(r.verification.dead_steps.has_value());
+  EXPECT_EQ(*r.verification.dead_steps, (std::vector<std::string>{"a2", "b2"}));
 }
 
 TEST(PlanVerification, SignalsInTheRightOrderVerify) {
@@ -308,7 +350,7 @@ TEST(PlanVerification, AbortSequenceThatCanHangIsCaught) {
   p["on_abort"] = json::array({{{"id", "w"}, {"do", "wait_signal"}, {"name", "cleared"}}});
   const CheckReport r = check(p);
   EXPECT_TRUE(r.valid());
-  EXPECT_FALSE(r.verification.can_always_finish);
+  EXPECT_EQ(r.verification.can_always_finish, false);
   EXPECT_FALSE(r.verified());
   bool found = false;
   for (const auto& d : r.errors) found |= d.code == "verify.cannot_finish";
@@ -324,6 +366,92 @@ TEST(PlanVerification, SequentialStateSpaceGrowsLinearly) {
   };
   const auto s10 = states(10), s20 = states(20), s40 = states(40);
   EXPECT_EQ(s40 - s20, 2 * (s20 - s10));  // exactly linear in the number of steps
+}
+
+json sequential_gotos(int n) {
+  json p = base_plan();
+  p["steps"] = json::array();
+  for (int i = 0; i < n; ++i)
+    p["steps"].push_back({{"id", "g" + std::to_string(i)},
+                          {"do", "goto"},
+                          {"to", {{"n", 10 * (i % 50)}, {"e", 10 * (i / 50 % 50)}}},
+                          {"speed_mps", 1.0}});
+  return p;
+}
+
+TEST(PlanVerification, TwentyThousandSequentialStepsAreVerifiedNotRefused) {
+  // An imported 20,000-waypoint plan: the actuator invariant is a known vector checked
+  // against the incidence matrix, so size alone never fails it.
+  const CheckReport r = check(sequential_gotos(20'000));
+  ASSERT_TRUE(r.valid());
+  EXPECT_TRUE(r.verified()) << (r.errors.empty() ? "" : r.errors[0].to_string());
+  EXPECT_TRUE(r.verification.single_actuator_owner);
+  EXPECT_TRUE(r.verification.complete);
+  EXPECT_EQ(r.verification.method, "compositional");
+  ASSERT_TRUE(r.verification.dead_steps.has_value());
+  EXPECT_TRUE(r.verification.dead_steps->empty());
+}
+
+TEST(PlanVerification, AutoMethodStaysExhaustiveForShortSequentialPlans) {
+  const CheckReport r = check(sequential_gotos(50));
+  EXPECT_TRUE(r.verified());
+  EXPECT_EQ(r.verification.method, "exhaustive");
+}
+
+TEST(PlanVerification, IncompleteExplorationReportsUnknownVerdictsNotFalseOrTrue) {
+  // Four branches of waits, exhaustive with a budget far below the state space.
+  json p = base_plan();
+  json par = json::array();
+  for (int b = 0; b < 4; ++b) {
+    json br = json::array();
+    for (int k = 0; k < 4; ++k)
+      br.push_back({{"id", "w" + std::to_string(b) + "_" + std::to_string(k)}, {"do", "wait"}, {"duration_s", 1}});
+    par.push_back(br);
+  }
+  p["steps"] = json::array({{{"id", "p"}, {"parallel", par}}});
+  CheckOptions o;
+  o.method = CheckOptions::Method::Exhaustive;
+  o.max_states = 100;
+  const CheckReport r = check_plan(p.dump(), "plan.json", kVehicles, o);
+  ASSERT_TRUE(r.valid());
+  const Verification& v = r.verification;
+  EXPECT_FALSE(v.complete);
+  EXPECT_FALSE(r.verified());
+  EXPECT_EQ(r.exit_code(), 3);
+  EXPECT_EQ(v.bounded, std::nullopt);
+  EXPECT_EQ(v.one_safe, std::nullopt);
+  EXPECT_EQ(v.deadlock_free, std::nullopt);
+  EXPECT_EQ(v.can_always_finish, std::nullopt);
+  EXPECT_EQ(v.abort_always_reachable, std::nullopt);
+  EXPECT_EQ(v.dead_steps, std::nullopt);
+  EXPECT_TRUE(v.single_actuator_owner);  // structural: known without the state space
+  bool too_large = false;
+  for (const auto& d : r.errors) too_large |= d.code == "verify.state_space_too_large";
+  EXPECT_TRUE(too_large);
+  const json j = check_report_json(r)["verification"];
+  for (const char* k : {"bounded", "one_safe", "deadlock_free", "can_always_finish", "abort_always_reachable", "dead_steps"})
+    EXPECT_TRUE(j.at(k).is_null()) << k;
+  EXPECT_EQ(j.at("complete"), false);
+  EXPECT_EQ(j.at("passed"), false);
+}
+
+TEST(PlanVerification, CompositionalFindsDeadStepsInOnAbort) {
+  // on_abort waits for a signal nobody raises before its second step: that step is dead,
+  // by both methods.
+  json p = base_plan();
+  p["steps"].push_back({{"id", "s"}, {"do", "signal"}, {"name", "x"}});
+  p["steps"].push_back({{"id", "w"}, {"do", "wait_signal"}, {"name", "x"}});
+  p["on_abort"] = json::array({{{"id", "hold"}, {"do", "wait_signal"}, {"name", "never"}},
+                               {{"id", "after"}, {"do", "wait"}, {"duration_s", 1}}});
+  p["steps"].push_back({{"id", "n"}, {"do", "signal"}, {"name", "never"}});
+  for (auto method : {CheckOptions::Method::Exhaustive, CheckOptions::Method::Compositional}) {
+    CheckOptions o;
+    o.method = method;
+    const CheckReport r = check_plan(p.dump(), "plan.json", kVehicles, o);
+    ASSERT_TRUE(r.valid());
+    ASSERT_TRUE(r.verification.dead_steps.has_value());
+    EXPECT_EQ(*r.verification.dead_steps, (std::vector<std::string>{"after"})) << r.verification.method;
+  }
 }
 
 TEST(PlanVerification, OneMotionStepOwnsTheActuatorsInParallelBranches) {
@@ -488,7 +616,7 @@ TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnRandomPlans) {
     ASSERT_TRUE(a.verification.complete) << seed;
     ASSERT_TRUE(b.verification.complete) << seed;
     ++compared;
-    deadlocking += a.verification.deadlock_free ? 0 : 1;
+    deadlocking += a.verification.deadlock_free == false ? 1 : 0;
     EXPECT_EQ(a.verification.deadlock_free, b.verification.deadlock_free) << "seed " << seed << "\n" << text;
     EXPECT_EQ(a.verification.can_complete, b.verification.can_complete) << "seed " << seed;
     EXPECT_EQ(a.verification.can_always_finish, b.verification.can_always_finish) << "seed " << seed;
@@ -501,6 +629,167 @@ TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnRandomPlans) {
   EXPECT_GT(compared, 60);
   EXPECT_GT(deadlocking, 5);
   EXPECT_LT(deadlocking, compared - 5);
+}
+
+/// A harder random plan: nested parallels, signals inside repeats and across branches, retries,
+/// on_fail continue, and an on_abort sequence with its own waits (sometimes for a signal only
+/// the main mission raises, which the abort drains: such plans cannot always finish).
+class RandomPlan {
+ public:
+  explicit RandomPlan(std::uint32_t seed) : rng_(seed) {}
+
+  nlohmann::json make() {
+    signals_ = 1 + pick(3);
+    nlohmann::json plan = {{"gannet_plan", 1}, {"name", "random"}, {"vehicle", "testboat"}};
+    budget_ = 9;
+    plan["steps"] = sequence(0, 2 + pick(3));
+    // Every signal someone waits for is raised somewhere in the main mission: mostly first
+    // (the wait passes), sometimes last (a wait before it in the same sequence deadlocks).
+    for (const std::string& s : waited_) {
+      if (raised_.count(s) != 0) continue;
+      if (pick(4) == 0) plan["steps"].push_back(signal_step("signal", s));
+      else plan["steps"].insert(plan["steps"].begin(), signal_step("signal", s));
+    }
+    if (pick(4) != 0) {
+      budget_ = 4;
+      nlohmann::json abort = nlohmann::json::array();
+      const int n = 1 + pick(3);
+      for (int k = 0; k < n; ++k) {
+        switch (pick(6)) {
+          case 0: {  // its own signal, raised then awaited (possibly in parallel)
+            const std::string s = "abort_sig" + std::to_string(id_);
+            nlohmann::json raise = signal_step("signal", s), wait = signal_step("wait_signal", s);
+            if (pick(2)) abort.push_back({{"id", next_id()}, {"parallel", {{wait}, {raise}}}});
+            else abort.push_back(raise), abort.push_back(wait);
+            break;
+          }
+          case 1:  // a signal only the main mission raises: drained by the abort, never seen
+            if (!raised_.empty()) {
+              abort.push_back(signal_step("wait_signal", *raised_.begin()));
+              break;
+            }
+            [[fallthrough]];
+          case 2: abort.push_back(motion()); break;
+          default: abort.push_back(plain()); break;
+        }
+      }
+      plan["on_abort"] = abort;
+    }
+    return plan;
+  }
+
+ private:
+  int pick(int n) { return static_cast<int>(rng_() % static_cast<unsigned>(n)); }
+  std::string next_id() { return "s" + std::to_string(id_++); }
+  std::string fail_mode() {
+    switch (pick(4)) {
+      case 0: return "continue";
+      case 1: return "retry:" + std::to_string(1 + pick(2));
+      default: return "abort";
+    }
+  }
+  nlohmann::json plain() {
+    return {{"id", next_id()}, {"do", "wait"}, {"duration_s", 1}, {"on_fail", fail_mode()}};
+  }
+  nlohmann::json motion() {
+    return {{"id", next_id()}, {"do", "goto"}, {"to", {{"n", 10}, {"e", 0}}}, {"speed_mps", 1}, {"on_fail", fail_mode()}};
+  }
+  nlohmann::json signal_step(const char* kind, const std::string& name) {
+    return {{"id", next_id()}, {"do", kind}, {"name", name}};
+  }
+
+  nlohmann::json sequence(int depth, int length) {
+    nlohmann::json seq = nlohmann::json::array();
+    for (int k = 0; k < length && budget_ > 0; ++k) {
+      --budget_;
+      const std::string sig = "sig" + std::to_string(pick(signals_));
+      const int choice = pick(depth >= 2 ? 5 : 7);
+      switch (choice) {
+        case 0: raised_.insert(sig), seq.push_back(signal_step("signal", sig)); break;
+        case 1: waited_.insert(sig), seq.push_back(signal_step("wait_signal", sig)); break;
+        case 2: seq.push_back(motion()); break;
+        case 3:
+        case 4: seq.push_back(plain()); break;
+        case 5: seq.push_back({{"id", next_id()}, {"repeat", 2 + pick(2)}, {"steps", sequence(depth + 1, 1 + pick(2))}}); break;
+        default: {
+          nlohmann::json branches = nlohmann::json::array();
+          const int n = 2 + pick(2);
+          for (int b = 0; b < n; ++b) {
+            nlohmann::json br = sequence(depth + 1, 1 + pick(3));
+            if (br.empty()) br.push_back(plain());
+            branches.push_back(br);
+          }
+          seq.push_back({{"id", next_id()}, {"parallel", branches}});
+          break;
+        }
+      }
+    }
+    if (seq.empty()) seq.push_back(plain());
+    return seq;
+  }
+
+  std::mt19937 rng_;
+  int signals_ = 1;
+  int budget_ = 0;
+  int id_ = 0;
+  std::set<std::string> raised_, waited_;
+};
+
+TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnHardRandomPlans) {
+  // Every verdict of both methods on 600 seeded plans, counting how often each fails so
+  // agreement is not agreement on "yes". `GANNET_RANDOM_PLANS=N` runs N plans instead.
+  std::uint32_t plans = 600;
+  if (const char* n = std::getenv("GANNET_RANDOM_PLANS")) plans = static_cast<std::uint32_t>(std::stoul(n));
+  int compared = 0, too_large = 0;
+  std::map<std::string, int> failing;
+  for (std::uint32_t seed = 1; seed <= plans; ++seed) {
+    const std::string text = RandomPlan(seed).make().dump();
+    CheckOptions ex, co;
+    ex.method = CheckOptions::Method::Exhaustive;
+    ex.max_states = 300'000;
+    co.method = CheckOptions::Method::Compositional;
+    const CheckReport a = check_plan(text, "random.json", kVehicles, ex);
+    ASSERT_TRUE(a.valid()) << "seed " << seed << ": " << a.errors[0].to_string() << "\n" << text;
+    if (!a.verification.complete) {
+      ++too_large;
+      continue;
+    }
+    const CheckReport b = check_plan(text, "random.json", kVehicles, co);
+    ASSERT_TRUE(b.verification.complete) << seed;
+    ++compared;
+    const Verification &x = a.verification, &y = b.verification;
+    auto same = [&](const char* name, std::optional<bool> u, std::optional<bool> w) {
+      EXPECT_EQ(u, w) << name << ", seed " << seed << "\n" << text;
+      if (u == false) ++failing[name];
+    };
+    same("deadlock_free", x.deadlock_free, y.deadlock_free);
+    same("can_complete", x.can_complete, y.can_complete);
+    same("can_always_finish", x.can_always_finish, y.can_always_finish);
+    same("abort_always_reachable", x.abort_always_reachable, y.abort_always_reachable);
+    same("one_safe", x.one_safe, y.one_safe);
+    same("bounded", x.bounded, y.bounded);
+    EXPECT_EQ(x.dead_steps, y.dead_steps) << "seed " << seed << "\n" << text;
+    if (x.dead_steps && !x.dead_steps->empty()) ++failing["dead_steps"];
+    for (const ArgumentCheck& c : y.checks) {
+      if (c.name == "on_abort_always_ends") continue;
+      EXPECT_TRUE(c.holds) << c.name << ": " << c.detail << ", seed " << seed;
+    }
+    EXPECT_EQ(a.verified(), b.verified()) << "seed " << seed;
+    if (!a.verified()) ++failing["verified"];
+  }
+  std::string counts;
+  for (const auto& [k, n] : failing) counts += k + "=" + std::to_string(n) + " ";
+  RecordProperty("failing", counts);
+  RecordProperty("compared", compared);
+  RecordProperty("too_large", too_large);
+  EXPECT_GE(compared, static_cast<int>(plans * 5 / 6)) << too_large << " too large";
+  // Each verdict the compiler can break fails in a fair share of the plans, and holds in
+  // most. (The compiler cannot produce an unbounded or non-one-safe net: those two hold in
+  // every plan here, and their failure paths are tested in SkeletonArgument.*.)
+  for (const char* k : {"deadlock_free", "can_complete", "can_always_finish", "abort_always_reachable", "dead_steps"}) {
+    EXPECT_GT(failing[k], compared / 50) << k << " fails too rarely: " << counts;
+    EXPECT_LT(failing[k], compared / 2) << k << " fails too often: " << counts;
+  }
 }
 
 }  // namespace
@@ -545,7 +834,7 @@ TEST(PlanVerification, EveryPrimitiveTemplateVerifiesAloneAndInParallel) {
       const CheckReport r = check_plan(plan.dump(), "t.json", kVehicles, ex);
       EXPECT_TRUE(r.verified()) << kind.name << " on_fail " << fail << ": "
                                 << (r.errors.empty() ? "" : r.errors[0].to_string());
-      EXPECT_TRUE(r.verification.one_safe) << kind.name;
+      EXPECT_EQ(r.verification.one_safe, true) << kind.name;
     }
   }
 }

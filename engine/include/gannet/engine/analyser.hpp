@@ -47,6 +47,18 @@ struct AnalysisOptions {
   int closure_sweeps = 12;
   /// Bound on intermediate rows of the invariant computation.
   std::size_t invariant_rows = 20000;
+  /// Compute P-invariants (reported in AnalysisResult::invariants, and used for the packed
+  /// marking widths). The Farkas computation can cost far more than the exploration on large
+  /// nets whose structure the caller already knows (a compiled plan); without it, fields start
+  /// at `initial_width_bits` and widen on demand, and `invariants` is left empty and marked
+  /// incomplete.
+  bool compute_invariants = true;
+  /// Starting width of a packed field where no invariant bounds the place.
+  std::uint32_t initial_width_bits = 8;
+  /// Look for a new marking that strictly covers a BFS ancestor and whose growth provably
+  /// repeats (see analyse()), proving the net unbounded. Costs a walk up the BFS tree per new
+  /// state; skipped where the P-invariants already bound every place.
+  bool detect_unbounded = true;
 };
 
 /// Everything the analyser found. Counters are 64-bit. Optional booleans are nullopt when the
@@ -65,7 +77,9 @@ struct AnalysisResult {
   Tokens max_tokens_place = 0;
   Tokens max_tokens_marking = 0;
   std::vector<Tokens> place_max;      ///< per place: most tokens seen in a reachable marking
-  bool one_safe = false;
+  /// false as soon as a reachable marking with two tokens in a place is seen; true only when
+  /// the exploration was complete; nullopt otherwise.
+  std::optional<bool> one_safe;
   std::optional<bool> live;
   std::optional<bool> quasi_live;
   std::vector<TransitionId> dead_transitions;  ///< never fire (meaningful when complete)
@@ -76,7 +90,15 @@ struct AnalysisResult {
   std::uint64_t graph_bytes = 0;      ///< bytes for parents and successor lists
   std::uint32_t marking_bits = 0;     ///< packed marking width
 
+  /// True only when the whole state space was explored and every dead end is final.
   [[nodiscard]] bool deadlock_free() const noexcept { return complete && deadlocks == final_deadlocks; }
+  /// The deadlock verdict as far as it is known: false once a non-final dead end was found
+  /// (even in an incomplete exploration), true when complete without one, else nullopt.
+  [[nodiscard]] std::optional<bool> deadlock_free_verdict() const noexcept {
+    if (deadlocks != final_deadlocks) return false;
+    if (complete) return true;
+    return std::nullopt;
+  }
 };
 
 /// Explores the reachability graph breadth first (so every trace is a shortest one).
@@ -89,8 +111,16 @@ struct AnalysisResult {
 ///
 /// Markings are bit-packed with per-place widths taken from the structural bounds of the
 /// P-invariants (widened on demand where no invariant bounds a place) and stored in an
-/// open-addressing hash set. Unboundedness is detected for monotone nets (no inhibitor arcs,
-/// no priorities) when a new marking strictly covers one of its BFS ancestors.
+/// open-addressing hash set.
+///
+/// Unboundedness: a new marking M' reached from a BFS ancestor M by the path s with M' >= M
+/// and M' != M proves the net unbounded when s provably fires again from M' (and so forever,
+/// each time adding M' - M). That holds in plain P/T nets always (monotonicity); with
+/// inhibitor arcs and priorities it holds when no transition has an inhibitor arc on a place
+/// that grew, and no unconditional transition of higher priority than a transition of s has
+/// an input or read arc on one (then every transition that could preempt s, or that s needs
+/// enabled, sees exactly what it saw from M). Nets unbounded in a way this misses run into
+/// max_states or 2^64 tokens and are reported `bounded: nullopt` or `false`, never `true`.
 [[nodiscard]] AnalysisResult analyse(const Net& net, const AnalysisOptions& options = {});
 
 /// Names of the transitions of a trace, for messages ("t1 t7 t3").

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -37,5 +38,20 @@ struct InvariantAnalysis {
 /// on sparse rows, eliminating one transition column at a time (cheapest column first).
 /// `max_rows` bounds the intermediate row set; beyond it the result is marked incomplete.
 [[nodiscard]] InvariantAnalysis compute_p_invariants(const Net& net, std::size_t max_rows = 20000);
+
+/// The outcome of checking one given weight vector y as a place invariant.
+struct InvariantCheck {
+  bool invariant = false;     ///< y^T C = 0: no transition changes sum_p y_p M(p)
+  std::uint64_t value = 0;    ///< y . M0 (saturates at 2^64-1)
+  /// The first transition (lowest id) whose firing changes the weighted sum, when not invariant.
+  std::optional<TransitionId> violated_by;
+};
+
+/// Checks a known vector directly against the incidence matrix: O(places + arcs), no Farkas
+/// elimination. Use it when the construction of the net already says which invariant must
+/// hold (a compiled plan's actuator token); `compute_p_invariants` finds invariants nobody
+/// named. Places not in `weights` have weight 0; a place listed twice has its weights added.
+/// Read and inhibitor arcs move no tokens and do not enter the sum.
+[[nodiscard]] InvariantCheck check_p_invariant(const Net& net, std::span<const std::pair<PlaceId, std::uint64_t>> weights);
 
 }  // namespace gannet::engine
