@@ -92,6 +92,32 @@ BENCHMARK(BM_CheckSequentialGoto)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oN);
 
+// The same sweep with the skeleton method forced: auto verifies the 1k plan exhaustively
+// (15,017 markings of a 3,009-place net), which hides the slope of the method used beyond.
+void BM_CheckSequentialGotoCompositional(benchmark::State& state) {
+  const std::string text = sequential_goto_plan(static_cast<int>(state.range(0)));
+  CheckOptions o;
+  o.method = CheckOptions::Method::Compositional;
+  bool ok = true;
+  for (auto _ : state) {
+    const CheckReport r = check_plan(text, "bench.json", kVehicles, o);
+    ok = ok && r.verified();
+    benchmark::DoNotOptimize(r.verification.states);
+  }
+  if (!ok) state.SkipWithError("plan did not verify");
+  state.counters["s_per_step"] = benchmark::Counter(
+      static_cast<double>(state.range(0)), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_CheckSequentialGotoCompositional)
+    ->Arg(1'000)
+    ->Arg(2'000)
+    ->Arg(5'000)
+    ->Arg(10'000)
+    ->Arg(20'000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
+
 // Compile alone (parse + validate + compile, no verification) of the same plans.
 void BM_CompileSequentialGoto(benchmark::State& state) {
   const std::string text = sequential_goto_plan(static_cast<int>(state.range(0)));

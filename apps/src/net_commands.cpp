@@ -41,6 +41,7 @@ json to_json(const Net& net, const AnalysisResult& r) {
       {"places", r.places},
       {"transitions", r.transitions},
       {"complete", r.complete},
+      {"reduced", r.reduced},
       {"states", r.states},
       {"edges", r.edges},
       {"deadlocks", r.deadlocks},
@@ -77,6 +78,7 @@ void print_text(const Net& net, const AnalysisResult& r, std::FILE* out) {
   std::fprintf(out, "state space: %llu states, %llu edges%s (%.3f s)\n",
                static_cast<unsigned long long>(r.states), static_cast<unsigned long long>(r.edges),
                r.complete ? "" : " -- INCOMPLETE", r.seconds);
+  if (r.reduced) std::fprintf(out, "stubborn-set reduced graph: deadlocks exact, other verdicts unknown\n");
   std::fprintf(out, "bounded: %s   one-safe: %s   max tokens: %llu in a place, %llu in a marking\n",
                yes_no(r.bounded).c_str(), yes_no(r.one_safe).c_str(),
                static_cast<unsigned long long>(r.max_tokens_place),
@@ -124,7 +126,7 @@ constexpr const char* kDemoNet = R"(<?xml version="1.0"?>
  </net>
 </pnml>)";
 
-int analyze(const std::string& file, bool as_json, std::uint64_t max_states, bool liveness) {
+int analyze(const std::string& file, bool as_json, std::uint64_t max_states, bool liveness, bool reduce) {
   Net net;
   try {
     if (!std::filesystem::exists(file)) {
@@ -142,6 +144,7 @@ int analyze(const std::string& file, bool as_json, std::uint64_t max_states, boo
   engine::AnalysisOptions options;
   options.max_states = max_states;
   options.liveness = liveness;
+  options.reduce_deadlocks = reduce;
   const AnalysisResult r = engine::analyse(net, options);
   if (as_json)
     std::cout << to_json(net, r).dump(2) << '\n';
@@ -161,6 +164,7 @@ void register_net_commands(CLI::App& app, int& exit_code) {
     bool json = false;
     std::uint64_t max_states = 50'000'000;
     bool no_liveness = false;
+    bool reduce = false;
   };
   auto args = std::make_shared<AnalyzeArgs>();
   auto* analyze_cmd = net->add_subcommand("analyze", "Explore the reachability graph of a PNML net and report its properties");
@@ -172,7 +176,12 @@ void register_net_commands(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   analyze_cmd->add_flag("--no-liveness", args->no_liveness,
                         "Do not keep the graph: faster, less memory; live and queries become unknown");
-  analyze_cmd->callback([args, &exit_code] { exit_code = analyze(args->file, args->json, args->max_states, !args->no_liveness); });
+  analyze_cmd->add_flag("--reduce", args->reduce,
+                        "Stubborn-set reduction for the deadlock question (P/T nets without read and inhibitor "
+                        "arcs and priorities): every deadlock is found, other verdicts become unknown");
+  analyze_cmd->callback([args, &exit_code] {
+    exit_code = analyze(args->file, args->json, args->max_states, !args->no_liveness, args->reduce);
+  });
 
   auto dot_file = std::make_shared<std::string>();
   auto* dot_cmd = net->add_subcommand("dot", "Print a PNML net in Graphviz DOT");

@@ -358,6 +358,10 @@ struct FlatNet {
   std::vector<std::vector<TransitionId>> triggered_by;  // place -> transitions needing tokens there
   std::vector<TransitionId> always_candidates;          // transitions needing no tokens
   std::vector<bool> inhibited;                          // place -> some transition has an inhibitor arc on it
+  std::vector<std::vector<TransitionId>> consumers;     // place -> transitions with an input arc on it
+  std::vector<std::vector<TransitionId>> producers;     // place -> transitions that add tokens to it
+  bool has_reads = false;
+  bool has_inhibitors = false;
   // place -> highest priority of an unconditional transition with an input or read arc on it
   std::vector<std::int32_t> preemptor_priority;
   bool use_triggers = false;
@@ -368,6 +372,8 @@ struct FlatNet {
     t.resize(nt);
     triggered_by.resize(net.place_count());
     inhibited.assign(net.place_count(), false);
+    consumers.resize(net.place_count());
+    producers.resize(net.place_count());
     preemptor_priority.assign(net.place_count(), std::numeric_limits<std::int32_t>::min());
     const std::int32_t p0 = nt > 0 ? net.transition(0).priority : 0;
     for (TransitionId i = 0; i < nt; ++i) {
@@ -385,6 +391,9 @@ struct FlatNet {
       f.unconditional = tr.unconditional();
       has_priorities |= tr.priority != p0;
       for (const Arc& a : tr.inhibitors) inhibited[a.place] = true;
+      has_reads |= !tr.reads.empty();
+      has_inhibitors |= !tr.inhibitors.empty();
+      for (const Arc& a : tr.inputs) consumers[a.place].push_back(i);
       if (tr.unconditional()) {
         for (const Arc& a : tr.inputs) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
         for (const Arc& a : tr.reads) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
@@ -405,6 +414,8 @@ struct FlatNet {
         changes.push_back({p, s > 0, static_cast<Tokens>(s > 0 ? s : -s)});
       }
       f.ch_e = static_cast<std::uint32_t>(changes.size());
+      for (std::uint32_t k = f.ch_b; k < f.ch_e; ++k)
+        if (changes[k].increase) producers[changes[k].place].push_back(i);
       // Trigger: one place whose emptiness disables t (the first input or read arc).
       if (!tr.inputs.empty())
         triggered_by[tr.inputs.front().place].push_back(i);
@@ -452,6 +463,68 @@ struct FlatNet {
   }
 };
 
+
+/// Stubborn-set reduction of `firable` (analyser.hpp): enabled transitions of a closure.
+class Stubborn {
+ public:
+  explicit Stubborn(const FlatNet& f) : f_(f), in_set_(f.t.size(), 0) {}
+
+  /// Replaces `enabled` (ascending, non-empty) by the enabled transitions of the smallest
+  /// stubborn set found from a few start transitions.
+  void reduce(const Tokens* m, std::vector<TransitionId>& enabled) {
+    if (enabled.size() <= 1) return;
+    best_.clear();
+    constexpr std::size_t kStarts = 4;  // start transitions tried per marking
+    const std::size_t step = std::max<std::size_t>(1, enabled.size() / kStarts);
+    for (std::size_t k = 0; k < enabled.size(); k += step) {
+      closure(m, enabled[k]);
+      if (best_.empty() || picked_.size() < best_.size()) best_ = picked_;
+      if (best_.size() == 1) break;
+    }
+    std::sort(best_.begin(), best_.end());
+    enabled = best_;
+  }
+
+ private:
+  void closure(const Tokens* m, TransitionId start) {
+    if (++stamp_ == 0) {
+      std::fill(in_set_.begin(), in_set_.end(), 0u);
+      stamp_ = 1;
+    }
+    picked_.clear();
+    work_.clear();
+    auto add = [&](TransitionId t) {
+      if (in_set_[t] == stamp_) return;
+      in_set_[t] = stamp_;
+      work_.push_back(t);
+    };
+    add(start);
+    while (!work_.empty()) {
+      const TransitionId t = work_.back();
+      work_.pop_back();
+      const auto& ft = f_.t[t];
+      // The first input place short of tokens, if any.
+      std::uint32_t short_arc = ft.in_e;
+      for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
+        if (m[f_.arcs[k].place] < f_.arcs[k].weight) {
+          short_arc = k;
+          break;
+        }
+      if (short_arc == ft.in_e) {
+        picked_.push_back(t);
+        for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
+          for (TransitionId u : f_.consumers[f_.arcs[k].place]) add(u);
+      } else {
+        for (TransitionId u : f_.producers[f_.arcs[short_arc].place]) add(u);
+      }
+    }
+  }
+
+  const FlatNet& f_;
+  std::vector<std::uint32_t> in_set_;
+  std::uint32_t stamp_ = 0;
+  std::vector<TransitionId> work_, picked_, best_;
+};
 
 /// The stored reachability graph: successors of state v are targets[offsets[v] .. offsets[v+1]).
 struct Graph {
@@ -648,6 +721,10 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
 
   const FlatNet flat(net);
   const std::vector<Tokens> m0 = net.initial_marking();
+  r.reduced = options.reduce_deadlocks && !flat.has_reads && !flat.has_inhibitors && !flat.has_priorities;
+  std::optional<Stubborn> stubborn;
+  if (r.reduced) stubborn.emplace(flat);
+  const bool keep_graph = options.liveness && !r.reduced;
 
   // Field widths: structural bound where an invariant gives one, else start at 8 bits.
   std::vector<std::uint32_t> widths(np);
@@ -708,6 +785,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
       for (std::size_t p = 0; p < np; ++p) sum += m[p];
       batch_sum[b] = sum;
       flat.firable(m, np, fire_list);
+      if (stubborn) stubborn->reduce(m, fire_list);
       batch_first[b] = static_cast<std::uint32_t>(batch_fire.size());
       batch_fire.insert(batch_fire.end(), fire_list.begin(), fire_list.end());
       for (TransitionId t : fire_list) {
@@ -762,7 +840,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
     for (std::uint64_t b = 0; b < count && !stopped; ++b) {
       const std::uint64_t i = base + b;
       const Tokens* m = batch_m.data() + b * np;
-      if (options.liveness) offsets.push_back(targets.size());
+      if (keep_graph) offsets.push_back(targets.size());
       if (batch_first[b] == batch_first[b + 1]) {
         ++r.deadlocks;
         if (options.is_final && options.is_final(std::span<const Tokens>(m, np))) {
@@ -782,7 +860,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
         }
         const auto [j, inserted] = store.insert(sw, hashes[k]);
         ++r.edges;
-        if (options.liveness) targets.push_back(j);
+        if (keep_graph) targets.push_back(j);
         if (!inserted) continue;
         parent.push_back(static_cast<std::uint32_t>(i));
         via.push_back(t);
@@ -837,26 +915,28 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
     }
     base += count;
   }
-  if (options.liveness) {
+  if (keep_graph) {
     while (offsets.size() < store.size()) offsets.push_back(targets.size());
     offsets.push_back(targets.size());
   }
 
   r.states = store.size();
   r.complete = !stopped;
-  if (r.complete) r.bounded = true;
+  // A complete reduced graph misses markings: only the deadlock verdict carries over.
+  const bool whole = r.complete && !r.reduced;
+  if (whole) r.bounded = true;
   if (r.max_tokens_place > 1) r.one_safe = false;
-  else if (r.complete) r.one_safe = true;
+  else if (whole) r.one_safe = true;
   r.marking_bits = store.layout().bits();
   r.state_bytes = store.bytes();
 
-  if (r.complete) {
+  if (whole) {
     for (TransitionId t = 0; t < nt; ++t)
       if (!fired[t]) r.dead_transitions.push_back(t);
     r.quasi_live = r.dead_transitions.empty();
   }
 
-  if (r.complete && options.liveness) {
+  if (r.complete && keep_graph) {
     const Graph g{offsets, targets, r.states};
     std::optional<Components> comps;
     auto components = [&]() -> const Components& {

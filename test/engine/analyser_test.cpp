@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "test_nets.hpp"
 
 namespace gannet::engine {
@@ -471,6 +473,101 @@ TEST(Analyser, DeadEndFoundBeforeTheBoundRefutesDeadlockFreedom) {
   ASSERT_FALSE(r.complete);
   EXPECT_GE(r.deadlocks, 1u);
   EXPECT_EQ(r.deadlock_free_verdict(), std::optional<bool>(false));
+}
+
+// A random plain P/T net (weights, no read or inhibitor arcs, no priorities).
+Net plain_random_net(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  auto pick = [&](std::uint32_t n) { return static_cast<std::uint32_t>(rng() % n); };
+  NetBuilder b("plain" + std::to_string(seed));
+  const std::uint32_t places = 5 + pick(3), transitions = 5 + pick(4);
+  for (std::uint32_t i = 0; i < places; ++i) b.add_place("p" + std::to_string(i), pick(3));
+  for (std::uint32_t i = 0; i < transitions; ++i) {
+    const TransitionId t = b.add_transition("t" + std::to_string(i));
+    b.add_input(t, pick(places), 1 + pick(2));
+    if (pick(2)) b.add_input(t, pick(places), 1);
+    b.add_output(t, pick(places), 1 + pick(2));
+    if (pick(3) == 0) b.add_output(t, pick(places), 1);
+  }
+  if (seed % 2 == 0) {
+    // A ring that keeps single tokens moving: deadlock only once the tokens are gone.
+    for (std::uint32_t i = 0; i < places; ++i) {
+      const TransitionId t = b.add_transition("ring" + std::to_string(i));
+      b.add_input(t, i);
+      b.add_output(t, (i + 1) % places);
+    }
+  }
+  return b.build();
+}
+
+TEST(AnalyserReduction, StubbornSetsFindEveryDeadlockOfRandomPlainNets) {
+  int compared = 0, smaller = 0, with_deadlocks = 0;
+  for (std::uint32_t seed = 1; seed <= 800; ++seed) {
+    const Net net = plain_random_net(seed);
+    AnalysisOptions full, reduced;
+    full.max_states = reduced.max_states = 20'000;
+    full.liveness = false;
+    reduced.reduce_deadlocks = true;
+    const AnalysisResult a = analyse(net, full);
+    const AnalysisResult b = analyse(net, reduced);
+    ASSERT_TRUE(b.reduced);
+    if (!a.complete || !b.complete) continue;
+    ++compared;
+    EXPECT_EQ(a.deadlocks, b.deadlocks) << "seed " << seed;
+    EXPECT_EQ(a.deadlock_free_verdict(), b.deadlock_free_verdict()) << "seed " << seed;
+    EXPECT_LE(b.states, a.states) << "seed " << seed;
+    smaller += b.states < a.states ? 1 : 0;
+    with_deadlocks += a.deadlocks > 0 ? 1 : 0;
+    // Only the deadlock verdict carries over from a reduced graph.
+    EXPECT_EQ(b.bounded, std::nullopt);
+    EXPECT_EQ(b.live, std::nullopt);
+    EXPECT_NE(b.one_safe, std::optional<bool>(true));
+  }
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(smaller, 30);
+  EXPECT_GT(with_deadlocks, 30);
+  EXPECT_LT(with_deadlocks, compared - 30);
+}
+
+TEST(AnalyserReduction, IndependentChainsExploreLinearlyInsteadOfExponentially) {
+  // Eight independent chains of three steps: 4^8 = 65,536 markings, one deadlock at the end.
+  NetBuilder b("chains");
+  for (int c = 0; c < 8; ++c) {
+    PlaceId prev = b.add_place("c" + std::to_string(c) + "_0", 1);
+    for (int k = 1; k <= 3; ++k) {
+      const PlaceId next = b.add_place("c" + std::to_string(c) + "_" + std::to_string(k));
+      const TransitionId t = b.add_transition("c" + std::to_string(c) + "_t" + std::to_string(k));
+      b.add_input(t, prev);
+      b.add_output(t, next);
+      prev = next;
+    }
+  }
+  const Net net = b.build();
+  AnalysisOptions full;
+  full.liveness = false;
+  const AnalysisResult a = analyse(net, full);
+  AnalysisOptions reduce;
+  reduce.reduce_deadlocks = true;
+  const AnalysisResult r = analyse(net, reduce);
+  EXPECT_EQ(a.states, 65'536u);
+  EXPECT_EQ(a.deadlocks, 1u);
+  EXPECT_TRUE(r.reduced);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.deadlocks, 1u);
+  EXPECT_EQ(r.states, 25u);  // one chain at a time: 8 x 3 firings + the start
+}
+
+TEST(AnalyserReduction, IsNotAppliedToNetsWithInhibitorArcsOrPriorities) {
+  AnalysisOptions reduce;
+  reduce.reduce_deadlocks = true;
+  reduce.max_states = 1000;
+  for (std::uint32_t seed = 1; seed <= 20; ++seed) {
+    const Net net = testing::random_net(seed);
+    bool plain = true;
+    for (const Transition& t : net.transitions()) plain = plain && t.reads.empty() && t.inhibitors.empty();
+    for (const Transition& t : net.transitions()) plain = plain && t.priority == net.transition(0).priority;
+    EXPECT_EQ(analyse(net, reduce).reduced, plain) << "seed " << seed;
+  }
 }
 
 }  // namespace

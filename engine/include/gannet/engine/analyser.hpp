@@ -59,6 +59,12 @@ struct AnalysisOptions {
   /// repeats (see analyse()), proving the net unbounded. Costs a walk up the BFS tree per new
   /// state; skipped where the P-invariants already bound every place.
   bool detect_unbounded = true;
+  /// Partial-order reduction for the deadlock question: from each marking fire only the
+  /// enabled transitions of a stubborn set (see analyse()). Every reachable dead marking is
+  /// still found, with its count, but the graph is smaller and every other verdict becomes
+  /// unknown. Applied only to nets without read arcs, inhibitor arcs and priorities
+  /// (AnalysisResult::reduced says whether it was); `liveness` and `queries` are then ignored.
+  bool reduce_deadlocks = false;
 };
 
 /// Everything the analyser found. Counters are 64-bit. Optional booleans are nullopt when the
@@ -66,7 +72,10 @@ struct AnalysisOptions {
 struct AnalysisResult {
   std::size_t places = 0;
   std::size_t transitions = 0;
-  bool complete = false;              ///< the whole reachable state space was explored
+  bool complete = false;              ///< the whole (reduced, if `reduced`) state space was explored
+  /// States and edges are those of the stubborn-set reduced graph: deadlocks are exact, and
+  /// every verdict but deadlock freedom is unknown (nullopt) or a lower bound.
+  bool reduced = false;
   std::optional<bool> bounded;        ///< false: a reachable marking strictly covers an ancestor
   std::uint64_t states = 0;
   std::uint64_t edges = 0;            ///< (marking, transition) firings: MCC's TRANSITIONS
@@ -122,6 +131,15 @@ struct AnalysisResult {
 /// enabled, sees exactly what it saw from M). Nets unbounded in a way this misses run into
 /// max_states or 2^64 tokens and are reported `bounded: nullopt` or `false`, never `true`.
 [[nodiscard]] AnalysisResult analyse(const Net& net, const AnalysisOptions& options = {});
+
+/// With `reduce_deadlocks`, the stubborn sets are built by closure (Valmari's strong stubborn
+/// sets for P/T nets): start from one enabled transition; for an enabled transition in the set
+/// add every transition that consumes from one of its input places (the ones it can disable or
+/// be disabled by); for a disabled one, pick an input place short of tokens and add every
+/// transition that adds tokens to it. Firing only the enabled transitions of such a set from
+/// every marking reaches every reachable dead marking (Valmari 1990; Schmidt's LoLA uses the
+/// same closure). Of the candidate start transitions the one giving the fewest enabled
+/// transitions is kept.
 
 /// Names of the transitions of a trace, for messages ("t1 t7 t3").
 [[nodiscard]] std::string format_trace(const Net& net, std::span<const TransitionId> trace);
