@@ -476,17 +476,22 @@ class Stubborn {
     best_.clear();
     constexpr std::size_t kStarts = 4;  // start transitions tried per marking
     const std::size_t step = std::max<std::size_t>(1, enabled.size() / kStarts);
+    std::size_t bound = enabled.size();  // a set as big as this reduces nothing
     for (std::size_t k = 0; k < enabled.size(); k += step) {
-      closure(m, enabled[k]);
-      if (best_.empty() || picked_.size() < best_.size()) best_ = picked_;
-      if (best_.size() == 1) break;
+      if (closure(m, enabled[k], bound)) {
+        best_ = picked_;
+        bound = best_.size();
+      }
+      if (bound == 1) break;
     }
+    if (best_.empty()) return;  // every closure had all enabled transitions
     std::sort(best_.begin(), best_.end());
     enabled = best_;
   }
 
  private:
-  void closure(const Tokens* m, TransitionId start) {
+  /// Builds the closure from `start`; false (abandoned) once it has `bound` enabled transitions.
+  bool closure(const Tokens* m, TransitionId start, std::size_t bound) {
     if (++stamp_ == 0) {
       std::fill(in_set_.begin(), in_set_.end(), 0u);
       stamp_ = 1;
@@ -512,12 +517,14 @@ class Stubborn {
         }
       if (short_arc == ft.in_e) {
         picked_.push_back(t);
+        if (picked_.size() >= bound) return false;
         for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
           for (TransitionId u : f_.consumers[f_.arcs[k].place]) add(u);
       } else {
         for (TransitionId u : f_.producers[f_.arcs[short_arc].place]) add(u);
       }
     }
+    return true;
   }
 
   const FlatNet& f_;
