@@ -357,14 +357,24 @@ struct FlatNet {
   std::vector<Change> changes;
   std::vector<std::vector<TransitionId>> triggered_by;  // place -> transitions needing tokens there
   std::vector<TransitionId> always_candidates;          // transitions needing no tokens
+  std::vector<bool> inhibited;                          // place -> some transition has an inhibitor arc on it
+  std::vector<std::vector<TransitionId>> consumers;     // place -> transitions with an input arc on it
+  std::vector<std::vector<TransitionId>> producers;     // place -> transitions that add tokens to it
+  bool has_reads = false;
+  bool has_inhibitors = false;
+  // place -> highest priority of an unconditional transition with an input or read arc on it
+  std::vector<std::int32_t> preemptor_priority;
   bool use_triggers = false;
   bool has_priorities = false;
-  bool monotone = true;
 
   explicit FlatNet(const Net& net) {
     const std::size_t nt = net.transition_count();
     t.resize(nt);
     triggered_by.resize(net.place_count());
+    inhibited.assign(net.place_count(), false);
+    consumers.resize(net.place_count());
+    producers.resize(net.place_count());
+    preemptor_priority.assign(net.place_count(), std::numeric_limits<std::int32_t>::min());
     const std::int32_t p0 = nt > 0 ? net.transition(0).priority : 0;
     for (TransitionId i = 0; i < nt; ++i) {
       const Transition& tr = net.transition(i);
@@ -380,7 +390,14 @@ struct FlatNet {
       f.priority = tr.priority;
       f.unconditional = tr.unconditional();
       has_priorities |= tr.priority != p0;
-      monotone &= tr.inhibitors.empty();
+      for (const Arc& a : tr.inhibitors) inhibited[a.place] = true;
+      has_reads |= !tr.reads.empty();
+      has_inhibitors |= !tr.inhibitors.empty();
+      for (const Arc& a : tr.inputs) consumers[a.place].push_back(i);
+      if (tr.unconditional()) {
+        for (const Arc& a : tr.inputs) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
+        for (const Arc& a : tr.reads) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
+      }
       // Net change per place (inputs and outputs are merged per place by NetBuilder).
       f.ch_b = static_cast<std::uint32_t>(changes.size());
       f.sum_delta = 0;
@@ -397,6 +414,8 @@ struct FlatNet {
         changes.push_back({p, s > 0, static_cast<Tokens>(s > 0 ? s : -s)});
       }
       f.ch_e = static_cast<std::uint32_t>(changes.size());
+      for (std::uint32_t k = f.ch_b; k < f.ch_e; ++k)
+        if (changes[k].increase) producers[changes[k].place].push_back(i);
       // Trigger: one place whose emptiness disables t (the first input or read arc).
       if (!tr.inputs.empty())
         triggered_by[tr.inputs.front().place].push_back(i);
@@ -405,7 +424,6 @@ struct FlatNet {
       else
         always_candidates.push_back(i);
     }
-    monotone &= !has_priorities;
     use_triggers = nt > 64;
   }
 
@@ -445,6 +463,75 @@ struct FlatNet {
   }
 };
 
+
+/// Stubborn-set reduction of `firable` (analyser.hpp): enabled transitions of a closure.
+class Stubborn {
+ public:
+  explicit Stubborn(const FlatNet& f) : f_(f), in_set_(f.t.size(), 0) {}
+
+  /// Replaces `enabled` (ascending, non-empty) by the enabled transitions of the smallest
+  /// stubborn set found from a few start transitions.
+  void reduce(const Tokens* m, std::vector<TransitionId>& enabled) {
+    if (enabled.size() <= 1) return;
+    best_.clear();
+    constexpr std::size_t kStarts = 4;  // start transitions tried per marking
+    const std::size_t step = std::max<std::size_t>(1, enabled.size() / kStarts);
+    std::size_t bound = enabled.size();  // a set as big as this reduces nothing
+    for (std::size_t k = 0; k < enabled.size(); k += step) {
+      if (closure(m, enabled[k], bound)) {
+        best_ = picked_;
+        bound = best_.size();
+      }
+      if (bound == 1) break;
+    }
+    if (best_.empty()) return;  // every closure had all enabled transitions
+    std::sort(best_.begin(), best_.end());
+    enabled = best_;
+  }
+
+ private:
+  /// Builds the closure from `start`; false (abandoned) once it has `bound` enabled transitions.
+  bool closure(const Tokens* m, TransitionId start, std::size_t bound) {
+    if (++stamp_ == 0) {
+      std::fill(in_set_.begin(), in_set_.end(), 0u);
+      stamp_ = 1;
+    }
+    picked_.clear();
+    work_.clear();
+    auto add = [&](TransitionId t) {
+      if (in_set_[t] == stamp_) return;
+      in_set_[t] = stamp_;
+      work_.push_back(t);
+    };
+    add(start);
+    while (!work_.empty()) {
+      const TransitionId t = work_.back();
+      work_.pop_back();
+      const auto& ft = f_.t[t];
+      // The first input place short of tokens, if any.
+      std::uint32_t short_arc = ft.in_e;
+      for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
+        if (m[f_.arcs[k].place] < f_.arcs[k].weight) {
+          short_arc = k;
+          break;
+        }
+      if (short_arc == ft.in_e) {
+        picked_.push_back(t);
+        if (picked_.size() >= bound) return false;
+        for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
+          for (TransitionId u : f_.consumers[f_.arcs[k].place]) add(u);
+      } else {
+        for (TransitionId u : f_.producers[f_.arcs[short_arc].place]) add(u);
+      }
+    }
+    return true;
+  }
+
+  const FlatNet& f_;
+  std::vector<std::uint32_t> in_set_;
+  std::uint32_t stamp_ = 0;
+  std::vector<TransitionId> work_, picked_, best_;
+};
 
 /// The stored reachability graph: successors of state v are targets[offsets[v] .. offsets[v+1]).
 struct Graph {
@@ -630,22 +717,31 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   const std::size_t nt = net.transition_count();
   r.places = np;
   r.transitions = nt;
-  r.invariants = compute_p_invariants(net, options.invariant_rows);
+  if (options.compute_invariants) {
+    r.invariants = compute_p_invariants(net, options.invariant_rows);
+  } else {
+    r.invariants.bounds.assign(np, std::nullopt);
+    r.invariants.complete = false;
+  }
   r.queries.reserve(options.queries.size());
   for (const ReachQuery& q : options.queries) r.queries.push_back({q.name, std::nullopt, 0, {}});
 
   const FlatNet flat(net);
   const std::vector<Tokens> m0 = net.initial_marking();
+  r.reduced = options.reduce_deadlocks && !flat.has_reads && !flat.has_inhibitors && !flat.has_priorities;
+  std::optional<Stubborn> stubborn;
+  if (r.reduced) stubborn.emplace(flat);
+  const bool keep_graph = options.liveness && !r.reduced;
 
   // Field widths: structural bound where an invariant gives one, else start at 8 bits.
   std::vector<std::uint32_t> widths(np);
   for (PlaceId p = 0; p < np; ++p) {
     const auto& b = r.invariants.bounds[p];
-    widths[p] = b ? bits_for(*b) : std::max<std::uint32_t>(8, bits_for(m0[p]));
+    widths[p] = b ? bits_for(*b) : std::max<std::uint32_t>(std::max<std::uint32_t>(1, options.initial_width_bits), bits_for(m0[p]));
     widths[p] = std::max(widths[p], bits_for(m0[p]));
   }
   StateStore store{Layout(widths)};
-  const bool check_covering = flat.monotone && !r.invariants.covers_all();
+  const bool check_covering = options.detect_unbounded && !r.invariants.covers_all();
 
   Column<std::uint32_t> parent, via;
   Column<std::uint64_t> offsets;
@@ -696,6 +792,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
       for (std::size_t p = 0; p < np; ++p) sum += m[p];
       batch_sum[b] = sum;
       flat.firable(m, np, fire_list);
+      if (stubborn) stubborn->reduce(m, fire_list);
       batch_first[b] = static_cast<std::uint32_t>(batch_fire.size());
       batch_fire.insert(batch_fire.end(), fire_list.begin(), fire_list.end());
       for (TransitionId t : fire_list) {
@@ -750,7 +847,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
     for (std::uint64_t b = 0; b < count && !stopped; ++b) {
       const std::uint64_t i = base + b;
       const Tokens* m = batch_m.data() + b * np;
-      if (options.liveness) offsets.push_back(targets.size());
+      if (keep_graph) offsets.push_back(targets.size());
       if (batch_first[b] == batch_first[b + 1]) {
         ++r.deadlocks;
         if (options.is_final && options.is_final(std::span<const Tokens>(m, np))) {
@@ -770,7 +867,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
         }
         const auto [j, inserted] = store.insert(sw, hashes[k]);
         ++r.edges;
-        if (options.liveness) targets.push_back(j);
+        if (keep_graph) targets.push_back(j);
         if (!inserted) continue;
         parent.push_back(static_cast<std::uint32_t>(i));
         via.push_back(t);
@@ -788,24 +885,36 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
             sum > std::numeric_limits<Tokens>::max() ? std::numeric_limits<Tokens>::max() : static_cast<Tokens>(sum));
 
         if (check_covering) {
-          // A new marking strictly covering a BFS ancestor proves unboundedness (monotone nets).
+          // A new marking strictly covering a BFS ancestor, by a path that provably repeats,
+          // proves unboundedness (analyser.hpp).
           std::copy(m, m + np, nm.begin());
           for (std::uint32_t c = f.ch_b; c < f.ch_e; ++c) {
             const auto& ch = flat.changes[c];
             nm[ch.place] = ch.increase ? m[ch.place] + ch.amount : m[ch.place] - ch.amount;
           }
-          for (std::uint32_t a = static_cast<std::uint32_t>(i); a != kNoState && !stopped; a = parent[a]) {
+          // Walk up the BFS tree, keeping the lowest priority on the path from ancestor a to
+          // the new marking (the path's transitions are via[] of the nodes below a).
+          std::int32_t lowest = f.priority;
+          for (std::uint32_t a = static_cast<std::uint32_t>(i); !stopped;) {
             store.decode(a, anc);
-            bool ge = true, gt = false;
+            bool ge = true, gt = false, repeats = true;
             for (PlaceId p = 0; p < np && ge; ++p) {
               ge = nm[p] >= anc[p];
-              gt |= nm[p] > anc[p];
+              if (nm[p] > anc[p]) {
+                gt = true;
+                // The path fires again from the bigger marking if no inhibitor tests a grown
+                // place and no unconditional transition that could preempt the path reads one.
+                repeats = repeats && !flat.inhibited[p] && flat.preemptor_priority[p] <= lowest;
+              }
             }
-            if (ge && gt) {
+            if (ge && gt && repeats) {
               r.bounded = false;
               r.unbounded_trace = trace_to(j, parent, via);
               stopped = true;
             }
+            if (parent[a] == kNoState) break;
+            lowest = std::min(lowest, flat.t[via[a]].priority);
+            a = parent[a];
           }
           if (stopped) break;
         }
@@ -813,25 +922,28 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
     }
     base += count;
   }
-  if (options.liveness) {
+  if (keep_graph) {
     while (offsets.size() < store.size()) offsets.push_back(targets.size());
     offsets.push_back(targets.size());
   }
 
   r.states = store.size();
   r.complete = !stopped;
-  if (r.complete) r.bounded = true;
-  r.one_safe = r.max_tokens_place <= 1;
+  // A complete reduced graph misses markings: only the deadlock verdict carries over.
+  const bool whole = r.complete && !r.reduced;
+  if (whole) r.bounded = true;
+  if (r.max_tokens_place > 1) r.one_safe = false;
+  else if (whole) r.one_safe = true;
   r.marking_bits = store.layout().bits();
   r.state_bytes = store.bytes();
 
-  if (r.complete) {
+  if (whole) {
     for (TransitionId t = 0; t < nt; ++t)
       if (!fired[t]) r.dead_transitions.push_back(t);
     r.quasi_live = r.dead_transitions.empty();
   }
 
-  if (r.complete && options.liveness) {
+  if (r.complete && keep_graph) {
     const Graph g{offsets, targets, r.states};
     std::optional<Components> comps;
     auto components = [&]() -> const Components& {
