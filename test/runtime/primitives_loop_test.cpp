@@ -153,7 +153,7 @@ SweepResult sweep(const std::string& vehicle, int n) {
 // relative speed at contact <= 0.2 m/s; the bound is that rate (rounded down), so a single
 // failure in a 12-encounter sweep fails. NOT MET: measured 6 of 12 (Morvarid) and 3 of 12
 // (DELFIM) (docs/validation.md), so the sweep is disabled in CI rather than weakened; run it:
-//   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests \
+//   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests
 //     --gtest_filter='DockInTheLoop.DISABLED_*'
 TEST(DockInTheLoop, DISABLED_MorvaridDocksAcrossTheEnvelope) {
   const int n = encounters();
