@@ -665,6 +665,7 @@ void MissionRunner::account() {
   snap_.est_pos = est_position();
   snap_.est_heading_rad = nav_.heading_rad;
   snap_.speed_mps = live_ ? nav_.vel_ned_mps.norm() : tr.vel_ned_mps.norm();
+  snap_.est_speed_mps = nav_.vel_ned_mps.norm();
   snap_.cmd_port_n = command_.port_n;
   snap_.cmd_stbd_n = command_.stbd_n;
   snap_.holding = holding();

@@ -176,9 +176,19 @@ struct Vehicle::Impl {
     if (s.t_s >= m.next_telemetry) {
       m.next_telemetry += 1.0 / opt.log_telemetry_hz;
       if (emit)
-        m.writer->push(storage::TelemetryRecord{s.t_s, s.true_pos.x(), s.true_pos.y(), s.true_heading_rad, s.speed_mps,
-                                                s.est_pos.x(), s.est_pos.y(), s.est_heading_rad, s.speed_mps, s.cmd_port_n,
-                                                s.cmd_stbd_n, s.cross_track_m, s.step});
+        m.writer->push(storage::TelemetryRecord{.sim_time_s = s.t_s,
+                                                .true_n_m = s.true_pos.x(),
+                                                .true_e_m = s.true_pos.y(),
+                                                .true_heading_rad = s.true_heading_rad,
+                                                .true_speed_mps = s.speed_mps,
+                                                .est_n_m = s.est_pos.x(),
+                                                .est_e_m = s.est_pos.y(),
+                                                .est_heading_rad = s.est_heading_rad,
+                                                .est_speed_mps = s.est_speed_mps,
+                                                .cmd_port_n = s.cmd_port_n,
+                                                .cmd_stbd_n = s.cmd_stbd_n,
+                                                .cross_track_m = s.cross_track_m,
+                                                .step = s.step});
     }
     if ((s.t_s >= m.next_checkpoint && !r.finished()) || (r.finished() && !m.final_checkpoint)) {
       m.final_checkpoint = r.finished();

@@ -135,7 +135,8 @@ struct LoopSnapshot {
   double true_heading_rad = 0;
   math::Vec2 est_pos = math::Vec2::Zero();
   double est_heading_rad = 0;
-  double speed_mps = 0;
+  double speed_mps = 0;      ///< true speed over ground (the estimate's on live navigation)
+  double est_speed_mps = 0;  ///< the navigation estimate's speed over ground
   double cmd_port_n = 0, cmd_stbd_n = 0;
   double cross_track_m = 0;
   std::string step;         ///< current step ("" when none)
