@@ -9,16 +9,20 @@ out=build-fuzz
 mkdir -p "$out"
 if ! command -v clang++ >/dev/null; then echo "fuzz: clang++ not installed" >&2; exit 1; fi
 flags=(-std=c++20 -O1 -g1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-       -Iengine/include -Imath/include -Iprimitives/include -Imissions/include -I/usr/include/eigen3)
+       -Iengine/include -Imath/include -Itasks/include -Iprimitives/include -Imissions/include -I/usr/include/eigen3)
 engine_src=(engine/src/net.cpp engine/src/executor.cpp engine/src/invariants.cpp engine/src/analyser.cpp engine/src/pnml.cpp)
-missions_src=(primitives/src/primitive.cpp missions/src/survey_grid.cpp missions/src/json_reader.cpp missions/src/plan_parser.cpp
+# The plan checker validates each step's task parameters against the tasks' schemas, so the
+# primitives bring their behaviours and tasks/ (and math/) along.
+tasks_src=(math/src/*.cpp tasks/src/*.cpp)
+missions_src=(primitives/src/primitive.cpp primitives/src/path_behaviours.cpp primitives/src/station_behaviours.cpp
+              primitives/src/target_behaviours.cpp "${tasks_src[@]}" missions/src/survey_grid.cpp missions/src/json_reader.cpp missions/src/plan_parser.cpp
               missions/src/compiler.cpp missions/src/skeleton.cpp missions/src/checker.cpp)
 # Each source compiled once (shared by both fuzzers), in parallel, and only when it changed.
 mkdir -p "$out/obj"
 # A changed header (or these flags) invalidates every object.
 echo "${flags[*]}" > "$out/obj/flags.new"
 if ! cmp -s "$out/obj/flags.new" "$out/obj/flags" ||
-   [ -n "$(find engine/include math/include primitives/include missions/include -newer "$out/obj/flags" 2>/dev/null | head -1)" ]; then
+   [ -n "$(find engine/include math/include tasks/include primitives/include missions/include -newer "$out/obj/flags" 2>/dev/null | head -1)" ]; then
   rm -f "$out"/obj/*.o
 fi
 mv "$out/obj/flags.new" "$out/obj/flags"
