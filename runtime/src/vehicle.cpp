@@ -115,6 +115,7 @@ struct Vehicle::Impl {
   std::string net_plan;
   bool mission_active = false;
   bool holding = false;        ///< keeping station after the last mission's end
+  const Mission* publisher = nullptr;  ///< the mission whose status readers see (the latest started)
   bool release_requested = false;
   bool stopping = false;
   std::uint64_t finished_runs = 0;
@@ -253,6 +254,9 @@ struct Vehicle::Impl {
     std::vector<engine::Tokens> now_marking = r.executor().snapshot().marking;
     std::vector<StepRecord> steps = r.steps();
     std::lock_guard lock(mu);
+    // Only the latest mission publishes: a held one that a new start superseded must not
+    // write its run back over the new run's status.
+    if (publisher != &m) return;
     status.state = state_of(r, *m.check->mission);
     status.run = m.run;
     status.plan_id = m.plan_id;
@@ -534,6 +538,7 @@ struct Vehicle::Impl {
       net_mission = std::shared_ptr<const missions::CompiledMission>(m->check, &*m->check->mission);
       net_run = run.id;
       net_plan = run.plan_hash;
+      publisher = m.get();
     }
     publish(*m);
     std::lock_guard lock(mu);
@@ -704,6 +709,7 @@ CommandResult Vehicle::start(const std::string& plan_id, std::vector<std::pair<d
   I.net_mission = std::shared_ptr<const missions::CompiledMission>(check, &*check->mission);
   I.net_run = run;
   I.net_plan = plan_id;
+  I.publisher = m.get();
   I.starting = std::move(m);
   I.cv.notify_all();
   return {CommandResult::Code::Ok, "", run, "running"};
