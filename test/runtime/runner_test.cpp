@@ -12,43 +12,16 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/math/frames.hpp"
 #include "gannet/missions/checker.hpp"
+#include "../support/mission_fixture.hpp"
 
 namespace gannet::runtime {
 namespace {
 
-const std::filesystem::path kExamples = std::filesystem::path(GANNET_SOURCE_DIR) / "missions" / "examples";
-
-struct Loaded {
-  missions::CheckReport check;
-  drivers::VehicleDefinition vehicle;
-};
-
-Loaded load(const std::string& text) {
-  Loaded l;
-  const missions::VehicleLookup lookup = [&](const std::string& name) -> std::optional<missions::VehicleLimits> {
-    const auto r = drivers::resolve_vehicle(name);
-    if (!r.ok()) return std::nullopt;
-    l.vehicle = *r.vehicle;
-    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
-  };
-  l.check = missions::check_plan(text, "test.json", lookup);
-  return l;
-}
-
-std::string read(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-SimOptions options_for(const Loaded& l, std::uint64_t seed = 1) {
-  SimOptions o;
-  o.seed = seed;
-  o.planned_length_m = l.check.stats.length_m;
-  o.planned_duration_s = l.check.stats.duration_s;
-  return o;
-}
+using test::kExamples;
+using test::load;
+using test::Loaded;
+using test::options_for;
+using test::read;
 
 TEST(MissionRunner, EveryExampleCompletes) {
   for (const auto& e : std::filesystem::directory_iterator(kExamples)) {
