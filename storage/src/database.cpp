@@ -1,7 +1,9 @@
 #include "gannet/storage/database.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <limits>
+#include <thread>
 #include <utility>
 
 #include "schema.hpp"
@@ -50,12 +52,10 @@ constexpr int kOpenFlags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_O
 constexpr const char* kRunColumns =
     "id, plan_hash, vehicle, config_json, seed, started_wall_ms, ended_wall_ms, outcome";
 
-// Sets the connection up and brings the file to the latest schema. Runs before any statement
-// is prepared, because statements name tables that migrations create.
-int prepare_file(Connection& connection, const OpenOptions& options) {
+// Sets the connection up and brings the file to the latest schema (one attempt).
+int prepare_file_once(Connection& connection, const OpenOptions& options) {
   sqlite3* db = connection.get();
   const std::string& path = connection.path();
-  sqlite3_busy_timeout(db, options.busy_timeout_ms);
   if (sqlite3_db_readonly(db, "main") == 1) {
     throw StorageError(path, "database is read-only (check the file's permissions)",
                        Kind::ReadOnly);
@@ -151,6 +151,28 @@ int prepare_file(Connection& connection, const OpenOptions& options) {
   }
   tx.commit();
   return schema::kLatestVersion;
+}
+
+// Sets the connection up and brings the file to the latest schema. Runs before any statement
+// is prepared, because statements name tables that migrations create.
+//
+// Two processes opening a fresh file at once (a vehicle starting while `gannet report` or a
+// test polls the file) can both hold a read lock while one switches the journal to WAL or
+// takes the write lock; SQLite then answers SQLITE_BUSY at once instead of calling the busy
+// handler, since waiting could deadlock. One side backs off: the whole preparation is retried
+// (its transaction rolled back) until the busy timeout has passed.
+int prepare_file(Connection& connection, const OpenOptions& options) {
+  sqlite3_busy_timeout(connection.get(), options.busy_timeout_ms);
+  const auto give_up = std::chrono::steady_clock::now() +
+                       std::chrono::milliseconds(std::max(options.busy_timeout_ms, 0));
+  for (;;) {
+    try {
+      return prepare_file_once(connection, options);
+    } catch (const StorageError& e) {
+      if (e.kind() != Kind::Busy || std::chrono::steady_clock::now() >= give_up) throw;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
 }
 
 }  // namespace

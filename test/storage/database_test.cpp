@@ -5,6 +5,8 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include "temp_dir.hpp"
@@ -47,6 +49,30 @@ TEST(Database, CreatesSchemaInWalModeAndReopens) {
   ASSERT_TRUE(db.plan("sha256:abc"));
   // Reopening applies no migration twice.
   EXPECT_EQ(raw_scalar(path, "SELECT count(*) FROM schema_version"), "2");
+}
+
+// A vehicle creating its log while another process (gannet report, a test) opens the same
+// fresh file: both must open it, neither may see "database is locked".
+TEST(Database, ConnectionsOpeningAFreshFileAtOnceAllSucceed) {
+  TempDir dir;
+  constexpr int kFiles = 40, kOpeners = 4;
+  for (int f = 0; f < kFiles; ++f) {
+    const auto path = dir.file("race" + std::to_string(f) + ".db");
+    std::vector<std::thread> openers;
+    std::vector<std::string> errors(kOpeners);
+    for (int i = 0; i < kOpeners; ++i) {
+      openers.emplace_back([&, i] {
+        try {
+          auto db = Database::open(path);
+          if (db.schema_version() != Database::kSchemaVersion) errors[i] = "wrong version";
+        } catch (const StorageError& e) {
+          errors[i] = e.what();
+        }
+      });
+    }
+    for (auto& t : openers) t.join();
+    for (const auto& e : errors) EXPECT_EQ(e, "") << path;
+  }
 }
 
 TEST(Database, RefusesNewerSchemaVersion) {
