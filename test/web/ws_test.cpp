@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <boost/beast/websocket/error.hpp>
 
 #include "web_fixture.hpp"
@@ -68,7 +70,18 @@ TEST(WebSocket, HelloThenEveryEventOfTheNewRunInSeqOrder) {
   expect_same_events(events, reference);
   for (const auto& e : events) EXPECT_EQ(e["run"], run);
   bool saw_state = false;
-  for (const auto& o : others) saw_state |= o["type"] == "state" && o["run"] == run;
+  double newest_t = -1.0;  // of the telemetry before each message
+  for (const auto& o : others) {
+    if (o["type"] == "telemetry") newest_t = std::max(newest_t, o["t"].get<double>());
+    if (o["type"] != "state" || o["run"] != run) continue;
+    saw_state = true;
+    // A state carries the mission time it is known at, never older than telemetry sent before
+    // it: a client can then refuse older samples that would undo it.
+    if (newest_t >= 0) {
+      ASSERT_TRUE(o.contains("t")) << o.dump();
+      EXPECT_GE(o["t"].get<double>(), newest_t) << o.dump();
+    }
+  }
   EXPECT_TRUE(saw_state);
 }
 

@@ -23,6 +23,14 @@ std::int64_t wall_ms_now() {
 
 json run_or_null(const std::optional<std::int64_t>& run) { return run ? json(*run) : json(nullptr); }
 
+// A state message; `t` is the mission time the state is known at (that of the view's latest
+// telemetry), so a client can tell older telemetry from newer and never let it undo the state.
+json state_message(const LiveView& v, const std::optional<std::int64_t>& run) {
+  json m{{"type", "state"}, {"run", run_or_null(run)}, {"state", v.state}, {"plan_id", v.plan_id}, {"paused", v.paused}};
+  if (v.telemetry.is_object() && v.telemetry.contains("t") && v.telemetry["t"].is_number()) m["t"] = v.telemetry["t"];
+  return m;
+}
+
 std::shared_ptr<const std::string> shared_text(const json& j) {
   return std::make_shared<const std::string>(j.dump(-1, ' ', false, json::error_handler_t::replace));
 }
@@ -135,9 +143,7 @@ void LiveHub::on_close(const std::shared_ptr<WsConnection>& client) {
 }
 
 void LiveHub::send_state(const LiveView& v) {
-  const auto payload =
-      shared_text({{"type", "state"}, {"run", run_or_null(v.run)}, {"state", v.state}, {"plan_id", v.plan_id},
-                   {"paused", v.paused}});
+  const auto payload = shared_text(state_message(v, v.run));
   for (auto& [id, c] : clients_) c.conn->send_reliable(payload);
 }
 
@@ -176,8 +182,7 @@ void LiveHub::replay(Client& c) {
     // Done with a finished run: follow the live one from its start.
     c.run = live_run_;
     c.cursor = 0;
-    c.conn->send_reliable(shared_text({{"type", "state"}, {"run", *live_run_}, {"state", last_.state},
-                                       {"plan_id", last_.plan_id}, {"paused", last_.paused}}));
+    c.conn->send_reliable(shared_text(state_message(last_, live_run_)));
   }
 }
 

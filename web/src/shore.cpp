@@ -195,6 +195,9 @@ class Link final : public LiveSource {
   json status_json() const {
     std::lock_guard lock(mu_);
     json s = status_.is_object() ? status_ : json{{"vehicle", vehicle_.name}, {"state", state_}, {"run", nullptr}};
+    // The state is the newest the link knows, which may be newer than the last poll.
+    s["state"] = state_;
+    s["paused"] = paused_;
     s["link"] = up_ ? "up" : "down";
     return s;
   }
@@ -221,6 +224,11 @@ class Link final : public LiveSource {
     v.paused = paused_;
     v.generation = generation_;
     v.telemetry = telemetry_;
+    if (v.telemetry.is_object()) {
+      // The latest sample may predate a state change the vehicle reported after it.
+      v.telemetry["state"] = state_;
+      v.telemetry["paused"] = paused_;
+    }
     return v;
   }
   std::vector<storage::EventRecord> events_after(std::int64_t vrun, std::uint64_t after, std::size_t limit) const override {
@@ -290,6 +298,7 @@ class Link final : public LiveSource {
       last_error_.clear();
       error_.clear();
       ++connects_;
+      if (run_ != current) state_t_ = -std::numeric_limits<double>::infinity();
       run_ = current;
       state_ = hello.value("state", "unknown");
       ++generation_;
@@ -332,8 +341,16 @@ class Link final : public LiveSource {
     if (!s.is_object()) return;
     std::lock_guard lock(mu_);
     status_ = std::move(s);
-    state_ = status_.value("state", state_);
-    paused_ = status_.value("paused", false);
+    // A poll answered before a state change the stream has already reported must not undo it:
+    // its state is taken only when it is of another run or newer in mission time.
+    std::optional<std::int64_t> srun;
+    if (status_["run"].is_number_integer()) srun = status_["run"].get<std::int64_t>();
+    const double t = status_["t"].is_number() ? status_["t"].get<double>() : -std::numeric_limits<double>::infinity();
+    if (srun != run_ || t > state_t_) {
+      state_ = status_.value("state", state_);
+      paused_ = status_.value("paused", false);
+      if (srun == run_) state_t_ = t;
+    }
     if (status_["plan_id"].is_string()) plan_id_ = status_["plan_id"].get<std::string>();
     ++generation_;
   }
@@ -525,23 +542,36 @@ class Link final : public LiveSource {
       const auto sr = ensure_run_by_id(http, *vrun);
       if (!sr) return false;
       add_telemetry(*sr, msg);
-      json t = msg;
-      t.erase("type");
-      t.erase("run");
-      t.erase("wall_ms");
+      json sample = msg;
+      sample.erase("type");
+      sample.erase("run");
+      sample.erase("wall_ms");
       std::lock_guard lock(mu_);
-      telemetry_ = std::move(t);
-      if (msg.contains("state") && msg["state"].is_string()) state_ = msg["state"].get<std::string>();
-      paused_ = msg.value("paused", paused_);
+      telemetry_ = std::move(sample);
+      // Telemetry and state messages come in order on the stream; a sample is as new as its t.
+      const double t = msg.contains("t") && msg["t"].is_number() ? msg["t"].get<double>()
+                                                                  : -std::numeric_limits<double>::infinity();
+      if (run_ != vrun || t > state_t_) {
+        if (msg.contains("state") && msg["state"].is_string()) state_ = msg["state"].get<std::string>();
+        paused_ = msg.value("paused", paused_);
+        if (run_ == vrun) state_t_ = std::max(state_t_, t);
+      }
       ++generation_;
     } else if (type == "state") {
       if (vrun && !ensure_run_by_id(http, *vrun)) return false;
       const std::string state = msg.value("state", "unknown");
       {
         std::lock_guard lock(mu_);
-        if (run_ != vrun) telemetry_ = nullptr;
+        if (run_ != vrun) {
+          telemetry_ = nullptr;
+          state_t_ = -std::numeric_limits<double>::infinity();
+        }
         run_ = vrun;
         state_ = state;
+        // Newest by definition: nothing timed at or before the latest sample may undo it.
+        if (telemetry_.is_object() && telemetry_.contains("t") && telemetry_["t"].is_number())
+          state_t_ = std::max(state_t_, telemetry_["t"].get<double>());
+        if (msg.contains("t") && msg["t"].is_number()) state_t_ = std::max(state_t_, msg["t"].get<double>());
         paused_ = msg.value("paused", false);
         if (msg.contains("plan_id") && msg["plan_id"].is_string()) plan_id_ = msg["plan_id"].get<std::string>();
         ++generation_;
@@ -579,6 +609,8 @@ class Link final : public LiveSource {
   std::uint64_t connects_ = 0;
   std::optional<std::int64_t> run_;
   std::string state_ = "unknown";
+  /// Mission time (of run_) at which state_ is known to hold; older reports do not change it.
+  double state_t_ = -std::numeric_limits<double>::infinity();
   std::string plan_id_;
   bool paused_ = false;
   std::uint64_t committed_seq_ = 0;

@@ -518,7 +518,9 @@ class App {
   onState(m) {
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
     this.setState(m.state, m.paused || m.state === "paused");
-    this.stateT = this.lastSeenT; // nothing timed at or before now may undo it
+    // Nothing timed at or before now, or before the state's own time, may undo it.
+    if (Number.isFinite(m.t)) this.lastSeenT = Math.max(this.lastSeenT, m.t);
+    this.stateT = this.lastSeenT;
     this.refreshStatusSoon();
     this.refreshNetSoon();
   }
