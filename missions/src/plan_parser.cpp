@@ -221,7 +221,7 @@ class Parser {
 
   void limits(const json& l) {
     if (!expect_type(l, "/limits", json::value_t::object, "an object")) return;
-    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps"}, "the limits");
+    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps", "safety_distance_m"}, "the limits");
     PlanLimits& out = r_.plan.limits;
     if (l.contains("geofence")) {
       out.geofence = point_list(l["geofence"], "/limits/geofence", 3, "a geofence polygon");
@@ -233,6 +233,7 @@ class Parser {
     }
     out.max_duration_s = number_field(l, "/limits", "max_duration_s", false, 1.0, 1e7, "s");
     out.max_speed_mps = number_field(l, "/limits", "max_speed_mps", false, 0.01, 100.0, "m/s");
+    out.safety_distance_m = number_field(l, "/limits", "safety_distance_m", false, 0.0, 10000.0, "m");
   }
 
   void targets(const json& t) {

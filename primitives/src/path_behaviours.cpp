@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "behaviours.hpp"
+#include "gannet/math/angles.hpp"
 #include "gannet/tasks/los_guidance.hpp"
 #include "gannet/tasks/search_ball_guidance.hpp"
 #include "gannet/tasks/serret_frenet_guidance.hpp"
@@ -82,6 +83,38 @@ class PathBehaviour final : public Behaviour {
   double progress() const noexcept override {
     if (already_there_) return 1.0;
     return length_ > 0 && started_ ? std::clamp(law_->progress().along_path_m / length_, 0.0, 1.0) : 0.0;
+  }
+  std::size_t path_ahead(double distance_m, std::span<math::Vec2> out) const noexcept override {
+    if (!started_ || !ok_ || law_->finished() || out.size() < 2) return 0;
+    const tasks::Path& path = law_->path();
+    const std::size_t seg = std::min(law_->progress().segment, path.segments() - 1);
+    const double along = std::clamp(law_->progress().along_segment_m, 0.0, path.segment_length(seg));
+    const math::Vec2 a = path.point(seg).pos_ned_m, b = path.point(seg + 1).pos_ned_m;
+    const double len = path.segment_length(seg);
+    out[0] = len > 1e-9 ? math::Vec2(a + (b - a) * (along / len)) : a;
+    std::size_t n = 1;
+    double left = distance_m;
+    // Dense paths (a survey's turns are sampled every few metres) are thinned so the horizon,
+    // not the sampling, bounds what is tested: a point is kept once it is 1/out.size() of the
+    // distance from the last kept one, and always at a corner (> 20°).
+    const double min_gap = distance_m / static_cast<double>(out.size());
+    math::Vec2 last = out[0];
+    for (std::size_t k = seg + 1; k < path.size() && left > 0 && n < out.size(); ++k) {
+      const math::Vec2 p = path.point(k).pos_ned_m;
+      const double step = (p - last).norm();
+      const bool final = k + 1 == path.size() || step >= left;
+      const bool corner =
+          k + 1 < path.size() && std::abs(math::angle_difference(path.segment_angle(k), path.segment_angle(k - 1))) > 0.35;
+      if (step < min_gap && !final && !corner) continue;
+      if (step >= left) {
+        out[n++] = last + (p - last) * (left / step);
+        break;
+      }
+      left -= step;
+      out[n++] = p;
+      last = p;
+    }
+    return n;
   }
   std::optional<std::size_t> path_segment() const noexcept override {
     if (!started_ || !ok_) return std::nullopt;

@@ -19,6 +19,11 @@ math::Duration seconds(double s) { return std::chrono::duration_cast<math::Durat
 
 using primitives::TransitionRole;
 
+const std::string kNoStep;
+
+/// How far back inside the geofence the estimate must be before a breach can fire again.
+constexpr double kGeofenceRearm_m = 10.0;
+
 /// Below this surge speed the vehicle counts as at rest (where a hold anchors its station).
 constexpr double kRestSpeed_mps = 0.25;
 
@@ -156,7 +161,27 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     hold.fault_event = ev_control_fault_;
     hold.period = guidance_period;
     hold.budget = std::chrono::microseconds(20);
+    TaskSlot& avoid = slots_[kAvoidSlot];
+    avoid.task = &avoid_;
+    avoid.name = "guidance.avoid";
+    avoid.period = guidance_period;  // no fault event: its emergency stop is an alarm, not an abort
+    avoid.budget = std::chrono::microseconds(20);
   }
+  // Collision avoidance against the plan's obstacles: the hull (a disc of half its length)
+  // keeps limits.safety_distance_m (default three lengths) from an obstacle's edge.
+  safety_distance_m_ = plan_.limits.safety_distance_m.value_or(missions::kDefaultSafetyLengths * vehicle_.length_m);
+  {
+    avoid_horizon_m_ = std::max(150.0, 60.0 * max_speed_mps_);  // a minute ahead at top speed
+    tasks::ParamSet p{{"clearance_m", safety_distance_m_},
+                      {"hull_radius_m", 0.5 * vehicle_.length_m},
+                      {"lookahead_m", avoid_horizon_m_},
+                      {"detection_range_m", avoid_horizon_m_}};
+    if (const auto diags = avoid_.configure(p); !diags.empty())
+      throw std::invalid_argument("collision avoidance: " + diags[0].to_string());
+    avoid_.start(math::Time{});
+  }
+  for (std::size_t k = 0; k < plan_.obstacles.size() && k < tasks::ObstacleAvoidance::kMaxObstacles; ++k)
+    obstacles_.push_back({static_cast<std::uint32_t>(k + 1), math::Vec2::Zero(), 2.0 * plan_.obstacles[k].radius_m, math::Vec2::Zero()});
   engine::Executor::Options eo;
   if (auto abort = mission_.net.find_label(missions::kEventAbort)) eo.fault_event = *abort;
   executor_ = std::make_unique<engine::Executor>(mission_.net, static_cast<engine::ExecutorHost*>(this), eo);
@@ -462,14 +487,33 @@ math::Vec2 MissionRunner::position() const noexcept {
 
 math::Vec2 MissionRunner::est_position() const noexcept { return nav_.valid ? nav_.pos_ned_m : position(); }
 
+double MissionRunner::distance_to_boundary(const math::Vec2& p) const noexcept {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < fence_.size(); ++i) {
+    const auto& a = fence_[i];
+    const auto& b = fence_[(i + 1) % fence_.size()];
+    const math::Vec2 va(a.north_m, a.east_m), ab = math::Vec2(b.north_m, b.east_m) - va;
+    const double len2 = ab.squaredNorm();
+    const double t = len2 > 1e-12 ? std::clamp((p - va).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (va + t * ab - p).norm());
+  }
+  return best;
+}
+
 void MissionRunner::supervise() {
   if (options_.io) options_.io->poll_events(io_events_);
   if (fence_.size() >= 3) {
     // Onboard the supervisor sees the estimate; the report counts true breaches.
     const math::Vec2 est = est_position();
-    if (!geofence_reported_ && !missions::point_in_polygon({est.x(), est.y()}, fence_)) {
+    const bool inside = missions::point_in_polygon({est.x(), est.y()}, fence_);
+    if (!geofence_reported_ && !inside) {
       geofence_reported_ = true;
       if (ev_geofence_) pending_.push_back(*ev_geofence_);
+    } else if (geofence_reported_ && inside && distance_to_boundary(est) >= kGeofenceRearm_m) {
+      // Re-armed with hysteresis: back inside by a margin, so noise on the line cannot
+      // raise a breach every period.
+      geofence_reported_ = false;
+      note("note", "geofence.rearmed");
     }
     const math::Vec2 tru = position();
     const bool outside = !missions::point_in_polygon({tru.x(), tru.y()}, fence_);
@@ -556,6 +600,7 @@ void MissionRunner::guide() {
     // A motion step steers; else a step that keeps station beside the net (wait) does.
     guidance_ = have_motion || other.mode == tasks::GuidanceCommand::Mode::Idle ? motion : other;
   });
+  if (!paused) avoid(current_);
   // Scoring on the true position, every period.
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {
     const primitives::Behaviour* b = behaviours_[i].get();
@@ -593,6 +638,37 @@ void MissionRunner::guide() {
       snap_.step_eta_s = std::max(0.0, d - elapsed);
     }
   }
+}
+
+void MissionRunner::avoid(std::size_t step) {
+  if (obstacles_.empty() || !nav_.valid) return;
+  using Mode = tasks::GuidanceCommand::Mode;
+  if (guidance_.mode != Mode::Setpoint && guidance_.mode != Mode::Thrust) return;  // nothing steers
+  for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+    const missions::PlanObstacle& ob = plan_.obstacles[k];
+    obstacles_[k].vel_ned_mps = {ob.vel_north_mps, ob.vel_east_mps};
+    obstacles_[k].centre_ned_m = math::Vec2(ob.center.ned.north_m, ob.center.ned.east_m) + t_s_ * obstacles_[k].vel_ned_mps;
+  }
+  std::array<math::Vec2, tasks::ObstacleAvoidance::kMaxPathPoints> ahead;
+  std::size_t n = 0;
+  if (step < behaviours_.size() && behaviours_[step] && behaviours_[step]->motion())
+    n = behaviours_[step]->path_ahead(avoid_horizon_m_, ahead);
+  TaskSlot& slot = slots_[kAvoidSlot];
+  run_task(slot, [&] {
+    avoid_.set_nav(nav_);
+    avoid_.set_obstacles(obstacles_.data(), obstacles_.size());
+    avoid_.set_path_ahead(ahead.data(), n);
+    avoid_.set_command(guidance_);
+    avoid_.update(now_, slot.period);
+  });
+  const std::string& id = step < mission_.steps.size() ? mission_.steps[step].id : kNoStep;
+  if (avoid_.engaged() != avoiding_) {
+    avoiding_ = avoid_.engaged();
+    note("note", avoiding_ ? "avoid.detour" : "avoid.clear", id);
+  }
+  if (avoid_.emergency() && !emergency_) note("alarm", "avoid.emergency_stop", id);
+  emergency_ = avoid_.emergency();
+  if (avoid_.active()) guidance_ = avoid_.command();
 }
 
 void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {

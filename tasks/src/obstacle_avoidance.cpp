@@ -51,6 +51,16 @@ void ObstacleAvoidance::set_obstacles(const Obstacle* obstacles, std::size_t cou
   for (std::size_t i = 0; i < count_; ++i) obstacles_[i] = obstacles[i];
 }
 
+void ObstacleAvoidance::set_path_ahead(const math::Vec2* points, std::size_t count) noexcept {
+  path_count_ = std::min(count, kMaxPathPoints);
+  for (std::size_t i = 0; i < path_count_; ++i) path_[i] = points[i];
+}
+
+bool ObstacleAvoidance::engaged() const noexcept {
+  if (emergency_ || speed_scale_ < 1.0) return true;
+  return std::any_of(memory_.begin(), memory_.end(), [](const Memory& m) { return m.used && m.side != 0.0; });
+}
+
 void ObstacleAvoidance::do_start(math::Time now) noexcept {
   memory_ = {};
   active_ = emergency_ = false;
@@ -125,29 +135,69 @@ void ObstacleAvoidance::potential_field(double dt_s) noexcept {
 
 void ObstacleAvoidance::detour() noexcept {
   const math::Vec2 p = nav_.pos_ned_m;
-  double heading = out_.heading_rad;
+  // The track over the ground is what meets an obstacle, not the bow: in a current the
+  // vehicle crabs, and its heading may point at a disc its course passes clear of. Work in
+  // course (the commanded heading plus the present drift angle) and give back a heading.
+  // Over the ground: the velocity through the water plus the estimated current (defined so,
+  // whichever filter filled vel_ned_mps).
+  const math::Vec2 ground = math::body_to_ned(nav_.vel_water_body_mps, nav_.heading_rad) +
+                            (nav_.current_valid ? nav_.current_ned_mps : math::Vec2::Zero());
+  const double drift =
+      ground.norm() > 0.3 ? math::angle_difference(math::bearing_of(ground), nav_.heading_rad) : 0.0;
+  double heading = math::wrap_pi(out_.heading_rad + drift);  // the course it would make good
   for (int pass = 0; pass < 2; ++pass) {  // a second pass catches a tangent that meets another disc
     for (std::size_t i = 0; i < count_; ++i) {
       const Obstacle& o = obstacles_[i];
       const math::Vec2 rel = o.centre_ned_m - p;
       const double d = rel.norm();
-      if (d > detection_range_m_ + 0.5 * o.width_m) continue;
+      Memory& m = memory_for(o.id);
+      if (d > detection_range_m_ + 0.5 * o.width_m) {
+        m.side = 0.0;
+        continue;
+      }
       const double radius = 0.5 * o.width_m + clearance_m_ + hull_radius_m_;
       const math::Vec2 u{std::cos(heading), std::sin(heading)};
       const double along = u.dot(rel);
       const double across = u.x() * rel.y() - u.y() * rel.x();  // > 0: obstacle to starboard of the ray
-      Memory& m = memory_for(o.id);
-      const bool behind = along < -radius;
-      if (behind) {
+      if (along < -radius) {  // behind: the detour round it is over
         m.side = 0.0;
         continue;
       }
-      const bool blocked = d <= radius || (along > 0.0 && along < lookahead_m_ + radius && std::abs(across) < radius);
-      if (!blocked) continue;
-      if (m.side == 0.0) m.side = across > 1e-6 ? -1.0 : 1.0;  // seed 000: obstacle right → pass left
+      const bool inside = d <= radius;
+      if (m.side == 0.0) {
+        // Where the path ahead comes nearest the (static) disc, and on which side of it the
+        // obstacle lies (> 0: to starboard of the path).
+        bool path_blocked = false;
+        double path_across = 0.0;
+        const bool use_path = path_count_ >= 2 && o.vel_ned_mps.norm() < 0.05;  // moving: moving()
+        if (use_path) {
+          for (std::size_t k = 0; k + 1 < path_count_ && !path_blocked; ++k) {
+            const math::Vec2 a = path_[k], ab = path_[k + 1] - a;
+            const double len2 = ab.squaredNorm();
+            const double t = len2 > 1e-12 ? std::clamp((o.centre_ned_m - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+            if ((a + t * ab - o.centre_ned_m).norm() < radius) {
+              path_blocked = true;
+              const math::Vec2 ac = o.centre_ned_m - a;
+              path_across = ab.x() * ac.y() - ab.y() * ac.x();
+            }
+          }
+        }
+        const double ray_range = use_path ? 2.0 * radius : lookahead_m_ + radius;
+        const bool ray_blocked = along > 0.0 && along < ray_range && std::abs(across) < radius;
+        if (!inside && !path_blocked && !ray_blocked) continue;
+        // seed 000: obstacle right of the course → pass left; the path's course when known.
+        const double side_of = path_blocked ? path_across : across;
+        m.side = side_of > 1e-6 ? -1.0 : 1.0;
+      }
       const double bearing = math::bearing_of(rel);
-      if (d > radius) {
-        heading = math::wrap_pi(bearing + m.side * std::asin(radius / d));
+      if (!inside) {
+        // Going round: the heading is held on the pass side's tangent whenever the law's
+        // heading would enter the disc (lie between the tangents, the disc within lookahead);
+        // otherwise the law steers, back onto its path. Continuous: no switching to chatter.
+        const double half = std::asin(radius / d);
+        const bool enters = std::abs(math::angle_difference(heading, bearing)) < half && d - radius < lookahead_m_;
+        if (!enters) continue;
+        heading = math::wrap_pi(bearing + m.side * half);
       } else {
         // Inside the disc: along it, turned outwards in proportion to the intrusion.
         const double intrusion = std::clamp((radius - d) / std::max(1.0, clearance_m_), 0.0, 1.0);
@@ -156,8 +206,10 @@ void ObstacleAvoidance::detour() noexcept {
       active_ = true;
     }
   }
-  out_.heading_rad = heading;
-  if (active_) out_.yaw_rate_ff_rps = 0.0;
+  if (active_) {
+    out_.heading_rad = math::wrap_pi(heading - drift);
+    out_.yaw_rate_ff_rps = 0.0;
+  }
 }
 
 void ObstacleAvoidance::moving(double dt_s) noexcept {
@@ -179,7 +231,9 @@ void ObstacleAvoidance::moving(double dt_s) noexcept {
       const double t = vv > 1e-9 ? std::clamp(-r.dot(v) / vv, 0.0, horizon_s_) : 0.0;
       return (r + t * v).norm() < radius && (t > 0.0 || r.norm() < radius);
     };
-    if (cpa(speed_scale_ * own_v)) {
+    // The vehicle's own velocity as well as the commanded one: it slows with a lag, and a
+    // command that would clear the obstacle does not yet while the hull still runs on.
+    if (cpa(speed_scale_ * own_v) || cpa(nav_.vel_ned_mps)) {
       conflict = true;
       worst = i;
       if (cpa(math::Vec2::Zero())) conflict_at_rest = true;

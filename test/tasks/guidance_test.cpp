@@ -353,7 +353,8 @@ TEST(ObstacleAvoidance, SlowsDownStepByStepForCrossingTraffic) {
   const Obstacle o{3, {60.0, 60.0}, 4.0, {-1.0, 0.0}};
   double speed = 1.0;
   for (int i = 0; i <= 400; ++i) {  // 8 s at 50 Hz: steps every 2 s
-    a.set_nav(moving_nav(0.0, 0.0, math::kPi / 2, 1.0));
+    // The vehicle makes good the speed commanded (its own velocity is judged too).
+    a.set_nav(moving_nav(0.0, 0.0, math::kPi / 2, speed));
     a.set_obstacles(&o, 1);
     a.set_command(testing::setpoint(math::kPi / 2, 1.0));
     a.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));

@@ -48,7 +48,13 @@ struct PlanLimits {
   std::vector<PlanPoint> geofence;  ///< empty: none
   std::optional<double> max_duration_s;
   std::optional<double> max_speed_mps;
+  /// How far the hull keeps from an obstacle's edge on a detour (unset: three vehicle
+  /// lengths, kDefaultSafetyLengths).
+  std::optional<double> safety_distance_m;
 };
+
+/// The default safety distance, in vehicle lengths.
+inline constexpr double kDefaultSafetyLengths = 3.0;
 
 enum class OnFail : std::uint8_t { Abort, Continue, Retry };
 

@@ -111,6 +111,13 @@ class Behaviour {
   [[nodiscard]] virtual std::optional<std::size_t> path_segment() const noexcept { return std::nullopt; }
   /// Dock: the docking guidance's stage (1..4); 0 when not docking.
   [[nodiscard]] virtual int dock_stage() const noexcept { return 0; }
+  /// The path still to fly, from the vehicle's projection on the leg being flown, over at most
+  /// `distance_m`: writes at most out.size() points, returns how many (0: not a path step).
+  /// What collision avoidance tests (the path ahead, not the heading ray).
+  [[nodiscard]] virtual std::size_t path_ahead(double distance_m, std::span<math::Vec2> out) const noexcept {
+    (void)distance_m, (void)out;
+    return 0;
+  }
 
  protected:
   Behaviour() = default;

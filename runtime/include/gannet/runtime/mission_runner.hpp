@@ -23,6 +23,7 @@
 #include "gannet/tasks/ekf_navigation_task.hpp"
 #include "gannet/primitives/behaviour.hpp"
 #include "gannet/tasks/heading_controller.hpp"
+#include "gannet/tasks/obstacle_avoidance.hpp"
 #include "gannet/tasks/station_keeping.hpp"
 #include "gannet/tasks/speed_controller.hpp"
 #include "gannet/tasks/thrust_allocation.hpp"
@@ -260,6 +261,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Where the vehicle is: the simulator's truth, or the estimate on live navigation.
   math::Vec2 position() const noexcept;
   math::Vec2 est_position() const noexcept;
+  /// Distance from `p` to the geofence's boundary.
+  double distance_to_boundary(const math::Vec2& p) const noexcept;
 
   const missions::CompiledMission& mission_;
   const missions::Plan& plan_;
@@ -284,8 +287,17 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   tasks::SpeedController speed_;
   tasks::ThrustAllocation allocation_;
   tasks::StationKeeping hold_;  ///< paused and after the end
-  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold.
-  std::array<TaskSlot, 7> slots_{};
+  /// Between the running step's law and the controllers (plan obstacles, the path ahead).
+  tasks::ObstacleAvoidance avoid_;
+  std::vector<tasks::Obstacle> obstacles_;  ///< the plan's, moved to their place each period
+  double safety_distance_m_ = 0;
+  double avoid_horizon_m_ = 150;  ///< how much of the path ahead is tested
+  bool avoiding_ = false;
+  bool emergency_ = false;
+  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold, avoid.
+  std::array<TaskSlot, 8> slots_{};
+  static constexpr std::size_t kAvoidSlot = 7;
+  void avoid(std::size_t motion_step);
   std::unique_ptr<engine::Executor> executor_;
 
   /// Per compiled step: its resolved arguments (built once), its behaviour while running,

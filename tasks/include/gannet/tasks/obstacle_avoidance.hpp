@@ -30,13 +30,21 @@ struct Obstacle {
 ///    (steer to port), to port the mirror; d to the centre; only obstacles inside the Lidar's
 ///    190° field ahead and detection range count.
 ///  * Setpoint commands (ILOS, Serret–Frenet, station keeping): a safety disc of radius
-///    width/2 + clearance_m + hull_radius_m. If the commanded heading's ray meets a disc within
-///    lookahead_m, the heading becomes the tangent to the disc on the pass side; inside a disc it
-///    steers along the disc and outwards. The pass side follows the seed (obstacle to the right
+///    width/2 + clearance_m + hull_radius_m. With the path ahead given (set_path_ahead: the
+///    next stretch of the step's path from the vehicle's projection on it), a static disc
+///    blocks when that path passes through it — the path is tested, not the heading ray, so a
+///    survey line that turns before an obstacle is not disturbed and one that turns into it
+///    is — or when the commanded heading's ray meets it within 2 radii (the law converging onto
+///    the path through it). Without a path, the ray within lookahead_m decides. A blocking disc
+///    turns the heading to the tangent to the disc on the pass side; inside a disc it steers
+///    along the disc and outwards. Once a detour is under way the ray within lookahead_m keeps
+///    it until the law's heading clears the disc: the vehicle goes round and rejoins the path.
+///    The pass side is away from the obstacle's side of the path (seed: obstacle to the right
 ///    of the intended course → pass to port, and the mirror; dead ahead → starboard) and is kept
 ///    for that obstacle until it is behind, so noise cannot flip it.
 ///  * Moving obstacles: if the tracks intersect — closest approach inside the safety disc within
-///    collision_horizon_s — the speed drops one speed_step_mps every step_period_s, down to zero;
+///    collision_horizon_s, at the commanded or at the vehicle's own velocity — the speed drops one
+///    speed_step_mps every step_period_s, down to zero;
 ///    if a collision is still predicted at rest, the vehicle leaves at 45° off the bearing from
 ///    the obstacle (the seed backs away at 45°). Speed returns step by step once clear.
 ///  * Emergency: an obstacle edge within emergency_distance_m of the hull (the all-round
@@ -54,11 +62,18 @@ class ObstacleAvoidance final : public SystemTask {
   void set_nav(const math::NavState& nav) noexcept { nav_ = nav; }
   /// Copies up to kMaxObstacles obstacles (the nearest should come first).
   void set_obstacles(const Obstacle* obstacles, std::size_t count) noexcept;
+  /// The path the law is following from the vehicle's projection on it onwards, up to
+  /// kMaxPathPoints points (count 0: no path, the heading ray decides).
+  static constexpr std::size_t kMaxPathPoints = 64;
+  void set_path_ahead(const math::Vec2* points, std::size_t count) noexcept;
   void set_command(const GuidanceCommand& cmd) noexcept { in_ = cmd; }
   const GuidanceCommand& command() const noexcept { return out_; }
 
   /// True while the command was altered (detour, slow-down, repulsion or emergency).
   bool active() const noexcept { return active_; }
+  /// True while an obstacle is being avoided: a detour round it under way (its pass side
+  /// chosen, whether or not the tangent binds this period), a slow-down or an emergency stop.
+  bool engaged() const noexcept;
   bool emergency() const noexcept { return emergency_; }
   /// Distance from the hull to the nearest obstacle edge at the last update (+inf if none).
   double min_clearance_m() const noexcept { return min_clearance_; }
@@ -98,6 +113,8 @@ class ObstacleAvoidance final : public SystemTask {
   math::NavState nav_{};
   std::array<Obstacle, kMaxObstacles> obstacles_{};
   std::size_t count_ = 0;
+  std::array<math::Vec2, kMaxPathPoints> path_{};
+  std::size_t path_count_ = 0;
   std::array<Memory, kMaxObstacles> memory_{};
   GuidanceCommand in_{};
   GuidanceCommand out_{};
