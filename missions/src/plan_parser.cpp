@@ -171,7 +171,7 @@ class Parser {
       return;
     }
     check_keys(doc, "", {"gannet_plan", "name", "description", "vehicle", "origin", "start", "limits", "targets",
-                         "obstacles", "steps", "on_abort"},
+                         "obstacles", "steps", "on_abort", "on_link_lost"},
                "the plan");
     if (!doc.contains("gannet_plan")) {
       error("plan.missing_field", "/gannet_plan", "missing \"gannet_plan\": 1 (the plan format version)");
@@ -215,13 +215,22 @@ class Parser {
       if (doc["steps"].is_array() && doc["steps"].empty()) error("plan.no_steps", "/steps", "a plan needs at least one step");
     }
     if (doc.contains("on_abort")) plan.on_abort = step_list(doc["on_abort"], "/on_abort", true);
+    if (doc.contains("on_link_lost") && expect_type(doc["on_link_lost"], "/on_link_lost", json::value_t::string, "a string")) {
+      const std::string v = doc["on_link_lost"];
+      if (v == "abort") plan.on_link_lost = LinkLostPolicy::Abort;
+      else if (v == "hold") plan.on_link_lost = LinkLostPolicy::Hold;
+      else if (v == "continue") plan.on_link_lost = LinkLostPolicy::Continue;
+      else error("plan.bad_value", "/on_link_lost", "on_link_lost is \"abort\", \"hold\" or \"continue\", found \"" + v + "\"");
+      if (!plan.limits.link_timeout_s)
+        warning("link.no_timeout", "/on_link_lost", "on_link_lost has no effect without limits.link_timeout_s");
+    }
 
     cross_checks();
   }
 
   void limits(const json& l) {
     if (!expect_type(l, "/limits", json::value_t::object, "an object")) return;
-    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps", "safety_distance_m"}, "the limits");
+    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps", "safety_distance_m", "link_timeout_s"}, "the limits");
     PlanLimits& out = r_.plan.limits;
     if (l.contains("geofence")) {
       out.geofence = point_list(l["geofence"], "/limits/geofence", 3, "a geofence polygon");
@@ -234,6 +243,7 @@ class Parser {
     out.max_duration_s = number_field(l, "/limits", "max_duration_s", false, 1.0, 1e7, "s");
     out.max_speed_mps = number_field(l, "/limits", "max_speed_mps", false, 0.01, 100.0, "m/s");
     out.safety_distance_m = number_field(l, "/limits", "safety_distance_m", false, 0.0, 10000.0, "m");
+    out.link_timeout_s = number_field(l, "/limits", "link_timeout_s", false, 1.0, 86400.0, "s");
   }
 
   void targets(const json& t) {

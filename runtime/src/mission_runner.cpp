@@ -365,10 +365,37 @@ void MissionRunner::post_now(engine::LabelId event) {
   log_.push_back({++seq_, t_s_, used ? "event" : "ignored", std::string(mission_.net.label(event)), ""});
 }
 
-void MissionRunner::post_now(const std::string& event) {
+void MissionRunner::link_input(const std::string& input) {
+  using missions::LinkLostPolicy;
+  const bool paused = executor_->tokens(mission_.places.paused) > 0;
+  if (input == kInputLinkLost) {
+    const LinkLostPolicy policy = plan_.on_link_lost;
+    const char* what = policy == LinkLostPolicy::Abort  ? "abort"
+                       : policy == LinkLostPolicy::Hold ? "hold"
+                                                        : "continue";
+    char detail[160];
+    std::snprintf(detail, sizeof detail, "{\"reason\":\"no link traffic for %.0f s\",\"policy\":\"%s\"}",
+                  plan_.limits.link_timeout_s.value_or(0.0), what);
+    log_.push_back({++seq_, t_s_, "alarm", "link.lost", "", detail});
+    if (policy == LinkLostPolicy::Abort) {
+      post_now(std::string("link.lost"));  // the supervisor event: preempt to on_abort
+    } else if (policy == LinkLostPolicy::Hold && !paused) {
+      link_hold_ = post_now(std::string(missions::kEventPause));  // keep station until the link returns
+    }
+  } else if (input == kInputLinkRegained) {
+    note("note", "link.regained");
+    if (link_hold_) {
+      link_hold_ = false;
+      post_now(std::string(missions::kEventResume));
+    }
+  }
+}
+
+bool MissionRunner::post_now(const std::string& event) {
   const auto label = mission_.net.find_label(event);
   const bool used = label && executor_->post(*label);
   log_.push_back({++seq_, t_s_, used ? "event" : "ignored", event, ""});
+  return used;
 }
 
 primitives::BehaviourSetup MissionRunner::setup(std::optional<std::size_t> resume_segment) const {
@@ -803,7 +830,8 @@ bool MissionRunner::cycle() {
   }
   while (!posted_.empty()) {
     inputs_.emplace_back(cycles_, posted_.front());
-    post_now(posted_.front());
+    if (!posted_.front().empty() && posted_.front()[0] == '@') link_input(posted_.front());
+    else post_now(posted_.front());
     posted_.pop_front();
   }
   executor_->step();

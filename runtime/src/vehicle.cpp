@@ -90,6 +90,8 @@ struct Mission {
   double next_checkpoint = 0;  ///< mission time of the next checkpoint (the first after cycle 0)
   Clock::time_point wall_start;
   std::vector<double> late_ms, compute_us;  ///< paced runs: wake-up lateness and per-cycle compute
+  double last_link_s = 0;   ///< mission time of the last operator traffic the loop saw
+  bool link_lost = false;   ///< the runner has been told (kInputLinkLost)
 };
 
 struct Vehicle::Impl {
@@ -105,6 +107,7 @@ struct Vehicle::Impl {
   VehicleStatus status;
   std::deque<storage::EventRecord> live;  // recent events of status.run
   std::deque<std::string> commands;
+  bool link_traffic = false;  // heartbeats or commands since the loop last looked
   std::unique_ptr<Mission> starting;      // handed to the control thread
   std::optional<RunReport> report;
   std::optional<LoopTiming> timing;
@@ -265,6 +268,7 @@ struct Vehicle::Impl {
     status.steps = std::move(steps);
     status.tasks = std::move(tasks);
     status.simulated = !m.sim.io || !m.sim.io->live_navigation();
+    status.link_lost = m.link_lost;
     ++status.generation;
     marking = std::move(now_marking);
   }
@@ -307,12 +311,28 @@ struct Vehicle::Impl {
     const std::uint64_t c0 = r.cycles();
     auto deadline = start;
     auto last_publish = Clock::now();
+    m.last_link_s = r.time_s();  // started (or resumed) by someone on the link
     bool more = true;
     while (more) {
       // Commands and stop requests: under the lock, once a cycle when paced, every 64 cycles when not.
       if (pace > 0 || (r.cycles() & 63u) == 0) {
         std::unique_lock lock(mu);
         if (stopping) break;
+        // The link supervisor (limits.link_timeout_s), in mission time: its verdicts are
+        // posted like commands, so a resumed run replays them at their cycles.
+        if (link_traffic || !commands.empty()) {
+          link_traffic = false;
+          m.last_link_s = r.time_s();
+          if (m.link_lost) {
+            m.link_lost = false;
+            r.post(kInputLinkRegained);
+          }
+        }
+        const auto& timeout = m.check->plan->limits.link_timeout_s;
+        if (timeout && !m.link_lost && r.time_s() - m.last_link_s > *timeout) {
+          m.link_lost = true;
+          r.post(kInputLinkLost);
+        }
         while (!commands.empty()) {
           r.post(commands.front());
           commands.pop_front();
@@ -725,6 +745,11 @@ CommandResult Vehicle::release() {
             I.status.run, I.status.state};
   I.release_requested = true;
   return {CommandResult::Code::Ok, "", I.status.run, I.status.state};
+}
+
+void Vehicle::heartbeat() {
+  std::lock_guard lock(impl_->mu);
+  impl_->link_traffic = true;
 }
 
 CommandResult Vehicle::command(std::string_view name) {

@@ -86,6 +86,32 @@ TEST(MissionRunner, GeofenceBreachAbortsAndRunsOnAbort) {
   EXPECT_EQ(state["recover"], "done");
 }
 
+// After a breach the geofence re-arms once the vehicle is back inside by a margin, and a
+// second crossing is seen again (here during on_abort, where the net drops it).
+TEST(MissionRunner, GeofenceReArmsOnceBackInsideByAMargin) {
+  // A current sets the drifting vehicle out; on_abort brings it back, then lets it drift out again.
+  const std::string plan = R"({"gannet_plan": 1, "name": "rearm", "vehicle": "morvarid",
+    "limits": {"geofence": [{"n": -40, "e": -40}, {"n": -40, "e": 40}, {"n": 40, "e": 40}, {"n": 40, "e": -40}]},
+    "steps": [{"id": "drift", "do": "wait", "duration_s": 600, "drift": true}],
+    "on_abort": [{"id": "back", "do": "goto", "to": {"n": 0, "e": 0}, "speed_mps": 1.2},
+                 {"id": "drift_again", "do": "wait", "duration_s": 600, "drift": true}]})";
+  const Loaded l = load(plan);
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
+  SimOptions o = options_for(l);
+  o.current_ned_mps = math::current_velocity_ned(0.5, 0.0);
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  const RunReport r = runner.run();
+  EXPECT_EQ(r.outcome, "aborted");
+  std::vector<std::string> trail;  // the geofence's entries, in order
+  for (const auto& e : runner.log())
+    if (e.name == "geofence.breach" || e.name == "geofence.rearmed") trail.push_back(e.kind + " " + e.name);
+  // The second breach reaches the net, which drops it: the mission is already aborting.
+  const std::vector<std::string> want{"event geofence.breach", "note geofence.rearmed", "event geofence.breach",
+                                      "dropped geofence.breach"};
+  EXPECT_EQ(trail, want);
+  EXPECT_EQ(r.geofence_breaches, 2);
+}
+
 TEST(MissionRunner, PausedRunHoldsPositionAndResumes) {
   const Loaded l = load(read(kExamples / "harbour_survey.json"));
   SimOptions o = options_for(l);

@@ -153,6 +153,83 @@ TEST(Vehicle, PauseHoldsAndResumeContinues) {
   EXPECT_EQ(resumes, 1);
 }
 
+// The link supervisor (limits.link_timeout_s): a plan flown with nobody on the link.
+std::string far_goto(const std::string& policy) {
+  return std::string(R"({"gannet_plan": 1, "name": "link", "vehicle": "delfim", "limits": {"link_timeout_s": 30},)") +
+         (policy.empty() ? "" : "\"on_link_lost\": \"" + policy + "\",") +
+         R"("steps": [{"id": "far", "do": "goto", "to": {"n": 0, "e": 300}, "speed_mps": 1.0}]})";
+}
+
+std::vector<std::string> link_trail(const std::string& db, std::int64_t run) {
+  std::vector<std::string> out;
+  for (const auto& e : all_events(db, run))
+    if (e.name.find("link.") != std::string::npos || e.name == "pause" || e.name == "resume")
+      out.push_back(e.kind + " " + e.name);
+  return out;
+}
+
+TEST(LinkSupervisor, SilenceAbortsByDefault) {
+  TempDb db("vehicle_link_abort");
+  Vehicle v(options(db.path.string(), 400));
+  const auto up = v.upload_plan(far_goto(""), "link.json");
+  ASSERT_TRUE(up.accepted());
+  ASSERT_TRUE(v.start(up.plan_id).ok());
+  const auto rep = v.wait(60);
+  ASSERT_TRUE(rep.has_value());
+  EXPECT_EQ(rep->outcome, "aborted");
+  EXPECT_LT(rep->sim_time_s, 100.0);  // at the timeout, not at the goal 300 m away
+  const auto trail = link_trail(db.path.string(), *v.status().run);
+  ASSERT_GE(trail.size(), 2u);
+  EXPECT_EQ(trail[0], "alarm link.lost");
+  EXPECT_EQ(trail[1], "event link.lost");
+  bool alarmed = false;
+  for (const auto& a : v.status().alarms) alarmed |= a.name == "link.lost";
+  EXPECT_TRUE(alarmed);
+}
+
+TEST(LinkSupervisor, HeartbeatsKeepTheMissionGoing) {
+  TempDb db("vehicle_link_alive");
+  Vehicle v(options(db.path.string(), 100));
+  const auto up = v.upload_plan(far_goto(""), "link.json");
+  ASSERT_TRUE(v.start(up.plan_id).ok());
+  std::optional<RunReport> rep;
+  while (!(rep = v.wait(0.02))) v.heartbeat();  // 20 ms wall: 2 s of mission time
+  EXPECT_EQ(rep->outcome, "completed");
+  EXPECT_TRUE(link_trail(db.path.string(), *v.status().run).empty());
+}
+
+TEST(LinkSupervisor, HoldKeepsStationUntilTheLinkReturns) {
+  TempDb db("vehicle_link_hold");
+  Vehicle v(options(db.path.string(), 100));
+  const auto up = v.upload_plan(far_goto("hold"), "link.json");
+  ASSERT_TRUE(up.accepted());
+  ASSERT_TRUE(v.start(up.plan_id).ok());
+  // Silence until the vehicle holds, some more of it, then the link comes back.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!v.status().link_lost && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ASSERT_TRUE(v.status().link_lost);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // ~30 s of mission time
+  EXPECT_EQ(v.status().state, "paused");
+  v.heartbeat();
+  std::optional<RunReport> rep;
+  while (!(rep = v.wait(0.02))) v.heartbeat();
+  EXPECT_EQ(rep->outcome, "completed");
+  const std::vector<std::string> want{"alarm link.lost", "event pause", "note link.regained", "event resume"};
+  EXPECT_EQ(link_trail(db.path.string(), *v.status().run), want);
+}
+
+TEST(LinkSupervisor, ContinueOnlyRaisesTheAlarm) {
+  TempDb db("vehicle_link_continue");
+  Vehicle v(options(db.path.string(), 400));
+  const auto up = v.upload_plan(far_goto("continue"), "link.json");
+  ASSERT_TRUE(v.start(up.plan_id).ok());
+  const auto rep = v.wait(60);
+  ASSERT_TRUE(rep.has_value());
+  EXPECT_EQ(rep->outcome, "completed");
+  const std::vector<std::string> want{"alarm link.lost"};
+  EXPECT_EQ(link_trail(db.path.string(), *v.status().run), want);
+}
+
 /// Runs the harbour survey in a child process at `speedup` times real time; kills it with
 /// SIGKILL once its last checkpoint is past `kill_after_s` of mission time. If `operator_at_s`
 /// is set, the child posts pause then resume through Vehicle::command at those mission times

@@ -114,7 +114,8 @@ TEST_F(ApiTest, CommandsWithoutOrWithAWrongTokenAre401) {
              {"/api/mission/start", R"({"plan_id": "x"})"},
              {"/api/mission/pause", ""},
              {"/api/mission/resume", ""},
-             {"/api/mission/abort", "{}"}}) {
+             {"/api/mission/abort", "{}"},
+             {"/api/heartbeat", "{}"}}) {
       const auto r = c.post(target, b);
       EXPECT_EQ(r.status, 401u) << target << " token '" << token << "'";
       EXPECT_EQ(body(r)["error"]["code"], "unauthorized");
@@ -122,6 +123,14 @@ TEST_F(ApiTest, CommandsWithoutOrWithAWrongTokenAre401) {
     }
   }
   EXPECT_TRUE(served.vehicle->plans().empty());
+}
+
+TEST_F(ApiTest, HeartbeatWithTheTokenKeepsTheLinkAlive) {
+  const auto r = served.client().post("/api/heartbeat", "{}");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  EXPECT_EQ(body(r)["ok"], true);
+  EXPECT_EQ(body(r)["link_lost"], false);
+  EXPECT_EQ(body(served.client().get("/api/status"))["link_lost"], false);
 }
 
 TEST_F(ApiTest, MalformedJsonIs400) {

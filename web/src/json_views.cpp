@@ -150,6 +150,7 @@ json status_json(const runtime::VehicleStatus& s) {
               {"last_seq", s.last_seq},
               {"paused", l.paused},
               {"holding", l.holding},
+              {"link_lost", s.link_lost},
               {"position", {{"n", num(l.est_pos.x())}, {"e", num(l.est_pos.y())}}},
               {"heading_deg", num(heading_deg(l.est_heading_rad))},
               {"speed_mps", num(l.speed_mps)},

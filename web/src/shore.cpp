@@ -326,6 +326,8 @@ class Link final : public LiveSource {
       }
       if (now - last_status > std::chrono::seconds(1)) {
         refresh_status(http);
+        // The shore is the vehicle's operator link: keep it alive (limits.link_timeout_s).
+        if (!vehicle_.token.empty()) (void)http.post("/api/heartbeat", "{}");
         last_status = now;
       }
     }

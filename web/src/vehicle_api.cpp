@@ -246,6 +246,14 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
     return command_response(v->release());
   });
 
+  // The operator's (or shore's) keep-alive for plans with limits.link_timeout_s.
+  r.add("POST", "/api/heartbeat", Access::Command, [v](const Request&) {
+    v->heartbeat();
+    const auto s = v->status();
+    return json_response({{"ok", true}, {"run", s.run ? json(*s.run) : json(nullptr)}, {"state", s.state},
+                          {"link_lost", s.link_lost}});
+  });
+
   r.add("GET", "/api/runs", Access::Read, [v](const Request&) {
     json runs = json::array();
     for (const auto& run : v->runs()) runs.push_back(run_json(run));

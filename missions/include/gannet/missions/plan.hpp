@@ -51,7 +51,13 @@ struct PlanLimits {
   /// How far the hull keeps from an obstacle's edge on a detour (unset: three vehicle
   /// lengths, kDefaultSafetyLengths).
   std::optional<double> safety_distance_m;
+  /// The link to the operator counts as lost after this long without traffic (unset: never).
+  std::optional<double> link_timeout_s;
 };
+
+/// What the vehicle does when the link is lost: abort (the `link.lost` supervisor event),
+/// hold station (the mission pauses until the link returns) or carry on (an alarm only).
+enum class LinkLostPolicy : std::uint8_t { Abort, Hold, Continue };
 
 /// The default safety distance, in vehicle lengths.
 inline constexpr double kDefaultSafetyLengths = 3.0;
@@ -106,6 +112,7 @@ struct Plan {
   std::vector<PlanObstacle> obstacles;
   std::vector<PlanStep> steps;
   std::vector<PlanStep> on_abort;
+  LinkLostPolicy on_link_lost = LinkLostPolicy::Abort;
 };
 
 /// What the checker needs to know about a vehicle.

@@ -83,6 +83,12 @@ std::string_view step_state_name(StepState s) noexcept;
 bool parse_step_state(std::string_view text, StepState& out) noexcept;
 
 /// One entry of the run's event log (firings and events, in order).
+/// Inputs (MissionRunner::post) that are not net events but the link supervisor's verdicts:
+/// the runner applies the plan's on_link_lost. Posted like operator commands, so they are
+/// recorded with their cycle and a resumed run replays them where they happened.
+inline constexpr const char* kInputLinkLost = "@link.lost";
+inline constexpr const char* kInputLinkRegained = "@link.regained";
+
 struct LogEntry {
   std::uint64_t seq = 0;
   double t_s = 0;
@@ -230,7 +236,10 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void on_event_dropped(engine::LabelId e) noexcept override;
 
   void post_now(engine::LabelId event);
-  void post_now(const std::string& event);
+  /// kInputLinkLost / kInputLinkRegained: the plan's on_link_lost.
+  void link_input(const std::string& input);
+  bool link_hold_ = false;  ///< the mission is paused because the link was lost
+  bool post_now(const std::string& event);  ///< true if the net took it
   /// The scheduler: a task runs when its absolute deadline has come (period from its declared
   /// TaskTiming, no drift), its execution time is measured against its budget, and its Fault
   /// events become the net event `fault_event` (a supervisor event: the mission preempts to

@@ -63,6 +63,8 @@ struct VehicleStatus {
   std::vector<TaskHealth> tasks;
   std::vector<Alarm> alarms;
   bool simulated = true;
+  /// The plan's limits.link_timeout_s is running out: no operator traffic for that long.
+  bool link_lost = false;
   std::uint64_t generation = 0;  ///< bumps on every publication (readers poll for change)
 };
 
@@ -125,6 +127,10 @@ class Vehicle {
   /// Stops holding station after a mission's end: the thrusters are set to zero on purpose
   /// and the release is logged in the run's log. Conflict when the vehicle is not holding.
   CommandResult release();
+  /// Operator or shore traffic: the link is alive (POST /api/heartbeat; every command counts
+  /// too). A plan with limits.link_timeout_s applies its on_link_lost after that long of
+  /// mission time without any, and lifts a hold when traffic returns.
+  void heartbeat();
   /// The latest published status (a copy; cheap).
   [[nodiscard]] VehicleStatus status() const;
   /// Live events of run `run` with seq > after_seq, from memory if still there, else from the
