@@ -11,6 +11,7 @@ add_executable(gannet
   src/run_command.cpp
   src/driver_commands.cpp
   src/hil_command.cpp
+  src/fleet_command.cpp
   src/study_commands.cpp
 )
 target_include_directories(gannet PRIVATE src)

@@ -23,5 +23,6 @@ void register_shore_command(CLI::App& app, int& exit_code);
 /// `plan import|export` (on the `plan` group registered before it) and `log export`.
 void register_exchange_commands(CLI::App& app, int& exit_code);
 void register_hil_command(CLI::App& app, int& exit_code);
+void register_fleet_command(CLI::App& app, int& exit_code);
 
 }  // namespace gannet::apps

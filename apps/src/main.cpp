@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   gannet::apps::register_driver_commands(app, exit_code);
   gannet::apps::register_shore_command(app, exit_code);
   gannet::apps::register_hil_command(app, exit_code);
+  gannet::apps::register_fleet_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

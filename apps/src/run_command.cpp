@@ -19,6 +19,7 @@
 #include "gannet/runtime/vehicle.hpp"
 #include "gannet/runtime/vehicle_io.hpp"
 #include "gannet/web/vehicle_api.hpp"
+#include "gannet/web/vehicle_broker.hpp"
 
 namespace gannet::apps {
 
@@ -35,6 +36,7 @@ struct RunArgs {
   double speedup = 1.0;
   double log_rate_hz = 1.0;
   ServeArgs serve;
+  BrokerArgs broker;
 };
 
 int fail_config(const std::string& file, const std::string& pointer, const std::string& message) {
@@ -129,6 +131,14 @@ int run_onboard(RunArgs a) {
       vo.sim.io = runtime::make_driver_io(std::move(opened.drivers));
     }
   }
+  if (!a.broker.url.empty()) {
+    try {
+      (void)broker_options(a.broker);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gannet run: %s\n", e.what());
+      return kExitUsage;
+    }
+  }
   std::optional<runtime::Vehicle> car;
   try {
     car.emplace(vo);
@@ -142,8 +152,11 @@ int run_onboard(RunArgs a) {
                                                   : "simulated navigation, thrusters over the drivers");
   for (const auto& l : driver_lines) std::fprintf(stderr, "  driver %s\n", l.c_str());
   std::unique_ptr<web::VehicleApi> api;
+  std::unique_ptr<web::VehicleBroker> broker;
   try {
+    settle_token(a.serve);
     api = start_api(*car, a.serve);
+    if (!a.broker.url.empty()) broker = start_broker(*car, a.broker, a.serve, a.log_rate_hz);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gannet run: %s\n", e.what());
     return kExitFailure;
@@ -166,6 +179,7 @@ int run_onboard(RunArgs a) {
   int signal = 0;
   while (signal == 0) signal = wait_for_signal(0.5);
   std::fprintf(stderr, "gannet run: stopping (signal %d)\n", signal);
+  if (broker) broker->stop();
   api->stop();
   return kExitOk;
 }
@@ -190,6 +204,7 @@ void register_run_command(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   add_serve_options(*run, a->serve);
+  add_broker_options(*run, a->broker);
   run->callback([a, &exit_code] { exit_code = run_onboard(*a); });
 }
 

@@ -6,13 +6,16 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
+#include <fstream>
 #include <ctime>
 #include <iostream>
 
 #include "gannet/web/auth.hpp"
 #include "gannet/web/server.hpp"
 #include "gannet/web/vehicle_api.hpp"
+#include "gannet/web/vehicle_broker.hpp"
 
 namespace gannet::apps {
 
@@ -86,6 +89,58 @@ std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const Serv
                  so.static_dir.string().c_str());
   std::cout << "listening on http://" << so.address << ":" << api->port() << "/" << std::endl;
   return api;
+}
+
+void add_broker_options(CLI::App& cmd, BrokerArgs& a) {
+  cmd.add_option("--broker", a.url,
+                 "MQTT broker, mqtt://HOST[:PORT] or mqtts://[USER@]HOST[:PORT] (password: $GANNET_BROKER_PASSWORD)");
+  cmd.add_option("--tls-ca", a.tls_ca, "CA certificate (PEM) that signed the broker's certificate (mqtts://)");
+}
+
+web::MqttOptions broker_options(const BrokerArgs& a) {
+  std::string error;
+  auto url = web::parse_broker_url(a.url, error);
+  if (!url) throw std::runtime_error("--broker " + a.url + ": " + error);
+  if (!url->username.empty() && url->password.empty()) {
+    if (const char* pw = std::getenv("GANNET_BROKER_PASSWORD"); pw != nullptr) url->password = pw;
+  }
+  if (!url->tls && !url->password.empty())
+    std::fprintf(stderr, "gannet: warning: the broker password crosses %s in clear (use mqtts://)\n", url->str().c_str());
+  if (url->tls && a.tls_ca.empty())
+    throw std::runtime_error("--broker " + a.url + ": mqtts:// needs --tls-ca FILE (the CA that signed the broker's certificate)");
+  if (!url->tls && !a.tls_ca.empty())
+    throw std::runtime_error("--tls-ca is given but --broker " + url->str() +
+                             " is plain: refusing to send tokens over a plain link (use mqtts://)");
+  if (!a.tls_ca.empty() && !std::ifstream(a.tls_ca))
+    throw std::runtime_error("--tls-ca " + a.tls_ca + " cannot be read");
+  web::MqttOptions o;
+  o.url = *url;
+  o.tls_ca_file = a.tls_ca;
+  return o;
+}
+
+void settle_token(ServeArgs& a) {
+  const auto token = web::resolve_token(a.token);
+  if (token.generated) std::fprintf(stderr, "gannet: API token (commands need it): %s\n", token.token.c_str());
+  a.token = token.token;
+}
+
+std::unique_ptr<web::VehicleBroker> start_broker(runtime::Vehicle& vehicle, const BrokerArgs& b, const ServeArgs& a,
+                                                 double telemetry_hz) {
+  web::VehicleBrokerOptions o;
+  o.mqtt = broker_options(b);
+  o.token = a.token.value_or("");
+  o.protect_reads = a.protect_reads;
+  o.telemetry_hz = telemetry_hz;
+  std::unique_ptr<web::VehicleBroker> broker;
+  try {
+    broker = std::make_unique<web::VehicleBroker>(vehicle, o);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("--broker " + b.url + ": " + e.what());
+  }
+  if (const auto warning = broker->start(); !warning.empty()) std::fprintf(stderr, "gannet: warning: %s\n", warning.c_str());
+  std::cout << "publishing to " << o.mqtt.url.str() << " under gannet/" << vehicle.name() << "/" << std::endl;
+  return broker;
 }
 
 }  // namespace gannet::apps

@@ -15,6 +15,8 @@ class App;
 
 namespace gannet::web {
 class VehicleApi;
+class VehicleBroker;
+struct MqttOptions;
 }
 
 namespace gannet::apps {
@@ -45,5 +47,24 @@ int wait_for_signal(double timeout_s);
 /// Starts the API of `vehicle` as `a` says and prints "listening on http://ADDR:PORT/" on
 /// stdout (and a generated token on stderr). Throws std::runtime_error with a clear message.
 std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const ServeArgs& a);
+
+/// A broker to publish to or subscribe from (docs/web.md "Fleets over a broker").
+struct BrokerArgs {
+  std::string url;     ///< mqtt[s]://[USER@]HOST[:PORT]; empty: no broker
+  std::string tls_ca;  ///< --tls-ca: the CA of the broker's certificate (mqtts)
+};
+
+/// Adds --broker and --tls-ca to `cmd`.
+void add_broker_options(CLI::App& cmd, BrokerArgs& a);
+/// The client options for `a`. The password of a URL with a user and none comes from
+/// $GANNET_BROKER_PASSWORD. Throws std::runtime_error naming what is wrong.
+web::MqttOptions broker_options(const BrokerArgs& a);
+/// Resolves the API token once (printing a generated one) and stores it in `a.token`, so that
+/// the API and the broker link share it.
+void settle_token(ServeArgs& a);
+/// Publishes `vehicle` on the broker of `b` with the API's token. Throws std::runtime_error
+/// with a clear message; a broker not reachable yet is only a warning on stderr (retried).
+std::unique_ptr<web::VehicleBroker> start_broker(runtime::Vehicle& vehicle, const BrokerArgs& b, const ServeArgs& a,
+                                                 double telemetry_hz);
 
 }  // namespace gannet::apps

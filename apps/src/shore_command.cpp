@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "gannet/web/auth.hpp"
 #include "gannet/web/shore.hpp"
+#include "gannet/web/shore_broker.hpp"
 #include "serve.hpp"
 
 namespace gannet::apps {
@@ -23,9 +24,24 @@ struct ShoreArgs {
   bool protect_reads = false;
   std::string ui_dir;
   double mirror_hz = 1.0;
+  BrokerArgs broker;
 };
 
 int run_shore(const ShoreArgs& a) {
+  if (a.vehicles.empty() && a.broker.url.empty()) {
+    std::fprintf(stderr, "gannet shore: give --vehicle NAME=URL (repeatable) or --broker URL\n");
+    return kExitUsage;
+  }
+  std::optional<web::ShoreBrokerOptions> bo;
+  if (!a.broker.url.empty()) {
+    try {
+      bo.emplace();
+      bo->mqtt = broker_options(a.broker);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gannet shore: %s\n", e.what());
+      return kExitUsage;
+    }
+  }
   web::ShoreOptions o;
   o.db_path = a.db;
   if (!parse_listen(a.listen, o.server.address, o.server.port, "--listen")) return kExitUsage;
@@ -69,9 +85,17 @@ int run_shore(const ShoreArgs& a) {
   }
   block_stop_signals();
   std::unique_ptr<web::Shore> shore;
+  std::unique_ptr<web::ShoreBroker> broker;
   try {
     shore = std::make_unique<web::Shore>(o);
     shore->start();
+    if (bo) {
+      bo->token = token.token;  // a fleet on one broker shares the shore's token
+      broker = std::make_unique<web::ShoreBroker>(*shore, *bo);
+      if (const auto warning = broker->start(); !warning.empty())
+        std::fprintf(stderr, "gannet shore: warning: %s\n", warning.c_str());
+      std::cout << "following every vehicle on " << bo->mqtt.url.str() << std::endl;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gannet shore: %s\n", e.what());
     return kExitFailure;
@@ -86,6 +110,7 @@ int run_shore(const ShoreArgs& a) {
       up[l.name] = l.up;
     }
   }
+  if (broker) broker->stop();
   shore->stop();
   return kExitOk;
 }
@@ -95,7 +120,7 @@ int run_shore(const ShoreArgs& a) {
 void register_shore_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<ShoreArgs>();
   auto* cmd = app.add_subcommand("shore", "Shore station: mirror vehicles' run logs and serve the UI for all of them");
-  cmd->add_option("--vehicle", args->vehicles, "A vehicle to follow, NAME=http://HOST:PORT (repeatable)")->required();
+  cmd->add_option("--vehicle", args->vehicles, "A vehicle to follow, NAME=http://HOST:PORT (repeatable)");
   cmd->add_option("--vehicle-token", args->vehicle_tokens,
                   "The command token of a vehicle, NAME=TOKEN (default: the shore's own token)");
   cmd->add_option("--db", args->db, "The shore's mirror database")->capture_default_str();
@@ -106,6 +131,7 @@ void register_shore_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--mirror-rate", args->mirror_hz, "Telemetry mirrored from each vehicle, Hz")
       ->check(CLI::Range(0.1, 50.0))
       ->capture_default_str();
+  add_broker_options(*cmd, args->broker);
   cmd->callback([args, &exit_code] { exit_code = run_shore(*args); });
 }
 

@@ -17,6 +17,7 @@
 #include "commands.hpp"
 #include "serve.hpp"
 #include "gannet/web/vehicle_api.hpp"
+#include "gannet/web/vehicle_broker.hpp"
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
@@ -43,6 +44,7 @@ struct SimArgs {
   bool quiet = false;
   double log_rate_hz = 1.0;
   ServeArgs serve;
+  BrokerArgs broker;
 };
 
 bool parse_current(const std::string& text, double& speed, double& dir_deg) {
@@ -158,9 +160,11 @@ std::string clock_text(double s) {
 }
 
 int run_sim(const SimArgs& a) {
-  const bool serving = !a.serve.listen.empty();
+  const bool listening = !a.serve.listen.empty();
+  // A vehicle on a broker stays up like a served one: shores read its log and command it.
+  const bool serving = listening || !a.broker.url.empty();
   if (a.plan.empty() && !serving) {
-    std::fprintf(stderr, "gannet sim: give a PLAN (or --serve ADDR:PORT to wait for one over the API)\n");
+    std::fprintf(stderr, "gannet sim: give a PLAN (or --serve ADDR:PORT or --broker URL to wait for one)\n");
     return kExitUsage;
   }
   std::stringstream ss;
@@ -184,7 +188,15 @@ int run_sim(const SimArgs& a) {
   }
   std::string listen_address;
   std::uint16_t listen_port = 0;
-  if (serving && !parse_listen(a.serve.listen, listen_address, listen_port)) return kExitUsage;
+  if (listening && !parse_listen(a.serve.listen, listen_address, listen_port)) return kExitUsage;
+  if (!a.broker.url.empty()) {
+    try {
+      (void)broker_options(a.broker);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "gannet sim: %s\n", e.what());
+      return kExitUsage;
+    }
+  }
 
   // The vehicle: --vehicle overrides the plan's (without a plan: --vehicle, else DELFIM).
   std::optional<drivers::VehicleDefinition> vehicle;
@@ -232,9 +244,13 @@ int run_sim(const SimArgs& a) {
     return kExitFailure;
   }
   std::unique_ptr<web::VehicleApi> api;
+  std::unique_ptr<web::VehicleBroker> broker;
   if (serving) {
     try {
-      api = start_api(*car, a.serve);
+      ServeArgs served = a.serve;
+      settle_token(served);
+      if (listening) api = start_api(*car, served);
+      if (!a.broker.url.empty()) broker = start_broker(*car, a.broker, served, a.log_rate_hz);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "gannet sim: %s\n", e.what());
       return kExitFailure;
@@ -298,7 +314,8 @@ int run_sim(const SimArgs& a) {
                  !a.db.empty() && (car->status().state == "running" || car->status().state == "paused")
                      ? "; the mission is checkpointed and resumes when started again with the same --db"
                      : "");
-    api->stop();
+    if (broker) broker->stop();
+    if (api) api->stop();
     if (!done) done = car->last_report();
     if (!done) return kExitOk;
   }
@@ -369,6 +386,7 @@ void register_sim_command(CLI::App& app, int& exit_code) {
                   "Serve the vehicle API and web UI on ADDR:PORT (docs/api.md; port 0: any free one); runs in real "
                   "time unless --speedup, and keeps serving after the mission until Ctrl-C");
   add_serve_options(*sim, a->serve);
+  add_broker_options(*sim, a->broker);
   sim->callback([a, &exit_code] { exit_code = run_sim(*a); });
 }
 

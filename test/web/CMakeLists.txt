@@ -12,3 +12,7 @@ gannet_add_test(web_shore_test
 gannet_add_test(web_cli_test SOURCES shore_cli_test.cpp DEPS gannet_test_support LABELS integration)
 add_dependencies(web_cli_test gannet)
 target_compile_definitions(web_cli_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")
+gannet_add_test(web_broker_test
+  SOURCES broker_test.cpp
+  DEPS gannet::web gannet::storage gannet_test_support
+  LABELS integration TIMEOUT 300)

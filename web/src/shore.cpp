@@ -159,12 +159,35 @@ class Mirror {
 };
 
 // ---------------------------------------------------------------------------------------------
+// A vehicle reached directly: its /ws for the live stream and its REST API for reads.
+
+class HttpChannel final : public VehicleChannel {
+ public:
+  HttpChannel(Url url, std::string token, const ShoreOptions& o)
+      : url_(std::move(url)), token_(std::move(token)), ws_(o.request_timeout, o.idle_timeout), http_(url_, token_, o.request_timeout) {}
+  boost::system::error_code connect() override { return ws_.connect(url_, "/ws", token_); }
+  boost::system::error_code read_for(std::string& text, std::chrono::milliseconds timeout) override {
+    return ws_.read_for(text, timeout);
+  }
+  boost::system::error_code write(std::string_view text) override { return ws_.write(text); }
+  HttpResult request(std::string_view method, std::string_view target, std::string body) override {
+    return http_.request(method, target, std::move(body));
+  }
+
+ private:
+  Url url_;
+  std::string token_;
+  WsClient ws_;
+  HttpClient http_;
+};
+
+// ---------------------------------------------------------------------------------------------
 // One vehicle link: its thread, its live view for the shore's /ws, and its cached status.
 
 class Link final : public LiveSource {
  public:
-  Link(ShoreVehicle vehicle, const ShoreOptions& options, Mirror& mirror)
-      : vehicle_(std::move(vehicle)), options_(options), mirror_(mirror) {}
+  Link(std::string name, std::string where, ChannelFactory channels, const ShoreOptions& options, Mirror& mirror)
+      : name_(std::move(name)), where_(std::move(where)), channels_(std::move(channels)), options_(options), mirror_(mirror) {}
 
   void start() { thread_ = std::thread([this] { run(); }); }
   void stop() {
@@ -176,13 +199,19 @@ class Link final : public LiveSource {
     if (thread_.joinable()) thread_.join();
   }
 
-  const ShoreVehicle& vehicle() const { return vehicle_; }
+  const std::string& name() const { return name_; }
+
+  /// A request of the vehicle's API on a channel of its own (the shore's forwarded commands).
+  HttpResult request(const std::string& method, const std::string& target, const std::string& body) {
+    auto channel = channels_();
+    return channel->request(method, target, body);
+  }
 
   LinkStatus status() const {
     std::lock_guard lock(mu_);
     LinkStatus s;
-    s.name = vehicle_.name;
-    s.url = vehicle_.url.str();
+    s.name = name_;
+    s.url = where_;
     s.up = up_;
     s.run = run_;
     s.state = state_;
@@ -194,7 +223,7 @@ class Link final : public LiveSource {
 
   json status_json() const {
     std::lock_guard lock(mu_);
-    json s = status_.is_object() ? status_ : json{{"vehicle", vehicle_.name}, {"state", state_}, {"run", nullptr}};
+    json s = status_.is_object() ? status_ : json{{"vehicle", name_}, {"state", state_}, {"run", nullptr}};
     // The state is the newest the link knows, which may be newer than the last poll.
     s["state"] = state_;
     s["paused"] = paused_;
@@ -216,7 +245,7 @@ class Link final : public LiveSource {
   LiveView view() const override {
     std::lock_guard lock(mu_);
     LiveView v;
-    v.vehicle = vehicle_.name;
+    v.vehicle = name_;
     v.state = state_;
     v.run = run_;
     v.plan_id = plan_id_;
@@ -232,7 +261,7 @@ class Link final : public LiveSource {
     return v;
   }
   std::vector<storage::EventRecord> events_after(std::int64_t vrun, std::uint64_t after, std::size_t limit) const override {
-    const auto sr = mirror_.shore_run(vehicle_.name, vrun);
+    const auto sr = mirror_.shore_run(name_, vrun);
     if (!sr) return {};
     return mirror_.events_after(*sr, after, limit);
   }
@@ -248,7 +277,7 @@ class Link final : public LiveSource {
       const bool was_up = session();
       {
         std::lock_guard lock(mu_);
-        if (up_ && !stopping_) std::fprintf(stderr, "gannet shore: link to %s down, retrying\n", vehicle_.name.c_str());
+        if (up_ && !stopping_) std::fprintf(stderr, "gannet shore: link to %s down, retrying\n", name_.c_str());
         up_ = false;
         ++generation_;
       }
@@ -272,9 +301,10 @@ class Link final : public LiveSource {
 
   // One connection, until it fails or the shore stops. True if it got up.
   bool session() {
-    WsClient ws(options_.request_timeout, options_.idle_timeout);
-    HttpClient http(vehicle_.url, vehicle_.token, options_.request_timeout);
-    if (auto ec = ws.connect(vehicle_.url, "/ws", vehicle_.token)) return fail("connect: " + ec.message());
+    const auto channel = channels_();
+    VehicleChannel& ws = *channel;
+    VehicleChannel& http = *channel;
+    if (auto ec = ws.connect()) return fail("connect: " + ec.message());
     std::string text;
     if (auto ec = ws.read_for(text, options_.request_timeout)) return fail("no hello: " + ec.message());
     const auto hello = json::parse(text, nullptr, false);
@@ -286,7 +316,7 @@ class Link final : public LiveSource {
     if (hello["run"].is_number_integer()) current = hello["run"].get<std::int64_t>();
     json sub = {{"type", "subscribe"}, {"rate_hz", options_.telemetry_rate_hz}};
     if (current) {
-      const auto sr = mirror_.shore_run(vehicle_.name, *current);
+      const auto sr = mirror_.shore_run(name_, *current);
       if (!sr) return false;
       sub["run"] = *current;
       sub["after"] = last_seq(*sr);
@@ -334,7 +364,7 @@ class Link final : public LiveSource {
   }
 
   // Fetches GET /api/status into the cache; on a finished run, the runs' outcomes too.
-  void refresh_status(HttpClient& http) {
+  void refresh_status(VehicleChannel& http) {
     const auto r = http.get("/api/status");
     if (!r.ok()) return;
     auto s = json::parse(r.body, nullptr, false);
@@ -366,7 +396,7 @@ class Link final : public LiveSource {
     return it->second;
   }
 
-  bool store_plan(HttpClient& http, const std::string& id) {
+  bool store_plan(VehicleChannel& http, const std::string& id) {
     {
       std::lock_guard lock(mu_);
       if (geometry_.count(id) && mirror_.has_plan(id)) return true;
@@ -384,11 +414,11 @@ class Link final : public LiveSource {
   }
 
   // The shore run for a vehicle run, creating it (and fetching its plan) when new.
-  std::optional<std::int64_t> ensure_run(HttpClient& http, const json& vr) {
+  std::optional<std::int64_t> ensure_run(VehicleChannel& http, const json& vr) {
     if (!vr.is_object() || !vr["run"].is_number_integer()) return std::nullopt;
     const auto vrun = vr["run"].get<std::int64_t>();
     const std::string plan_id = vr.value("plan_id", "");
-    if (auto sr = mirror_.shore_run(vehicle_.name, vrun)) {
+    if (auto sr = mirror_.shore_run(name_, vrun)) {
       // Never merge two logs: the vehicle's run N must be the one the mirror holds as N (not
       // a run of a vehicle whose database was replaced).
       const auto rec = mirror_.run(*sr);
@@ -399,17 +429,17 @@ class Link final : public LiveSource {
           std::fprintf(stderr,
                        "gannet shore: %s: the vehicle's run %lld is not the run %lld of the mirror (another vehicle "
                        "database?); not mirroring it: use another --db or --vehicle name\n",
-                       vehicle_.name.c_str(), static_cast<long long>(vrun), static_cast<long long>(vrun));
+                       name_.c_str(), static_cast<long long>(vrun), static_cast<long long>(vrun));
         return std::nullopt;
       }
       return sr;
     }
     if (!store_plan(http, plan_id)) return std::nullopt;
-    return mirror_.add_run(vehicle_.name, vr);
+    return mirror_.add_run(name_, vr);
   }
 
-  std::optional<std::int64_t> ensure_run_by_id(HttpClient& http, std::int64_t vrun) {
-    if (auto sr = mirror_.shore_run(vehicle_.name, vrun)) return sr;
+  std::optional<std::int64_t> ensure_run_by_id(VehicleChannel& http, std::int64_t vrun) {
+    if (auto sr = mirror_.shore_run(name_, vrun)) return sr;
     const auto r = http.get("/api/runs");
     if (!r.ok()) return std::nullopt;
     const auto runs = json::parse(r.body, nullptr, false);
@@ -420,7 +450,7 @@ class Link final : public LiveSource {
     return std::nullopt;
   }
 
-  bool catch_up_all(HttpClient& http) {
+  bool catch_up_all(VehicleChannel& http) {
     const auto plans = http.get("/api/plans");
     if (!plans.ok()) return false;
     const auto pj = json::parse(plans.body, nullptr, false);
@@ -444,7 +474,7 @@ class Link final : public LiveSource {
   }
 
   // Everything of a run after the mirror's last seq and telemetry time, by HTTP.
-  bool catch_up_run(HttpClient& http, std::int64_t vrun, std::int64_t sr) {
+  bool catch_up_run(VehicleChannel& http, std::int64_t vrun, std::int64_t sr) {
     if (!flush()) return false;
     const std::string base = "/api/runs/" + std::to_string(vrun);
     while (true) {
@@ -503,7 +533,7 @@ class Link final : public LiveSource {
         mirror_.append(sr, pending_events_[sr], pending_telemetry_[sr]);
       } catch (const std::exception& e) {
         // The mirror disagrees with what we thought it held: forget the cache, refetch.
-        std::fprintf(stderr, "gannet shore: %s: mirror: %s\n", vehicle_.name.c_str(), e.what());
+        std::fprintf(stderr, "gannet shore: %s: mirror: %s\n", name_.c_str(), e.what());
         last_seq_.erase(sr);
         last_t_.erase(sr);
         ok = false;
@@ -514,7 +544,7 @@ class Link final : public LiveSource {
     pending_count_ = 0;
     std::lock_guard lock(mu_);
     if (run_) {
-      if (auto sr = mirror_.shore_run(vehicle_.name, *run_)) {
+      if (auto sr = mirror_.shore_run(name_, *run_)) {
         const auto it = last_seq_.find(*sr);
         const auto seq = it == last_seq_.end() ? mirror_.last_seq(*sr) : it->second;
         if (seq != committed_seq_) {
@@ -526,7 +556,7 @@ class Link final : public LiveSource {
     return ok;
   }
 
-  bool handle(HttpClient& http, const json& msg) {
+  bool handle(VehicleChannel& http, const json& msg) {
     const std::string type = msg.value("type", "");
     std::optional<std::int64_t> vrun;
     if (msg.contains("run") && msg["run"].is_number_integer()) vrun = msg["run"].get<std::int64_t>();
@@ -585,7 +615,7 @@ class Link final : public LiveSource {
           for (const auto& vr : runs["runs"]) {
             const std::string outcome = vr.value("outcome", "running");
             if (vr.value("run", std::int64_t{-1}) == *vrun && ended(outcome)) {
-              if (auto sr = mirror_.shore_run(vehicle_.name, *vrun))
+              if (auto sr = mirror_.shore_run(name_, *vrun))
                 mirror_.end_run(*sr, outcome, vr.value("ended_wall_ms", wall_ms_now()));
             }
           }
@@ -596,7 +626,9 @@ class Link final : public LiveSource {
     return true;
   }
 
-  ShoreVehicle vehicle_;
+  std::string name_;
+  std::string where_;  ///< the vehicle's URL, or the broker's
+  ChannelFactory channels_;
   const ShoreOptions& options_;
   Mirror& mirror_;
   std::thread thread_;
@@ -637,16 +669,24 @@ class Link final : public LiveSource {
 struct Shore::Impl {
   ShoreOptions options;
   Mirror mirror;
-  std::vector<std::shared_ptr<Link>> links;
   std::unique_ptr<Server> server;
+  mutable std::mutex mu;  ///< guards links and hubs (vehicles found on a broker are added while serving)
+  std::vector<std::shared_ptr<Link>> links;
   std::map<std::string, std::shared_ptr<LiveHub>> hubs;  ///< after server: destroyed before its I/O context
   bool started = false;
 
+  std::vector<std::shared_ptr<Link>> all_links() const {
+    std::lock_guard lock(mu);
+    return links;
+  }
+  bool add(std::string name, std::string where, ChannelFactory channels);
+
   explicit Impl(ShoreOptions o) : options(std::move(o)), mirror(options.db_path) {}
 
-  Link* find(const std::string& name) {
+  std::shared_ptr<Link> find(const std::string& name) {
+    std::lock_guard lock(mu);
     for (auto& l : links) {
-      if (l->vehicle().name == name) return l.get();
+      if (l->name() == name) return l;
     }
     return nullptr;
   }
@@ -656,11 +696,9 @@ struct Shore::Impl {
 
 namespace {
 
-Response forward(const ShoreVehicle& v, const ShoreOptions& o, const std::string& method, const std::string& target,
-                 const std::string& body) {
-  HttpClient client(v.url, v.token, o.request_timeout);
-  auto r = client.request(method, target, body);
-  if (r.error) return error_response(503, "unreachable", "vehicle " + v.name + " is unreachable: " + r.error.message());
+Response forward(Link& link, const std::string& method, const std::string& target, const std::string& body) {
+  auto r = link.request(method, target, body);
+  if (r.error) return error_response(503, "unreachable", "vehicle " + link.name() + " is unreachable: " + r.error.message());
   Response out;
   out.status = r.status;
   out.body = std::move(r.body);
@@ -684,7 +722,7 @@ Router Shore::Impl::routes() {
 
   r.add("GET", "/api/vehicles", Access::Read, [self](const Request&) {
     json out = json::array();
-    for (const auto& l : self->links) {
+    for (const auto& l : self->all_links()) {
       const auto s = l->status();
       out.push_back({{"name", s.name}, {"url", s.url}, {"link", s.up ? "up" : "down"}, {"last_seq", s.last_seq},
                      {"run", s.run ? json(*s.run) : json(nullptr)}, {"state", s.state},
@@ -694,16 +732,16 @@ Router Shore::Impl::routes() {
   });
 
   r.add("GET", "/api/vehicles/{name}/status", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     return l ? json_response(l->status_json()) : no_vehicle(req);
   });
 
   r.add("GET", "/api/vehicles/{name}/plans", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     // Plans the vehicle listed while linked, and those its mirrored runs used.
     auto ids = l->plan_ids();
-    for (const auto& run : self->mirror.runs(l->vehicle().name)) ids.insert(run.plan_hash);
+    for (const auto& run : self->mirror.runs(l->name())) ids.insert(run.plan_hash);
     json plans = json::array();
     for (const auto& p : self->mirror.plans()) {
       if (ids.count(p.hash)) plans.push_back({{"plan_id", p.hash}, {"name", p.name}, {"stored_wall_ms", p.stored_wall_ms}});
@@ -712,7 +750,7 @@ Router Shore::Impl::routes() {
   });
 
   r.add("GET", "/api/vehicles/{name}/plans/{id}", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     const auto& id = req.params.at("id");
     const auto p = self->mirror.plan(id);
@@ -724,18 +762,18 @@ Router Shore::Impl::routes() {
   });
 
   r.add("GET", "/api/vehicles/{name}/runs", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     json runs = json::array();
-    for (const auto& run : self->mirror.runs(l->vehicle().name)) runs.push_back(run_json(run));
+    for (const auto& run : self->mirror.runs(l->name())) runs.push_back(run_json(run));
     return json_response({{"runs", std::move(runs)}});
   });
 
   r.add("GET", "/api/vehicles/{name}/runs/{id}/events", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     const auto vrun = positive_id(req.params.at("id"));
-    const auto sr = vrun ? self->mirror.shore_run(l->vehicle().name, *vrun) : std::nullopt;
+    const auto sr = vrun ? self->mirror.shore_run(l->name(), *vrun) : std::nullopt;
     if (!sr) return error_response(404, "not_found", "no run " + req.params.at("id") + " in the mirror");
     const auto after = req.query_param("after") ? parse_u64(*req.query_param("after")) : std::optional<std::uint64_t>(0);
     auto limit = req.query_param("limit") ? parse_u64(*req.query_param("limit")) : std::optional<std::uint64_t>(1000);
@@ -751,10 +789,10 @@ Router Shore::Impl::routes() {
   });
 
   r.add("GET", "/api/vehicles/{name}/runs/{id}/telemetry", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     const auto vrun = positive_id(req.params.at("id"));
-    const auto sr = vrun ? self->mirror.shore_run(l->vehicle().name, *vrun) : std::nullopt;
+    const auto sr = vrun ? self->mirror.shore_run(l->name(), *vrun) : std::nullopt;
     if (!sr) return error_response(404, "not_found", "no run " + req.params.at("id") + " in the mirror");
     const auto from = req.query_param("from") ? parse_double(*req.query_param("from")) : std::optional<double>(-kInf);
     const auto to = req.query_param("to") ? parse_double(*req.query_param("to")) : std::optional<double>(kInf);
@@ -771,8 +809,8 @@ Router Shore::Impl::routes() {
 
   // The live marking is not mirrored: asked of the vehicle.
   r.add("GET", "/api/vehicles/{name}/net", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
-    return l ? forward(l->vehicle(), self->options, "GET", "/api/net", "") : no_vehicle(req);
+    const auto l = link_of(req);
+    return l ? forward(*l, "GET", "/api/net", "") : no_vehicle(req);
   });
 
   // The plan editor's routes and run exports are the vehicle's own: asked of it, with the query.
@@ -781,23 +819,23 @@ Router Shore::Impl::routes() {
     return q == std::string::npos ? std::string() : req.target.substr(q);
   };
   r.add("GET", "/api/vehicles/{name}/primitives", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
-    return l ? forward(l->vehicle(), self->options, "GET", "/api/primitives", "") : no_vehicle(req);
+    const auto l = link_of(req);
+    return l ? forward(*l, "GET", "/api/primitives", "") : no_vehicle(req);
   });
   for (const char* what : {"check", "import"}) {
     r.add("POST", std::string("/api/vehicles/{name}/plans/") + what, Access::Read, [=](const Request& req) {
-      Link* l = link_of(req);
-      return l ? forward(l->vehicle(), self->options, "POST", std::string("/api/plans/") + what + query_of(req), req.body)
+      const auto l = link_of(req);
+      return l ? forward(*l, "POST", std::string("/api/plans/") + what + query_of(req), req.body)
                : no_vehicle(req);
     });
   }
   r.add("GET", "/api/vehicles/{name}/runs/{id}/export", Access::Read, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     const auto id = positive_id(req.params.at("id"));
     if (!id) return error_response(404, "not_found", "no run " + req.params.at("id"));
     const std::string run = std::to_string(*id);
-    auto res = forward(l->vehicle(), self->options, "GET", "/api/runs/" + run + "/export" + query_of(req), "");
+    auto res = forward(*l, "GET", "/api/runs/" + run + "/export" + query_of(req), "");
     const auto format = parse_track_format(req.query_param("format").value_or("geojson"));
     if (res.status == 200 && format)
       res.headers.emplace_back("Content-Disposition", "attachment; filename=\"run-" + run + "." + track_extension(*format) + "\"");
@@ -805,45 +843,61 @@ Router Shore::Impl::routes() {
   });
 
   r.add("POST", "/api/vehicles/{name}/plans", Access::Command, [=](const Request& req) {
-    Link* l = link_of(req);
-    return l ? forward(l->vehicle(), self->options, "POST", "/api/plans", req.body) : no_vehicle(req);
+    const auto l = link_of(req);
+    return l ? forward(*l, "POST", "/api/plans", req.body) : no_vehicle(req);
   });
 
   r.add("POST", "/api/vehicles/{name}/mission/{command}", Access::Command, [=](const Request& req) {
-    Link* l = link_of(req);
+    const auto l = link_of(req);
     if (!l) return no_vehicle(req);
     const auto& c = req.params.at("command");
     if (c != "start" && c != "pause" && c != "resume" && c != "abort")
       return error_response(404, "not_found", "no mission command " + c);
-    return forward(l->vehicle(), self->options, "POST", "/api/mission/" + c, req.body);
+    return forward(*l, "POST", "/api/mission/" + c, req.body);
   });
   return r;
 }
 
 Shore::Shore(ShoreOptions options) : impl_(std::make_shared<Impl>(std::move(options))) {
   auto& I = *impl_;
-  for (const auto& v : I.options.vehicles) I.links.push_back(std::make_shared<Link>(v, I.options, I.mirror));
   Impl* self = impl_.get();
   I.server = std::make_unique<Server>(I.options.server, I.routes(), [self](const Request& req) -> std::shared_ptr<WsEndpoint> {
     if (req.path != "/ws") return nullptr;
     auto name = req.query_param("vehicle");
+    std::lock_guard lock(self->mu);
     if (!name && self->hubs.size() == 1) return self->hubs.begin()->second;
     if (!name) return nullptr;
     auto it = self->hubs.find(*name);
     return it == self->hubs.end() ? nullptr : it->second;
   });
-  for (const auto& l : I.links) {
-    // The hub only reads the link through LiveSource; the link outlives it (both owned here).
-    auto hub = std::make_shared<LiveHub>(I.server->executor(), std::shared_ptr<const LiveSource>(l, l.get()));
-    I.hubs[l->vehicle().name] = hub;
-    I.server->add_stop_hook([hub] { hub->stop(); });
+  for (const auto& v : I.options.vehicles) {
+    const ShoreOptions* o = &I.options;
+    I.add(v.name, v.url.str(), [v, o] { return std::make_unique<HttpChannel>(v.url, v.token, *o); });
   }
+}
+
+bool Shore::Impl::add(std::string name, std::string where, ChannelFactory channels) {
+  std::lock_guard lock(mu);
+  for (const auto& l : links) {
+    if (l->name() == name) return false;
+  }
+  auto link = std::make_shared<Link>(name, std::move(where), std::move(channels), options, mirror);
+  // The hub only reads the link through LiveSource; the link outlives it (both owned here).
+  auto hub = std::make_shared<LiveHub>(server->executor(), std::shared_ptr<const LiveSource>(link, link.get()));
+  links.push_back(link);
+  hubs[name] = hub;
+  if (started) {
+    hub->start();
+    link->start();
+  }
+  return true;
 }
 
 Shore::~Shore() { stop(); }
 
 void Shore::start() {
   auto& I = *impl_;
+  std::lock_guard lock(I.mu);
   if (I.started) return;
   I.server->start();
   for (auto& [name, hub] : I.hubs) hub->start();
@@ -853,17 +907,29 @@ void Shore::start() {
 
 void Shore::stop() {
   auto& I = *impl_;
-  if (!I.started) return;
-  I.started = false;
-  for (auto& l : I.links) l->stop();
+  std::vector<std::shared_ptr<Link>> links;
+  std::vector<std::shared_ptr<LiveHub>> hubs;
+  {
+    std::lock_guard lock(I.mu);
+    if (!I.started) return;
+    I.started = false;
+    links = I.links;
+    for (auto& [name, hub] : I.hubs) hubs.push_back(hub);
+  }
+  for (auto& l : links) l->stop();
+  for (auto& h : hubs) h->stop();
   I.server->stop();
+}
+
+bool Shore::add_vehicle(std::string name, std::string where, ChannelFactory channels) {
+  return impl_->add(std::move(name), std::move(where), std::move(channels));
 }
 
 std::uint16_t Shore::port() const noexcept { return impl_->server->port(); }
 
 std::vector<LinkStatus> Shore::links() const {
   std::vector<LinkStatus> out;
-  for (const auto& l : impl_->links) out.push_back(l->status());
+  for (const auto& l : impl_->all_links()) out.push_back(l->status());
   return out;
 }
 

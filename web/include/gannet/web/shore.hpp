@@ -5,9 +5,11 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "gannet/storage/records.hpp"
@@ -16,6 +18,25 @@
 #include "gannet/web/server.hpp"
 
 namespace gannet::web {
+
+/// How a shore link reaches one vehicle: its live stream (the /ws messages of docs/api.md:
+/// hello first, then event, telemetry and state) and requests of its REST API. One is made per
+/// link session and used from that session's thread only.
+class VehicleChannel {
+ public:
+  virtual ~VehicleChannel() = default;
+  /// Opens the live stream; the first message read is the hello.
+  virtual boost::system::error_code connect() = 0;
+  /// The next live message within `timeout`: would_block when none came; any other error
+  /// means the stream is gone (the link reconnects and catches up).
+  virtual boost::system::error_code read_for(std::string& text, std::chrono::milliseconds timeout) = 0;
+  /// A /ws subscribe message (a stream that cannot replay ignores it).
+  virtual boost::system::error_code write(std::string_view text) = 0;
+  /// A request of the vehicle's API with its token. Never throws.
+  virtual HttpResult request(std::string_view method, std::string_view target, std::string body = {}) = 0;
+  HttpResult get(std::string_view target) { return request("GET", target); }
+};
+using ChannelFactory = std::function<std::unique_ptr<VehicleChannel>()>;
 
 /// One vehicle the shore follows.
 struct ShoreVehicle {
@@ -70,6 +91,10 @@ class Shore {
   /// Stops the links and the server. Idempotent.
   void stop();
   [[nodiscard]] std::uint16_t port() const noexcept;
+
+  /// Follows one more vehicle (thread-safe; a broker subscriber calls it for each vehicle it
+  /// discovers). `where` is what GET /api/vehicles shows as its url. False if `name` is taken.
+  bool add_vehicle(std::string name, std::string where, ChannelFactory channels);
 
   [[nodiscard]] std::vector<LinkStatus> links() const;
   /// Every mirrored event of `vehicle`'s run `vehicle_run`, by seq.
