@@ -32,7 +32,7 @@ pids+=("$spid")
 stdbuf -oL mosquitto_sub -p "$port" -h 127.0.0.1 -t 'gannet/+/events' -q 1 |
   python3 -u -c '
 import json, sys, time
-with open(sys.argv[1], "w") as out:
+with open(sys.argv[1], "w", buffering=1) as out:
     for line in sys.stdin:
         now = time.time() * 1000.0
         try:
@@ -53,7 +53,7 @@ import json, sqlite3, sys
 d, n, s0, s1, m0, m1, t0, t1, tck = sys.argv[1], int(sys.argv[2]), *map(float, sys.argv[3:10])
 lat = sorted(float(x) for x in open(d + "/latency.txt") if x.strip())
 pct = lambda p: lat[min(len(lat) - 1, int(p * len(lat)))] if lat else None
-fleet = [json.loads(l) for l in open(d + "/fleet.jsonl") if l.strip()]
+fleet = [json.loads(l) for l in open(d + "/fleet.jsonl") if l.startswith("{")]
 jit = sorted(v.get("jitter_ms", {}).get("p99", 0) for v in fleet)
 vehicle_events = 0
 for v in fleet:

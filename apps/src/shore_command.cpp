@@ -102,7 +102,8 @@ int run_shore(const ShoreArgs& a) {
   }
   if (token.generated) std::fprintf(stderr, "gannet shore: API token (commands need it): %s\n", token.token.c_str());
   std::cout << "shore listening on http://" << o.server.address << ":" << shore->port() << "/ (" << o.vehicles.size()
-            << " vehicle" << (o.vehicles.size() == 1 ? "" : "s") << ", mirror " << a.db << ")" << std::endl;
+            << " vehicle" << (o.vehicles.size() == 1 ? "" : "s") << (bo ? " listed, and every one on the broker" : "")
+            << ", mirror " << a.db << ")" << std::endl;
   std::map<std::string, bool> up;
   while (wait_for_signal(0.5) == 0) {
     for (const auto& l : shore->links()) {
