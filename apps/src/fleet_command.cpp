@@ -62,12 +62,7 @@ int run_fleet(FleetArgs a) {
     std::fprintf(stderr, "gannet fleet-sim: N must be in 1..500 (got %d)\n", a.count);
     return kExitUsage;
   }
-  try {
-    (void)broker_options(a.broker);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "gannet fleet-sim: %s\n", e.what());
-    return kExitUsage;
-  }
+  if (!broker_args_ok(a.broker, "fleet-sim")) return kExitUsage;
   std::string text;
   if (!a.plan.empty()) {
     std::ifstream in(a.plan, std::ios::binary);

@@ -131,14 +131,7 @@ int run_onboard(RunArgs a) {
       vo.sim.io = runtime::make_driver_io(std::move(opened.drivers));
     }
   }
-  if (!a.broker.url.empty()) {
-    try {
-      (void)broker_options(a.broker);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "gannet run: %s\n", e.what());
-      return kExitUsage;
-    }
-  }
+  if (!broker_args_ok(a.broker, "run")) return kExitUsage;
   std::optional<runtime::Vehicle> car;
   try {
     car.emplace(vo);

@@ -119,6 +119,17 @@ web::MqttOptions broker_options(const BrokerArgs& a) {
   return o;
 }
 
+bool broker_args_ok(const BrokerArgs& a, const char* command) {
+  if (a.url.empty()) return true;
+  try {
+    (void)broker_options(a);
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gannet %s: %s\n", command, e.what());
+    return false;
+  }
+}
+
 void settle_token(ServeArgs& a) {
   const auto token = web::resolve_token(a.token);
   if (token.generated) std::fprintf(stderr, "gannet: API token (commands need it): %s\n", token.token.c_str());

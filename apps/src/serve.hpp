@@ -59,6 +59,9 @@ void add_broker_options(CLI::App& cmd, BrokerArgs& a);
 /// The client options for `a`. The password of a URL with a user and none comes from
 /// $GANNET_BROKER_PASSWORD. Throws std::runtime_error naming what is wrong.
 web::MqttOptions broker_options(const BrokerArgs& a);
+/// Checks `a` before anything starts: true when there is no broker or its options are good,
+/// else false with "gannet COMMAND: what is wrong" on stderr.
+bool broker_args_ok(const BrokerArgs& a, const char* command);
 /// Resolves the API token once (printing a generated one) and stores it in `a.token`, so that
 /// the API and the broker link share it.
 void settle_token(ServeArgs& a);

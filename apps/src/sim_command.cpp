@@ -189,14 +189,7 @@ int run_sim(const SimArgs& a) {
   std::string listen_address;
   std::uint16_t listen_port = 0;
   if (listening && !parse_listen(a.serve.listen, listen_address, listen_port)) return kExitUsage;
-  if (!a.broker.url.empty()) {
-    try {
-      (void)broker_options(a.broker);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "gannet sim: %s\n", e.what());
-      return kExitUsage;
-    }
-  }
+  if (!broker_args_ok(a.broker, "sim")) return kExitUsage;
 
   // The vehicle: --vehicle overrides the plan's (without a plan: --vehicle, else DELFIM).
   std::optional<drivers::VehicleDefinition> vehicle;

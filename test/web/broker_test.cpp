@@ -20,29 +20,6 @@ namespace {
 using namespace std::chrono_literals;
 using gannet::test::MosquittoBroker;
 
-template <class Cond>
-bool eventually(Cond cond, std::chrono::milliseconds limit = 30s) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return cond();
-}
-
-void expect_same_log(const std::vector<storage::EventRecord>& shore, const std::vector<storage::EventRecord>& vehicle) {
-  ASSERT_EQ(shore.size(), vehicle.size());
-  for (std::size_t i = 0; i < shore.size(); ++i) {
-    EXPECT_EQ(shore[i].seq, vehicle[i].seq) << i;
-    EXPECT_EQ(shore[i].name, vehicle[i].name) << i;
-    EXPECT_EQ(shore[i].kind, vehicle[i].kind) << i;
-    EXPECT_EQ(shore[i].step, vehicle[i].step) << i;
-    EXPECT_EQ(shore[i].sim_time_s, vehicle[i].sim_time_s) << i;
-    EXPECT_EQ(shore[i].wall_ms, vehicle[i].wall_ms) << i;
-    EXPECT_EQ(shore[i].detail_json, vehicle[i].detail_json) << i;
-  }
-}
-
 MqttOptions mqtt(const MosquittoBroker& b, const std::string& client_id = {}) {
   MqttOptions o;
   std::string error;

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/runtime/vehicle.hpp"
@@ -125,6 +126,32 @@ inline std::vector<storage::EventRecord> vehicle_events(const runtime::Vehicle& 
     out.insert(out.end(), page.begin(), page.end());
   }
   return out;
+}
+
+/// Polls `cond` every 5 ms for up to `limit` of wall time (the only waits in these tests: they
+/// wait for a state, and never assert on how long it took).
+template <class Cond>
+bool eventually(Cond cond, std::chrono::milliseconds limit = std::chrono::seconds(30)) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (cond()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return cond();
+}
+
+/// A mirror's events equal the vehicle's, field by field.
+inline void expect_same_log(const std::vector<storage::EventRecord>& shore, const std::vector<storage::EventRecord>& vehicle) {
+  ASSERT_EQ(shore.size(), vehicle.size());
+  for (std::size_t i = 0; i < shore.size(); ++i) {
+    EXPECT_EQ(shore[i].seq, vehicle[i].seq) << i;
+    EXPECT_EQ(shore[i].name, vehicle[i].name) << i;
+    EXPECT_EQ(shore[i].kind, vehicle[i].kind) << i;
+    EXPECT_EQ(shore[i].step, vehicle[i].step) << i;
+    EXPECT_EQ(shore[i].sim_time_s, vehicle[i].sim_time_s) << i;
+    EXPECT_EQ(shore[i].wall_ms, vehicle[i].wall_ms) << i;
+    EXPECT_EQ(shore[i].detail_json, vehicle[i].detail_json) << i;
+  }
 }
 
 }  // namespace gannet::web::test
