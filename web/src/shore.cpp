@@ -357,7 +357,8 @@ class Link final : public LiveSource {
       if (now - last_status > std::chrono::seconds(1)) {
         refresh_status(http);
         // The shore is the vehicle's operator link: keep it alive (limits.link_timeout_s).
-        if (!vehicle_.token.empty()) (void)http.post("/api/heartbeat", "{}");
+        // (Refused, harmlessly, by a vehicle whose token the shore does not hold.)
+        (void)http.request("POST", "/api/heartbeat", "{}");
         last_status = now;
       }
     }

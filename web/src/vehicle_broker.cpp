@@ -128,7 +128,7 @@ struct VehicleBroker::Impl {
                !(!token.empty() && constant_time_equal(token, options.token))) {
       res = error_response(401, "unauthorized", "this command needs the vehicle's token in \"token\"");
     } else {
-      if (match.access == Access::Command)
+      if (match.access == Access::Command && req.path != "/api/heartbeat")  // a keep-alive a second: not news
         std::fprintf(stderr, "gannet: broker command %s %s from %s\n", req.method.c_str(), req.path.c_str(), from.c_str());
       try {
         res = (*match.handler)(req);
