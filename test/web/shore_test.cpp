@@ -225,5 +225,31 @@ TEST(ShoreLinkOutage, ShoreLogEqualsVehicleLogAfterThirtySecondsOfMissionWithout
   EXPECT_GE(shore.links()[0].connects, 2u);
 }
 
+// A plan with limits.link_timeout_s flies to its end while a shore (holding the vehicle's
+// token) follows the vehicle, and is aborted by the link supervisor when nobody does.
+TEST(Shore, ItsHeartbeatsKeepALinkTimeoutPlanFlying) {
+  const std::string plan = R"({"gannet_plan": 1, "name": "linked", "vehicle": "delfim", "limits": {"link_timeout_s": 30},
+    "steps": [{"id": "go", "do": "goto", "to": {"n": 0, "e": 100}, "speed_mps": 1.5}]})";
+  ServedVehicle served(10);  // 1 s of wall time between heartbeats is 10 s of mission time
+  const std::string id = served.upload(plan);
+  {
+    auto c = served.client();
+    ASSERT_EQ(c.post("/api/mission/start", json{{"plan_id", id}}.dump()).status, 202u);
+    const auto alone = served.vehicle->wait(60);
+    ASSERT_TRUE(alone.has_value());
+    EXPECT_EQ(alone->outcome, "aborted");  // nobody on the link
+  }
+  TempDir dir;
+  Shore shore(shore_options(dir, served.url));
+  shore.start();
+  ASSERT_TRUE(eventually([&] { return !shore.links().empty() && shore.links()[0].up; }));
+  auto c = served.client();
+  ASSERT_EQ(c.post("/api/mission/start", json{{"plan_id", id}}.dump()).status, 202u);
+  const auto followed = served.vehicle->wait(60);
+  ASSERT_TRUE(followed.has_value());
+  EXPECT_EQ(followed->outcome, "completed");
+  EXPECT_FALSE(served.vehicle->status().link_lost);
+}
+
 }  // namespace
 }  // namespace gannet::web::test
