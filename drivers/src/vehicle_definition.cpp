@@ -38,6 +38,7 @@ struct FieldSpec {
   double VehicleDefinition::*direct = nullptr;
   double math::HullCoefficients::*hull = nullptr;
   double ThrusterSpec::*thruster = nullptr;
+  bool optional = false;  ///< may be left out (the member keeps its default)
 };
 
 const std::vector<UnitFactor> kMass{{"kg", 1.0}};
@@ -47,6 +48,7 @@ const std::vector<UnitFactor> kSpeed{{"m/s", 1.0}, {"kn", math::kMetresPerSecond
 const std::vector<UnitFactor> kTime{{"s", 1.0}};
 // 1 lbf = 4.4482216152605 N (exact by definition of the pound and standard gravity).
 const std::vector<UnitFactor> kForce{{"N", 1.0}, {"lbf", 4.4482216152605}, {"kgf", 9.80665}};
+const std::vector<UnitFactor> kForceRate{{"N/s", 1.0}, {"lbf/s", 4.4482216152605}, {"kgf/s", 9.80665}};
 const std::vector<UnitFactor> kLinDamp{{"N*s/m", 1.0}};
 const std::vector<UnitFactor> kQuadDamp{{"N*s^2/m^2", 1.0}};
 const std::vector<UnitFactor> kCubicDamp{{"N*s^3/m^3", 1.0}};
@@ -82,6 +84,7 @@ const std::vector<FieldSpec>& field_specs() {
       {"thrusters", "max_forward", kForce, 0.0, 1e7, false, nullptr, nullptr, &TS::max_forward_n},
       {"thrusters", "max_reverse", kForce, 0.0, 1e7, true, nullptr, nullptr, &TS::max_reverse_n},
       {"thrusters", "time_constant", kTime, 0.0, 30.0, true, nullptr, nullptr, &TS::time_constant_s},
+      {"thrusters", "max_rate", kForceRate, 0.0, 1e7, false, nullptr, nullptr, &TS::max_rate_nps, true},
   };
   return specs;
 }
@@ -154,6 +157,7 @@ class Validator {
     const std::string pointer = "/" + std::string(spec.group) + "/" + std::string(spec.key);
     const std::string key(spec.key);
     if (!group.contains(key)) {
+      if (spec.optional) return std::nullopt;
       add("vehicle.missing_field", pointer,
           "required parameter \"" + key + "\" is missing (unit " + describe_units(spec.units) + ")");
       return std::nullopt;
@@ -249,8 +253,8 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
     return result;
   }
   const std::set<std::string> groups{"hull", "inertia", "damping", "thrusters"};
-  v.check_known_keys(doc, "", {"format", "name", "description", "source", "notes", "hull", "inertia",
-                               "damping", "thrusters"});
+  v.check_known_keys(doc, "", {"format", "name", "description", "source", "notes", "navigation", "hull",
+                               "inertia", "damping", "thrusters"});
 
   VehicleDefinition def;
   if (auto fmt = v.string_field(doc, "format", true); fmt && *fmt != kFormat) {
@@ -260,6 +264,11 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
   if (auto s = v.string_field(doc, "name", true)) def.name = *s;
   if (auto s = v.string_field(doc, "description", false)) def.description = *s;
   if (auto s = v.string_field(doc, "source", true)) def.source = *s;
+  if (auto s = v.string_field(doc, "navigation", false)) {
+    if (*s == "ekf") def.navigation = NavigationKind::CurrentEkf;
+    else if (*s == "complementary") def.navigation = NavigationKind::Complementary;
+    else v.add("vehicle.navigation", "/navigation", "unknown navigation \"" + *s + "\" (expected \"ekf\" or \"complementary\")");
+  }
   if (doc.contains("notes")) {
     const json& notes = doc.at("notes");
     bool ok = notes.is_array();

@@ -119,8 +119,13 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   drivers::VehicleInitialState init;
   init.pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   sim_.reset(math::Time{}, init);
+  const bool complementary = vehicle_.navigation == drivers::NavigationKind::Complementary;
   for (tasks::SystemTask* t : std::initializer_list<tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &allocation_}) {
-    const auto diags = t->configure({});
+    // With the complementary filter for position and current, the EKF is the 6-state §2.2
+    // filter it was designed beside (heading, rates, water velocity).
+    tasks::ParamSet params;
+    if (t == &ekf_ && complementary) params["estimate_current"] = false;
+    const auto diags = t->configure(params);
     if (!diags.empty()) throw std::runtime_error("cannot configure " + std::string(t->name()) + ": " + diags[0].to_string());
     t->start(math::Time{});
   }
@@ -437,18 +442,12 @@ void MissionRunner::sense_and_estimate() {
   while (sensors_.pop_doppler(now, d)) ekf_.push(d), cf_.push(d);
   run_task(slots_[0], [&] { ekf_.update(now, slots_[0].period); });
   run_task(slots_[1], [&] { cf_.update(now, slots_[1].period); });
-  // The EKF (REFERENCE.md §2.2) gives heading, rates and water-relative velocity; it has no
-  // current state, so under a current its position lags. The DELFIM complementary filter
-  // (§1.1) estimates position together with the water current from GPS and Doppler: position
-  // and current come from it.
-  // The EKF (REFERENCE.md §2.2) gives heading, rates and velocity; it has no current state,
-  // so under a current its position is biased. The DELFIM complementary filter (§1.1)
-  // estimates position with the water current from GPS and Doppler: position and current
-  // come from it. (Blending the two with a low-passed bias was tried: better in still water,
-  // worse under a 0.2 m/s current; see docs/validation.md.)
+  // The EKF (REFERENCE.md §2.2 with current states) gives everything by default. With
+  // "navigation": "complementary" the DELFIM filter (§1.1) gives position and current and the
+  // 6-state EKF heading, rates and water velocity (docs/validation.md compares the two).
   nav_ = ekf_.nav_state();
   const math::NavState& cf = cf_.nav_state();
-  if (nav_.valid && cf.valid) {
+  if (vehicle_.navigation == drivers::NavigationKind::Complementary && nav_.valid && cf.valid) {
     nav_.pos_ned_m = cf.pos_ned_m;
     nav_.current_valid = cf.current_valid;
     nav_.current_ned_mps = cf.current_ned_mps;
@@ -485,6 +484,7 @@ void MissionRunner::supervise() {
 void MissionRunner::guide() {
   const bool paused = executor_->tokens(mission_.places.paused) > 0;
   snap_.cross_track_m = 0;
+  on_leg_ = false;
   if (!restart_.empty() && nav_.valid) {  // after a restore: the running steps' behaviours
     for (const auto& [i, segment] : restart_) {
       const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
@@ -561,6 +561,7 @@ void MissionRunner::guide() {
     const primitives::Behaviour* b = behaviours_[i].get();
     if (b == nullptr || !b->motion()) continue;
     if (auto xt = b->cross_track_at(truth)) {
+      on_leg_ = !paused;
       snap_.cross_track_m = *xt;
       xt_sum2_ += *xt * *xt;
       xt_max_ = std::max(xt_max_, std::abs(*xt));
@@ -642,6 +643,7 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
   run_task(slots_[4], [&] { allocation_.update(now_, slots_[4].period); });
   command_ = allocation_.command();
   command_.stamp = now_;
+  if (!finished_) account_thrust();
   if (options_.io) {
     // The drivers carry the command; what the actuators report applied is what moves the
     // simulated plant (when there is one) and what the EKF's model takes.
@@ -653,6 +655,33 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
     sim_.step(command_, dt_);
   }
   now_ += dt_;
+}
+
+void MissionRunner::account_thrust() noexcept {
+  ThrustStats& s = thrust_stats_;
+  if (!on_leg_) {
+    s.have_last = false;  // rates only between consecutive leg samples
+    return;
+  }
+  const double diff = command_.port_n - command_.stbd_n;
+  s.diff_sum += diff;
+  s.diff_sum2 += diff * diff;
+  ++s.n;
+  if (s.have_last) {
+    const double dp = (command_.port_n - s.last.port_n) / dt_s_, ds = (command_.stbd_n - s.last.stbd_n) / dt_s_;
+    s.rate_sum2 += 0.5 * (dp * dp + ds * ds);
+    ++s.rate_n;
+  }
+  s.last = command_;
+  s.have_last = true;
+  const double eps = 0.01 * vehicle_.thrusters.max_forward_n;
+  const double t[2] = {command_.port_n, command_.stbd_n};
+  for (int i = 0; i < 2; ++i) {
+    const int sign = t[i] > eps ? 1 : t[i] < -eps ? -1 : 0;
+    if (sign == 0) continue;
+    if (s.sign[static_cast<std::size_t>(i)] != 0 && sign != s.sign[static_cast<std::size_t>(i)]) ++s.reversals;
+    s.sign[static_cast<std::size_t>(i)] = sign;
+  }
 }
 
 void MissionRunner::account() {
@@ -685,6 +714,12 @@ void MissionRunner::account() {
     last_track_t_ = t_s_;
     true_track_.push_back(pos);
     est_track_.push_back(nav_.valid ? nav_.pos_ned_m : pos);
+    trace_.push_back({.t_s = t_s_,
+                      .cmd_port_n = command_.port_n,
+                      .cmd_stbd_n = command_.stbd_n,
+                      .cross_track_m = on_leg_ ? snap_.cross_track_m : std::numeric_limits<double>::quiet_NaN(),
+                      .true_heading_rad = snap_.true_heading_rad,
+                      .est_heading_rad = nav_.heading_rad});
   }
   const double p = std::clamp(track_length_ / planned_length_m_, 0.0, 0.99);
   snap_.progress = p;
@@ -809,6 +844,13 @@ RunReport MissionRunner::report() const {
   r.cross_track_rms_m = xt_n_ ? std::sqrt(xt_sum2_ / static_cast<double>(xt_n_)) : 0.0;
   r.cross_track_max_m = xt_max_;
   r.nav_error_rms_m = nav_n_ ? std::sqrt(nav_sum2_ / static_cast<double>(nav_n_)) : 0.0;
+  if (const auto& s = thrust_stats_; s.n > 0) {
+    const double n = static_cast<double>(s.n);
+    const double mean = s.diff_sum / n;
+    r.thrust_diff_std_n = std::sqrt(std::max(0.0, s.diff_sum2 / n - mean * mean));
+    r.thrust_reversals = s.reversals;
+    r.thrust_rate_rms_nps = s.rate_n ? std::sqrt(s.rate_sum2 / static_cast<double>(s.rate_n)) : 0.0;
+  }
   r.min_obstacle_distance_m = min_obstacle_;
   r.geofence_breaches = breaches_;
   r.docked = docked_;

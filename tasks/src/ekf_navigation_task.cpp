@@ -18,6 +18,15 @@ const ParamSchema& EkfNavigationTask::static_schema() {
        "IMU acceleration 1-sigma including unmodelled forces"},
       {"use_accelerometers", ParamType::Boolean, "1", d.use_accelerometers, std::nullopt, std::nullopt,
        "fuse IMU accelerations through the model (else gyro only)"},
+      {"estimate_current", ParamType::Boolean, "1", d.estimate_current, std::nullopt, std::nullopt,
+       "estimate the water current as a random walk (false: the 6-state filter of REFERENCE.md 2.2)"},
+      {"q_current_m2_per_s3", ParamType::Real, "m^2/s^3", d.q_current_m2_per_s3, 0.0, 1.0,
+       "water-current random-walk intensity"},
+      {"current_sigma0_mps", ParamType::Real, "m/s", d.current_sigma0_mps, 0.0, 10.0,
+       "initial 1-sigma of each current component"},
+      {"use_doppler", ParamType::Boolean, "1", d.use_doppler, std::nullopt, std::nullopt,
+       "fuse the Doppler log's water-relative velocity"},
+      {"doppler_sigma_mps", ParamType::Real, "m/s", d.doppler_sigma_mps, 1e-4, 10.0, "Doppler log 1-sigma per body axis"},
       {"q_position_m2_per_s", ParamType::Real, "m^2/s", d.q_position_m2_per_s, 0.0, 100.0, "position process noise intensity"},
       {"q_heading_rad2_per_s", ParamType::Real, "rad^2/s", d.q_heading_rad2_per_s, 0.0, 1.0, "heading process noise intensity"},
       {"q_surge_m2_per_s3", ParamType::Real, "m^2/s^3", d.q_surge_m2_per_s3, 0.0, 10.0, "surge acceleration noise intensity"},
@@ -47,6 +56,11 @@ void EkfNavigationTask::do_configure(const ParamSet& p) {
   c.gyro_sigma_rps = param_real(p, "gyro_sigma_rps", c.gyro_sigma_rps);
   c.accel_sigma_mps2 = param_real(p, "accel_sigma_mps2", c.accel_sigma_mps2);
   c.use_accelerometers = param_bool(p, "use_accelerometers", c.use_accelerometers);
+  c.estimate_current = param_bool(p, "estimate_current", c.estimate_current);
+  c.q_current_m2_per_s3 = param_real(p, "q_current_m2_per_s3", c.q_current_m2_per_s3);
+  c.current_sigma0_mps = param_real(p, "current_sigma0_mps", c.current_sigma0_mps);
+  c.use_doppler = param_bool(p, "use_doppler", c.use_doppler);
+  c.doppler_sigma_mps = param_real(p, "doppler_sigma_mps", c.doppler_sigma_mps);
   c.q_position_m2_per_s = param_real(p, "q_position_m2_per_s", c.q_position_m2_per_s);
   c.q_heading_rad2_per_s = param_real(p, "q_heading_rad2_per_s", c.q_heading_rad2_per_s);
   c.q_surge_m2_per_s3 = param_real(p, "q_surge_m2_per_s3", c.q_surge_m2_per_s3);
@@ -73,12 +87,13 @@ void EkfNavigationTask::try_initialise() noexcept {
   const math::Time t0 = std::max(first_fix_.stamp, first_heading_.stamp);
   NavEkf::State x0;
   x0 << first_fix_.pos_ned_m, math::wrap_pi(first_heading_.heading_rad), 0.0, 0.0,
-      first_heading_.yaw_rate_valid ? first_heading_.yaw_rate_rps : 0.0;
+      first_heading_.yaw_rate_valid ? first_heading_.yaw_rate_rps : 0.0, 0.0, 0.0;
   const double gs = std::isfinite(first_fix_.sigma_m) ? first_fix_.sigma_m : ekf_->config().gps_sigma_m;
   const double hs = ekf_->config().heading_sigma_rad;
   NavEkf::Covariance p0 = NavEkf::Covariance::Zero();
   // Velocities are unknown at start: 2 m/s and 0.1 rad/s 1-sigma cover any of the vehicles.
-  p0.diagonal() << gs * gs, gs * gs, hs * hs, 4.0, 4.0, 0.01;
+  const double cs = ekf_->config().current_sigma0_mps;
+  p0.diagonal() << gs * gs, gs * gs, hs * hs, 4.0, 4.0, 0.01, cs * cs, cs * cs;
   ekf_->initialise(t0, x0, p0);
   ekf_->set_command(last_command_);
 }
@@ -138,6 +153,10 @@ void EkfNavigationTask::on_imu(const math::ImuSample& s) noexcept {
   if (ekf_->initialised()) ekf_->update_imu(s);
 }
 
+void EkfNavigationTask::on_doppler(const math::DopplerSample& s) noexcept {
+  if (ekf_->initialised() && ekf_->config().use_doppler) ekf_->update_doppler(s);
+}
+
 void EkfNavigationTask::on_advance(math::Time now) noexcept {
   if (!ekf_->initialised()) return;
   ekf_->predict_to(now);
@@ -149,8 +168,9 @@ void EkfNavigationTask::on_advance(math::Time now) noexcept {
   nav_.heading_rad = x[NavEkf::kPsi];
   nav_.yaw_rate_rps = x[NavEkf::kR];
   nav_.vel_water_body_mps = x.segment<2>(NavEkf::kU);
-  nav_.vel_ned_mps = math::body_to_ned(nav_.vel_water_body_mps, nav_.heading_rad);
-  nav_.current_valid = false;
+  nav_.current_valid = ekf_->config().estimate_current;
+  nav_.current_ned_mps = x.segment<2>(NavEkf::kCurN);
+  nav_.vel_ned_mps = math::body_to_ned(nav_.vel_water_body_mps, nav_.heading_rad) + nav_.current_ned_mps;
   nav_.pos_sigma_m = {std::sqrt(p(0, 0)), std::sqrt(p(1, 1))};
   nav_.heading_sigma_rad = std::sqrt(p(2, 2));
   if (consecutive_rejections_ > 0) return;  // stays Degraded "ekf.gps_rejected"

@@ -24,6 +24,11 @@ void NavEkf::initialise(math::Time t, const State& x0, const Covariance& p0) noe
   x_ = x0;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
   p_ = p0;
+  if (!config_.estimate_current) {
+    x_.tail<2>().setZero();
+    p_.bottomRows<2>().setZero();
+    p_.rightCols<2>().setZero();
+  }
   initialised_ = true;
 }
 
@@ -38,9 +43,10 @@ math::Vec3 NavEkf::wrench() const noexcept {
 
 NavEkf::State NavEkf::dynamics(const State& x, const math::Vec3& tau) const noexcept {
   State f;
-  f.head<2>() = math::body_to_ned(x.segment<2>(kU), x[kPsi]);
+  f.head<2>() = math::body_to_ned(x.segment<2>(kU), x[kPsi]) + x.segment<2>(kCurN);
   f[kPsi] = x[kR];
-  f.tail<3>() = math::body_acceleration(hull_, x.tail<3>(), tau);
+  f.segment<3>(kU) = math::body_acceleration(hull_, x.segment<3>(kU), tau);
+  f.segment<2>(kCurN).setZero();  // random walk
   return f;
 }
 
@@ -56,8 +62,10 @@ NavEkf::Covariance NavEkf::jacobian(const State& x) const noexcept {
   j(kPosE, kPsi) = u * c - v * s;
   j(kPosE, kU) = s;
   j(kPosE, kV) = c;
+  j(kPosN, kCurN) = 1.0;
+  j(kPosE, kCurE) = 1.0;
   j(kPsi, kR) = 1.0;
-  j.bottomRightCorner<3, 3>() = math::body_acceleration_jacobian(hull_, x.tail<3>());
+  j.block<3, 3>(kU, kU) = math::body_acceleration_jacobian(hull_, x.segment<3>(kU));
   return j;
 }
 
@@ -69,9 +77,11 @@ void NavEkf::propagate(double dt_s) noexcept {
   x_ += dt_s * f;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
   p_ = fj * p_ * fj.transpose();
-  const double q[6] = {config_.q_position_m2_per_s, config_.q_position_m2_per_s, config_.q_heading_rad2_per_s,
-                       config_.q_surge_m2_per_s3,   config_.q_sway_m2_per_s3,    config_.q_yaw_rad2_per_s3};
-  for (int i = 0; i < 6; ++i) p_(i, i) += q[i] * dt_s;
+  const double qc = config_.estimate_current ? config_.q_current_m2_per_s3 : 0.0;
+  const double q[kStates] = {config_.q_position_m2_per_s, config_.q_position_m2_per_s, config_.q_heading_rad2_per_s,
+                             config_.q_surge_m2_per_s3,   config_.q_sway_m2_per_s3,    config_.q_yaw_rad2_per_s3,
+                             qc,                          qc};
+  for (int i = 0; i < kStates; ++i) p_(i, i) += q[i] * dt_s;
   thrust_n_ = {thrusters_.respond(thrust_n_.x(), demand_n_.x(), dt_s),
                thrusters_.respond(thrust_n_.y(), demand_n_.y(), dt_s)};
 }
@@ -89,13 +99,13 @@ void NavEkf::predict_to(math::Time t) noexcept {
 double NavEkf::age_s(math::Time stamp) const noexcept { return math::to_seconds(t_ - stamp); }
 
 template <int M>
-MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<M, 6>& h,
+MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<M, kStates>& h,
                                 const math::Mat<M, M>& r, double gate, double& nis_out) noexcept {
   const math::Mat<M, M> s = h * p_ * h.transpose() + r;
   const Eigen::LDLT<math::Mat<M, M>> ldlt(s);
   nis_out = innovation.dot(ldlt.solve(innovation));
   if (!(nis_out <= gate)) return MeasurementResult::Rejected;
-  const math::Mat<6, M> k = ldlt.solve(h * p_).transpose();
+  const math::Mat<kStates, M> k = ldlt.solve(h * p_).transpose();
   x_ += k * innovation;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
   const Covariance ikh = Covariance::Identity() - k * h;
@@ -113,9 +123,10 @@ MeasurementResult NavEkf::update_gps(const math::GpsFix& fix) noexcept {
   const double s = std::sin(x_[kPsi]);
   const double u = x_[kU];
   const double v = x_[kV];
-  const math::Vec2 vel_ned{c * u - s * v, s * u + c * v};
+  // Velocity over ground: through the water plus the current (REFERENCE.md §1.1's model).
+  const math::Vec2 vel_ned = math::Vec2{c * u - s * v, s * u + c * v} + x_.segment<2>(kCurN);
   const math::Vec2 predicted = x_.head<2>() - age * vel_ned;
-  math::Mat<2, 6> h = math::Mat<2, 6>::Zero();
+  math::Mat<2, kStates> h = math::Mat<2, kStates>::Zero();
   h(0, kPosN) = 1.0;
   h(1, kPosE) = 1.0;
   h(0, kPsi) = -age * (-s * u - c * v);
@@ -124,6 +135,8 @@ MeasurementResult NavEkf::update_gps(const math::GpsFix& fix) noexcept {
   h(1, kU) = -age * s;
   h(0, kV) = age * s;
   h(1, kV) = -age * c;
+  h(0, kCurN) = -age;
+  h(1, kCurE) = -age;
   const double sigma = std::isfinite(fix.sigma_m) && fix.sigma_m > 0.0 ? fix.sigma_m : config_.gps_sigma_m;
   const math::Mat2 r = math::Mat2::Identity() * (sigma * sigma);
   return apply<2>(fix.pos_ned_m - predicted, h, r, gate2_, last_gps_nis_);
@@ -136,7 +149,7 @@ MeasurementResult NavEkf::update_heading(const math::HeadingSample& sample) noex
   if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
   if (!sample.yaw_rate_valid) {  // a compass without a rate of turn (HDT alone): heading only
     math::Vec<1> innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR])};
-    math::Mat<1, 6> h = math::Mat<1, 6>::Zero();
+    math::Mat<1, kStates> h = math::Mat<1, kStates>::Zero();
     h(0, kPsi) = 1.0;
     h(0, kR) = -age;
     math::Mat<1, 1> r;
@@ -145,7 +158,7 @@ MeasurementResult NavEkf::update_heading(const math::HeadingSample& sample) noex
   }
   math::Vec2 innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR]),
                         sample.yaw_rate_rps - x_[kR]};
-  math::Mat<2, 6> h = math::Mat<2, 6>::Zero();
+  math::Mat<2, kStates> h = math::Mat<2, kStates>::Zero();
   h(0, kPsi) = 1.0;
   h(0, kR) = -age;
   h(1, kR) = 1.0;
@@ -165,17 +178,17 @@ MeasurementResult NavEkf::update_imu(const math::ImuSample& sample) noexcept {
   const double r = x_[kR];
   if (!config_.use_accelerometers) {
     math::Vec<1> innovation{sample.yaw_rate_rps - r};
-    math::Mat<1, 6> h = math::Mat<1, 6>::Zero();
+    math::Mat<1, kStates> h = math::Mat<1, kStates>::Zero();
     h(0, kR) = 1.0;
     math::Mat<1, 1> rr{config_.gyro_sigma_rps * config_.gyro_sigma_rps};
     return apply<1>(innovation, h, rr, gate1_, last_imu_nis_);
   }
   // Earth-relative acceleration in body axes: (u̇ − r v, v̇ + r u) with ν̇ from the model.
-  const math::Vec3 nu_dot = math::body_acceleration(hull_, x_.tail<3>(), wrench());
-  const math::Mat3 jn = math::body_acceleration_jacobian(hull_, x_.tail<3>());
+  const math::Vec3 nu_dot = math::body_acceleration(hull_, x_.segment<3>(kU), wrench());
+  const math::Mat3 jn = math::body_acceleration_jacobian(hull_, x_.segment<3>(kU));
   math::Vec3 innovation{sample.yaw_rate_rps - r, sample.accel_body_mps2.x() - (nu_dot.x() - r * v),
                         sample.accel_body_mps2.y() - (nu_dot.y() + r * u)};
-  math::Mat<3, 6> h = math::Mat<3, 6>::Zero();
+  math::Mat<3, kStates> h = math::Mat<3, kStates>::Zero();
   h(0, kR) = 1.0;
   h.block<1, 3>(1, kU) = jn.row(0);
   h(1, kV) -= r;
@@ -187,6 +200,21 @@ MeasurementResult NavEkf::update_imu(const math::ImuSample& sample) noexcept {
   rr(0, 0) = config_.gyro_sigma_rps * config_.gyro_sigma_rps;
   rr(1, 1) = rr(2, 2) = config_.accel_sigma_mps2 * config_.accel_sigma_mps2;
   return apply<3>(innovation, h, rr, gate3_, last_imu_nis_);
+}
+
+MeasurementResult NavEkf::update_doppler(const math::DopplerSample& sample) noexcept {
+  if (!initialised_) return MeasurementResult::NotInitialised;
+  if (sample.stamp > t_) predict_to(sample.stamp);
+  const double age = std::max(0.0, age_s(sample.stamp));
+  if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
+  // The log measures (u, v) through the water; back-dated along the model's acceleration.
+  const math::Vec3 nu_dot = math::body_acceleration(hull_, x_.segment<3>(kU), wrench());
+  const math::Vec2 predicted = x_.segment<2>(kU) - age * nu_dot.head<2>();
+  math::Mat<2, kStates> h = math::Mat<2, kStates>::Zero();
+  h(0, kU) = 1.0;
+  h(1, kV) = 1.0;
+  const math::Mat2 r = math::Mat2::Identity() * (config_.doppler_sigma_mps * config_.doppler_sigma_mps);
+  return apply<2>(sample.vel_water_body_mps - predicted, h, r, gate2_, last_doppler_nis_);
 }
 
 void NavEkf::reset_heading(double heading_rad, double var_rad2, double yaw_rate_var) noexcept {

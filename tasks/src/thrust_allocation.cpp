@@ -61,7 +61,7 @@ void ThrustAllocation::do_start(math::Time now) noexcept {
   result_ = {};
 }
 
-void ThrustAllocation::do_update(math::Time now, math::Duration /*dt*/) noexcept {
+void ThrustAllocation::do_update(math::Time now, math::Duration dt) noexcept {
   result_ = {};
   switch (guidance_.mode) {
     case GuidanceCommand::Mode::Setpoint:
@@ -75,6 +75,20 @@ void ThrustAllocation::do_update(math::Time now, math::Duration /*dt*/) noexcept
     case GuidanceCommand::Mode::Idle:
     case GuidanceCommand::Mode::Stop:
       break;
+  }
+  // The vehicle file's command rate limit (its gearboxes and motors): the output slews towards
+  // the allocation. Both thrusters slew by the same fraction of their steps, so the ratio of
+  // surge to yaw the allocation chose is kept while slewing.
+  const double dt_s = math::to_seconds(dt);
+  if (thrusters_.max_rate_nps > 0.0 && dt_s > 0.0) {
+    const double dp = result_.port_n - out_.port_n, ds = result_.stbd_n - out_.stbd_n;
+    const double step = thrusters_.max_rate_nps * dt_s;
+    const double worst = std::max(std::abs(dp), std::abs(ds));
+    if (worst > step) {
+      const double f = step / worst;
+      result_.port_n = out_.port_n + f * dp;
+      result_.stbd_n = out_.stbd_n + f * ds;
+    }
   }
   out_ = {now, result_.port_n, result_.stbd_n};
   set_health(result_.yaw_limited ? HealthLevel::Degraded : HealthLevel::Ok,

@@ -19,12 +19,12 @@ namespace {
 using testing::SimHarness;
 using testing::vehicle;
 
-/// Estimation error state − truth, heading wrapped (the truth has no current: u, v over the
-/// water equal those over the ground).
+/// Estimation error state − truth, heading wrapped; (u, v, r) through the water.
 NavEkf::State error_of(const NavEkf& ekf, const drivers::VehicleTruth& t) {
   const auto& x = ekf.state();
   NavEkf::State e;
-  e << x.head<2>() - t.pos_ned_m, math::angle_difference(x[2], t.heading_rad), x.tail<3>() - t.nu_water;
+  e << x.head<2>() - t.pos_ned_m, math::angle_difference(x[2], t.heading_rad), x.segment<3>(NavEkf::kU) - t.nu_water,
+      x.tail<2>() - t.current_ned_mps;
   return e;
 }
 
@@ -63,10 +63,10 @@ TEST(NavEkf, JacobianMatchesNumericalDifferences) {
   for (int trial = 0; trial < 30; ++trial) {
     NavEkf::State x;
     x << rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-3, 3), rng.uniform(-2, 3), rng.uniform(-1, 1),
-        rng.uniform(-0.4, 0.4);
+        rng.uniform(-0.4, 0.4), rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5);
     const math::Vec3 tau{rng.uniform(-500, 800), 0.0, rng.uniform(-200, 200)};
     const auto j = ekf.jacobian(x);
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < NavEkf::kStates; ++k) {
       NavEkf::State d = NavEkf::State::Zero();
       d[k] = 1e-6;
       const NavEkf::State num = (ekf.dynamics(x + d, tau) - ekf.dynamics(x - d, tau)) / 2e-6;
@@ -267,7 +267,8 @@ TEST(NavEkf, NeesWithinChiSquareBoundsOverMonteCarloRuns) {
   for (int run = 0; run < kRuns; ++run) {
     const auto seed = static_cast<std::uint64_t>(1000 + run);
     SimHarness h(def, waves(seed), sensors(seed));
-    auto ekf_owner = make_ekf(def);
+    // The 6-state §2.2 filter (its current states off): the current filter has its own test.
+    auto ekf_owner = make_ekf(def, {{"estimate_current", false}, {"use_doppler", false}});
     auto& ekf = *ekf_owner;
     h.add(ekf);
     h.start();
@@ -278,8 +279,9 @@ TEST(NavEkf, NeesWithinChiSquareBoundsOverMonteCarloRuns) {
         nees_sum[static_cast<std::size_t>(k)] += 6.0;
         continue;
       }
-      const auto e = error_of(ekf.filter(), h.sim.truth());
-      nees_sum[static_cast<std::size_t>(k)] += e.dot(ekf.filter().covariance().ldlt().solve(e));
+      const math::Vec<6> e = error_of(ekf.filter(), h.sim.truth()).head<6>();
+      const math::Mat<6, 6> p6 = ekf.filter().covariance().topLeftCorner<6, 6>();
+      nees_sum[static_cast<std::size_t>(k)] += e.dot(p6.ldlt().solve(e));
     }
   }
   const double lo = math::chi_square_quantile(0.025, 6.0 * kRuns) / kRuns;
@@ -304,6 +306,136 @@ TEST(NavEkf, NeesWithinChiSquareBoundsOverMonteCarloRuns) {
   EXPECT_GE(fraction, 0.75);
   EXPECT_GT(mean, lo);
   EXPECT_LT(mean, hi);
+}
+
+/// Waves and a current of `speed_mps` towards `towards_deg` that wanders as a random walk of
+/// the filter's default intensity (q = 1e-5 (m/s)²/s: ~0.08 m/s change in ten minutes, a tidal
+/// stream's pace), bounded to ±0.2 m/s about its mean.
+drivers::SimulationConfig current_sea(std::uint64_t seed, double speed_mps, double towards_deg) {
+  drivers::SimulationConfig c = waves(seed);
+  const double a = math::deg_to_rad(towards_deg);
+  c.current.mean_ned_mps = {speed_mps * std::cos(a), speed_mps * std::sin(a)};
+  c.current.walk_sigma_mps_per_sqrt_s = std::sqrt(NavEkfConfig{}.q_current_m2_per_s3);
+  return c;
+}
+
+/// Position and current RMS errors of the default (current-estimating) filter over one run of
+/// `duration_s` on the manoeuvre below, scored after `settle_s`.
+struct CurrentRun {
+  double pos_rms_m = 0, current_rms_mps = 0;
+};
+CurrentRun run_in_current(std::uint64_t seed, double speed_mps, double towards_deg, double duration_s = 300.0,
+                          double settle_s = 120.0) {
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, current_sea(seed, speed_mps, towards_deg), sensors(seed));
+  auto ekf = make_ekf(def);
+  h.add(*ekf);
+  h.start();
+  double sp = 0, sc = 0;
+  int n = 0;
+  while (h.t_s() < duration_s) {
+    // Straight, a turn, straight, the other way: the current seen from every side.
+    const double t = std::fmod(h.t_s(), 150.0);
+    h.step(t < 60.0 ? 60.0 : t < 80.0 ? 75.0 : t < 130.0 ? 60.0 : 45.0, t < 60.0 ? 60.0 : t < 80.0 ? 45.0 : t < 130.0 ? 60.0 : 75.0);
+    if (h.t_s() > settle_s) {
+      const auto e = error_of(ekf->filter(), h.sim.truth());
+      sp += e.head<2>().squaredNorm();
+      sc += e.tail<2>().squaredNorm();
+      ++n;
+    }
+  }
+  EXPECT_EQ(ekf->health().level, HealthLevel::Ok);
+  return {std::sqrt(sp / n), std::sqrt(sc / n)};
+}
+
+TEST(NavEkf, EstimatesTheCurrentAndPositionInACurrent) {
+  // Issue target: position error RMS ≤ 0.5 m, current error ≤ 0.05 m/s after convergence in
+  // 0.2–0.5 m/s currents, with the same simulated sensors (GPS 1.5 m σ at 2 Hz, 0.1 s late).
+  // Ten seeds over two speeds and directions; the bound holds for every run (not the mean).
+  double worst_pos = 0, worst_cur = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const double speed = seed % 2 == 0 ? 0.2 : 0.5;
+    const CurrentRun r = run_in_current(seed, speed, 37.0 * static_cast<double>(seed));
+    worst_pos = std::max(worst_pos, r.pos_rms_m);
+    worst_cur = std::max(worst_cur, r.current_rms_mps);
+    EXPECT_LE(r.pos_rms_m, 0.5) << "seed " << seed;
+    EXPECT_LE(r.current_rms_mps, 0.05) << "seed " << seed;
+  }
+  std::cout << "[ measured ] EKF with current, 10 runs: worst position RMS " << worst_pos << " m, worst current RMS "
+            << worst_cur << " m/s\n";
+}
+
+TEST(NavEkf, SixStateFilterDriftsInACurrentAndTheCurrentStatesFixIt) {
+  // The reason for the current states: the same run with them switched off.
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, current_sea(4, 0.5, 90.0), sensors(4));
+  auto six = make_ekf(def, {{"estimate_current", false}, {"use_doppler", false}});
+  auto eight = make_ekf(def);
+  h.add(*six);
+  h.add(*eight);
+  h.start();
+  double s6 = 0, s8 = 0;
+  int n = 0;
+  while (h.t_s() < 200.0) {
+    h.step(60.0, 60.0);
+    if (h.t_s() > 100.0) {
+      s6 += error_of(six->filter(), h.sim.truth()).head<2>().squaredNorm();
+      s8 += error_of(eight->filter(), h.sim.truth()).head<2>().squaredNorm();
+      ++n;
+    }
+  }
+  const double rms6 = std::sqrt(s6 / n), rms8 = std::sqrt(s8 / n);
+  std::cout << "[ measured ] 0.5 m/s beam current: position RMS 6-state " << rms6 << " m, with current " << rms8 << " m\n";
+  EXPECT_GT(rms6, 1.0);
+  EXPECT_LT(rms8, 0.5);
+  EXPECT_FALSE(six->nav_state().current_valid);
+  EXPECT_TRUE(eight->nav_state().current_valid);
+}
+
+TEST(NavEkf, CurrentFilterNeesWithinChiSquareBounds) {
+  // As NeesWithinChiSquareBoundsOverMonteCarloRuns, for the 8-state filter in a 0.3 m/s
+  // current that wanders as the filter's random walk: N = 30 runs of 200 s, the two-sided 95 %
+  // interval of χ²(8N)/N, scored after 30 s. The current's intensity was checked on seeds
+  // 3000.. (in a constant current the filter is pessimistic about the current, NEES ≈ 6.4:
+  // its random walk is for a real, changing stream, not the simulator's constant one).
+  const auto def = vehicle("morvarid");
+  constexpr int kRuns = 30;
+  constexpr int kSteps = 10000;
+  std::vector<double> nees_sum(kSteps, 0.0);
+  for (int run = 0; run < kRuns; ++run) {
+    const auto seed = static_cast<std::uint64_t>(2000 + run);
+    SimHarness h(def, current_sea(seed, 0.3, 45.0 + 11.0 * run), sensors(seed));
+    auto ekf = make_ekf(def);
+    h.add(*ekf);
+    h.start();
+    for (int k = 0; k < kSteps; ++k) {
+      const auto [p, s] = thrust_at(std::fmod(h.t_s(), 100.0));
+      h.step(p, s);
+      if (!ekf->filter().initialised()) {
+        nees_sum[static_cast<std::size_t>(k)] += 8.0;
+        continue;
+      }
+      const auto e = error_of(ekf->filter(), h.sim.truth());
+      nees_sum[static_cast<std::size_t>(k)] += e.dot(ekf->filter().covariance().ldlt().solve(e));
+    }
+  }
+  const double lo = math::chi_square_quantile(0.025, 8.0 * kRuns) / kRuns;
+  const double hi = math::chi_square_quantile(0.975, 8.0 * kRuns) / kRuns;
+  int inside = 0, counted = 0;
+  double mean = 0.0;
+  for (int k = 1500; k < kSteps; ++k) {
+    const double avg = nees_sum[static_cast<std::size_t>(k)] / kRuns;
+    inside += (avg >= lo && avg <= hi) ? 1 : 0;
+    mean += avg;
+    ++counted;
+  }
+  mean /= counted;
+  const double fraction = static_cast<double>(inside) / counted;
+  std::cout << "[ measured ] EKF with current, NEES: time-average " << mean << " (bounds " << lo << ".." << hi << "), "
+            << 100.0 * fraction << " % of steps inside\n";
+  EXPECT_GT(mean, lo);
+  EXPECT_LT(mean, hi);
+  EXPECT_GE(fraction, 0.85);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 // field in vehicle_definition.cpp and converted to SI once, here. Loading validates every
 // field and returns all problems at once, each naming the file and the JSON pointer.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,6 +21,12 @@ namespace gannet::drivers {
 using ThrusterSpec = math::ThrusterSpec;
 
 /// A validated vehicle definition, SI units.
+/// The navigation filter that gives guidance its position and current (`"navigation"` in the
+/// file): the EKF with current states (REFERENCE.md §2.2 plus a random-walk current, the
+/// default), or the DELFIM complementary filter of §1.1 for position and current with the
+/// 6-state EKF for heading, rates and water velocity (the reference design).
+enum class NavigationKind : std::uint8_t { CurrentEkf, Complementary };
+
 struct VehicleDefinition {
   std::string name;
   std::string description;
@@ -30,6 +37,7 @@ struct VehicleDefinition {
   double rated_max_speed_mps = 0.0;  ///< the builder's figure; informative only
   math::HullCoefficients hull;
   ThrusterSpec thrusters;
+  NavigationKind navigation = NavigationKind::CurrentEkf;
 
   /// The model's own top speed: equilibrium surge speed at full forward thrust on both.
   double model_max_speed_mps() const noexcept;

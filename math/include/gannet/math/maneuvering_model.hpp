@@ -37,6 +37,9 @@ struct ThrusterSpec {
   double max_forward_n = 0.0;    ///< saturation ahead
   double max_reverse_n = 0.0;    ///< saturation astern, as a positive magnitude
   double time_constant_s = 0.0;  ///< first-order response; 0 = instantaneous
+  /// How fast the command may change, N/s (gearbox and motor protection); 0 = no limit. The
+  /// allocation slews its output at this rate; the response above still follows the command.
+  double max_rate_nps = 0.0;
 
   /// A demand clamped to [−max_reverse, max_forward]; non-finite demands give 0.
   double saturate(double demand_n) const noexcept {

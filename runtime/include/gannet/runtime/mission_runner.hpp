@@ -115,6 +115,13 @@ struct RunReport {
   /// The same over survey_grid steps only: the transects (turns excluded). < 0: no survey.
   double survey_cross_track_rms_m = -1;
   double nav_error_rms_m = 0;
+  /// Thruster commands on the straight legs of path-following steps (where the cross-track is
+  /// scored), at the control rate: standard deviation of T_port − T_stbd, the number of times
+  /// either command changed between ahead and astern (beyond ±1 % of the rated thrust), and
+  /// the RMS rate of change of the two commands.
+  double thrust_diff_std_n = 0;
+  int thrust_reversals = 0;
+  double thrust_rate_rms_nps = 0;
   std::optional<double> min_obstacle_distance_m;
   int geofence_breaches = 0;
   std::optional<bool> docked;
@@ -126,6 +133,14 @@ struct RunReport {
   /// The run was stopped by the simulator's time limit (a `mission.time_limit` log entry says why).
   bool time_limited = false;
   std::uint64_t cycles = 0;
+};
+
+/// One sample a second of what the plots show (gannet sim --svg): thrust, cross-track, heading.
+struct TraceSample {
+  double t_s = 0;
+  double cmd_port_n = 0, cmd_stbd_n = 0;
+  double cross_track_m = 0;  ///< true, on a scored straight leg; NaN elsewhere
+  double true_heading_rad = 0, est_heading_rad = 0;
 };
 
 /// A sample of the loop for progress display and telemetry.
@@ -216,6 +231,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// True track and estimated track, one point a second.
   [[nodiscard]] const std::vector<math::Vec2>& true_track() const noexcept { return true_track_; }
   [[nodiscard]] const std::vector<math::Vec2>& est_track() const noexcept { return est_track_; }
+  /// Thrust, cross-track and heading, one sample a second (with the tracks).
+  [[nodiscard]] const std::vector<TraceSample>& trace() const noexcept { return trace_; }
   [[nodiscard]] double time_s() const noexcept { return t_s_; }
   [[nodiscard]] bool finished() const noexcept { return finished_; }
   [[nodiscard]] const engine::Executor& executor() const noexcept { return *executor_; }
@@ -343,6 +360,17 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<CrossTrack> step_xt_;  ///< by compiled step index
   double nav_sum2_ = 0;
   std::uint64_t nav_n_ = 0;
+  /// Thrust statistics (RunReport::thrust_*): this cycle is on a scored straight leg.
+  bool on_leg_ = false;
+  struct ThrustStats {
+    double diff_sum = 0, diff_sum2 = 0, rate_sum2 = 0;
+    std::uint64_t n = 0, rate_n = 0;
+    int reversals = 0;
+    std::array<int, 2> sign{};  ///< last significant sign of port, starboard
+    bool have_last = false;
+    math::ThrusterCommand last{};
+  } thrust_stats_;
+  void account_thrust() noexcept;
   std::optional<double> min_obstacle_;
   int breaches_ = 0;
   std::uint64_t cycles_ = 0;
@@ -351,6 +379,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::optional<double> dock_rel_speed_, miss_distance_, hold_after_max_;
   bool time_limited_ = false;
   std::vector<math::Vec2> true_track_, est_track_;
+  std::vector<TraceSample> trace_;
   double last_track_t_ = -1;
   math::Vec2 last_pos_ = math::Vec2::Zero();
 };

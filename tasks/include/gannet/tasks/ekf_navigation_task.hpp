@@ -1,6 +1,7 @@
 #pragma once
-// The EKF of REFERENCE.md §2.2 as a system task: GPS + compass + IMU + thruster commands in,
-// NavState out, health and events for the scheduler.
+// The EKF of REFERENCE.md §2.2 (with water-current states, nav_ekf.hpp) as a system task:
+// GPS + Doppler + compass + IMU + thruster commands in, NavState out (position, heading,
+// water and ground velocity, current), health and events for the scheduler.
 
 #include <optional>
 
@@ -33,6 +34,7 @@ class EkfNavigationTask final : public NavigationFilter {
   void on_gps(const math::GpsFix& s) noexcept override;
   void on_heading(const math::HeadingSample& s) noexcept override;
   void on_imu(const math::ImuSample& s) noexcept override;
+  void on_doppler(const math::DopplerSample& s) noexcept override;
   void on_thrust(const math::ThrusterCommand& s) noexcept override;
   void on_advance(math::Time now) noexcept override;
   void try_initialise() noexcept;

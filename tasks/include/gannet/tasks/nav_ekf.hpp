@@ -1,14 +1,16 @@
 #pragma once
-// Extended Kalman filter on the 6-state manoeuvring model of REFERENCE.md §2.2:
-// x = [north, east, ψ, u, v, r] (math/frames.hpp), input = the two thrusters' demands.
-// Predict: Euler sub-steps x ← x + T f(x, τ) with F = I + T ∂f/∂x (analytic Jacobian),
-// P ← F P Fᵀ + Q T. Updates: GPS position, compass heading + yaw rate, IMU yaw rate +
-// body accelerations, each at its own rate, Joseph-form covariance update, χ² innovation
-// gate. Measurements older than the filter time are compensated to first order
-// (h(x(t − Δ)) ≈ h(x) − Δ ∂h/∂x f(x)).
+// Extended Kalman filter on the manoeuvring model of REFERENCE.md §2.2 extended with the water
+// current: x = [north, east, ψ, u, v, r, c_north, c_east] (math/frames.hpp), (u, v, r) relative
+// to the water, the current a random walk, so that ṅ = R(ψ)(u, v) + c. Input = the two
+// thrusters' demands. Predict: Euler sub-steps x ← x + T f(x, τ) with F = I + T ∂f/∂x
+// (analytic Jacobian), P ← F P Fᵀ + Q T. Updates: GPS position (ground), Doppler log (water
+// velocity, body axes), compass heading + yaw rate, IMU yaw rate + body accelerations, each at
+// its own rate, Joseph-form covariance update, χ² innovation gate. Measurements older than the
+// filter time are compensated to first order (h(x(t − Δ)) ≈ h(x) − Δ ∂h/∂x f(x)): the GPS's
+// latency is what makes the current observable without bias at speed.
 //
-// Assumes no water current (the model's u, v are then also the velocity over ground); use
-// the complementary filter (REFERENCE.md §1.1) where current matters.
+// With `estimate_current` false the current states stay at zero with zero variance: the
+// original 6-state §2.2 filter (which drifts in a current).
 // Every member after construction is noexcept and allocation-free.
 
 #include <cstdint>
@@ -22,12 +24,18 @@ namespace gannet::tasks {
 /// Noise model and options. Process noise is white, continuous-time, per state.
 struct NavEkfConfig {
   // Defaults tuned for Morvarid in the test sea state (≤ 15 N, 15 N, 10 N·m waves) by NEES.
-  double q_position_m2_per_s = 1e-5;      ///< unmodelled position motion (e.g. unknown current)
+  double q_position_m2_per_s = 1e-5;      ///< unmodelled position motion
   double q_heading_rad2_per_s = 1e-7;
   double q_surge_m2_per_s3 = 1e-4;        ///< unmodelled surge acceleration (waves, wind)
   double q_sway_m2_per_s3 = 4e-5;
   double q_yaw_rad2_per_s3 = 3e-6;
+  /// Current states (random walk of this intensity); false: no current states (6-state §2.2).
+  bool estimate_current = true;
+  double q_current_m2_per_s3 = 1e-5;      ///< current random walk, (m/s)²/s
+  double current_sigma0_mps = 0.5;        ///< initial 1-σ of each current component
   double gps_sigma_m = 1.5;               ///< used when a fix carries no sigma
+  double doppler_sigma_mps = 0.02;        ///< Doppler log 1-σ per body axis
+  bool use_doppler = true;
   double heading_sigma_rad = 0.0087;
   double compass_rate_sigma_rps = 0.002;
   double gyro_sigma_rps = 0.002;
@@ -43,9 +51,10 @@ enum class MeasurementResult : std::uint8_t { Accepted, Rejected, Stale, NotInit
 /// The EKF core (no scheduling, no sensor intake: see EkfNavigationTask).
 class NavEkf {
  public:
-  using State = math::Vec<6>;
-  using Covariance = math::Mat<6, 6>;
-  static constexpr int kPosN = 0, kPosE = 1, kPsi = 2, kU = 3, kV = 4, kR = 5;
+  static constexpr int kStates = 8;
+  using State = math::Vec<kStates>;
+  using Covariance = math::Mat<kStates, kStates>;
+  static constexpr int kPosN = 0, kPosE = 1, kPsi = 2, kU = 3, kV = 4, kR = 5, kCurN = 6, kCurE = 7;
 
   /// Configuration is copied; gates are computed here (the only non-trivial cost).
   NavEkf(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters,
@@ -63,6 +72,8 @@ class NavEkf {
   MeasurementResult update_gps(const math::GpsFix& fix) noexcept;
   MeasurementResult update_heading(const math::HeadingSample& s) noexcept;
   MeasurementResult update_imu(const math::ImuSample& s) noexcept;
+  /// Water-relative body velocity (u, v): with the GPS it separates water from ground velocity.
+  MeasurementResult update_doppler(const math::DopplerSample& s) noexcept;
 
   /// Replaces the position by `pos` with variance `var_m2` and no correlation (re-acquisition
   /// after the gate rejected the GPS for too long).
@@ -78,15 +89,17 @@ class NavEkf {
   double last_gps_nis() const noexcept { return last_gps_nis_; }
   double last_heading_nis() const noexcept { return last_heading_nis_; }
   double last_imu_nis() const noexcept { return last_imu_nis_; }
+  double last_doppler_nis() const noexcept { return last_doppler_nis_; }
   const NavEkfConfig& config() const noexcept { return config_; }
 
-  /// f(x, τ) of REFERENCE.md §2.1/§2.2 and its Jacobian (exposed for tests and benchmarks).
+  /// f(x, τ) of REFERENCE.md §2.1/§2.2 (the current drifts the position) and its Jacobian
+  /// (exposed for tests and benchmarks).
   State dynamics(const State& x, const math::Vec3& tau) const noexcept;
   Covariance jacobian(const State& x) const noexcept;
 
  private:
   template <int M>
-  MeasurementResult apply(const math::Vec<M>& innovation, const math::Mat<M, 6>& h,
+  MeasurementResult apply(const math::Vec<M>& innovation, const math::Mat<M, kStates>& h,
                           const math::Mat<M, M>& r, double gate, double& nis_out) noexcept;
   double age_s(math::Time stamp) const noexcept;
   void propagate(double dt_s) noexcept;
@@ -107,6 +120,7 @@ class NavEkf {
   double last_gps_nis_ = 0.0;
   double last_heading_nis_ = 0.0;
   double last_imu_nis_ = 0.0;
+  double last_doppler_nis_ = 0.0;
 };
 
 }  // namespace gannet::tasks

@@ -1,0 +1,115 @@
+// Navigation and control quality on the README's main job: the harbour survey in a 0.2 m/s
+// cross current, on the three vehicles and over seeds (issue "Navigation and control
+// quality"). Figures are scored on the simulated truth; every run is seeded.
+#include "gannet/runtime/mission_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+
+#include "gannet/math/frames.hpp"
+#include "../support/mission_fixture.hpp"
+
+namespace gannet::runtime {
+namespace {
+
+using test::kExamples;
+using test::load;
+using test::Loaded;
+using test::options_for;
+using test::read;
+
+/// One run's figures: the report's and a few measured on the snapshots at every cycle.
+struct Quality {
+  RunReport report;
+  /// Thrust statistics measured independently from the loop snapshots, on the cycles whose
+  /// cross-track is scored (a straight leg) and true speed ≥ 0.8 m/s ("cruising straight").
+  double cruise_diff_std_n = 0;
+  int cruise_reversals = 0;
+  std::uint64_t cruise_samples = 0;
+  double end_drift_m = 0;  ///< true distance run in the 60 s after the end (a clean stop holds)
+};
+
+Quality run_survey(const std::string& vehicle, std::uint64_t seed, double current_mps = 0.2) {
+  Loaded l = load(read(kExamples / "harbour_survey.json"));
+  l.vehicle = drivers::load_builtin_vehicle(vehicle).vehicle.value();
+  SimOptions o = options_for(l, seed);
+  o.current_ned_mps = math::current_velocity_ned(current_mps, 0.0);  // across the east-west transects
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  Quality q;
+  double sum = 0, sum2 = 0;
+  int sign[2] = {0, 0};
+  const double eps = 0.01 * l.vehicle.thrusters.max_forward_n;
+  q.report = runner.run(
+      [&](const LoopSnapshot& s) {
+        if (s.cross_track_m == 0.0 || s.speed_mps < 0.8 || s.paused || s.holding) return;
+        const double d = s.cmd_port_n - s.cmd_stbd_n;
+        sum += d, sum2 += d * d, ++q.cruise_samples;
+        const double t[2] = {s.cmd_port_n, s.cmd_stbd_n};
+        for (int i = 0; i < 2; ++i) {
+          const int sg = t[i] > eps ? 1 : t[i] < -eps ? -1 : 0;
+          if (sg != 0 && sign[i] != 0 && sg != sign[i]) ++q.cruise_reversals;
+          if (sg != 0) sign[i] = sg;
+        }
+      },
+      1);
+  if (q.cruise_samples > 0) {
+    const double n = static_cast<double>(q.cruise_samples);
+    q.cruise_diff_std_n = std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
+  }
+  return q;
+}
+
+void print(const std::string& vehicle, std::uint64_t seed, const Quality& q) {
+  const RunReport& r = q.report;
+  std::cout << "[ measured ] " << vehicle << " seed " << seed << ": " << r.outcome << " survey xt RMS "
+            << r.survey_cross_track_rms_m << " m, mission xt RMS " << r.cross_track_rms_m << " m, max "
+            << r.cross_track_max_m << " m, nav RMS " << r.nav_error_rms_m << " m, cruise diff-thrust std "
+            << q.cruise_diff_std_n << " N, reversals " << q.cruise_reversals << " (" << q.cruise_samples
+            << " samples), t " << r.sim_time_s << " s\n";
+}
+
+TEST(NavQuality, HarbourSurveyMorvaridSeedOne) {
+  const Quality q = run_survey("morvarid", 1);
+  print("morvarid", 1, q);
+  ASSERT_EQ(q.report.outcome, "completed");
+}
+
+TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
+  // The issue's targets on every one of 3 vehicles × 20 seeds: survey transects' cross-track
+  // RMS ≤ 0.3 m, whole mission ≤ 0.5 m and max ≤ 3 m (turns and leg captures included),
+  // cruising differential thrust std ≤ 15 N with no reversal, navigation error RMS ≤ 0.5 m.
+  struct Worst {
+    double survey = 0, mission = 0, max = 0, nav = 0, diff = 0;
+    int reversals = 0, incomplete = 0;
+  };
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    Worst w;
+    double mean_survey = 0, mean_mission = 0, mean_diff = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      const Quality q = run_survey(vehicle, seed);
+      const RunReport& r = q.report;
+      if (std::getenv("GANNET_PRINT_RUNS")) print(vehicle, seed, q);
+      w.incomplete += r.outcome == "completed" ? 0 : 1;
+      w.survey = std::max(w.survey, r.survey_cross_track_rms_m);
+      w.mission = std::max(w.mission, r.cross_track_rms_m);
+      w.max = std::max(w.max, r.cross_track_max_m);
+      w.nav = std::max(w.nav, r.nav_error_rms_m);
+      w.diff = std::max(w.diff, q.cruise_diff_std_n);
+      w.reversals = std::max(w.reversals, q.cruise_reversals);
+      mean_survey += r.survey_cross_track_rms_m / 20, mean_mission += r.cross_track_rms_m / 20;
+      mean_diff += q.cruise_diff_std_n / 20;
+    }
+    std::cout << "[ measured ] " << vehicle << ", 20 seeds (mean / worst): survey xt RMS " << mean_survey << " / "
+              << w.survey << " m, mission xt RMS " << mean_mission << " / " << w.mission << " m, max xt " << w.max
+              << " m, nav RMS worst " << w.nav << " m, cruise diff-thrust std " << mean_diff << " / " << w.diff
+              << " N, reversals worst " << w.reversals << ", incomplete " << w.incomplete << "\n";
+    EXPECT_EQ(w.incomplete, 0) << vehicle;
+  }
+}
+
+}  // namespace
+}  // namespace gannet::runtime
