@@ -10,6 +10,9 @@ const ParamSchema& LosGuidance::static_schema() {
   static const ParamSchema schema{
       switch_distance_spec(),
       arrival_radius_spec(),
+      corner_radius_spec(),
+      corner_turn_rate_spec(),
+      corner_decel_spec(),
       speed_spec(),
       {"lookahead_m", ParamType::Real, "m", 8.0, 0.5, 500.0, "look-ahead distance Delta"},
       {"integral_gain", ParamType::Real, "1", 0.25, 0.0, 5.0, "sigma: weight of the integral state (0 = plain LOS)"},

@@ -1,5 +1,10 @@
 #include "gannet/tasks/path_follower.hpp"
 
+#include <algorithm>
+#include <cmath>
+
+#include "gannet/math/angles.hpp"
+
 namespace gannet::tasks {
 
 ParamSpec PathFollower::switch_distance_spec() {
@@ -13,6 +18,47 @@ ParamSpec PathFollower::speed_spec() {
   return {"speed_mps", ParamType::Real, "m/s", 0.0, 0.0, 20.0, "speed to hold; 0 = the path's speed profile"};
 }
 
+ParamSpec PathFollower::corner_radius_spec() {
+  return {"corner_radius_m", ParamType::Real, "m", 1.5, 0.0, 1000.0,
+          "capture law: overshoot allowed turning onto the next leg (speed limited before corners and on curves, "
+          "scaled by the cosine of the heading error); 0 = off"};
+}
+ParamSpec PathFollower::corner_turn_rate_spec() {
+  return {"corner_turn_rate_rps", ParamType::Real, "rad/s", 0.15, 0.01, 5.0,
+          "capture law: the turn rate counted on in a corner (the heading controller's max_turn_rate_rps)"};
+}
+ParamSpec PathFollower::corner_decel_spec() {
+  return {"corner_decel_mps2", ParamType::Real, "m/s^2", 0.1, 0.01, 10.0,
+          "capture law: deceleration planned before a corner (coasting, without reverse thrust)"};
+}
+
+double PathFollower::capture_speed(double speed_mps) const noexcept {
+  if (corner_radius_m_ <= 0.0 || !(speed_mps > 0.0)) return speed_mps;
+  // Far off the bow, the heading error's cosine slows the vehicle so that it turns first
+  // instead of running away from the leg it is to capture.
+  double u = speed_mps * std::clamp(std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad)), 0.0, 1.0);
+  // On a sampled curve of curvature κ the turn needs U κ of yaw rate: keep half of the rate
+  // counted on in reserve for the heading loop's corrections.
+  auto curve_limit = [&](std::size_t k) {
+    const double kappa = std::abs(path_.curvature(k));
+    return kappa > 1e-9 ? 0.5 * corner_turn_rate_rps_ / kappa : speed_mps;
+  };
+  const std::size_t i = progress_.segment;
+  u = std::min(u, curve_limit(i));
+  if (i + 1 < path_.segments()) {
+    // Turning onto a leg at speed U and rate r overshoots it by about R (1 − cos Δ), R = U / r:
+    // the corner speed keeps that within corner_radius_m; before the corner (or a tighter
+    // curve) the vehicle brakes along v² = v_c² + 2 a d.
+    const double turn = std::abs(math::angle_difference(path_.segment_angle(i + 1), path_.segment_angle(i)));
+    const double overshoot_per_m = 1.0 - std::cos(turn);
+    double next = curve_limit(i + 1);
+    if (overshoot_per_m > 1e-6) next = std::min(next, corner_turn_rate_rps_ * corner_radius_m_ / overshoot_per_m);
+    const double to_go = std::max(0.0, path_.segment_length(i) - progress_.along_segment_m);
+    u = std::min(u, std::sqrt(next * next + 2.0 * corner_decel_mps2_ * to_go));
+  }
+  return u;
+}
+
 bool PathFollower::set_path(Path path) {
   if (running() || !path.validate().empty()) return false;
   path_ = std::move(path);
@@ -23,6 +69,9 @@ void PathFollower::do_configure(const ParamSet& p) {
   switch_distance_m_ = param_real(p, "switch_distance_m", switch_distance_m_);
   arrival_radius_m_ = param_real(p, "arrival_radius_m", arrival_radius_m_);
   speed_override_ = param_real(p, "speed_mps", speed_override_);
+  corner_radius_m_ = param_real(p, "corner_radius_m", corner_radius_m_);
+  corner_turn_rate_rps_ = param_real(p, "corner_turn_rate_rps", corner_turn_rate_rps_);
+  corner_decel_mps2_ = param_real(p, "corner_decel_mps2", corner_decel_mps2_);
   configure_law(p);
 }
 
@@ -57,6 +106,7 @@ void PathFollower::do_update(math::Time now, math::Duration dt) noexcept {
     return;
   }
   cmd_ = guide(nav_, progress_, math::to_seconds(dt));
+  if (cmd_.mode == GuidanceCommand::Mode::Setpoint) cmd_.speed_mps = capture_speed(cmd_.speed_mps);
   cmd_.stamp = now;
 }
 

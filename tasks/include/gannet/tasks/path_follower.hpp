@@ -19,7 +19,11 @@ namespace gannet::tasks {
 ///  * empty path → command Stop, event Failed "path.empty" (once);
 ///  * end reached (past the last point, or within `arrival_radius_m` of it) → event Done
 ///    "path.complete" (once) and command Stop (zero thrust: the vehicle coasts to rest instead
-///    of hunting for a goal that is behind it), unless the law handles the end itself.
+///    of hunting for a goal that is behind it), unless the law handles the end itself;
+///  * capture law (Setpoint commands, `corner_radius_m` > 0): the speed is scaled by the cosine
+///    of the heading error (clamped at 0: a leg far off the bow is turned onto before moving
+///    along it), and limited before a corner of the path to what lets the vehicle turn onto
+///    the next leg within about `corner_radius_m`, braking at `corner_decel_mps2`.
 /// update() is noexcept and allocation-free.
 class PathFollower : public SystemTask {
  public:
@@ -39,6 +43,9 @@ class PathFollower : public SystemTask {
   static ParamSpec switch_distance_spec();
   static ParamSpec arrival_radius_spec();
   static ParamSpec speed_spec();
+  static ParamSpec corner_radius_spec();
+  static ParamSpec corner_turn_rate_spec();
+  static ParamSpec corner_decel_spec();
 
   /// The speed to command: the `speed_mps` parameter if set (> 0), else the path profile.
   double speed_ref(const PathProgress& p) const noexcept { return speed_override_ > 0.0 ? speed_override_ : p.speed_ref_mps; }
@@ -64,6 +71,11 @@ class PathFollower : public SystemTask {
   double switch_distance_m_ = 0.0;
   double arrival_radius_m_ = 2.0;
   double speed_override_ = 0.0;
+  double corner_radius_m_ = 0.0;
+  double corner_turn_rate_rps_ = 0.15;
+  double corner_decel_mps2_ = 0.1;
+  /// The capture law's speed for `speed_mps` commanded (see the class comment).
+  double capture_speed(double speed_mps) const noexcept;
   bool done_ = false;
   bool failed_ = false;
 };
