@@ -21,6 +21,10 @@ using primitives::TransitionRole;
 
 /// Below this surge speed the vehicle counts as at rest (where a hold anchors its station).
 constexpr double kRestSpeed_mps = 0.25;
+/// Thrust statistics (RunReport::thrust_*) count a leg as cruised from this long after it began
+/// (the capture of the leg is a manoeuvre), at this surge speed and above.
+constexpr double kCaptureTime_s = 30.0;
+constexpr double kCruiseSpeed_mps = 0.8;
 
 /// A plan step's arguments as the primitives take them (plan-format independent), with its
 /// tasks' parameters resolved. Built once per mission.
@@ -484,7 +488,9 @@ void MissionRunner::supervise() {
 void MissionRunner::guide() {
   const bool paused = executor_->tokens(mission_.places.paused) > 0;
   snap_.cross_track_m = 0;
+  was_on_leg_ = on_leg_;
   on_leg_ = false;
+  cruising_ = false;
   if (!restart_.empty() && nav_.valid) {  // after a restore: the running steps' behaviours
     for (const auto& [i, segment] : restart_) {
       const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
@@ -562,6 +568,10 @@ void MissionRunner::guide() {
     if (b == nullptr || !b->motion()) continue;
     if (auto xt = b->cross_track_at(truth)) {
       on_leg_ = !paused;
+      const std::size_t segment = b->path_segment().value_or(SIZE_MAX);
+      if (!was_on_leg_ || segment != leg_segment_) leg_start_s_ = t_s_, leg_segment_ = segment;
+      const double surge = live_ ? nav_.vel_water_body_mps.x() : sim_.truth().nu_water.x();
+      cruising_ = on_leg_ && t_s_ - leg_start_s_ >= kCaptureTime_s && surge >= kCruiseSpeed_mps;
       snap_.cross_track_m = *xt;
       xt_sum2_ += *xt * *xt;
       xt_max_ = std::max(xt_max_, std::abs(*xt));
@@ -659,7 +669,7 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
 
 void MissionRunner::account_thrust() noexcept {
   ThrustStats& s = thrust_stats_;
-  if (!on_leg_) {
+  if (!cruising_) {
     s.have_last = false;  // rates only between consecutive leg samples
     return;
   }

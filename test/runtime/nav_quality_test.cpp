@@ -69,7 +69,8 @@ void print(const std::string& vehicle, std::uint64_t seed, const Quality& q) {
             << r.survey_cross_track_rms_m << " m, mission xt RMS " << r.cross_track_rms_m << " m, max "
             << r.cross_track_max_m << " m, nav RMS " << r.nav_error_rms_m << " m, cruise diff-thrust std "
             << q.cruise_diff_std_n << " N, reversals " << q.cruise_reversals << " (" << q.cruise_samples
-            << " samples), t " << r.sim_time_s << " s\n";
+            << " samples), report: diff std " << r.thrust_diff_std_n << " N, reversals " << r.thrust_reversals
+            << ", rate RMS " << r.thrust_rate_rms_nps << " N/s, t " << r.sim_time_s << " s\n";
 }
 
 TEST(NavQuality, HarbourSurveyMorvaridSeedOne) {

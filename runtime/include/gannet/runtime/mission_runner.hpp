@@ -115,10 +115,11 @@ struct RunReport {
   /// The same over survey_grid steps only: the transects (turns excluded). < 0: no survey.
   double survey_cross_track_rms_m = -1;
   double nav_error_rms_m = 0;
-  /// Thruster commands on the straight legs of path-following steps (where the cross-track is
-  /// scored), at the control rate: standard deviation of T_port − T_stbd, the number of times
-  /// either command changed between ahead and astern (beyond ±1 % of the rated thrust), and
-  /// the RMS rate of change of the two commands.
+  /// Thruster commands while cruising straight on a path-following step: on a scored straight
+  /// leg, at least kCaptureTime_s after the leg began (its capture excluded), surge through the
+  /// water ≥ 0.8 m/s; at the control rate. Standard deviation of T_port − T_stbd, the number of
+  /// times either command changed between ahead and astern (beyond ±1 % of the rated thrust),
+  /// and the RMS rate of change of the two commands. 0 when there was no such sample.
   double thrust_diff_std_n = 0;
   int thrust_reversals = 0;
   double thrust_rate_rms_nps = 0;
@@ -360,8 +361,11 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<CrossTrack> step_xt_;  ///< by compiled step index
   double nav_sum2_ = 0;
   std::uint64_t nav_n_ = 0;
-  /// Thrust statistics (RunReport::thrust_*): this cycle is on a scored straight leg.
-  bool on_leg_ = false;
+  /// Thrust statistics (RunReport::thrust_*): this cycle is on a scored straight leg, since
+  /// leg_start_s_ (segment leg_segment_), and cruising on it.
+  bool on_leg_ = false, was_on_leg_ = false, cruising_ = false;
+  double leg_start_s_ = 0;
+  std::size_t leg_segment_ = SIZE_MAX;
   struct ThrustStats {
     double diff_sum = 0, diff_sum2 = 0, rate_sum2 = 0;
     std::uint64_t n = 0, rate_n = 0;
