@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <thread>
 
@@ -79,6 +80,9 @@ json report_json(const runtime::RunReport& r) {
           {"cross_track_max_m", r.cross_track_max_m},
           {"survey_cross_track_rms_m", r.survey_cross_track_rms_m < 0 ? json(nullptr) : json(r.survey_cross_track_rms_m)},
           {"nav_error_rms_m", r.nav_error_rms_m},
+          {"thrust_diff_std_n", r.thrust_diff_std_n},
+          {"thrust_reversals", r.thrust_reversals},
+          {"thrust_rate_rms_nps", r.thrust_rate_rms_nps},
           {"min_obstacle_distance_m", opt(r.min_obstacle_distance_m)},
           {"geofence_breaches", r.geofence_breaches},
           {"docked", opt(r.docked)},
@@ -89,9 +93,81 @@ json report_json(const runtime::RunReport& r) {
           {"cycles", r.cycles}};
 }
 
-/// Plan geometry and tracks as SVG, north up, 1 px per metre scaled to fit 1000 px.
+/// A "round" grid step (1, 2 or 5 × 10^k) giving about `lines` lines over `span`.
+double nice_step(double span, double lines) {
+  const double raw = std::max(span, 1e-9) / lines;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * p >= raw) return m * p;
+  return 10.0 * p;
+}
+
+/// One time-series panel of the SVG below the map: `series` are (style, label, value of a
+/// sample: NaN leaves a gap). Wrapped angles (`wrap` > 0, e.g. 360) are not joined across
+/// the wrap: a polyline ends where consecutive samples differ by more than half of it.
+struct Series {
+  const char* style;
+  const char* label;
+  std::function<double(const runtime::TraceSample&)> value;
+};
+void write_panel(std::ostream& out, double top, double width, double height, const char* title, const char* unit,
+                 const std::vector<runtime::TraceSample>& trace, const std::vector<Series>& series, double wrap = 0) {
+  const double left = 60, right = 10, plot_w = width - left - right, plot_h = height - 40;
+  double v0 = 1e18, v1 = -1e18;
+  for (const auto& s : series)
+    for (const auto& t : trace)
+      if (const double v = s.value(t); std::isfinite(v)) v0 = std::min(v0, v), v1 = std::max(v1, v);
+  if (wrap > 0) v0 = 0, v1 = wrap;
+  if (!(v1 > v0)) v0 = (v0 > 1e17 ? 0 : v0) - 1, v1 = v0 + 2;
+  const double t0 = trace.empty() ? 0 : trace.front().t_s, t1 = trace.empty() ? 1 : std::max(trace.back().t_s, t0 + 1);
+  auto X = [&](double t) { return left + (t - t0) / (t1 - t0) * plot_w; };
+  auto Y = [&](double v) { return top + 25 + (v1 - v) / (v1 - v0) * plot_h; };
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "<text x=\"%.0f\" y=\"%.0f\" font-family=\"sans-serif\" font-size=\"13\">%s (%s)", left,
+                top + 16, title, unit);
+  out << buf;
+  for (const auto& s : series) out << " — " << s.label;
+  out << "</text>\n";
+  std::snprintf(buf, sizeof buf, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"#ffffff\" stroke=\"#7f8c8d\"/>\n", left,
+                top + 25, plot_w, plot_h);
+  out << buf;
+  const double vs = wrap > 0 ? 90.0 : nice_step(v1 - v0, 4);
+  for (double v = std::ceil(v0 / vs) * vs; v <= v1 + 1e-9; v += vs) {
+    std::snprintf(buf, sizeof buf,
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#dfe6e9\"/><text x=\"%.1f\" y=\"%.1f\" "
+                  "font-family=\"sans-serif\" font-size=\"11\" text-anchor=\"end\">%g</text>\n",
+                  left, Y(v), left + plot_w, Y(v), left - 4, Y(v) + 4, v);
+    out << buf;
+  }
+  const double ts = nice_step(t1 - t0, 8);
+  for (double t = std::ceil(t0 / ts) * ts; t <= t1 + 1e-9; t += ts) {
+    std::snprintf(buf, sizeof buf,
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#dfe6e9\"/><text x=\"%.1f\" y=\"%.1f\" "
+                  "font-family=\"sans-serif\" font-size=\"11\" text-anchor=\"middle\">%g s</text>\n",
+                  X(t), top + 25, X(t), top + 25 + plot_h, X(t), top + 25 + plot_h + 13, t);
+    out << buf;
+  }
+  for (const auto& s : series) {
+    bool open = false;
+    double last = 0;
+    for (const auto& t : trace) {
+      const double v = s.value(t);
+      const bool gap = !std::isfinite(v) || (open && wrap > 0 && std::abs(v - last) > 0.5 * wrap);
+      if (gap && open) out << "\"/>\n", open = false;
+      if (!std::isfinite(v)) continue;
+      if (!open) out << "<polyline fill=\"none\" " << s.style << " points=\"", open = true;
+      std::snprintf(buf, sizeof buf, "%.1f,%.1f ", X(t.t_s), Y(v));
+      out << buf;
+      last = v;
+    }
+    if (open) out << "\"/>\n";
+  }
+}
+
+/// Plan geometry and tracks as SVG, north up, scaled to fit 1000 px, with a grid and a scale
+/// bar; below the map the run's thrust, cross-track and heading against time.
 void write_svg(const std::string& path, const missions::Plan& plan, const std::vector<math::Vec2>& true_track,
-               const std::vector<math::Vec2>& est_track) {
+               const std::vector<math::Vec2>& est_track, const std::vector<runtime::TraceSample>& trace) {
   std::vector<math::Vec2> all;
   std::vector<std::vector<math::Vec2>> plan_lines;
   std::function<void(const std::vector<missions::PlanStep>&)> walk = [&](const std::vector<missions::PlanStep>& steps) {
@@ -118,12 +194,39 @@ void write_svg(const std::string& path, const missions::Plan& plan, const std::v
   auto X = [&](const math::Vec2& p) { return (p.y() - e0 + margin) * scale; };
   auto Y = [&](const math::Vec2& p) { return (n1 - p.x() + margin) * scale; };
   std::ofstream out(path);
-  char buf[128];
-  const double w = (e1 - e0 + 2 * margin) * scale, h = (n1 - n0 + 2 * margin) * scale;
+  char buf[256];
+  const double w = std::max(1000.0, (e1 - e0 + 2 * margin) * scale), map_h = (n1 - n0 + 2 * margin) * scale;
+  constexpr double kPanel = 200;
+  const double h = map_h + (trace.empty() ? 0 : 3 * kPanel);
   out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w << " " << h
       << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"#f4f8fb\"/>\n";
+  // Grid in round metres of north and east, labelled at the edges.
+  const double step = nice_step(span, 8);
+  for (double e = std::ceil((e0 - margin) / step) * step; e <= e1 + margin; e += step) {
+    std::snprintf(buf, sizeof buf,
+                  "<line x1=\"%.1f\" y1=\"0\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#dfe6e9\"/><text x=\"%.1f\" y=\"%.1f\" "
+                  "font-family=\"sans-serif\" font-size=\"10\" fill=\"#7f8c8d\">E %g</text>\n",
+                  X({0, e}), X({0, e}), map_h, X({0, e}) + 2, map_h - 4, e);
+    out << buf;
+  }
+  for (double n = std::ceil((n0 - margin) / step) * step; n <= n1 + margin; n += step) {
+    std::snprintf(buf, sizeof buf,
+                  "<line x1=\"0\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#dfe6e9\"/><text x=\"2\" y=\"%.1f\" "
+                  "font-family=\"sans-serif\" font-size=\"10\" fill=\"#7f8c8d\">N %g</text>\n",
+                  Y({n, 0}), w, Y({n, 0}), Y({n, 0}) - 2, n);
+    out << buf;
+  }
   out << "<text x=\"8\" y=\"18\" font-family=\"sans-serif\" font-size=\"14\">" << plan.name
-      << " — plan (grey), true track (blue), estimate (orange); north up</text>\n";
+      << " — plan (grey), true track (blue), estimate (orange); north up, grid " << step << " m</text>\n";
+  {
+    const double bar = step;  // scale bar: one grid step, bottom right
+    const double x1 = w - 20, x0 = x1 - bar * scale, y = map_h - 20;
+    std::snprintf(buf, sizeof buf,
+                  "<path d=\"M%.1f %.1f v6 H%.1f v-6\" fill=\"none\" stroke=\"#2d3436\" stroke-width=\"2\"/>"
+                  "<text x=\"%.1f\" y=\"%.1f\" font-family=\"sans-serif\" font-size=\"12\" text-anchor=\"middle\">%g m</text>\n",
+                  x0, y - 6, x1, 0.5 * (x0 + x1), y - 10, bar);
+    out << buf;
+  }
   auto polyline = [&](const std::vector<math::Vec2>& pts, const char* style) {
     out << "<polyline fill=\"none\" " << style << " points=\"";
     for (const auto& p : pts) {
@@ -147,6 +250,23 @@ void write_svg(const std::string& path, const missions::Plan& plan, const std::v
   for (const auto& l : plan_lines) polyline(l, "stroke=\"#95a5a6\" stroke-width=\"1.5\"");
   polyline(est_track, "stroke=\"#e67e22\" stroke-width=\"1\"");
   polyline(true_track, "stroke=\"#2471a3\" stroke-width=\"1.5\"");
+  if (!trace.empty()) {
+    using S = runtime::TraceSample;
+    write_panel(out, map_h, w, kPanel, "Thrust commands", "N", trace,
+                {{"stroke=\"#c0392b\" stroke-width=\"1\"", "port (red)", [](const S& s) { return s.cmd_port_n; }},
+                 {"stroke=\"#27ae60\" stroke-width=\"1\"", "starboard (green)", [](const S& s) { return s.cmd_stbd_n; }}});
+    write_panel(out, map_h + kPanel, w, kPanel, "Cross-track error, true, on scored legs", "m", trace,
+                {{"stroke=\"#2471a3\" stroke-width=\"1\"", "positive to starboard of the leg",
+                  [](const S& s) { return s.cross_track_m; }}});
+    auto deg360 = [](double rad) {
+      const double d = std::fmod(math::rad_to_deg(rad), 360.0);
+      return std::isfinite(d) ? (d < 0 ? d + 360.0 : d) : d;
+    };
+    write_panel(out, map_h + 2 * kPanel, w, kPanel, "Heading", "deg", trace,
+                {{"stroke=\"#2471a3\" stroke-width=\"1.5\"", "true (blue)", [&](const S& s) { return deg360(s.true_heading_rad); }},
+                 {"stroke=\"#e67e22\" stroke-width=\"1\"", "estimate (orange)", [&](const S& s) { return deg360(s.est_heading_rad); }}},
+                360.0);
+  }
   out << "</svg>\n";
 }
 
@@ -324,7 +444,7 @@ int run_sim(const SimArgs& a) {
     if (!timing.is_null()) j["loop"] = timing;
     out << j.dump(2) << '\n';
   }
-  if (!a.svg.empty() && car) write_svg(a.svg, *check->plan, car->true_track(), car->est_track());
+  if (!a.svg.empty() && car) write_svg(a.svg, *check->plan, car->true_track(), car->est_track(), car->trace());
   if (!a.quiet) {
     std::printf("%s: %s after %s of mission time (%.2f s wall, %.0fx real time)\n",
                 check ? check->plan->name.c_str() : "mission",
@@ -335,6 +455,8 @@ int run_sim(const SimArgs& a) {
     if (report.survey_cross_track_rms_m >= 0) std::printf(", survey transects %.2f m", report.survey_cross_track_rms_m);
     if (report.min_obstacle_distance_m) std::printf(", closest obstacle %.1f m", *report.min_obstacle_distance_m);
     std::printf("\n");
+    std::printf("  thrusters cruising: differential std %.1f N, %d reversals, rate RMS %.1f N/s\n", report.thrust_diff_std_n,
+                report.thrust_reversals, report.thrust_rate_rms_nps);
     for (const auto& s : report.steps)
       std::printf("  %-18s %-8s %s -> %s%s\n", s.id.c_str(), std::string(runtime::step_state_name(s.state)).c_str(), s.t_start < 0 ? "-" : clock_text(s.t_start).c_str(),
                   s.t_end < 0 ? "-" : clock_text(s.t_end).c_str(),

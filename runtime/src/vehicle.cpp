@@ -109,6 +109,7 @@ struct Vehicle::Impl {
   std::optional<RunReport> report;
   std::optional<LoopTiming> timing;
   std::vector<math::Vec2> true_track, est_track;
+  std::vector<TraceSample> trace;
   std::shared_ptr<const missions::CompiledMission> net_mission;
   std::vector<engine::Tokens> marking;
   std::int64_t net_run = 0;
@@ -292,6 +293,7 @@ struct Vehicle::Impl {
       timing.reset();
     true_track = m.runner->true_track();
     est_track = m.runner->est_track();
+    trace = m.runner->trace();
     mission_active = false;
     ++finished_runs;
     cv.notify_all();
@@ -354,6 +356,7 @@ struct Vehicle::Impl {
       report = rep;
       true_track = r.true_track();
       est_track = r.est_track();
+      trace = r.trace();
     }
   }
 
@@ -805,6 +808,11 @@ std::vector<math::Vec2> Vehicle::true_track() const {
 std::vector<math::Vec2> Vehicle::est_track() const {
   std::lock_guard lock(impl_->mu);
   return impl_->est_track;
+}
+
+std::vector<TraceSample> Vehicle::trace() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->trace;
 }
 
 }  // namespace gannet::runtime

@@ -154,7 +154,7 @@ TEST(Cli, SimRunsTheHarbourSurveyAndLogsIt) {
   const auto j = nlohmann::json::parse(in);
   for (const char* key : {"outcome", "sim_time_s", "wall_time_s", "steps", "track_length_m", "cross_track_rms_m",
                           "cross_track_max_m", "nav_error_rms_m", "min_obstacle_distance_m", "geofence_breaches", "docked",
-                          "dock_rel_speed_mps", "miss_distance_m"})
+                          "dock_rel_speed_mps", "miss_distance_m", "thrust_diff_std_n", "thrust_reversals", "thrust_rate_rms_nps"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["outcome"], "completed");
   EXPECT_EQ(j["steps"].size(), 4u);

@@ -112,5 +112,41 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   }
 }
 
+TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
+  // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
+  // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
+  // current directions; every run must meet it.
+  const std::string plan = R"({"gannet_plan": 1, "name": "hold", "vehicle": "morvarid",
+    "steps": [{"id": "hold", "do": "station_keep", "at": {"n": 0, "e": 0}, "radius_m": 3, "duration_s": 600}]})";
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    double worst_inside = 1.0, worst_max = 0.0;
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+      Loaded l = load(plan);
+      ASSERT_TRUE(l.check.verified());
+      l.vehicle = drivers::load_builtin_vehicle(vehicle).vehicle.value();
+      SimOptions o = options_for(l, seed);
+      o.current_ned_mps = math::current_velocity_ned(0.3, 90.0 * static_cast<double>(seed % 4) + 20.0);
+      MissionRunner runner(*l.check.mission, l.vehicle, o);
+      std::uint64_t n = 0, inside = 0;
+      double max_m = 0;
+      const RunReport r = runner.run(
+          [&](const LoopSnapshot& s) {
+            if (s.step != "hold") return;
+            const double d = s.true_pos.norm();
+            ++n, inside += d <= 3.0 ? 1 : 0, max_m = std::max(max_m, d);
+          },
+          1);
+      ASSERT_EQ(r.outcome, "completed") << vehicle << " seed " << seed;
+      ASSERT_GT(n, 29000u);  // 600 s at 50 Hz
+      const double frac = static_cast<double>(inside) / static_cast<double>(n);
+      worst_inside = std::min(worst_inside, frac);
+      worst_max = std::max(worst_max, max_m);
+      EXPECT_GE(frac, 0.95) << vehicle << " seed " << seed;
+    }
+    std::cout << "[ measured ] station keeping, " << vehicle << ", 0.3 m/s, 5 seeds: worst " << 100 * worst_inside
+              << " % of samples within 3 m, farthest " << worst_max << " m\n";
+  }
+}
+
 }  // namespace
 }  // namespace gannet::runtime

@@ -145,6 +145,8 @@ class Vehicle {
   [[nodiscard]] std::optional<LoopTiming> loop_timing() const;
   [[nodiscard]] std::vector<math::Vec2> true_track() const;
   [[nodiscard]] std::vector<math::Vec2> est_track() const;
+  /// The last run's thrust, cross-track and heading, one sample a second (MissionRunner::trace).
+  [[nodiscard]] std::vector<TraceSample> trace() const;
 
  private:
   struct Impl;
