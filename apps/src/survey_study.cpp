@@ -34,10 +34,13 @@ std::unique_ptr<tasks::PathFollower> make_law(const SurveyConfig& c) {
   if (c.law == "search-ball") {
     law = std::make_unique<tasks::SearchBallGuidance>();
     p["faithful_end"] = c.faithful_end;
-  } else if (c.law == "serret-frenet") {
-    law = std::make_unique<tasks::SerretFrenetGuidance>();
   } else {
-    law = std::make_unique<tasks::LosGuidance>();
+    if (c.law == "serret-frenet") law = std::make_unique<tasks::SerretFrenetGuidance>();
+    else law = std::make_unique<tasks::LosGuidance>();
+    // The study's obstacle avoidance steers after the path law; the capture law (which slows
+    // the vehicle by the path law's heading error) would slow it in front of the obstacle,
+    // where the avoidance's thrust offsets then drive it in (docs/validation.md). Off here.
+    p["corner_radius_m"] = 0.0;
   }
   if (!law->configure(p).empty()) return nullptr;
   return law;

@@ -140,8 +140,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
 TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
   // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
   // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
-  // current directions. NOT MET: measured 90–94 % (docs/validation.md); the bound below is
-  // the measured worst with a margin, so that a regression fails.
+  // current directions. Over the whole 10 minutes NOT MET: 90–92 % (the first minute, while
+  // the filter's current estimate converges from rest, sets the vehicle up to 12 m off);
+  // bounded at the measured worst with a margin. From the second minute on the target holds
+  // (98.7–100 %) and is asserted.
   constexpr double kMinInside = 0.85;
   const std::string plan = R"({"gannet_plan": 1, "name": "hold", "vehicle": "morvarid",
     "steps": [{"id": "hold", "do": "station_keep", "at": {"n": 0, "e": 0}, "radius_m": 3, "duration_s": 600}]})";
@@ -173,6 +175,7 @@ TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
       worst_late = std::min(worst_late, frac_late);
       worst_max = std::max(worst_max, max_m);
       EXPECT_GE(frac, kMinInside) << vehicle << " seed " << seed;
+      EXPECT_GE(frac_late, 0.95) << vehicle << " seed " << seed;
     }
     std::cout << "[ measured ] station keeping, " << vehicle << ", 0.3 m/s, 5 seeds: worst " << 100 * worst_inside
               << " % of samples within 3 m (" << 100 * worst_late << " % after the first minute), farthest "
