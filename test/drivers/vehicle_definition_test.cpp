@@ -117,6 +117,36 @@ TEST(VehicleDefinition, RejectsUnknownField) {
   EXPECT_EQ(d.pointer, "/thrusters/max_foward");
 }
 
+TEST(VehicleDefinition, NavigationDefaultsToTheEkfAndAcceptsComplementary) {
+  json j = morvarid_json();
+  ASSERT_FALSE(j.contains("navigation"));
+  EXPECT_EQ(parse(j).vehicle.value().navigation, NavigationKind::CurrentEkf);
+  j["navigation"] = "complementary";
+  EXPECT_EQ(parse(j).vehicle.value().navigation, NavigationKind::Complementary);
+  EXPECT_EQ(load_builtin_vehicle("delfim").vehicle.value().navigation, NavigationKind::Complementary);
+}
+
+TEST(VehicleDefinition, RejectsUnknownNavigation) {
+  json j = morvarid_json();
+  j["navigation"] = "kalman";
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.navigation");
+  EXPECT_EQ(d.pointer, "/navigation");
+}
+
+TEST(VehicleDefinition, ThrusterRateLimitIsOptionalAndConverted) {
+  json j = morvarid_json();
+  EXPECT_DOUBLE_EQ(parse(j).vehicle.value().thrusters.max_rate_nps, 220.0);
+  j["thrusters"].erase("max_rate");
+  EXPECT_DOUBLE_EQ(parse(j).vehicle.value().thrusters.max_rate_nps, 0.0);  // no limit
+  j["thrusters"]["max_rate"] = {{"value", 10.0}, {"unit", "kgf/s"}};
+  EXPECT_NEAR(parse(j).vehicle.value().thrusters.max_rate_nps, 98.0665, 1e-9);
+  j["thrusters"]["max_rate"] = {{"value", 10.0}, {"unit", "N"}};
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.unit");
+  EXPECT_EQ(d.pointer, "/thrusters/max_rate/unit");
+}
+
 TEST(VehicleDefinition, RejectsMassBelowHullMass) {
   json j = morvarid_json();
   j["inertia"]["m11"]["value"] = 600;  // below the 700 kg hull

@@ -97,6 +97,33 @@ TEST(ThrustAllocation, TaskSaturatesDirectThrustAndStopsOnStop) {
   EXPECT_EQ(a.command().stbd_n, 0.0);
 }
 
+TEST(ThrustAllocation, SlewsAtTheVehicleRateLimitKeepingTheSplit) {
+  const auto def = testing::morvarid();  // max_rate 220 N/s
+  ASSERT_DOUBLE_EQ(def.thrusters.max_rate_nps, 220.0);
+  ThrustAllocation a(def.hull, def.thrusters);
+  ASSERT_TRUE(a.configure({}).empty());
+  a.start(math::Time{});
+  GuidanceCommand g;
+  g.mode = GuidanceCommand::Mode::Thrust;
+  g.port_n = 300.0;
+  g.stbd_n = 100.0;
+  a.set_demand(g, {});
+  const auto dt = std::chrono::milliseconds(20);
+  math::Time t{};
+  a.update(t, dt);
+  // The larger step (300 N) moves by 220 N/s × 20 ms; the other by the same fraction.
+  EXPECT_NEAR(a.command().port_n, 4.4, 1e-9);
+  EXPECT_NEAR(a.command().stbd_n, 4.4 / 3.0, 1e-9);
+  int steps = 1;
+  while (a.command().port_n < 300.0 && steps < 1000) a.update(t += dt, dt), ++steps;
+  EXPECT_EQ(steps, 69);  // ⌈300 / 4.4⌉
+  EXPECT_DOUBLE_EQ(a.command().stbd_n, 100.0);
+  g.mode = GuidanceCommand::Mode::Stop;  // stopping is slewed too
+  a.set_demand(g, {});
+  a.update(t += dt, dt);
+  EXPECT_NEAR(a.command().port_n, 300.0 - 4.4, 1e-9);
+}
+
 TEST(HeadingController, ErrorToStarboardGivesPositiveMomentAndSaturates) {
   const auto def = testing::morvarid();
   HeadingController h(def.hull, def.thrusters);
