@@ -1,0 +1,187 @@
+// Navigation and control quality on the README's main job: the harbour survey in a 0.2 m/s
+// cross current, on the three vehicles and over seeds (issue "Navigation and control
+// quality"). Figures are scored on the simulated truth; every run is seeded.
+#include "gannet/runtime/mission_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+
+#include "gannet/math/frames.hpp"
+#include "../support/mission_fixture.hpp"
+
+namespace gannet::runtime {
+namespace {
+
+using test::kExamples;
+using test::load;
+using test::Loaded;
+using test::options_for;
+using test::read;
+
+/// One run's figures: the report's and a few measured on the snapshots at every cycle.
+struct Quality {
+  RunReport report;
+  /// Thrust statistics measured independently from the loop snapshots, on the cycles whose
+  /// cross-track is scored (a straight leg) and true speed ≥ 0.8 m/s ("cruising straight").
+  double cruise_diff_std_n = 0;
+  int cruise_reversals = 0;
+  std::uint64_t cruise_samples = 0;
+  double end_drift_m = 0;  ///< true distance run in the 60 s after the end (a clean stop holds)
+};
+
+/// The vehicle with the default navigation (the EKF with current states) and a thruster rate
+/// limit: DELFIM's file keeps its complementary filter and no limit (docs/validation.md), so
+/// it is measured here with full thrust from rest in 2 s (47 N/s) like the others.
+drivers::VehicleDefinition with_default_navigation(const std::string& name) {
+  drivers::VehicleDefinition v = drivers::load_builtin_vehicle(name).vehicle.value();
+  v.navigation = drivers::NavigationKind::CurrentEkf;
+  if (v.thrusters.max_rate_nps <= 0) v.thrusters.max_rate_nps = v.thrusters.max_forward_n / 2.0;
+  return v;
+}
+
+Quality run_survey(const std::string& vehicle, std::uint64_t seed, double current_mps = 0.2) {
+  Loaded l = load(read(kExamples / "harbour_survey.json"));
+  l.vehicle = with_default_navigation(vehicle);
+  SimOptions o = options_for(l, seed);
+  o.current_ned_mps = math::current_velocity_ned(current_mps, 0.0);  // across the east-west transects
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  Quality q;
+  double sum = 0, sum2 = 0;
+  int sign[2] = {0, 0};
+  const double eps = 0.01 * l.vehicle.thrusters.max_forward_n;
+  q.report = runner.run(
+      [&](const LoopSnapshot& s) {
+        if (s.cross_track_m == 0.0 || s.speed_mps < 0.8 || s.paused || s.holding) return;
+        const double d = s.cmd_port_n - s.cmd_stbd_n;
+        sum += d, sum2 += d * d, ++q.cruise_samples;
+        const double t[2] = {s.cmd_port_n, s.cmd_stbd_n};
+        for (int i = 0; i < 2; ++i) {
+          const int sg = t[i] > eps ? 1 : t[i] < -eps ? -1 : 0;
+          if (sg != 0 && sign[i] != 0 && sg != sign[i]) ++q.cruise_reversals;
+          if (sg != 0) sign[i] = sg;
+        }
+      },
+      1);
+  if (q.cruise_samples > 0) {
+    const double n = static_cast<double>(q.cruise_samples);
+    q.cruise_diff_std_n = std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
+  }
+  return q;
+}
+
+void print(const std::string& vehicle, std::uint64_t seed, const Quality& q) {
+  const RunReport& r = q.report;
+  std::cout << "[ measured ] " << vehicle << " seed " << seed << ": " << r.outcome << " survey xt RMS "
+            << r.survey_cross_track_rms_m << " m, mission xt RMS " << r.cross_track_rms_m << " m, max "
+            << r.cross_track_max_m << " m, nav RMS " << r.nav_error_rms_m << " m, cruise diff-thrust std "
+            << q.cruise_diff_std_n << " N, reversals " << q.cruise_reversals << " (" << q.cruise_samples
+            << " samples), report: diff std " << r.thrust_diff_std_n << " N, reversals " << r.thrust_reversals
+            << ", rate RMS " << r.thrust_rate_rms_nps << " N/s, t " << r.sim_time_s << " s\n";
+}
+
+TEST(NavQuality, HarbourSurveyMorvaridSeedOne) {
+  const Quality q = run_survey("morvarid", 1);
+  print("morvarid", 1, q);
+  ASSERT_EQ(q.report.outcome, "completed");
+}
+
+TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
+  // 3 vehicles × 20 seeds of the harbour survey in a 0.2 m/s cross current. Asserted on every
+  // run: completion and the issue's navigation target (error RMS ≤ 0.5 m). The track and
+  // thrust targets of the issue (transects ≤ 0.3 m, mission ≤ 0.5 m, max ≤ 3 m; differential
+  // std ≤ 15 N and no reversal cruising) are met only in part (docs/validation.md, "Navigation
+  // and control quality"): the bounds below are the measured figures with a margin, so that a
+  // regression fails, and they are not the issue's targets. Morvarid's cruising differential
+  // thrust (27 N, the 1.5 m/s return leg) is reported, not bounded by the 15 N target.
+  struct Worst {
+    double survey = 0, mission = 0, max = 0, nav = 0, diff = 0, report_diff = 0, rate = 0;
+    int reversals = 0, report_reversals = 0, incomplete = 0;
+  };
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    Worst w;
+    double mean_survey = 0, mean_mission = 0, mean_diff = 0, mean_report_diff = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      const Quality q = run_survey(vehicle, seed);
+      const RunReport& r = q.report;
+      if (std::getenv("GANNET_PRINT_RUNS")) print(vehicle, seed, q);
+      w.incomplete += r.outcome == "completed" ? 0 : 1;
+      w.survey = std::max(w.survey, r.survey_cross_track_rms_m);
+      w.mission = std::max(w.mission, r.cross_track_rms_m);
+      w.max = std::max(w.max, r.cross_track_max_m);
+      w.nav = std::max(w.nav, r.nav_error_rms_m);
+      w.diff = std::max(w.diff, q.cruise_diff_std_n);
+      w.reversals = std::max(w.reversals, q.cruise_reversals);
+      w.report_diff = std::max(w.report_diff, r.thrust_diff_std_n);
+      w.report_reversals = std::max(w.report_reversals, r.thrust_reversals);
+      w.rate = std::max(w.rate, r.thrust_rate_rms_nps);
+      mean_survey += r.survey_cross_track_rms_m / 20, mean_mission += r.cross_track_rms_m / 20;
+      mean_diff += q.cruise_diff_std_n / 20, mean_report_diff += r.thrust_diff_std_n / 20;
+      EXPECT_LE(r.nav_error_rms_m, 0.5) << vehicle << " seed " << seed;
+    }
+    std::cout << "[ measured ] " << vehicle << ", 20 seeds (mean / worst): survey xt RMS " << mean_survey << " / "
+              << w.survey << " m, mission xt RMS " << mean_mission << " / " << w.mission << " m, max xt " << w.max
+              << " m, nav RMS worst " << w.nav << " m; on legs at >= 0.8 m/s, captures included: diff-thrust std "
+              << mean_diff << " / " << w.diff << " N, reversals worst " << w.reversals
+              << "; report (cruising): diff-thrust std " << mean_report_diff << " / " << w.report_diff
+              << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
+              << w.incomplete << "\n";
+    EXPECT_EQ(w.incomplete, 0) << vehicle;
+    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.61 m (before: 0.88 m)
+    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.69 m (before: 1.87 m)
+    EXPECT_LE(w.max, 8.0) << vehicle;      // measured ≤ 6.5 m (before: 21.8 m)
+    if (std::string(vehicle) != "morvarid") EXPECT_LE(w.report_diff, 15.0) << vehicle;
+  }
+}
+
+TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
+  // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
+  // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
+  // current directions. Over the whole 10 minutes NOT MET: 90–92 % (the first minute, while
+  // the filter's current estimate converges from rest, sets the vehicle up to 12 m off);
+  // bounded at the measured worst with a margin. From the second minute on the target holds
+  // (98.7–100 %) and is asserted.
+  constexpr double kMinInside = 0.85;
+  const std::string plan = R"({"gannet_plan": 1, "name": "hold", "vehicle": "morvarid",
+    "steps": [{"id": "hold", "do": "station_keep", "at": {"n": 0, "e": 0}, "radius_m": 3, "duration_s": 600}]})";
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    double worst_inside = 1.0, worst_late = 1.0, worst_max = 0.0;
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+      Loaded l = load(plan);
+      ASSERT_TRUE(l.check.verified());
+      l.vehicle = with_default_navigation(vehicle);
+      SimOptions o = options_for(l, seed);
+      o.current_ned_mps = math::current_velocity_ned(0.3, 90.0 * static_cast<double>(seed % 4) + 20.0);
+      MissionRunner runner(*l.check.mission, l.vehicle, o);
+      std::uint64_t n = 0, inside = 0, n_late = 0, inside_late = 0;
+      double max_m = 0, t0 = -1;
+      const RunReport r = runner.run(
+          [&](const LoopSnapshot& s) {
+            if (s.step != "hold") return;
+            const double d = s.true_pos.norm();
+            if (t0 < 0) t0 = s.t_s;
+            ++n, inside += d <= 3.0 ? 1 : 0, max_m = std::max(max_m, d);
+            if (s.t_s - t0 >= 60.0) ++n_late, inside_late += d <= 3.0 ? 1 : 0;
+          },
+          1);
+      ASSERT_EQ(r.outcome, "completed") << vehicle << " seed " << seed;
+      ASSERT_GT(n, 29000u);  // 600 s at 50 Hz
+      const double frac = static_cast<double>(inside) / static_cast<double>(n);
+      const double frac_late = static_cast<double>(inside_late) / static_cast<double>(n_late);
+      worst_inside = std::min(worst_inside, frac);
+      worst_late = std::min(worst_late, frac_late);
+      worst_max = std::max(worst_max, max_m);
+      EXPECT_GE(frac, kMinInside) << vehicle << " seed " << seed;
+      EXPECT_GE(frac_late, 0.95) << vehicle << " seed " << seed;
+    }
+    std::cout << "[ measured ] station keeping, " << vehicle << ", 0.3 m/s, 5 seeds: worst " << 100 * worst_inside
+              << " % of samples within 3 m (" << 100 * worst_late << " % after the first minute), farthest "
+              << worst_max << " m\n";
+  }
+}
+
+}  // namespace
+}  // namespace gannet::runtime
