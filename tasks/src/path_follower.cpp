@@ -35,8 +35,9 @@ ParamSpec PathFollower::corner_decel_spec() {
 double PathFollower::capture_speed(double speed_mps) const noexcept {
   if (corner_radius_m_ <= 0.0 || !(speed_mps > 0.0)) return speed_mps;
   // Far off the bow, the heading error's cosine slows the vehicle so that it turns first
-  // instead of running away from the leg it is to capture.
-  double u = speed_mps * std::clamp(std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad)), 0.0, 1.0);
+  // instead of running away from the leg it is to capture: GuidanceCommand::turn_first, applied
+  // by the speed controller to the heading actually executed.
+  double u = speed_mps;
   // On a sampled curve of curvature κ the turn needs U κ of yaw rate: keep half of the rate
   // counted on in reserve for the heading loop's corrections.
   auto curve_limit = [&](std::size_t k) {
@@ -106,7 +107,10 @@ void PathFollower::do_update(math::Time now, math::Duration dt) noexcept {
     return;
   }
   cmd_ = guide(nav_, progress_, math::to_seconds(dt));
-  if (cmd_.mode == GuidanceCommand::Mode::Setpoint) cmd_.speed_mps = capture_speed(cmd_.speed_mps);
+  if (cmd_.mode == GuidanceCommand::Mode::Setpoint) {
+    cmd_.speed_mps = capture_speed(cmd_.speed_mps);
+    cmd_.turn_first = corner_radius_m_ > 0.0;
+  }
   cmd_.stamp = now;
 }
 

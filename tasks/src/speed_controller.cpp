@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gannet/math/angles.hpp"
+
 namespace gannet::tasks {
 
 const ParamSchema& SpeedController::static_schema() {
@@ -50,7 +52,10 @@ void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
     u_ref_ = u;  // bumpless start from the present speed
     ref_init_ = true;
   }
-  const double step = std::clamp(cmd_.speed_mps - u_ref_, -max_accel_ * dt_s, max_accel_ * dt_s);
+  const double demand =
+      cmd_.turn_first ? cmd_.speed_mps * std::clamp(std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad)), 0.0, 1.0)
+                      : cmd_.speed_mps;
+  const double step = std::clamp(demand - u_ref_, -max_accel_ * dt_s, max_accel_ * dt_s);
   u_ref_ += step;
   const double accel_ref = dt_s > 0.0 ? step / dt_s : 0.0;
   const double kp = std::max(0.0, hull_.m11_kg * w_ - hull_.du);

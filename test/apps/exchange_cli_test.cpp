@@ -260,8 +260,11 @@ TEST(LogExportLocal, APlanWithoutOriginIsWrittenInLocalMetresAndSaysSo) {
   EXPECT_EQ(doc["gannet"]["frame"], "local_ned_m");
   EXPECT_NE(doc["gannet"]["frame_note"].get<std::string>().find("NOT longitude/latitude"), std::string::npos);
   const auto& est = doc["features"][1]["geometry"]["coordinates"];
-  EXPECT_NEAR(est.back()[0].get<double>(), 20.0, 6.0);  // [east, north], within the arrival radius
-  EXPECT_NEAR(est.back()[1].get<double>(), 60.0, 6.0);
+  // [east, north] in metres (swapped or in degrees, these would be 40 m or more out): the last
+  // 1 Hz estimate, up to a second before the arrival, within the 5 m arrival radius plus that
+  // second at 1.5 m/s plus DELFIM's complementary-filter error (about 2 m).
+  EXPECT_NEAR(est.back()[0].get<double>(), 20.0, 10.0);
+  EXPECT_NEAR(est.back()[1].get<double>(), 60.0, 10.0);
   const CliRun gpx = gannet("log export " + db.string() + " --format gpx -o " + (dir / "run.gpx").string());
   EXPECT_EQ(gpx.exit_code, 2);
   EXPECT_NE(gpx.err.find("has no \"origin\""), std::string::npos) << gpx.err;

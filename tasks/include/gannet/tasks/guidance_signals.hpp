@@ -23,6 +23,11 @@ struct GuidanceCommand {
   double heading_rad = 0.0;      ///< desired heading, from north clockwise
   double speed_mps = 0.0;        ///< desired surge speed through the water (may be < 0: astern)
   double yaw_rate_ff_rps = 0.0;  ///< expected yaw rate of the reference (curvature × speed)
+  /// Setpoint: turn first — the speed controller scales speed_mps by the cosine of the error
+  /// between this heading and the vehicle's (clamped at 0), so the vehicle turns before it
+  /// runs on (the path laws' capture). Applied where the command is executed, so a heading
+  /// that collision avoidance substituted is the one judged, not the law's own.
+  bool turn_first = false;
   double port_n = 0.0;           ///< Mode::Thrust only
   double stbd_n = 0.0;           ///< Mode::Thrust only
 };

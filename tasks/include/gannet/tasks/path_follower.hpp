@@ -20,9 +20,10 @@ namespace gannet::tasks {
 ///  * end reached (past the last point, or within `arrival_radius_m` of it) → event Done
 ///    "path.complete" (once) and command Stop (zero thrust: the vehicle coasts to rest instead
 ///    of hunting for a goal that is behind it), unless the law handles the end itself;
-///  * capture law (Setpoint commands, `corner_radius_m` > 0): the speed is scaled by the cosine
-///    of the heading error (clamped at 0: a leg far off the bow is turned onto before moving
-///    along it), and limited before a corner of the path to what lets the vehicle turn onto
+///  * capture law (Setpoint commands, `corner_radius_m` > 0): the command asks for the speed to
+///    be scaled by the cosine of the heading error (GuidanceCommand::turn_first, applied by the
+///    speed controller to the heading executed; clamped at 0: a leg far off the bow is turned
+///    onto before moving along it), and limits the speed before a corner of the path to what lets the vehicle turn onto
 ///    the next leg within about `corner_radius_m`, braking at `corner_decel_mps2`.
 /// update() is noexcept and allocation-free.
 class PathFollower : public SystemTask {
