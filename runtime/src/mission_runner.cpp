@@ -178,10 +178,11 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   }
   // Collision avoidance against the plan's obstacles: the hull (a disc of half its length)
   // keeps limits.safety_distance_m (default three lengths) from an obstacle's edge.
-  safety_distance_m_ = plan_.limits.safety_distance_m.value_or(missions::kDefaultSafetyLengths * vehicle_.length_m);
   {
+    const double safety_distance_m =
+        plan_.limits.safety_distance_m.value_or(missions::kDefaultSafetyLengths * vehicle_.length_m);
     avoid_horizon_m_ = std::max(150.0, 60.0 * max_speed_mps_);  // a minute ahead at top speed
-    tasks::ParamSet p{{"clearance_m", safety_distance_m_},
+    tasks::ParamSet p{{"clearance_m", safety_distance_m},
                       {"hull_radius_m", 0.5 * vehicle_.length_m},
                       {"lookahead_m", avoid_horizon_m_},
                       {"detection_range_m", avoid_horizon_m_}};
@@ -517,19 +518,6 @@ math::Vec2 MissionRunner::position() const noexcept {
 
 math::Vec2 MissionRunner::est_position() const noexcept { return nav_.valid ? nav_.pos_ned_m : position(); }
 
-double MissionRunner::distance_to_boundary(const math::Vec2& p) const noexcept {
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < fence_.size(); ++i) {
-    const auto& a = fence_[i];
-    const auto& b = fence_[(i + 1) % fence_.size()];
-    const math::Vec2 va(a.north_m, a.east_m), ab = math::Vec2(b.north_m, b.east_m) - va;
-    const double len2 = ab.squaredNorm();
-    const double t = len2 > 1e-12 ? std::clamp((p - va).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    best = std::min(best, (va + t * ab - p).norm());
-  }
-  return best;
-}
-
 void MissionRunner::supervise() {
   if (options_.io) options_.io->poll_events(io_events_);
   if (fence_.size() >= 3) {
@@ -539,7 +527,7 @@ void MissionRunner::supervise() {
     if (!geofence_reported_ && !inside) {
       geofence_reported_ = true;
       if (ev_geofence_) pending_.push_back(*ev_geofence_);
-    } else if (geofence_reported_ && inside && distance_to_boundary(est) >= kGeofenceRearm_m) {
+    } else if (geofence_reported_ && inside && missions::polygon_distance_m({est.x(), est.y()}, fence_) >= kGeofenceRearm_m) {
       // Re-armed with hysteresis: back inside by a margin, so noise on the line cannot
       // raise a breach every period.
       geofence_reported_ = false;
@@ -682,17 +670,17 @@ void MissionRunner::avoid(std::size_t step) {
   if (obstacles_.empty() || !nav_.valid) return;
   using Mode = tasks::GuidanceCommand::Mode;
   if (guidance_.mode != Mode::Setpoint && guidance_.mode != Mode::Thrust) return;  // nothing steers
-  for (std::size_t k = 0; k < obstacles_.size(); ++k) {
-    const missions::PlanObstacle& ob = plan_.obstacles[k];
-    obstacles_[k].vel_ned_mps = {ob.vel_north_mps, ob.vel_east_mps};
-    obstacles_[k].centre_ned_m = math::Vec2(ob.center.ned.north_m, ob.center.ned.east_m) + t_s_ * obstacles_[k].vel_ned_mps;
-  }
-  std::array<math::Vec2, tasks::ObstacleAvoidance::kMaxPathPoints> ahead;
-  std::size_t n = 0;
-  if (step < behaviours_.size() && behaviours_[step] && behaviours_[step]->motion())
-    n = behaviours_[step]->path_ahead(avoid_horizon_m_, ahead);
   TaskSlot& slot = slots_[kAvoidSlot];
-  run_task(slot, [&] {
+  run_task(slot, [&] {  // the obstacles' places and the path ahead only when the task is due
+    for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+      const missions::PlanObstacle& ob = plan_.obstacles[k];
+      obstacles_[k].vel_ned_mps = {ob.vel_north_mps, ob.vel_east_mps};
+      obstacles_[k].centre_ned_m = math::Vec2(ob.center.ned.north_m, ob.center.ned.east_m) + t_s_ * obstacles_[k].vel_ned_mps;
+    }
+    std::array<math::Vec2, tasks::ObstacleAvoidance::kMaxPathPoints> ahead;
+    std::size_t n = 0;
+    if (step < behaviours_.size() && behaviours_[step] && behaviours_[step]->motion())
+      n = behaviours_[step]->path_ahead(avoid_horizon_m_, ahead);
     avoid_.set_nav(nav_);
     avoid_.set_obstacles(obstacles_.data(), obstacles_.size());
     avoid_.set_path_ahead(ahead.data(), n);

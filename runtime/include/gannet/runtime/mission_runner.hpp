@@ -288,8 +288,6 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Where the vehicle is: the simulator's truth, or the estimate on live navigation.
   math::Vec2 position() const noexcept;
   math::Vec2 est_position() const noexcept;
-  /// Distance from `p` to the geofence's boundary.
-  double distance_to_boundary(const math::Vec2& p) const noexcept;
 
   const missions::CompiledMission& mission_;
   const missions::Plan& plan_;
@@ -317,7 +315,6 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Between the running step's law and the controllers (plan obstacles, the path ahead).
   tasks::ObstacleAvoidance avoid_;
   std::vector<tasks::Obstacle> obstacles_;  ///< the plan's, moved to their place each period
-  double safety_distance_m_ = 0;
   double avoid_horizon_m_ = 150;  ///< how much of the path ahead is tested
   bool avoiding_ = false;
   bool emergency_ = false;
