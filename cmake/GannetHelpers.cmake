@@ -31,12 +31,17 @@ endfunction()
 # gannet_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s])
 # One GoogleTest executable; each TEST becomes a ctest case carrying the labels.
 function(gannet_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;COST" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
+  endif()
+  # COST: the expected seconds of each of its tests. ctest starts the costliest first, so on a
+  # clean clone (no CTestCostData yet) the long ones do not form a tail at the end of the run.
+  if(NOT ARG_COST)
+    set(ARG_COST 0)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main gannet_warnings)
@@ -44,7 +49,7 @@ function(gannet_add_test name)
     GANNET_SHARED_DIR="${GANNET_SHARED_DIR}" GANNET_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   include(GoogleTest)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} COST ${ARG_COST}
     DISCOVERY_TIMEOUT 60)
   # The fast labels' executables, for the `fast_tests` target (the sanitizer pass builds only them).
   if("unit" IN_LIST ARG_LABELS OR "mcc" IN_LIST ARG_LABELS)

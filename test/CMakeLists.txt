@@ -22,5 +22,5 @@ add_custom_target(fast_tests DEPENDS ${gannet_fast_tests} gannet)
 # Fuzz smoke run: both libFuzzer targets (fuzz/) built with clang+ASan+UBSan, 10 s each
 # (scripts/fuzz.sh SECONDS runs them longer).
 add_test(NAME Fuzz.PnmlReaderAndPlanChecker COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 10)
-set_tests_properties(Fuzz.PnmlReaderAndPlanChecker PROPERTIES LABELS fuzz TIMEOUT 900
+set_tests_properties(Fuzz.PnmlReaderAndPlanChecker PROPERTIES LABELS fuzz TIMEOUT 900 COST 240
   ENVIRONMENT "GANNET_SHARED_DIR=${GANNET_SHARED_DIR}")

@@ -11,6 +11,7 @@ target_compile_definitions(exchange_cli_test PRIVATE GANNET_BINARY="$<TARGET_FIL
 # gannet hil + gannet run --config on an slcan pty and an NMEA pty, the survey flown in real time
 # (about 4 minutes), cross-track compared with gannet sim's.
 find_package(SQLite3 REQUIRED)
-gannet_add_test(hil_mission_test SOURCES hil_mission_test.cpp DEPS nlohmann_json::nlohmann_json SQLite::SQLite3 LABELS integration TIMEOUT 600)
+gannet_add_test(hil_mission_test SOURCES hil_mission_test.cpp DEPS nlohmann_json::nlohmann_json SQLite::SQLite3 LABELS integration TIMEOUT 600
+                COST 200)
 add_dependencies(hil_mission_test gannet)
 target_compile_definitions(hil_mission_test PRIVATE GANNET_BINARY="$<TARGET_FILE:gannet>")

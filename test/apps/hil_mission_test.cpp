@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -21,6 +22,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -46,23 +48,31 @@ struct Process {
   }
 };
 
-/// Starts `gannet args...` with stdout on a pipe and stderr to `err`.
+/// Starts `gannet args...` with stdout on a pipe and stderr to `err`. Everything the child
+/// needs is built before fork(): the flights run on threads at once, and between fork and exec
+/// a child of a threaded process may only make async-signal-safe calls.
 void spawn(Process& p, std::vector<std::string> args, const fs::path& err) {
+  std::string bin = kGannet.string();
+  std::vector<char*> argv;
+  argv.push_back(bin.data());
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::vector<std::string> env_strings = {"GANNET_TOKEN=hil-test-token"};
+  for (char** e = environ; *e; ++e)
+    if (std::string_view(*e).rfind("GANNET_TOKEN=", 0) != 0) env_strings.emplace_back(*e);
+  std::vector<char*> envp;
+  for (auto& e : env_strings) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  const std::string err_path = err.string();
   int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
+  ASSERT_EQ(::pipe2(fds, O_CLOEXEC), 0);
   p.pid = ::fork();
   ASSERT_GE(p.pid, 0);
   if (p.pid == 0) {
-    ::dup2(fds[1], 1);
-    std::freopen(err.c_str(), "w", stderr);
-    ::close(fds[0]);
-    std::vector<char*> argv;
-    std::string bin = kGannet.string();
-    argv.push_back(bin.data());
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::setenv("GANNET_TOKEN", "hil-test-token", 1);
-    ::execv(bin.c_str(), argv.data());
+    ::dup2(fds[1], 1);  // dup2 clears close-on-exec on the copy
+    const int fd = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd >= 0) ::dup2(fd, 2);
+    ::execve(bin.c_str(), argv.data(), envp.data());
     ::_exit(127);
   }
   ::close(fds[1]);
@@ -378,16 +388,29 @@ void fly_survey(bool via_gpsd, bool kill_halfway = false) {
   fs::remove_all(dir);
 }
 
-TEST(GannetHil, TheOnboardStackFliesTheSurveyOnNmeaAndCanToCompleted) { fly_survey(false); }
-
-// kill -9 of the onboard process halfway along the first transect, then a restart with the
-// same config and run log: the run is restored from its checkpoint (docs/runtime.md, "with real
-// drivers in the loop") and flown to completed.
-TEST(GannetHil, KilledHalfwayTheOnboardStackRestoresTheRunAndCompletesIt) { fly_survey(false, true); }
-
-TEST(GannetHil, TheSameWithGpsdBetweenTheReceiverAndTheOnboardStack) {
-  if (!have_gpsd()) GTEST_SKIP() << "gpsd not installed (apt-get install gpsd)";
-  fly_survey(true);
+// Three flights of the survey, at once: each is real time and mostly waits, so one test
+// flies them side by side (separate boats, ptys, ports and run logs) instead of one after the
+// other. Each flight's failures are reported under its own name.
+//   direct: Gannet reads the NMEA pty itself;
+//   kill -9: the onboard process is killed halfway along the first transect and restarted
+//            with the same config and run log: the run is restored from its checkpoint
+//            (docs/runtime.md, "with real drivers in the loop") and flown to completed;
+//   gpsd:   a real gpsd between the GNSS receiver and the onboard stack.
+TEST(GannetHil, TheOnboardStackFliesTheSurveyDirectAcrossAKillNineAndThroughGpsd) {
+  auto flight = [](const char* name, bool via_gpsd, bool kill_halfway) {
+    return std::thread([=] {
+      SCOPED_TRACE(name);
+      fly_survey(via_gpsd, kill_halfway);
+    });
+  };
+  std::vector<std::thread> flights;
+  flights.push_back(flight("direct", false, false));
+  flights.push_back(flight("kill -9", false, true));
+  if (have_gpsd())
+    flights.push_back(flight("gpsd", true, false));
+  else
+    std::printf("gpsd not installed (apt-get install gpsd): the gpsd flight is skipped\n");
+  for (auto& f : flights) f.join();
 }
 
 // The boat's CAN side against an independent slcan implementation: python-can on the boat's

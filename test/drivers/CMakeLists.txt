@@ -77,4 +77,4 @@ set_tests_properties(cli.drivers.bad_config PROPERTIES LABELS unit WILL_FAIL TRU
 
 # Fuzz smoke run of the NMEA and slcan decoders (fuzz/nmea_fuzz.cpp, clang+libFuzzer+ASan+UBSan), 20 s.
 add_test(NAME Fuzz.NmeaAndSlcanDecoders COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_nmea_fuzz.sh 10)
-set_tests_properties(Fuzz.NmeaAndSlcanDecoders PROPERTIES LABELS fuzz TIMEOUT 900)
+set_tests_properties(Fuzz.NmeaAndSlcanDecoders PROPERTIES LABELS fuzz TIMEOUT 900 COST 45)
