@@ -9,6 +9,7 @@ gannet_add_library(math
     src/diagnostic.cpp
     src/statistics.cpp
     src/geodesy.cpp
+    src/energy.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS ${GeographicLib_LIBRARIES}
 )

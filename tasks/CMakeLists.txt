@@ -24,5 +24,7 @@ gannet_add_library(tasks
     src/serret_frenet_guidance.cpp
     src/obstacle_avoidance.cpp
     src/station_keeping.cpp
+    # supervisors (issue 13)
+    src/battery_monitor.cpp
   PUBLIC_DEPS gannet::math
 )

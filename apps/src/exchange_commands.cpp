@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/runtime/vehicle.hpp"
 #include "gannet/missions/checker.hpp"
 #include "gannet/missions/qgc_plan.hpp"
 #include "gannet/storage/database.hpp"
@@ -63,19 +64,9 @@ void print(const char* what, const math::Diagnostics& ds) {
   for (const auto& d : ds) std::fprintf(stderr, "%s: %s\n", what, d.to_string().c_str());
 }
 
-missions::VehicleLookup lookup_for(const drivers::VehicleDefinition& v) {
-  // As `gannet plan check`: the vehicle's model top speed and a turn of about two hull lengths.
-  const missions::VehicleLimits limits{v.model_max_speed_mps(), 2.0 * v.length_m};
-  return [limits](const std::string&) -> std::optional<missions::VehicleLimits> { return limits; };
-}
+missions::VehicleLookup lookup_for(const drivers::VehicleDefinition& v) { return runtime::vehicle_lookup(v); }
 
-missions::VehicleLookup any_vehicle() {
-  return [](const std::string& name) -> std::optional<missions::VehicleLimits> {
-    const auto r = drivers::resolve_vehicle(name);
-    if (!r.ok()) return std::nullopt;
-    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
-  };
-}
+missions::VehicleLookup any_vehicle() { return runtime::vehicle_lookup(); }
 
 struct ImportArgs {
   std::string file, output, vehicle = "delfim", name;

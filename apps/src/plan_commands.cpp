@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "gannet/drivers/vehicle_definition.hpp"
+#include "gannet/runtime/vehicle.hpp"
 #include "gannet/engine/pnml.hpp"
 #include "gannet/missions/checker.hpp"
 #include "gannet/missions/primitive_reference.hpp"
@@ -22,15 +23,7 @@ namespace {
 
 using nlohmann::json;
 
-missions::VehicleLookup vehicle_lookup() {
-  return [](const std::string& name) -> std::optional<missions::VehicleLimits> {
-    const auto r = drivers::resolve_vehicle(name);
-    if (!r.ok()) return std::nullopt;
-    // Turning: the tightest circle a differential-thrust hull flies at cruise is about two
-    // hull lengths (REFERENCE.md §2.3 uses a search ball of 2 L for the same reason).
-    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
-  };
-}
+using runtime::vehicle_lookup;
 
 bool read_file(const std::string& path, std::string& text) {
   std::ifstream in(path, std::ios::binary);
@@ -48,6 +41,8 @@ void print_text(const missions::CheckReport& r) {
               !r.valid() ? "INVALID" : r.verified() ? "valid and verified" : "valid, VERIFICATION FAILED");
   std::printf("  %zu steps, %.0f m, about %.0f s", r.stats.steps, r.stats.length_m, r.stats.duration_s);
   if (r.stats.survey_lines > 0) std::printf(", %zu survey lines", r.stats.survey_lines);
+  if (r.stats.energy_wh >= 0)
+    std::printf(", about %.0f Wh of the battery's %.0f Wh", r.stats.energy_wh, r.stats.battery_wh);
   std::printf("\n");
   if (r.verification.ran) {
     const auto& v = r.verification;

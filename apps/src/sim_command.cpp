@@ -39,6 +39,8 @@ struct SimArgs {
   double speedup = 0;  // 0: as fast as possible
   bool realtime = false;
   double after_s = 0;  // keep simulating this long after the end, holding station
+  double charge_pct = 100;  // battery state of charge at the start
+  std::vector<std::string> gps_outages;  // FROM:TO, seconds of mission time
   std::string db;
   std::string report;
   std::string svg;
@@ -91,6 +93,8 @@ json report_json(const runtime::RunReport& r) {
           {"dock_rel_speed_mps", opt(r.dock_rel_speed_mps)},
           {"miss_distance_m", opt(r.miss_distance_m)},
           {"hold_after_max_m", opt(r.hold_after_max_m)},
+          {"energy_used_wh", opt(r.energy_used_wh)},
+          {"battery_soc_end", opt(r.battery_soc_end)},
           {"time_limited", r.time_limited},
           {"cycles", r.cycles}};
 }
@@ -302,6 +306,17 @@ int run_sim(const SimArgs& a) {
                  a.current.c_str());
     return kExitUsage;
   }
+  std::vector<std::pair<double, double>> outages;
+  for (const std::string& w : a.gps_outages) {
+    double from = 0, to = 0;
+    char tail = 0;
+    if (std::sscanf(w.c_str(), "%lf:%lf%c", &from, &to, &tail) != 2 || !(from >= 0) || !(to > from)) {
+      std::fprintf(stderr, "gannet sim: --gps-outage expects FROM:TO in seconds of mission time, FROM < TO, e.g. 300:420 (got \"%s\")\n",
+                   w.c_str());
+      return kExitUsage;
+    }
+    outages.emplace_back(from, to);
+  }
   if (a.speedup < 0 || (a.speedup > 0 && a.realtime)) {
     std::fprintf(stderr, "gannet sim: give either --realtime or --speedup X (X > 0)\n");
     return kExitUsage;
@@ -319,7 +334,7 @@ int run_sim(const SimArgs& a) {
       const auto r = drivers::resolve_vehicle(a.vehicle.empty() ? plan_vehicle : a.vehicle);
       if (!r.ok()) return std::nullopt;
       vehicle = *r.vehicle;
-      return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
+      return runtime::vehicle_limits(*r.vehicle);
     };
     check.emplace(missions::check_plan(ss.str(), a.plan, lookup));
     for (const auto& d : check->warnings) std::fprintf(stderr, "warning: %s\n", d.to_string().c_str());
@@ -346,6 +361,8 @@ int run_sim(const SimArgs& a) {
   vo.log_telemetry_hz = a.log_rate_hz;
   vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
   vo.sim.after_s = a.after_s;
+  vo.sim.battery_charge = a.charge_pct / 100.0;
+  vo.sim.gps_outages = outages;
   // Served runs are watched: real time unless --speedup says otherwise.
   vo.speedup = a.realtime ? 1.0 : a.speedup > 0 ? a.speedup : serving ? 1.0 : 0.0;
   block_stop_signals();  // before any thread starts: SIGINT/SIGTERM come to wait_for_signal
@@ -495,6 +512,11 @@ void register_sim_command(CLI::App& app, int& exit_code) {
   sim->add_option("--after", a->after_s,
                   "Keep simulating S seconds of mission time after the end, holding station (report: hold_after_max_m)")
       ->check(CLI::Range(0.0, 86400.0));
+  sim->add_option("--charge", a->charge_pct,
+                  "Battery state of charge at the start, percent (the vehicle file's battery; default full)")
+      ->check(CLI::Range(0.0, 100.0));
+  sim->add_option("--gps-outage", a->gps_outages,
+                  "FROM:TO seconds of mission time without GPS fixes (repeatable), to rehearse the navigation supervisor");
   sim->add_option("--svg", a->svg, "Draw plan, obstacles and true/estimated track (SVG)");
   sim->add_flag("--quiet", a->quiet, "No progress or summary");
   sim->add_option("--serve", a->serve.listen,

@@ -39,6 +39,7 @@ struct FieldSpec {
   double math::HullCoefficients::*hull = nullptr;
   double ThrusterSpec::*thruster = nullptr;
   bool optional = false;  ///< may be left out (the member keeps its default)
+  double math::BatterySpec::*battery = nullptr;
 };
 
 const std::vector<UnitFactor> kMass{{"kg", 1.0}};
@@ -55,10 +56,14 @@ const std::vector<UnitFactor> kCubicDamp{{"N*s^3/m^3", 1.0}};
 const std::vector<UnitFactor> kYawLinDamp{{"N*m*s", 1.0}};
 const std::vector<UnitFactor> kYawQuadDamp{{"N*m*s^2", 1.0}};
 const std::vector<UnitFactor> kYawCubicDamp{{"N*m*s^3", 1.0}};
+const std::vector<UnitFactor> kEnergy{{"J", 1.0}, {"Wh", math::kJoulesPerWattHour}, {"kWh", 1000.0 * math::kJoulesPerWattHour}};
+const std::vector<UnitFactor> kPower{{"W", 1.0}, {"kW", 1000.0}};
+const std::vector<UnitFactor> kFraction{{"1", 1.0}, {"%", 0.01}};
 
 using HC = math::HullCoefficients;
 using VD = VehicleDefinition;
 using TS = ThrusterSpec;
+using BS = math::BatterySpec;
 
 const std::vector<FieldSpec>& field_specs() {
   // Ranges reject impossible values and obvious unit slips (a 0.7 kg or 7e6 kg boat); the
@@ -85,6 +90,15 @@ const std::vector<FieldSpec>& field_specs() {
       {"thrusters", "max_reverse", kForce, 0.0, 1e7, true, nullptr, nullptr, &TS::max_reverse_n},
       {"thrusters", "time_constant", kTime, 0.0, 30.0, true, nullptr, nullptr, &TS::time_constant_s},
       {"thrusters", "max_rate", kForceRate, 0.0, 1e7, false, nullptr, nullptr, &TS::max_rate_nps, true},
+      // "battery" is optional as a whole (no battery: no energy supervision); inside it the
+      // capacity and hotel load are required, the rest have defaults (math/energy.hpp).
+      {"battery", "capacity", kEnergy, 0.0, 1e10, false, nullptr, nullptr, nullptr, false, &BS::capacity_j},
+      {"battery", "hotel_load", kPower, 0.0, 1e6, true, nullptr, nullptr, nullptr, false, &BS::hotel_w},
+      {"battery", "reserve", kFraction, 0.0, 0.9, true, nullptr, nullptr, nullptr, true, &BS::reserve_fraction},
+      {"battery", "propeller_diameter", kLength, 0.0, 10.0, false, nullptr, nullptr, nullptr, true, &BS::propeller_diameter_m},
+      {"battery", "efficiency", kFraction, 0.0, 1.0, false, nullptr, nullptr, nullptr, true, &BS::efficiency},
+      // "supervision" is optional as a whole, and so is each of its fields.
+      {"supervision", "max_position_sigma", kLength, 0.0, 1000.0, false, &VD::max_position_sigma_m, nullptr, nullptr, true},
   };
   return specs;
 }
@@ -254,7 +268,7 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
   }
   const std::set<std::string> groups{"hull", "inertia", "damping", "thrusters"};
   v.check_known_keys(doc, "", {"format", "name", "description", "source", "notes", "navigation", "hull",
-                               "inertia", "damping", "thrusters"});
+                               "inertia", "damping", "thrusters", "battery", "supervision"});
 
   VehicleDefinition def;
   if (auto fmt = v.string_field(doc, "format", true); fmt && *fmt != kFormat) {
@@ -286,6 +300,33 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
     }
     v.check_known_keys(doc.at(group), "/" + group, known);
   }
+  if (doc.contains("supervision")) {
+    if (!doc.at("supervision").is_object()) {
+      v.add("vehicle.type", "/supervision", "must be an object");
+    } else {
+      std::set<std::string> known{"note"};
+      for (const auto& spec : field_specs())
+        if (spec.group == "supervision") known.insert(std::string(spec.key));
+      v.check_known_keys(doc.at("supervision"), "/supervision", known);
+    }
+  }
+  const bool has_battery = doc.contains("battery");
+  if (has_battery) {
+    if (!doc.at("battery").is_object()) {
+      v.add("vehicle.type", "/battery", "must be an object");
+    } else {
+      std::set<std::string> known{"source", "note"};
+      for (const auto& spec : field_specs())
+        if (spec.group == "battery") known.insert(std::string(spec.key));
+      v.check_known_keys(doc.at("battery"), "/battery", known);
+      const json& b = doc.at("battery");
+      if (!b.contains("source") || !b.at("source").is_string() || b.at("source").get<std::string>().empty())
+        v.add("vehicle.missing_field", "/battery/source",
+              "required string \"source\" is missing: say where the battery's figures come from (or that they are an assumption)");
+      else
+        def.battery_source = b.at("source").get<std::string>();
+    }
+  }
   for (const auto& spec : field_specs()) {
     const std::string group(spec.group);
     if (!doc.contains(group) || !doc.at(group).is_object()) continue;
@@ -294,6 +335,7 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
     if (spec.direct != nullptr) def.*spec.direct = *value;
     if (spec.hull != nullptr) def.hull.*spec.hull = *value;
     if (spec.thruster != nullptr) def.thrusters.*spec.thruster = *value;
+    if (spec.battery != nullptr) def.battery.*spec.battery = *value;
   }
 
   if (v.diagnostics().empty()) {

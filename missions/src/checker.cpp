@@ -18,6 +18,9 @@ using engine::Tokens;
 using engine::TransitionId;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
+/// The current station keeping and waiting are costed against (REFERENCE.md's station-keeping
+/// figure: 0.3 m/s).
+constexpr double kHoldCurrent_mps = 0.3;
 
 double dist(Point2 a, Point2 b) { return std::hypot(a.north_m - b.north_m, a.east_m - b.east_m); }
 
@@ -55,6 +58,31 @@ struct Estimator {
 
   double transit_speed() const { return std::max(0.1, 0.8 * vehicle.max_speed_mps); }
 
+  // Energy (math/energy.hpp), when the vehicle has a battery: the hotel load over the elapsed
+  // time plus each motion step's propulsion at its speed through the water (parallel
+  // branches' propulsion summed: an upper bound). Checked at each primitive's end, as the
+  // onboard supervisor checks it continuously: what has been drawn plus the cheapest way home
+  // from there must leave the reserve. The first step where it does not is reported.
+  double elapsed_s = 0;
+  double propulsion_j = 0;
+  const PlanStep* runs_out = nullptr;
+  double runs_out_drawn_j = 0, runs_out_return_j = 0;
+  double propulsion_w(double speed) const {
+    return vehicle.battery ? math::cruise_power_w(*vehicle.battery, vehicle.hull, speed) - vehicle.battery->hotel_w : 0.0;
+  }
+  double used_j() const { return vehicle.battery ? vehicle.battery->hotel_w * elapsed_s + propulsion_j : 0.0; }
+  void check_energy(const PlanStep& s) {
+    if (!vehicle.battery || runs_out != nullptr) return;
+    const double home = dist(pos, plan.home);
+    const double back =
+        plan.limits.return_speed_mps
+            ? math::transit_at(*vehicle.battery, vehicle.hull, std::min(*plan.limits.return_speed_mps, vehicle.max_speed_mps), home)
+                  .energy_j
+            : math::cheapest_transit(*vehicle.battery, vehicle.hull, vehicle.max_speed_mps, home).energy_j;
+    if (used_j() + back > vehicle.battery->capacity_j - vehicle.battery->reserve_j())
+      runs_out = &s, runs_out_drawn_j = used_j(), runs_out_return_j = back;
+  }
+
   // Returns {length, duration} of a sequence, moving pos.
   std::pair<double, double> sequence(const std::vector<PlanStep>& steps, std::vector<std::pair<const PlanStep*, double>>* durations) {
     double len = 0, dur = 0;
@@ -73,14 +101,17 @@ struct Estimator {
     switch (s.type) {
       case PlanStep::Type::Parallel: {
         const Point2 from = pos;
+        const double began = elapsed_s;
         double longest = 0;
         for (const auto& branch : s.branches) {
           pos = from;
+          elapsed_s = began;
           auto [l, d] = sequence(branch, durations);
           len += l;
           longest = std::max(longest, d);
         }
         dur = longest;
+        elapsed_s = began + longest;
         break;
       }
       case PlanStep::Type::Repeat:
@@ -136,6 +167,19 @@ struct Estimator {
           dur = s.number("duration_s");
         }
         motion_dur = s.kind->motion ? dur : 0;
+        // Propulsion: path steps at their speed; station keeping and waiting at the power
+        // that stems kHoldCurrent_mps (the current station keeping is specified for), after
+        // the transit to the station; dock and intercept at the transit speed.
+        if (s.kind->motion) {
+          double moving_s = len > 0 ? std::min(dur, len / std::max(0.1, speed)) : 0.0;
+          double moving_speed = speed;
+          if (k == "station_keep" || k == "dock" || k == "intercept") moving_speed = transit_speed(), moving_s = len / transit_speed();
+          propulsion_j += propulsion_w(moving_speed) * moving_s + propulsion_w(kHoldCurrent_mps) * std::max(0.0, dur - moving_s);
+        } else if (k == "wait" && s.number("drift", 0.0) == 0.0) {
+          propulsion_j += propulsion_w(kHoldCurrent_mps) * dur;
+        }
+        elapsed_s += dur;
+        check_energy(s);
         break;
       }
     }
@@ -564,6 +608,23 @@ CheckReport check_plan(std::string_view text, std::string_view source, const Veh
   report.stats = est.stats;
   report.stats.length_m = len;
   report.stats.duration_s = dur;
+  if (vehicle && vehicle->battery) {
+    const math::BatterySpec& b = *vehicle->battery;
+    report.stats.energy_wh = est.used_j() / math::kJoulesPerWattHour;
+    report.stats.battery_wh = b.capacity_j / math::kJoulesPerWattHour;
+    if (est.runs_out != nullptr) {
+      char msg[400];
+      std::snprintf(msg, sizeof msg,
+                    "the battery cannot fly this plan: by the end of step \"%s\" it has drawn about %.0f Wh and the "
+                    "way home from there needs %.0f Wh more, beyond the %.0f Wh usable (capacity %.0f Wh less its "
+                    "%.0f %% reserve)",
+                    est.runs_out->id.c_str(), est.runs_out_drawn_j / math::kJoulesPerWattHour,
+                    est.runs_out_return_j / math::kJoulesPerWattHour,
+                    (b.capacity_j - b.reserve_j()) / math::kJoulesPerWattHour, b.capacity_j / math::kJoulesPerWattHour,
+                    100.0 * b.reserve_fraction);
+      report.errors.push_back({"energy.insufficient", est.runs_out->pointer, msg, report.plan->source});
+    }
+  }
   if (report.plan->limits.max_duration_s && dur > *report.plan->limits.max_duration_s)
     report.errors.push_back({"plan.too_long", "/limits/max_duration_s",
                              "the plan needs about " + std::to_string(static_cast<long>(std::lround(dur))) +

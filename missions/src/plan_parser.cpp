@@ -170,8 +170,8 @@ class Parser {
       error("plan.type", "", "a plan is a JSON object, found " + type_name(doc));
       return;
     }
-    check_keys(doc, "", {"gannet_plan", "name", "description", "vehicle", "origin", "start", "limits", "targets",
-                         "obstacles", "steps", "on_abort", "on_link_lost"},
+    check_keys(doc, "", {"gannet_plan", "name", "description", "vehicle", "origin", "start", "home", "limits", "targets",
+                         "obstacles", "steps", "on_abort", "on_link_lost", "on_nav_degraded"},
                "the plan");
     if (!doc.contains("gannet_plan")) {
       error("plan.missing_field", "/gannet_plan", "missing \"gannet_plan\": 1 (the plan format version)");
@@ -203,6 +203,9 @@ class Parser {
     }
     if (doc.contains("start"))
       if (auto p = point(doc["start"], "/start")) plan.start = p->ned;
+    plan.home = plan.start;
+    if (doc.contains("home"))
+      if (auto p = point(doc["home"], "/home")) plan.home = p->ned;
 
     if (doc.contains("limits")) limits(doc["limits"]);
     if (doc.contains("targets")) targets(doc["targets"]);
@@ -215,6 +218,13 @@ class Parser {
       if (doc["steps"].is_array() && doc["steps"].empty()) error("plan.no_steps", "/steps", "a plan needs at least one step");
     }
     if (doc.contains("on_abort")) plan.on_abort = step_list(doc["on_abort"], "/on_abort", true);
+    if (doc.contains("on_nav_degraded") &&
+        expect_type(doc["on_nav_degraded"], "/on_nav_degraded", json::value_t::string, "a string")) {
+      const std::string v = doc["on_nav_degraded"];
+      if (v == "abort") plan.on_nav_degraded = NavDegradedPolicy::Abort;
+      else if (v == "hold") plan.on_nav_degraded = NavDegradedPolicy::Hold;
+      else error("plan.bad_value", "/on_nav_degraded", "on_nav_degraded is \"abort\" or \"hold\", found \"" + v + "\"");
+    }
     if (doc.contains("on_link_lost") && expect_type(doc["on_link_lost"], "/on_link_lost", json::value_t::string, "a string")) {
       const std::string v = doc["on_link_lost"];
       if (v == "abort") plan.on_link_lost = LinkLostPolicy::Abort;
@@ -230,7 +240,9 @@ class Parser {
 
   void limits(const json& l) {
     if (!expect_type(l, "/limits", json::value_t::object, "an object")) return;
-    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps", "safety_distance_m", "link_timeout_s"}, "the limits");
+    check_keys(l, "/limits", {"geofence", "max_duration_s", "max_speed_mps", "safety_distance_m", "link_timeout_s",
+                                 "return_speed_mps", "nav_timeout_s"},
+               "the limits");
     PlanLimits& out = r_.plan.limits;
     if (l.contains("geofence")) {
       out.geofence = point_list(l["geofence"], "/limits/geofence", 3, "a geofence polygon");
@@ -244,6 +256,8 @@ class Parser {
     out.max_speed_mps = number_field(l, "/limits", "max_speed_mps", false, 0.01, 100.0, "m/s");
     out.safety_distance_m = number_field(l, "/limits", "safety_distance_m", false, 0.0, 10000.0, "m");
     out.link_timeout_s = number_field(l, "/limits", "link_timeout_s", false, 1.0, 86400.0, "s");
+    out.return_speed_mps = number_field(l, "/limits", "return_speed_mps", false, 0.05, 100.0, "m/s");
+    out.nav_timeout_s = number_field(l, "/limits", "nav_timeout_s", false, 0.1, 86400.0, "s");
   }
 
   void targets(const json& t) {

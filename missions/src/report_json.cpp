@@ -93,7 +93,9 @@ json check_report_json(const CheckReport& r) {
                {{"steps", r.stats.steps},
                 {"length_m", std::round(r.stats.length_m * 10) / 10},
                 {"duration_s", std::round(r.stats.duration_s)},
-                {"survey_lines", r.stats.survey_lines}}}};
+                {"survey_lines", r.stats.survey_lines},
+                {"energy_wh", r.stats.energy_wh >= 0 ? json(std::round(r.stats.energy_wh)) : json()},
+                {"battery_wh", r.stats.battery_wh >= 0 ? json(std::round(r.stats.battery_wh)) : json()}}}};
   if (r.mission) out["net"] = {{"places", r.mission->net.place_count()}, {"transitions", r.mission->net.transition_count()}};
   out["steps"] = steps_json(r.plan->steps);
   out["on_abort"] = steps_json(r.plan->on_abort);

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "gannet/math/angles.hpp"
+#include "gannet/math/energy.hpp"
 #include "gannet/missions/survey_grid.hpp"
 #include "gannet/primitives/primitive.hpp"
 #include "gannet/runtime/simulated_target.hpp"
@@ -108,7 +110,8 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
       ekf_(vehicle_.hull, vehicle_.thrusters),
       heading_(vehicle_.hull, vehicle_.thrusters),
       speed_(vehicle_.hull, vehicle_.thrusters),
-      allocation_(vehicle_.hull, vehicle_.thrusters) {
+      allocation_(vehicle_.hull, vehicle_.thrusters),
+      battery_(vehicle_.hull, vehicle_.battery) {
   max_speed_mps_ = vehicle_.model_max_speed_mps();
   {
     // The sustainable turn rate: yaw damping against the full differential moment (one
@@ -146,6 +149,8 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   ev_nav_fault_ = label("navigation.fault");
   ev_control_fault_ = label("control.fault");
   ev_actuators_fault_ = label("actuators.fault");
+  ev_battery_low_ = label("battery.low");
+  ev_nav_degraded_ = label("navigation.degraded");
   {
     const math::Duration guidance_period = seconds(1.0 / options_.guidance_rate_hz);
     std::size_t k = 0;
@@ -175,6 +180,24 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     avoid.name = "guidance.avoid";
     avoid.period = guidance_period;  // no fault event: its emergency stop is an alarm, not an abort
     avoid.budget = std::chrono::microseconds(20);
+    TaskSlot& battery = slots_[kBatterySlot];
+    battery.task = &battery_;
+    battery.name = "supervisor.battery";
+    battery.period = dt_;  // no fault event: the runner raises battery.low with its figures
+    battery.budget = std::chrono::microseconds(10);
+  }
+  // The battery supervisor: the way home is to the plan's home (default its start) at the
+  // plan's speed limit or the model's top speed.
+  {
+    const double top = std::min(max_speed_mps_, plan_.limits.max_speed_mps.value_or(max_speed_mps_));
+    tasks::ParamSet p{{"home_north_m", plan_.home.north_m},
+                      {"home_east_m", plan_.home.east_m},
+                      {"max_speed_mps", std::max(0.05, top)},
+                      {"return_speed_mps", std::min(top, plan_.limits.return_speed_mps.value_or(0.0))},
+                      {"initial_charge", options_.battery_charge}};
+    if (const auto diags = battery_.configure(p); !diags.empty())
+      throw std::invalid_argument("battery supervisor: " + diags[0].to_string());
+    battery_.start(math::Time{});
   }
   // Collision avoidance against the plan's obstacles: the hull (a disc of half its length)
   // keeps limits.safety_distance_m (default three lengths) from an obstacle's edge.
@@ -224,6 +247,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   pending_.reserve(64);
   io_events_.reserve(16);
   std::sort(options_.scripted_events.begin(), options_.scripted_events.end());
+  std::sort(options_.gps_outages.begin(), options_.gps_outages.end());
   planned_length_m_ = std::max(1.0, options_.planned_length_m);
   planned_duration_s_ = std::max(1.0, options_.planned_duration_s);
   time_limit_s_ = options_.time_limit_s > 0 ? options_.time_limit_s
@@ -290,6 +314,9 @@ RunnerState MissionRunner::state() const {
   st.last_seq = seq_;
   st.pos_ned_m = position();
   st.heading_rad = live_ ? nav_.heading_rad : sim_.truth().heading_rad;
+  st.energy_used_j = battery_.used_j();
+  st.battery_low = battery_low_reported_;
+  st.nav_degraded = nav_degraded_;
   return st;
 }
 
@@ -318,6 +345,9 @@ void MissionRunner::restore(const RunnerState& st) {
   init.heading_rad = st.heading_rad;
   sim_.reset(now_, init);
   last_pos_ = st.pos_ned_m;
+  battery_.set_used_j(st.energy_used_j);
+  battery_low_reported_ = st.battery_low;
+  nav_degraded_ = st.nav_degraded;
 }
 
 std::vector<TaskHealth> MissionRunner::task_health() const {
@@ -396,7 +426,7 @@ void MissionRunner::link_input(const std::string& input) {
     note("note", "link.regained");
     if (link_hold_) {
       link_hold_ = false;
-      post_now(std::string(missions::kEventResume));
+      if (!nav_hold_) post_now(std::string(missions::kEventResume));
     }
   }
 }
@@ -493,7 +523,13 @@ void MissionRunner::sense_and_estimate() {
   math::HeadingSample h;
   math::ImuSample m;
   math::DopplerSample d;
-  while (sensors_.pop_gps(now, g)) ekf_.push(g), cf_.push(g);
+  while (sensors_.pop_gps(now, g)) {
+    // A scripted outage (SimOptions::gps_outages) loses the fixes measured inside it.
+    const double t = std::chrono::duration<double>(g.stamp.time_since_epoch()).count();
+    while (outage_next_ < options_.gps_outages.size() && options_.gps_outages[outage_next_].second <= t) ++outage_next_;
+    if (outage_next_ < options_.gps_outages.size() && options_.gps_outages[outage_next_].first <= t) continue;
+    ekf_.push(g), cf_.push(g);
+  }
   while (sensors_.pop_heading(now, h)) ekf_.push(h), cf_.push(h);
   while (sensors_.pop_imu(now, m)) ekf_.push(m), cf_.push(m);
   while (sensors_.pop_doppler(now, d)) ekf_.push(d), cf_.push(d);
@@ -541,6 +577,62 @@ void MissionRunner::supervise() {
   if (plan_.limits.max_duration_s && !time_reported_ && t_s_ > *plan_.limits.max_duration_s) {
     time_reported_ = true;
     if (ev_time_exceeded_) pending_.push_back(*ev_time_exceeded_);
+  }
+  supervise_battery();
+  supervise_navigation();
+}
+
+void MissionRunner::supervise_navigation() {
+  const double sigma = nav_.valid ? std::max(nav_.pos_sigma_m.x(), nav_.pos_sigma_m.y()) : std::numeric_limits<double>::infinity();
+  const double timeout = plan_.limits.nav_timeout_s.value_or(missions::kDefaultNavTimeout_s);
+  const bool paused = executor_->tokens(mission_.places.paused) > 0;
+  if (!(sigma > vehicle_.max_position_sigma_m)) {
+    nav_bad_since_s_ = -1;
+    if (nav_degraded_) {
+      nav_degraded_ = false;
+      char detail[96];
+      std::snprintf(detail, sizeof detail, "{\"position_sigma_m\":%.2f}", sigma);
+      log_.push_back({++seq_, t_s_, "note", "navigation.recovered", "", detail});
+      if (nav_hold_) {
+        nav_hold_ = false;
+        if (!link_hold_) post_now(std::string(missions::kEventResume));
+      }
+    }
+    return;
+  }
+  if (nav_bad_since_s_ < 0) nav_bad_since_s_ = t_s_;
+  if (nav_degraded_ || t_s_ - nav_bad_since_s_ < timeout) return;
+  nav_degraded_ = true;
+  const bool hold = plan_.on_nav_degraded == missions::NavDegradedPolicy::Hold;
+  char sigma_text[32] = "null";  // no valid estimate at all
+  if (std::isfinite(sigma)) std::snprintf(sigma_text, sizeof sigma_text, "%.2f", sigma);
+  char detail[224];
+  std::snprintf(detail, sizeof detail,
+                "{\"reason\":\"position 1 sigma above %.1f m for %.0f s\",\"position_sigma_m\":%s,\"policy\":\"%s\"}",
+                vehicle_.max_position_sigma_m, timeout, sigma_text, hold ? "hold" : "abort");
+  log_.push_back({++seq_, t_s_, "alarm", "navigation.degraded", "", detail});
+  if (!hold) {
+    if (ev_nav_degraded_) pending_.push_back(*ev_nav_degraded_);  // preempt to on_abort, on dead reckoning
+  } else if (!paused) {
+    nav_hold_ = post_now(std::string(missions::kEventPause));  // keep station on dead reckoning
+  }
+}
+void MissionRunner::supervise_battery() {
+  if (!battery_.present()) return;
+  constexpr double kWh = math::kJoulesPerWattHour;
+  if (battery_.low() && !battery_low_reported_) {
+    battery_low_reported_ = true;
+    char detail[256];
+    std::snprintf(detail, sizeof detail,
+                  "{\"reason\":\"what is left no longer brings the vehicle home with the reserve\",\"remaining_wh\":%.1f,"
+                  "\"home_wh\":%.1f,\"reserve_wh\":%.1f}",
+                  battery_.remaining_j() / kWh, battery_.return_need_j() / kWh, battery_.reserve_j() / kWh);
+    log_.push_back({++seq_, t_s_, "alarm", "battery.low", "", detail});
+    if (ev_battery_low_) pending_.push_back(*ev_battery_low_);  // the supervisor event: preempt to on_abort
+  }
+  if (battery_.health().level == tasks::HealthLevel::Fault && !battery_empty_reported_) {
+    battery_empty_reported_ = true;
+    log_.push_back({++seq_, t_s_, "alarm", "battery.empty", "", "{\"reason\":\"the battery is flat: no thrust\"}"});
   }
 }
 
@@ -745,16 +837,22 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
   command_ = allocation_.command();
   command_.stamp = now_;
   if (!finished_) account_thrust();
+  math::ThrusterCommand applied = command_;
   if (options_.io) {
     // The drivers carry the command; what the actuators report applied is what moves the
     // simulated plant (when there is one) and what the EKF's model takes.
-    const math::ThrusterCommand applied = options_.io->actuate(command_, now_);
+    applied = options_.io->actuate(command_, now_);
     ekf_.push(applied);
     if (!live_) sim_.step(applied, dt_);
   } else {
-    ekf_.push(command_);
-    sim_.step(command_, dt_);
+    if (battery_empty_reported_) applied.port_n = applied.stbd_n = 0.0;  // a flat battery drives nothing
+    ekf_.push(applied);
+    sim_.step(applied, dt_);
   }
+  // The energy of what the thrusters applied, at the hull's speed through the water.
+  battery_.set_load(applied.port_n, applied.stbd_n, live_ ? nav_.vel_water_body_mps.x() : sim_.truth().nu_water.x());
+  battery_.set_nav(nav_);
+  run_task(slots_[kBatterySlot], [&] { battery_.update(now_, slots_[kBatterySlot].period); });
   now_ += dt_;
 }
 
@@ -799,6 +897,14 @@ void MissionRunner::account() {
   snap_.cmd_port_n = command_.port_n;
   snap_.cmd_stbd_n = command_.stbd_n;
   snap_.holding = holding();
+  if (battery_.present()) {
+    constexpr double kWh = math::kJoulesPerWattHour;
+    snap_.battery_soc = battery_.state_of_charge();
+    snap_.battery_remaining_wh = battery_.remaining_j() / kWh;
+    snap_.battery_needed_wh = (battery_.return_need_j() + battery_.reserve_j()) / kWh;
+    const double endurance = battery_.endurance_s();
+    snap_.battery_endurance_s = endurance >= 0 ? endurance : std::numeric_limits<double>::quiet_NaN();
+  }
   if (finished_) return;
   track_length_ += (pos - last_pos_).norm();
   last_pos_ = pos;
@@ -959,6 +1065,10 @@ RunReport MissionRunner::report() const {
   r.dock_rel_speed_mps = dock_rel_speed_;
   r.miss_distance_m = miss_distance_;
   r.hold_after_max_m = hold_after_max_;
+  if (battery_.present()) {
+    r.energy_used_wh = battery_.used_j() / math::kJoulesPerWattHour;
+    r.battery_soc_end = battery_.state_of_charge();
+  }
   r.time_limited = time_limited_;
   r.cycles = cycles_;
   return r;

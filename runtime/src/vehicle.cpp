@@ -25,6 +25,26 @@
 
 namespace gannet::runtime {
 
+missions::VehicleLimits vehicle_limits(const drivers::VehicleDefinition& v) {
+  missions::VehicleLimits l{v.model_max_speed_mps(), 2.0 * v.length_m};
+  if (v.battery.present()) l.battery = v.battery;
+  l.hull = v.hull;
+  return l;
+}
+
+missions::VehicleLookup vehicle_lookup() {
+  return [](const std::string& name) -> std::optional<missions::VehicleLimits> {
+    const auto r = drivers::resolve_vehicle(name);
+    if (!r.ok()) return std::nullopt;
+    return vehicle_limits(*r.vehicle);
+  };
+}
+
+missions::VehicleLookup vehicle_lookup(const drivers::VehicleDefinition& v) {
+  return [limits = vehicle_limits(v)](const std::string&) -> std::optional<missions::VehicleLimits> { return limits; };
+}
+
+
 namespace {
 
 using nlohmann::json;
@@ -129,10 +149,7 @@ struct Vehicle::Impl {
 
   // ---- plan store (caller threads) ----
   missions::VehicleLookup lookup() const {
-    const drivers::VehicleDefinition v = opt.vehicle;
-    return [v](const std::string&) -> std::optional<missions::VehicleLimits> {
-      return missions::VehicleLimits{v.model_max_speed_mps(), 2.0 * v.length_m};
-    };
+    return vehicle_lookup(opt.vehicle);
   }
 
   std::shared_ptr<const missions::CheckReport> checked_plan(const std::string& id) const {
@@ -222,6 +239,8 @@ struct Vehicle::Impl {
             {"clocks", clocks},
             {"running", running},
             {"pose", {{"n", st.pos_ned_m.x()}, {"e", st.pos_ned_m.y()}, {"heading_rad", st.heading_rad}}},
+            {"battery", {{"used_j", st.energy_used_j}, {"low", st.battery_low}}},
+            {"nav_degraded", st.nav_degraded},
             {"truth", {{"n", s.true_pos.x()}, {"e", s.true_pos.y()}, {"heading_rad", s.true_heading_rad}}}};
   }
 
@@ -248,6 +267,11 @@ struct Vehicle::Impl {
     st.last_seq = last_seq;
     st.pos_ned_m = {j.at("pose").at("n").get<double>(), j.at("pose").at("e").get<double>()};
     st.heading_rad = j.at("pose").at("heading_rad").get<double>();
+    if (j.contains("battery")) {  // checkpoints before the battery supervisor have none
+      st.energy_used_j = j.at("battery").at("used_j").get<double>();
+      st.battery_low = j.at("battery").at("low").get<bool>();
+    }
+    st.nav_degraded = j.value("nav_degraded", false);
     return st;
   }
 

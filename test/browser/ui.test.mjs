@@ -281,6 +281,13 @@ test("upload the example survey from a file, start it, the vehicle moves and ste
   });
   await page.waitForFunction(() => Number(document.querySelector(".plots").dataset.samples) > 10, null, { timeout: 20000 });
   assert.ok(await page.locator("path.track-est").getAttribute("d"), "estimated track drawn");
+  // The battery as the server reports it (Morvarid carries one): state of charge in the panel.
+  const battery = (await api("/api/status")).body.battery;
+  assert.ok(battery && battery.soc_pct > 0 && battery.soc_pct <= 100, `status battery ${JSON.stringify(battery)}`);
+  await page.waitForFunction(() => /^\d+(\.\d)? % · .* left, home \+ reserve /.test(document.querySelector('[data-testid="battery"]').textContent),
+    null, { timeout: 10000 }).catch(async () => {
+    throw new Error(`battery reads "${await byTestId("battery").textContent()}"`);
+  });
   // Task health as the server reports it, one row per task.
   const tasks = (await api("/api/status")).body.tasks.map((t) => t.name);
   assert.ok(tasks.length > 0, "the server reports task health");

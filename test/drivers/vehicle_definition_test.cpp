@@ -147,6 +147,53 @@ TEST(VehicleDefinition, ThrusterRateLimitIsOptionalAndConverted) {
   EXPECT_EQ(d.pointer, "/thrusters/max_rate/unit");
 }
 
+TEST(VehicleDefinition, BatteryIsOptionalConvertedAndNeedsItsSource) {
+  json j = morvarid_json();
+  const auto b = parse(j).vehicle.value().battery;
+  EXPECT_DOUBLE_EQ(b.capacity_j, 8.0 * 3.6e6);  // seed 000 §2.1: 8 kWh
+  EXPECT_DOUBLE_EQ(b.hotel_w, 80.0);
+  EXPECT_DOUBLE_EQ(b.reserve_fraction, 0.15);  // given in %
+  EXPECT_FALSE(parse(j).vehicle.value().battery_source.empty());
+  j["battery"]["capacity"] = {{"value", 500}, {"unit", "Wh"}};
+  j["battery"].erase("reserve");
+  j["battery"].erase("efficiency");
+  const auto d = parse(j).vehicle.value().battery;
+  EXPECT_DOUBLE_EQ(d.capacity_j, 1.8e6);
+  EXPECT_DOUBLE_EQ(d.reserve_fraction, 0.1);  // defaults
+  EXPECT_DOUBLE_EQ(d.efficiency, 0.5);
+  j.erase("battery");
+  EXPECT_FALSE(parse(j).vehicle.value().battery.present());  // no battery: not supervised
+
+  j = morvarid_json();
+  j["battery"].erase("source");
+  EXPECT_EQ(only(parse(j)).pointer, "/battery/source");
+  j = morvarid_json();
+  j["battery"]["efficiency"] = {{"value", 120}, {"unit", "%"}};
+  EXPECT_EQ(only(parse(j)).pointer, "/battery/efficiency/value");
+  j = morvarid_json();
+  j["battery"]["capacity"] = {{"value", 8}, {"unit", "Ah"}};
+  const auto unit = only(parse(j));
+  EXPECT_EQ(unit.pointer, "/battery/capacity/unit");
+  EXPECT_NE(unit.message.find("kWh"), std::string::npos) << unit.message;
+  j = morvarid_json();
+  j["battery"].erase("capacity");
+  EXPECT_EQ(only(parse(j)).pointer, "/battery/capacity");
+  j = morvarid_json();
+  j["battery"]["voltage"] = {{"value", 24}, {"unit", "V"}};
+  EXPECT_EQ(only(parse(j)).code, "vehicle.unknown_field");
+}
+
+TEST(VehicleDefinition, NavigationLimitIsOptional) {
+  json j = morvarid_json();
+  EXPECT_DOUBLE_EQ(parse(j).vehicle.value().max_position_sigma_m, 5.0);
+  j["supervision"] = {{"max_position_sigma", {{"value", 12}, {"unit", "m"}}}};
+  EXPECT_DOUBLE_EQ(parse(j).vehicle.value().max_position_sigma_m, 12.0);
+  j["supervision"]["max_heading_sigma"] = {{"value", 5}, {"unit", "deg"}};
+  const auto d = only(parse(j));
+  EXPECT_EQ(d.code, "vehicle.unknown_field");
+  EXPECT_EQ(d.pointer, "/supervision/max_heading_sigma");
+}
+
 TEST(VehicleDefinition, RejectsMassBelowHullMass) {
   json j = morvarid_json();
   j["inertia"]["m11"]["value"] = 600;  // below the 700 kg hull

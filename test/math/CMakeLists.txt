@@ -6,6 +6,7 @@ gannet_add_test(math_test
     random_test.cpp
     static_ring_test.cpp
     maneuvering_model_test.cpp
+    energy_test.cpp
   DEPS gannet::math
 )
 gannet_add_test(math_geodesy_test SOURCES geodesy_test.cpp DEPS gannet::math)

@@ -545,6 +545,57 @@ TEST(PlanExamples, EveryExampleRoundTripsThroughPnml) {
   }
 }
 
+// Energy (math/energy.hpp): with a battery the checker estimates what the plan draws, and at
+// each step's end whether the way home still leaves the reserve; the first step where it does
+// not is reported with its pointer.
+TEST(PlanCheck, EnergyInsufficientNamesTheStepWhereTheBatteryRunsOut) {
+  math::BatterySpec battery;
+  battery.hotel_w = 80;
+  battery.reserve_fraction = 0.1;
+  math::HullCoefficients hull;  // Morvarid's surge damping (REFERENCE.md §2.1)
+  hull.m11_kg = 735, hull.du = 73.5, hull.du2 = 14.7, hull.du3 = 7.35;
+  const double top = 3.8;
+  json plan = json::parse(R"({"gannet_plan": 1, "name": "far", "vehicle": "batteryboat", "steps": [
+      {"id": "a", "do": "goto", "to": {"n": 1000, "e": 0}, "speed_mps": 1.2},
+      {"id": "b", "do": "goto", "to": {"n": 2000, "e": 0}, "speed_mps": 1.2},
+      {"id": "c", "do": "goto", "to": {"n": 3000, "e": 0}, "speed_mps": 1.2}]})");
+  // What the plan has drawn by the end of b and c, plus the way home from there.
+  auto drawn = [&](double metres) { return math::cruise_power_w(battery, hull, 1.2) * metres / 1.2; };
+  auto home = [&](double metres) { return math::cheapest_transit(battery, hull, top, metres).energy_j; };
+  const double need_b = drawn(2000) + home(2000), need_c = drawn(3000) + home(3000);
+  battery.capacity_j = 0.5 * (need_b + need_c) / 0.9;  // enough for b, not for c
+  auto lookup = [&](const std::string&) -> std::optional<VehicleLimits> {
+    VehicleLimits v{top, 5.0};
+    v.battery = battery;
+    v.hull = hull;
+    return v;
+  };
+  CheckReport r = check_plan(plan.dump(), "far.json", lookup);
+  ASSERT_EQ(r.errors.size(), 1u) << r.errors[0].to_string();
+  EXPECT_EQ(r.errors[0].code, "energy.insufficient");
+  EXPECT_EQ(r.errors[0].pointer, "/steps/2");
+  EXPECT_NE(r.errors[0].message.find("\"c\""), std::string::npos) << r.errors[0].message;
+  EXPECT_EQ(r.exit_code(), 2);
+  EXPECT_NEAR(r.stats.energy_wh, drawn(3000) / math::kJoulesPerWattHour, 1.0);
+  EXPECT_NEAR(r.stats.battery_wh, battery.capacity_j / math::kJoulesPerWattHour, 1e-9);
+  // A home at the far end: the way home is short and the same plan flies.
+  plan["home"] = {{"n", 3000}, {"e", 0}};
+  r = check_plan(plan.dump(), "far.json", lookup);
+  EXPECT_TRUE(r.errors.empty()) << r.errors[0].to_string();
+  // A way home flown faster than the most economical speed needs more: refused earlier.
+  plan.erase("home");
+  plan["limits"] = {{"return_speed_mps", 3.0}};
+  r = check_plan(plan.dump(), "far.json", lookup);
+  ASSERT_FALSE(r.errors.empty());
+  const double usable = 0.9 * battery.capacity_j;
+  const double fast_a = drawn(1000) + math::transit_at(battery, hull, 3.0, 1000).energy_j;
+  const double fast_b = drawn(2000) + math::transit_at(battery, hull, 3.0, 2000).energy_j;
+  ASSERT_GT(fast_b, usable);
+  EXPECT_EQ(r.errors[0].pointer, fast_a > usable ? "/steps/0" : "/steps/1");
+  // No battery in the vehicle file: no estimate, no error.
+  EXPECT_LT(check(base_plan()).stats.energy_wh, 0);
+}
+
 TEST(PlanExamples, EveryShippedExampleIsValidAndVerified) {
   const auto dir = std::filesystem::path(GANNET_SOURCE_DIR) / "missions" / "examples";
   // The shipped examples name built-in vehicles; give them plausible limits here.

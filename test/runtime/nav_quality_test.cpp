@@ -133,7 +133,9 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
     EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.61 m (before: 0.88 m)
     EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.69 m (before: 1.87 m)
     EXPECT_LE(w.max, 8.0) << vehicle;      // measured ≤ 6.5 m (before: 21.8 m)
-    if (std::string(vehicle) != "morvarid") EXPECT_LE(w.report_diff, 15.0) << vehicle;
+    if (std::string(vehicle) != "morvarid") {
+      EXPECT_LE(w.report_diff, 15.0) << vehicle;
+    }
   }
 }
 

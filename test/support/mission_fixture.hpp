@@ -9,6 +9,7 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/missions/checker.hpp"
 #include "gannet/runtime/mission_runner.hpp"
+#include "gannet/runtime/vehicle.hpp"
 
 namespace gannet::test {
 
@@ -26,7 +27,7 @@ inline Loaded load(const std::string& text) {
     const auto r = drivers::resolve_vehicle(name);
     if (!r.ok()) return std::nullopt;
     l.vehicle = *r.vehicle;
-    return missions::VehicleLimits{r.vehicle->model_max_speed_mps(), 2.0 * r.vehicle->length_m};
+    return runtime::vehicle_limits(*r.vehicle);
   };
   l.check = missions::check_plan(text, "test.json", lookup);
   return l;

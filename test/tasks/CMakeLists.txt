@@ -5,6 +5,7 @@ gannet_add_test(tasks_test
     nav_ekf_test.cpp
     complementary_filter_test.cpp
     fading_filter_test.cpp
+    battery_monitor_test.cpp
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
 # Guidance and control (issue 4): unit tests, then seeded closed-loop scenarios.

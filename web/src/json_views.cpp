@@ -118,8 +118,20 @@ json loop_telemetry_json(const runtime::LoopSnapshot& s, bool simulated) {
             {"speed_mps", num(s.speed_mps)}}},
           {"cmd", {{"port_n", num(s.cmd_port_n)}, {"stbd_n", num(s.cmd_stbd_n)}}},
           {"cross_track_m", num(s.cross_track_m)},
+          {"battery_pct", std::isfinite(s.battery_soc) ? json(std::round(s.battery_soc * 1000.0) / 10.0) : json(nullptr)},
           {"step", s.step.empty() ? json(nullptr) : json(s.step)}};
 }
+
+namespace {
+/// The battery supervisor's figures; null when the vehicle file has no battery.
+json battery_json(const runtime::LoopSnapshot& l) {
+  if (!std::isfinite(l.battery_soc)) return nullptr;
+  return {{"soc_pct", std::round(l.battery_soc * 1000.0) / 10.0},
+          {"remaining_wh", num(std::round(l.battery_remaining_wh * 10.0) / 10.0)},
+          {"needed_wh", num(std::round(l.battery_needed_wh * 10.0) / 10.0)},
+          {"endurance_s", num(std::round(l.battery_endurance_s))}};
+}
+}  // namespace
 
 json status_json(const runtime::VehicleStatus& s) {
   const bool idle = !s.run.has_value();
@@ -156,6 +168,7 @@ json status_json(const runtime::VehicleStatus& s) {
               {"speed_mps", num(l.speed_mps)},
               {"cmd", {{"port_n", num(l.cmd_port_n)}, {"stbd_n", num(l.cmd_stbd_n)}}},
               {"cross_track_m", num(l.cross_track_m)},
+              {"battery", battery_json(l)},
               {"steps", std::move(steps)},
               {"tasks", std::move(tasks)},
               {"alarms", std::move(alarms)}};

@@ -9,6 +9,7 @@
 #include "gannet/missions/qgc_plan.hpp"
 #include "gannet/missions/report_json.hpp"
 #include "gannet/primitives/primitive.hpp"
+#include "gannet/runtime/vehicle.hpp"
 #include "gannet/web/json_body.hpp"
 #include "gannet/web/json_views.hpp"
 #include "gannet/web/track_export.hpp"
@@ -64,10 +65,7 @@ Response command_response(const runtime::CommandResult& r) {
 
 // The vehicle's own limits for any plan, as Vehicle::upload_plan checks them: a plan is
 // checked against the hull that will fly it.
-missions::VehicleLookup plan_lookup(const drivers::VehicleDefinition& d) {
-  const missions::VehicleLimits limits{d.model_max_speed_mps(), 2.0 * d.length_m};
-  return [limits](const std::string&) -> std::optional<missions::VehicleLimits> { return limits; };
-}
+missions::VehicleLookup plan_lookup(const drivers::VehicleDefinition& d) { return runtime::vehicle_lookup(d); }
 
 // One run with its plan's origin, every telemetry row and every event, for an export.
 std::optional<RunTrack> run_track(const runtime::Vehicle& v, std::int64_t run) {

@@ -425,6 +425,7 @@ class App {
     $("run-id").textContent = s.run ?? "—";
     $("current-step").textContent = s.step ?? "—";
     this.renderKinematics(s);
+    this.renderBattery(s.battery);
     this.renderProgress(s.progress_pct, s.eta_s);
     this.renderStepProgress(s.step, s.position, s.t, s.speed_mps);
     this.renderSteps(s.steps ?? []);
@@ -439,6 +440,21 @@ class App {
     $("position").textContent = p ? `${fmtNum(p.n)} m, ${fmtNum(p.e)} m` : "—";
     $("heading-speed").textContent = k.heading_deg != null ? `${fmtNum(k.heading_deg)}° · ${fmtNum(k.speed_mps, 2)} m/s` : "—";
     $("cross-track").textContent = k.cross_track_m != null ? `${fmtNum(k.cross_track_m, 2)} m` : "—";
+  }
+
+  /// The battery supervisor's figures (docs/runtime.md, Battery); "—" without a battery.
+  renderBattery(b) {
+    const el = $("battery");
+    if (!b) {
+      el.textContent = "—";
+      el.classList.remove("alarm");
+      return;
+    }
+    const kwh = (wh) => (wh >= 1000 ? `${fmtNum(wh / 1000, 2)} kWh` : `${fmtNum(wh, 0)} Wh`);
+    const endurance = b.endurance_s != null ? ` · endurance ${fmtDuration(b.endurance_s)}` : "";
+    el.textContent = `${fmtNum(b.soc_pct, 1)} % · ${kwh(b.remaining_wh)} left, home + reserve ${kwh(b.needed_wh)}${endurance}`;
+    // Warn while what is left is within a fifth of what the way home and the reserve need.
+    el.classList.toggle("alarm", b.remaining_wh < 1.2 * b.needed_wh);
   }
 
   renderProgress(pct, eta) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "gannet/math/diagnostic.hpp"
+#include "gannet/math/energy.hpp"
 #include "gannet/math/maneuvering_model.hpp"
 
 namespace gannet::drivers {
@@ -38,6 +39,13 @@ struct VehicleDefinition {
   math::HullCoefficients hull;
   ThrusterSpec thrusters;
   NavigationKind navigation = NavigationKind::CurrentEkf;
+  /// The battery and propulsion efficiency (`"battery"`, optional: capacity 0 when absent, and
+  /// then nothing supervises energy); `battery_source` says where its figures come from.
+  math::BatterySpec battery;
+  std::string battery_source;
+  /// Navigation is degraded when the position's 1 σ exceeds this (`"supervision":
+  /// {"max_position_sigma"}`, optional).
+  double max_position_sigma_m = 5.0;
 
   /// The model's own top speed: equilibrium surge speed at full forward thrust on both.
   double model_max_speed_mps() const noexcept;

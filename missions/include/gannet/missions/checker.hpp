@@ -59,6 +59,10 @@ struct PlanStats {
   double length_m = 0;
   double duration_s = 0;
   std::size_t survey_lines = 0;
+  /// The energy the plan draws (hotel load and propulsion, math/energy.hpp) and the battery's
+  /// capacity; both < 0 when the vehicle has no battery in its file.
+  double energy_wh = -1;
+  double battery_wh = -1;
 };
 
 struct CheckOptions {

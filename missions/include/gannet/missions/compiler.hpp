@@ -61,7 +61,7 @@ inline constexpr const char* kEventResume = "resume";
 /// events are the runtime's task faults (navigation filters, controllers, actuator drivers).
 inline constexpr const char* kSupervisorEvents[] = {"geofence.breach", "mission.time_exceeded", "link.lost",
                                                     "battery.low",     "navigation.fault",      "control.fault",
-                                                    "actuators.fault"};
+                                                    "actuators.fault", "navigation.degraded"};
 
 /// Compiles a plan that parsed without errors (callers check first; a plan without steps
 /// throws std::invalid_argument). The result shares ownership of the plan.

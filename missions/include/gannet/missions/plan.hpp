@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "gannet/math/diagnostic.hpp"
+#include "gannet/math/energy.hpp"
 #include "gannet/missions/survey_grid.hpp"
 #include "gannet/primitives/primitive.hpp"
 
@@ -53,7 +54,20 @@ struct PlanLimits {
   std::optional<double> safety_distance_m;
   /// The link to the operator counts as lost after this long without traffic (unset: never).
   std::optional<double> link_timeout_s;
+  /// The speed through the water of the way home the battery supervisor keeps energy for
+  /// (unset: the most economical one; on_abort should fly home at it).
+  std::optional<double> return_speed_mps;
+  /// Navigation counts as degraded after the position's 1 σ has exceeded the vehicle's
+  /// limit (or the estimate has been invalid) for this long (kDefaultNavTimeout_s if unset).
+  std::optional<double> nav_timeout_s;
 };
+
+/// What the vehicle does when navigation is degraded: abort (the `navigation.degraded`
+/// supervisor event; on_abort flies on dead reckoning) or hold station on dead reckoning until
+/// the position is good again (the mission pauses and resumes).
+enum class NavDegradedPolicy : std::uint8_t { Abort, Hold };
+
+inline constexpr double kDefaultNavTimeout_s = 10.0;
 
 /// What the vehicle does when the link is lost: abort (the `link.lost` supervisor event),
 /// hold station (the mission pauses until the link returns) or carry on (an alarm only).
@@ -107,18 +121,26 @@ struct Plan {
   std::string vehicle;
   std::optional<double> origin_lat_deg, origin_lon_deg;
   Point2 start;        ///< where the vehicle starts ("start", default the origin)
+  Point2 home;         ///< where it returns to when the battery runs low ("home", default the start)
   PlanLimits limits;
   std::map<std::string, PlanTarget> targets;
   std::vector<PlanObstacle> obstacles;
   std::vector<PlanStep> steps;
   std::vector<PlanStep> on_abort;
   LinkLostPolicy on_link_lost = LinkLostPolicy::Abort;
+  NavDegradedPolicy on_nav_degraded = NavDegradedPolicy::Abort;
 };
 
 /// What the checker needs to know about a vehicle.
 struct VehicleLimits {
+  VehicleLimits() = default;
+  VehicleLimits(double max_speed, double min_turn_radius) : max_speed_mps(max_speed), min_turn_radius_m(min_turn_radius) {}
   double max_speed_mps = 0;
   double min_turn_radius_m = 5;
+  /// The energy model (math/energy.hpp), when the vehicle file has a battery: the checker
+  /// then estimates the plan's energy (energy.insufficient).
+  std::optional<math::BatterySpec> battery;
+  math::HullCoefficients hull;
 };
 
 /// Resolves a plan's "vehicle" to its limits; nullopt if unknown.

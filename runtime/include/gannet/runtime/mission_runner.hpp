@@ -9,6 +9,7 @@
 #include <array>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,6 +20,7 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/engine/executor.hpp"
 #include "gannet/missions/compiler.hpp"
+#include "gannet/tasks/battery_monitor.hpp"
 #include "gannet/tasks/complementary_navigation_task.hpp"
 #include "gannet/tasks/ekf_navigation_task.hpp"
 #include "gannet/primitives/behaviour.hpp"
@@ -73,6 +75,11 @@ struct SimOptions {
   /// Mission time to keep simulating after the end, holding station (gannet sim --after):
   /// the report's hold_after_max_m is measured over it.
   double after_s = 0.0;
+  /// The battery's state of charge at the start (1 = full; gannet sim --charge).
+  double battery_charge = 1.0;
+  /// Mission-time windows [from, to) in which the simulated GPS gives no fix (gannet sim
+  /// --gps-outage), for rehearsing the navigation supervisor.
+  std::vector<std::pair<double, double>> gps_outages;
 };
 
 /// A step's state, for status and report.
@@ -138,6 +145,10 @@ struct RunReport {
   /// Largest true distance from the end position while holding station after the end
   /// (SimOptions::after_s > 0).
   std::optional<double> hold_after_max_m;
+  /// Energy drawn over the run (hotel load and thrusters, math/energy.hpp) and the state of
+  /// charge at its end; unset when the vehicle file has no battery.
+  std::optional<double> energy_used_wh;
+  std::optional<double> battery_soc_end;
   /// The run was stopped by the simulator's time limit (a `mission.time_limit` log entry says why).
   bool time_limited = false;
   std::uint64_t cycles = 0;
@@ -170,6 +181,13 @@ struct LoopSnapshot {
   bool paused = false;
   bool holding = false;      ///< keeping station after the mission's end (until released)
   int dock_stage = 0;        ///< the current dock step's stage (1 approach .. 4 docked); 0 when not docking
+  /// The battery (supervisor.battery): state of charge 0..1, energy left, what the way home
+  /// needs now plus the reserve, endurance at the last minute's mean power. NaN without a
+  /// battery in the vehicle file; endurance NaN until a power is known.
+  double battery_soc = std::numeric_limits<double>::quiet_NaN();
+  double battery_remaining_wh = std::numeric_limits<double>::quiet_NaN();
+  double battery_needed_wh = std::numeric_limits<double>::quiet_NaN();
+  double battery_endurance_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// What a checkpoint restores without replay (a run with real drivers in the loop): the net,
@@ -187,6 +205,9 @@ struct RunnerState {
   std::uint64_t last_seq = 0;
   math::Vec2 pos_ned_m = math::Vec2::Zero();  ///< where the (simulated) vehicle was
   double heading_rad = 0;
+  double energy_used_j = 0;  ///< drawn from the battery so far
+  bool battery_low = false;  ///< the battery supervisor has fired (latched)
+  bool nav_degraded = false;  ///< the navigation supervisor has fired and not yet recovered
 };
 
 /// Runs a compiled mission against the simulated vehicle, faster than real time (the caller
@@ -318,9 +339,24 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double avoid_horizon_m_ = 150;  ///< how much of the path ahead is tested
   bool avoiding_ = false;
   bool emergency_ = false;
-  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold, avoid.
-  std::array<TaskSlot, 8> slots_{};
+  /// The battery supervisor, at the control period (every thrust sample counts).
+  tasks::BatteryMonitor battery_;
+  bool battery_low_reported_ = false, battery_empty_reported_ = false;
+  std::optional<engine::LabelId> ev_battery_low_;
+  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold, avoid, battery.
+  std::array<TaskSlot, 9> slots_{};
   static constexpr std::size_t kAvoidSlot = 7;
+  static constexpr std::size_t kBatterySlot = 8;
+  void supervise_battery();
+  /// Navigation supervisor: the position's 1 σ over the vehicle's limit (or no valid
+  /// estimate) for the plan's nav_timeout_s raises navigation.degraded (the plan's
+  /// on_nav_degraded); a good position again recovers it.
+  void supervise_navigation();
+  std::optional<engine::LabelId> ev_nav_degraded_;
+  double nav_bad_since_s_ = -1;  ///< mission time the position became bad; < 0: good
+  bool nav_degraded_ = false;
+  bool nav_hold_ = false;  ///< the mission is paused because navigation is degraded
+  std::size_t outage_next_ = 0;
   void avoid(std::size_t motion_step);
   std::unique_ptr<engine::Executor> executor_;
 

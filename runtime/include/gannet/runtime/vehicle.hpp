@@ -23,6 +23,17 @@
 
 namespace gannet::runtime {
 
+/// What the plan checker knows of a vehicle (missions::VehicleLimits): the model's top speed,
+/// a turn of about two hull lengths (the tightest circle a differential-thrust hull flies at
+/// cruise; REFERENCE.md §2.3 sizes its search ball so for the same reason), and the battery
+/// with the hull's surge damping for the energy estimate. Every checking path uses this one.
+missions::VehicleLimits vehicle_limits(const drivers::VehicleDefinition& v);
+/// A lookup that resolves a plan's "vehicle" (built-in name or file) to vehicle_limits().
+missions::VehicleLookup vehicle_lookup();
+/// A lookup that answers with `v`'s limits whatever the plan names (the vehicle that flies it).
+missions::VehicleLookup vehicle_lookup(const drivers::VehicleDefinition& v);
+
+
 struct VehicleOptions {
   drivers::VehicleDefinition vehicle;
   /// Run log. Required: plans, runs, events and telemetry history live here, and a run left

@@ -1,0 +1,190 @@
+// Supervisors that fire (issue 13), in the closed loop (seeded, simulated clock): each is
+// triggered, and the abort or hold path, the run log's alarm and the status are checked.
+#include "gannet/runtime/mission_runner.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <map>
+#include <string>
+
+#include "../support/mission_fixture.hpp"
+
+namespace gannet::runtime {
+namespace {
+
+using nlohmann::json;
+using test::load;
+using test::Loaded;
+using test::options_for;
+
+/// Out along a line 3 km north and back, with the way home in on_abort (at the plan's
+/// return speed, so that what the supervisor keeps energy for is what on_abort flies).
+json out_and_back(double return_speed) {
+  return {{"gannet_plan", 1},
+          {"name", "out-and-back"},
+          {"vehicle", "morvarid"},
+          {"limits", {{"return_speed_mps", return_speed}}},
+          {"steps",
+           {{{"id", "out"}, {"do", "goto"}, {"to", {{"n", 3000}, {"e", 0}}}, {"speed_mps", 1.2}, {"timeout_s", 4000}},
+            {{"id", "back"}, {"do", "goto"}, {"to", {{"n", 0}, {"e", 0}}}, {"speed_mps", 1.2}, {"timeout_s", 4000}}}},
+          {"on_abort",
+           {{{"id", "home"}, {"do", "goto"}, {"to", {{"n", 0}, {"e", 0}}}, {"speed_mps", return_speed}, {"timeout_s", 6000}}}}};
+}
+
+const LogEntry* find(const std::vector<LogEntry>& log, const std::string& kind, const std::string& name) {
+  for (const auto& e : log)
+    if (e.kind == kind && e.name == name) return &e;
+  return nullptr;
+}
+
+// A battery charged to 20 %: on the way out what is left stops covering the way home plus the
+// reserve; battery.low aborts the mission, on_abort flies home, and the vehicle arrives with
+// the reserve (the estimate was right), which a full battery never touches.
+TEST(BatterySupervisor, LowBatteryAbortsHomeAndArrivesWithTheReserve) {
+  const Loaded l = load(out_and_back(1.2).dump());
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
+  ASSERT_GT(l.check.stats.energy_wh, 0);
+  const math::BatterySpec& battery = l.vehicle.battery;
+  ASSERT_TRUE(battery.present());
+  constexpr double kWh = math::kJoulesPerWattHour;
+
+  SimOptions o = options_for(l, 3);
+  o.battery_charge = 0.20;
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  double remaining_at_low = -1, estimated_need_wh = -1, t_low = -1;
+  runner.run(
+      [&](const LoopSnapshot& s) {
+        if (t_low < 0 && find(runner.log(), "alarm", "battery.low")) {
+          t_low = s.t_s;
+          remaining_at_low = s.battery_remaining_wh;
+          estimated_need_wh = s.battery_needed_wh;
+        }
+      },
+      50);
+  const RunReport r = runner.report();
+  EXPECT_EQ(r.outcome, "aborted");
+  const LogEntry* alarm = find(runner.log(), "alarm", "battery.low");
+  ASSERT_NE(alarm, nullptr);
+  const json detail = json::parse(alarm->detail);
+  EXPECT_LT(detail["remaining_wh"].get<double>(), detail["home_wh"].get<double>() + detail["reserve_wh"].get<double>());
+  EXPECT_NEAR(detail["reserve_wh"].get<double>(), battery.reserve_j() / kWh, 0.1);
+  // The supervisor event went into the net (taken, not ignored), the way home was flown.
+  bool taken = false;
+  for (const auto& e : runner.log()) taken = taken || (e.kind == "event" && e.name == "battery.low");
+  EXPECT_TRUE(taken);
+  std::map<std::string, StepState> states;
+  for (const auto& s : r.steps) states[s.id] = s.state;
+  EXPECT_EQ(states["out"], StepState::Aborted);
+  EXPECT_EQ(states["back"], StepState::Skipped);
+  EXPECT_EQ(states["home"], StepState::Done);
+  // It fired on the way out, well before the end of the leg (20 % of 8 kWh is 1.6 kWh; the
+  // reserve is 1.2 kWh).
+  ASSERT_GT(t_low, 0);
+  EXPECT_LT(t_low, 2500.0);
+  ASSERT_TRUE(r.energy_used_wh && r.battery_soc_end);
+  const double end_wh = *r.battery_soc_end * battery.capacity_j / kWh;
+  const double home_wh = detail["home_wh"].get<double>();
+  const double spent_home_wh = detail["remaining_wh"].get<double>() - end_wh;
+  std::printf("battery.low at t = %.0f s with %.0f Wh left (home %.0f Wh + reserve %.0f Wh); home spent %.0f Wh, "
+              "arrived with %.0f Wh (reserve %.0f Wh)\n",
+              t_low, detail["remaining_wh"].get<double>(), home_wh, detail["reserve_wh"].get<double>(), spent_home_wh,
+              end_wh, battery.reserve_j() / kWh);
+  // The estimate of the way home within 10 % of what it cost (the turn and the deceleration
+  // are not in it), so the reserve arrives nearly untouched.
+  EXPECT_NEAR(spent_home_wh, home_wh, 0.10 * home_wh);  // measured: 203 Wh for 200 Wh
+  EXPECT_GT(end_wh, 0.95 * battery.reserve_j() / kWh);  // measured: 1197 of 1200 Wh
+  EXPECT_GT(remaining_at_low, 0);
+  EXPECT_GT(estimated_need_wh, 0);
+
+  // Full: the same plan completes, nothing fires, and it used what the checker estimated.
+  SimOptions full = options_for(l, 3);
+  MissionRunner calm(*l.check.mission, l.vehicle, full);
+  const RunReport f = calm.run();
+  EXPECT_EQ(f.outcome, "completed");
+  EXPECT_EQ(find(calm.log(), "alarm", "battery.low"), nullptr);
+  ASSERT_TRUE(f.energy_used_wh);
+  std::printf("full battery: drew %.0f Wh, the plan check estimated %.0f Wh\n", *f.energy_used_wh,
+              l.check.stats.energy_wh);
+  EXPECT_NEAR(*f.energy_used_wh, l.check.stats.energy_wh, 0.10 * l.check.stats.energy_wh);  // measured: 619 vs 614 Wh
+}
+
+/// A 2 km leg north at 1.2 m/s with the way home in on_abort.
+json long_leg(const char* on_nav_degraded) {
+  json plan = {{"gannet_plan", 1},
+               {"name", "long-leg"},
+               {"vehicle", "morvarid"},
+               {"steps", {{{"id", "leg"}, {"do", "goto"}, {"to", {{"n", 2000}, {"e", 0}}}, {"speed_mps", 1.2}, {"timeout_s", 4000}}}},
+               {"on_abort", {{{"id", "home"}, {"do", "goto"}, {"to", {{"n", 0}, {"e", 0}}}, {"speed_mps", 1.2}, {"timeout_s", 4000}}}}};
+  if (on_nav_degraded != nullptr) plan["on_nav_degraded"] = on_nav_degraded;
+  return plan;
+}
+
+// GPS lost for 1000 s: the EKF's position σ grows on dead reckoning past the vehicle's limit
+// (5 m); after nav_timeout_s (10 s) more the supervisor raises navigation.degraded and, by
+// default, aborts (on_abort flies home on dead reckoning). A 5 s outage never fires.
+TEST(NavigationSupervisor, AGpsOutageAbortsOnDeadReckoningAndAShortOneDoesNot) {
+  const Loaded l = load(long_leg(nullptr).dump());
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
+  SimOptions o = options_for(l, 5);
+  o.gps_outages = {{300.0, 1300.0}};
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  const RunReport r = runner.run();
+  const LogEntry* alarm = find(runner.log(), "alarm", "navigation.degraded");
+  ASSERT_NE(alarm, nullptr);
+  std::printf("GPS lost at 300 s: navigation.degraded at t = %.1f s, %s\n", alarm->t_s, alarm->detail.c_str());
+  EXPECT_GT(alarm->t_s, 310.0);  // σ must grow past the limit first, then the timeout runs
+  EXPECT_LT(alarm->t_s, 1300.0);
+  const json detail = json::parse(alarm->detail);
+  EXPECT_EQ(detail["policy"], "abort");
+  EXPECT_GT(detail["position_sigma_m"].get<double>(), l.vehicle.max_position_sigma_m);
+  bool taken = false;
+  for (const auto& e : runner.log()) taken = taken || (e.kind == "event" && e.name == "navigation.degraded");
+  EXPECT_TRUE(taken);
+  EXPECT_EQ(r.outcome, "aborted");
+
+  SimOptions brief = options_for(l, 5);
+  brief.gps_outages = {{300.0, 305.0}};
+  MissionRunner calm(*l.check.mission, l.vehicle, brief);
+  EXPECT_EQ(calm.run().outcome, "completed");
+  EXPECT_EQ(find(calm.log(), "alarm", "navigation.degraded"), nullptr);
+}
+
+// on_nav_degraded "hold": the mission pauses and the vehicle keeps station on dead reckoning;
+// when fixes return and the position is good again it recovers, resumes and completes.
+TEST(NavigationSupervisor, HoldKeepsStationOnDeadReckoningUntilTheFixReturns) {
+  const Loaded l = load(long_leg("hold").dump());
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
+  SimOptions o = options_for(l, 5);
+  o.gps_outages = {{300.0, 1300.0}};
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  double t_alarm = -1, paused_from_n = 0, held_max_m = 0;
+  bool paused_seen = false;
+  math::Vec2 at_pause = math::Vec2::Zero();
+  runner.run(
+      [&](const LoopSnapshot& s) {
+        if (t_alarm < 0 && find(runner.log(), "alarm", "navigation.degraded")) t_alarm = s.t_s;
+        if (s.paused && s.t_s < 1300.0) {
+          if (!paused_seen) at_pause = s.true_pos, paused_from_n = s.true_pos.x();
+          paused_seen = true;
+          // Measured once the vehicle has braked (the station is where it comes to rest).
+          if (s.t_s > t_alarm + 60.0) held_max_m = std::max(held_max_m, (s.true_pos - at_pause).norm());
+        }
+      },
+      50);
+  const RunReport r = runner.report();
+  ASSERT_GT(t_alarm, 0);
+  EXPECT_TRUE(paused_seen);
+  const LogEntry* recovered = find(runner.log(), "note", "navigation.recovered");
+  ASSERT_NE(recovered, nullptr);
+  EXPECT_GE(recovered->t_s, 1300.0);
+  EXPECT_EQ(r.outcome, "completed");
+  std::printf("hold: degraded at %.1f s, paused at n = %.0f m, held within %.1f m of it on dead reckoning, recovered at "
+              "%.1f s\n",
+              t_alarm, paused_from_n, held_max_m, recovered->t_s);
+  EXPECT_LT(held_max_m, 20.0);  // measured 8.7 m
+}
+
+}  // namespace
+}  // namespace gannet::runtime
