@@ -294,7 +294,14 @@ bool MissionRunner::run_task(TaskSlot& slot, F&& update) {
     if (e.kind == tasks::TaskEventKind::Fault || e.kind == tasks::TaskEventKind::Failed) {
       ++slot.faults;
       slot.reason = e.code.empty() ? "fault" : e.code.data();
-      if (slot.fault_event) pending_.push_back(*slot.fault_event);
+      if (slot.fault_event) {
+        // The alarm names the task and what it detected; the supervisor event follows.
+        char detail[160];
+        std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"event\":\"%s\"}", slot.name,
+                      std::string(mission_.net.label(*slot.fault_event)).c_str());
+        log_.push_back({++seq_, t_s_, "alarm", slot.reason, "", detail});
+        pending_.push_back(*slot.fault_event);
+      }
     }
   }
   return true;
