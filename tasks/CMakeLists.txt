@@ -18,6 +18,8 @@ gannet_add_library(tasks
     src/path_follower.cpp
     src/los_guidance.cpp
     src/target_tracker.cpp
+    src/contact_tracker.cpp
+    src/colregs_avoidance.cpp
     src/intercept_guidance.cpp
     src/docking_guidance.cpp
     src/search_ball_guidance.cpp

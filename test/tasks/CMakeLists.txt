@@ -16,6 +16,10 @@ gannet_add_test(guidance_test
   SOURCES guidance_test.cpp
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
+gannet_add_test(contact_tracker_test
+  SOURCES contact_tracker_test.cpp
+  DEPS gannet::tasks gannet_test_support
+)
 gannet_add_test(intercept_test
   SOURCES intercept_test.cpp
   DEPS gannet::tasks gannet_test_support
