@@ -10,7 +10,7 @@ namespace gannet::tasks {
 
 namespace {
 constexpr double kAbaftBeam = 1.9635;  // 112.5°: 22.5° abaft the beam (rule 13(b))
-constexpr double kStep = 0.0873;       // 5°: the candidate headings' spacing
+constexpr double kStep = 0.08726646259971647;  // 5°: the candidate headings' spacing
 constexpr double kStationary_mps = 0.3;
 constexpr double kUnknownLength_m = 10.0;
 
@@ -50,10 +50,10 @@ const ParamSchema& ColregsAvoidance::static_schema() {
       {"separation_margin", ParamType::Real, "1", 1.3, 1.0, 10.0, "the CPA aimed at, over the separation to keep (track errors)"},
       {"horizon_s", ParamType::Real, "s", 300.0, 10.0, 3600.0, "an encounter begins at most this long before the CPA"},
       {"detection_range_m", ParamType::Real, "m", 2000.0, 10.0, 1e5, "contacts farther away are not considered"},
-      {"head_on_sector_rad", ParamType::Real, "rad", 0.349, 0.01, 1.0, "bearing and reciprocal-course tolerance of a head-on situation"},
+      {"head_on_sector_rad", ParamType::Real, "rad", 0.3490658503988659, 0.01, 1.0, "bearing and reciprocal-course tolerance of a head-on situation"},
       {"stand_on_act_tcpa_s", ParamType::Real, "s", 60.0, 1.0, 3600.0, "the stand-on vessel acts when the CPA is still short this long before it"},
-      {"min_action_rad", ParamType::Real, "rad", 0.349, 0.0, 1.571, "smallest alteration of course: large enough to be apparent (rule 8(b))"},
-      {"max_action_rad", ParamType::Real, "rad", 1.571, 0.1, 3.14, "largest alteration of course"},
+      {"min_action_rad", ParamType::Real, "rad", 0.3490658503988659, 0.0, 1.571, "smallest alteration of course: large enough to be apparent (rule 8(b))"},
+      {"max_action_rad", ParamType::Real, "rad", 1.5707963267948966, 0.1, 3.14, "largest alteration of course"},
   };
   return schema;
 }

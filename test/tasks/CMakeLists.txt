@@ -17,7 +17,7 @@ gannet_add_test(guidance_test
   DEPS gannet::tasks gannet::drivers gannet_test_support
 )
 gannet_add_test(contact_tracker_test
-  SOURCES contact_tracker_test.cpp
+  SOURCES contact_tracker_test.cpp colregs_avoidance_test.cpp
   DEPS gannet::tasks gannet_test_support
 )
 gannet_add_test(intercept_test

@@ -96,10 +96,10 @@ class ColregsAvoidance final : public SystemTask {
   double margin_ = 1.3;
   double horizon_s_ = 300.0;
   double detection_m_ = 2000.0;
-  double head_on_sector_rad_ = 0.349;  // 20°
+  double head_on_sector_rad_ = 0.3490658503988659;  // 20°
   double stand_on_tcpa_s_ = 60.0;
-  double min_action_rad_ = 0.349;      // 20°, "readily apparent" (rule 8(b))
-  double max_action_rad_ = 1.571;
+  double min_action_rad_ = 0.3490658503988659;  // 20°, "readily apparent" (rule 8(b))
+  double max_action_rad_ = 1.5707963267948966;
 
   const ContactTracker* tracker_ = nullptr;
   math::NavState nav_{};
