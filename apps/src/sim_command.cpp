@@ -72,6 +72,17 @@ json report_json(const runtime::RunReport& r) {
                      {"cross_track_max_m", s.cross_track_max_m < 0 ? json(nullptr) : json(s.cross_track_max_m)}});
   }
   auto opt = [](const auto& o) { return o ? json(*o) : json(nullptr); };
+  json encounters = json::array();
+  for (const auto& e : r.encounters)
+    encounters.push_back({{"contact", e.contact},
+                          {"situation", e.situation},
+                          {"first_action_deg", opt(e.first_action_deg)},
+                          {"t_action_s", e.first_action_deg ? json(e.t_action_s) : json(nullptr)},
+                          {"tcpa_at_action_s", e.first_action_deg ? json(e.tcpa_at_action_s) : json(nullptr)},
+                          {"range_at_action_m", e.first_action_deg ? json(e.range_at_action_m) : json(nullptr)},
+                          {"cpa_m", opt(e.cpa_m)},
+                          {"t_cpa_s", opt(e.t_cpa_s)},
+                          {"rule_ok", e.rule_ok}});
   return {{"outcome", r.outcome},
           {"sim_time_s", r.sim_time_s},
           {"wall_time_s", r.wall_time_s},
@@ -86,6 +97,8 @@ json report_json(const runtime::RunReport& r) {
           {"thrust_reversals", r.thrust_reversals},
           {"thrust_rate_rms_nps", r.thrust_rate_rms_nps},
           {"min_obstacle_distance_m", opt(r.min_obstacle_distance_m)},
+          {"min_contact_distance_m", opt(r.min_contact_distance_m)},
+          {"encounters", encounters},
           {"geofence_breaches", r.geofence_breaches},
           {"docked", opt(r.docked)},
           {"dock_rel_speed_mps", opt(r.dock_rel_speed_mps)},
@@ -464,7 +477,13 @@ int run_sim(const SimArgs& a) {
                 report.cross_track_rms_m, report.cross_track_max_m, report.nav_error_rms_m);
     if (report.survey_cross_track_rms_m >= 0) std::printf(", survey transects %.2f m", report.survey_cross_track_rms_m);
     if (report.min_obstacle_distance_m) std::printf(", closest obstacle %.1f m", *report.min_obstacle_distance_m);
+    if (report.min_contact_distance_m) std::printf(", closest vessel %.1f m", *report.min_contact_distance_m);
     std::printf("\n");
+    for (const auto& e : report.encounters)
+      std::printf("  encounter %s: %s, first action %s, CPA %s%s\n", e.contact.c_str(), e.situation.c_str(),
+                  e.first_action_deg ? (std::to_string(static_cast<int>(std::lround(*e.first_action_deg))) + " deg").c_str() : "none",
+                  e.cpa_m ? (std::to_string(static_cast<int>(std::lround(*e.cpa_m))) + " m").c_str() : "-",
+                  e.rule_ok ? "" : "  (rule not kept)");
     std::printf("  thrusters cruising: differential std %.1f N, %d reversals, rate RMS %.1f N/s\n", report.thrust_diff_std_n,
                 report.thrust_reversals, report.thrust_rate_rms_nps);
     for (const auto& s : report.steps)

@@ -171,7 +171,7 @@ class Parser {
       return;
     }
     check_keys(doc, "", {"gannet_plan", "name", "description", "vehicle", "origin", "start", "limits", "targets",
-                         "obstacles", "steps", "on_abort", "on_link_lost"},
+                         "obstacles", "contacts", "steps", "on_abort", "on_link_lost"},
                "the plan");
     if (!doc.contains("gannet_plan")) {
       error("plan.missing_field", "/gannet_plan", "missing \"gannet_plan\": 1 (the plan format version)");
@@ -207,6 +207,7 @@ class Parser {
     if (doc.contains("limits")) limits(doc["limits"]);
     if (doc.contains("targets")) targets(doc["targets"]);
     if (doc.contains("obstacles")) obstacles(doc["obstacles"]);
+    if (doc.contains("contacts")) contacts(doc["contacts"]);
 
     if (!doc.contains("steps")) {
       error("plan.missing_field", "/steps", "missing required field \"steps\"");
@@ -285,6 +286,38 @@ class Parser {
         }
       }
       r_.plan.obstacles.push_back(ob);
+    }
+  }
+
+  void contacts(const json& c) {
+    if (!expect_type(c, "/contacts", json::value_t::array, "an array of vessels")) return;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const std::string ptr = "/contacts/" + std::to_string(i);
+      const json& v = c[i];
+      if (!expect_type(v, ptr, json::value_t::object, "an object {name, start, heading_deg, speed_mps, turn_rate_dps, length_m}"))
+        continue;
+      check_keys(v, ptr, {"name", "start", "heading_deg", "speed_mps", "turn_rate_dps", "length_m"}, "a contact");
+      PlanContact ct;
+      ct.pointer = ptr;
+      if (!v.contains("name")) {
+        error("plan.missing_field", ptr + "/name", "missing required field \"name\"");
+      } else if (expect_type(v["name"], ptr + "/name", json::value_t::string, "a string")) {
+        ct.name = v["name"];
+        if (ct.name.empty() || ct.name.size() > 20) {
+          error("contact.bad_name", ptr + "/name", "a contact name has 1 to 20 characters (as AIS), found " +
+                                                      std::to_string(ct.name.size()));
+        }
+        for (const auto& other : r_.plan.contacts)
+          if (other.name == ct.name)
+            error("contact.duplicate_name", ptr + "/name", "contact \"" + ct.name + "\" is also " + other.pointer);
+      }
+      if (!v.contains("start")) error("plan.missing_field", ptr + "/start", "missing required field \"start\"");
+      else if (auto p = point(v["start"], ptr + "/start")) ct.start = *p;
+      ct.heading_rad = number_field(v, ptr, "heading_deg", true, 0.0, 360.0, "deg").value_or(0.0) * kDeg;
+      ct.speed_mps = number_field(v, ptr, "speed_mps", true, 0.0, 30.0, "m/s").value_or(0.0);
+      ct.turn_rate_rps = number_field(v, ptr, "turn_rate_dps", false, -30.0, 30.0, "deg/s").value_or(0.0) * kDeg;
+      ct.length_m = number_field(v, ptr, "length_m", true, 1.0, 500.0, "m").value_or(0.0);
+      r_.plan.contacts.push_back(ct);
     }
   }
 

@@ -5,9 +5,12 @@
 #include <cmath>
 #include <limits>
 
+#include <nlohmann/json.hpp>
+
 #include "gannet/math/angles.hpp"
 #include "gannet/missions/survey_grid.hpp"
 #include "gannet/primitives/primitive.hpp"
+#include "gannet/runtime/simulated_contact.hpp"
 #include "gannet/runtime/simulated_target.hpp"
 #include "gannet/runtime/vehicle_io.hpp"
 
@@ -175,6 +178,16 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     avoid.name = "guidance.avoid";
     avoid.period = guidance_period;  // no fault event: its emergency stop is an alarm, not an abort
     avoid.budget = std::chrono::microseconds(20);
+    TaskSlot& contacts = slots_[kContactsSlot];
+    contacts.task = &contacts_;
+    contacts.name = "track.contacts";
+    contacts.period = contacts_.timing().period;
+    contacts.budget = contacts_.timing().budget;
+    TaskSlot& colregs = slots_[kColregsSlot];
+    colregs.task = &colregs_;
+    colregs.name = "guidance.colregs";
+    colregs.period = guidance_period;
+    colregs.budget = std::chrono::microseconds(30);
   }
   // Collision avoidance against the plan's obstacles: the hull (a disc of half its length)
   // keeps limits.safety_distance_m (default three lengths) from an obstacle's edge.
@@ -189,7 +202,22 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     if (const auto diags = avoid_.configure(p); !diags.empty())
       throw std::invalid_argument("collision avoidance: " + diags[0].to_string());
     avoid_.start(math::Time{});
+    safety_distance_m_ = safety_distance_m;
+    snap_.safety_distance_m = safety_distance_m;
+    if (const auto diags = contacts_.configure({}); !diags.empty())
+      throw std::invalid_argument("contacts: " + diags[0].to_string());
+    contacts_.start(math::Time{});
+    tasks::ParamSet c{{"clearance_m", safety_distance_m}, {"hull_radius_m", 0.5 * vehicle_.length_m}};
+    if (const auto diags = colregs_.configure(c); !diags.empty())
+      throw std::invalid_argument("COLREGs avoidance: " + diags[0].to_string());
+    colregs_.start(math::Time{});
   }
+  if (!live_) {
+    for (std::size_t k = 0; k < plan_.contacts.size(); ++k)
+      sim_contacts_.emplace_back(plan_.contacts[k], k, options_.seed * 104729u + k);
+    contact_min_.assign(sim_contacts_.size(), {std::numeric_limits<double>::infinity(), -1.0});
+  }
+  external_contacts_.reserve(tasks::ContactTracker::kQueue);
   for (std::size_t k = 0; k < plan_.obstacles.size() && k < tasks::ObstacleAvoidance::kMaxObstacles; ++k)
     obstacles_.push_back({static_cast<std::uint32_t>(k + 1), math::Vec2::Zero(), 2.0 * plan_.obstacles[k].radius_m, math::Vec2::Zero()});
   engine::Executor::Options eo;
@@ -479,12 +507,14 @@ void MissionRunner::sense_and_estimate() {
     struct Filters final : NavSink {
       tasks::EkfNavigationTask& ekf;
       tasks::ComplementaryNavigationTask& cf;
-      Filters(tasks::EkfNavigationTask& e, tasks::ComplementaryNavigationTask& c) : ekf(e), cf(c) {}
+      MissionRunner& runner;
+      Filters(tasks::EkfNavigationTask& e, tasks::ComplementaryNavigationTask& c, MissionRunner& r) : ekf(e), cf(c), runner(r) {}
       void push(const math::GpsFix& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::HeadingSample& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::DopplerSample& s) noexcept override { ekf.push(s), cf.push(s); }
       void push(const math::ImuSample& s) noexcept override { ekf.push(s), cf.push(s); }
-    } filters(ekf_, cf_);
+      void push(const tasks::ContactReport& c) noexcept override { runner.contacts_.push(c); }
+    } filters(ekf_, cf_, *this);
     options_.io->sense(now, filters);
   } else {
     sensors_.sample(sim_.truth());
@@ -509,6 +539,78 @@ void MissionRunner::sense_and_estimate() {
     nav_.current_valid = cf.current_valid;
     nav_.current_ned_mps = cf.current_ned_mps;
   }
+  track_contacts();
+}
+
+void MissionRunner::push_contact(const tasks::ContactReport& report) {
+  if (external_contacts_.size() < tasks::ContactTracker::kQueue) external_contacts_.push_back(report);
+}
+
+void MissionRunner::track_contacts() {
+  tasks::ContactReport r;
+  for (auto& c : sim_contacts_)
+    if (c.report(t_s_, now_, r)) contacts_.push(r);
+  for (const auto& e : external_contacts_) contacts_.push(e);
+  external_contacts_.clear();
+  TaskSlot& slot = slots_[kContactsSlot];
+  if (now_ < slot.next) return;
+  run_task(slot, [&] {
+    contacts_.set_own(nav_);
+    contacts_.update(now_, slot.period);
+  });
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < tasks::ContactTracker::kMaxContacts; ++i) {
+    const tasks::ContactTrack& t = contacts_.tracks()[i];
+    if (!contacts_.used(i) || !t.has_state) continue;
+    ContactView& v = snap_.contacts[n++];
+    v.id = t.id;
+    v.name = t.name;
+    v.pos_ned_m = t.pos_ned_m;
+    v.cog_rad = t.cog_rad();
+    v.sog_mps = t.sog_mps();
+    v.length_m = std::isfinite(t.length_m) ? t.length_m : 0.0;
+    v.cpa_m = t.cpa_m;
+    v.tcpa_s = t.tcpa_s;
+    v.range_m = t.range_m;
+    v.age_s = math::to_seconds(now_ - t.last_report);
+    v.warning = std::isfinite(t.cpa_m) && t.tcpa_s >= 0.0 && t.cpa_m - 0.5 * v.length_m < safety_distance_m_;
+  }
+  snap_.contact_count = n;
+  if (!finished_) log_contacts();
+}
+
+void MissionRunner::log_contacts() {
+  // The run log carries the picture: each track when it appears and when it goes stale, and
+  // every 10 s of mission time all of them (id, name, position, COG, SOG, CPA, TCPA).
+  const auto view_json = [](const ContactView& v) {
+    nlohmann::json j = {{"id", v.id}, {"n", std::round(v.pos_ned_m.x() * 10) / 10}, {"e", std::round(v.pos_ned_m.y() * 10) / 10},
+                        {"cog_deg", std::round(math::rad_to_deg(v.cog_rad < 0 ? v.cog_rad + 2 * math::kPi : v.cog_rad) * 10) / 10},
+                        {"sog_mps", std::round(v.sog_mps * 100) / 100}, {"cpa_m", std::isfinite(v.cpa_m) ? nlohmann::json(std::round(v.cpa_m * 10) / 10) : nlohmann::json(nullptr)},
+                        {"tcpa_s", std::round(v.tcpa_s * 10) / 10}};
+    if (v.name[0] != '\0') j["name"] = v.name.data();
+    return j;
+  };
+  std::array<std::uint32_t, tasks::ContactTracker::kMaxContacts> now_ids{};
+  for (std::size_t i = 0; i < snap_.contact_count; ++i) {
+    const ContactView& v = snap_.contacts[i];
+    now_ids[i] = v.id;
+    if (std::find(logged_ids_.begin(), logged_ids_.end(), v.id) == logged_ids_.end())
+      log_.push_back({++seq_, t_s_, "note", "contact.new", current_step_id(), view_json(v).dump()});
+  }
+  for (const std::uint32_t id : logged_ids_)
+    if (id != 0 && std::find(now_ids.begin(), now_ids.end(), id) == now_ids.end())
+      log_.push_back({++seq_, t_s_, "note", "contact.lost", current_step_id(), nlohmann::json{{"id", id}}.dump()});
+  logged_ids_ = now_ids;
+  if (snap_.contact_count > 0 && t_s_ >= next_contacts_log_s_) {
+    next_contacts_log_s_ = t_s_ + 10.0;
+    nlohmann::json all = nlohmann::json::array();
+    for (std::size_t i = 0; i < snap_.contact_count; ++i) all.push_back(view_json(snap_.contacts[i]));
+    log_.push_back({++seq_, t_s_, "note", "contacts", current_step_id(), nlohmann::json{{"contacts", all}}.dump()});
+  }
+}
+
+const std::string& MissionRunner::current_step_id() const noexcept {
+  return current_ < mission_.steps.size() ? mission_.steps[current_].id : kNoStep;
 }
 
 math::Vec2 MissionRunner::position() const noexcept {
@@ -667,9 +769,35 @@ void MissionRunner::guide() {
 }
 
 void MissionRunner::avoid(std::size_t step) {
-  if (obstacles_.empty() || !nav_.valid) return;
+  if (!nav_.valid) return;
   using Mode = tasks::GuidanceCommand::Mode;
   if (guidance_.mode != Mode::Setpoint && guidance_.mode != Mode::Thrust) return;  // nothing steers
+  const std::string& step_id = step < mission_.steps.size() ? mission_.steps[step].id : kNoStep;
+  // The vessels first (COLREGs), then the charted hazards: a course the rules choose must still
+  // go round an obstacle.
+  if (contacts_.count() > 0 || colregs_active_) {
+    TaskSlot& cs = slots_[kColregsSlot];
+    run_task(cs, [&] {
+      colregs_.set_nav(nav_);
+      colregs_.set_contacts(&contacts_);
+      colregs_.set_command(guidance_);
+      colregs_.update(now_, cs.period);
+    });
+    for (const tasks::EncounterRecord& e : colregs_.encounters()) {
+      if (e.id == 0 || !e.acted || math::to_seconds(e.action_time.time_since_epoch()) < t_s_ - 1e-9) continue;
+      nlohmann::json d = {{"contact", e.id}, {"situation", tasks::encounter_name(e.situation)},
+                          {"action_deg", std::round(math::rad_to_deg(e.first_action_rad) * 10) / 10},
+                          {"tcpa_s", std::round(e.tcpa_at_action_s * 10) / 10}, {"range_m", std::round(e.range_at_action_m * 10) / 10}};
+      if (const tasks::ContactTrack* t = contacts_.find(e.id); t != nullptr && t->name[0] != '\0') d["name"] = t->name.data();
+      log_.push_back({++seq_, t_s_, "note", "colregs.action", step_id, d.dump()});
+    }
+    if (colregs_.active() != colregs_active_) {
+      colregs_active_ = colregs_.active();
+      if (!colregs_active_) note("note", "colregs.clear", step_id);
+    }
+    if (colregs_active_) guidance_ = colregs_.command();
+  }
+  if (obstacles_.empty()) return;
   TaskSlot& slot = slots_[kAvoidSlot];
   run_task(slot, [&] {  // the obstacles' places and the path ahead only when the task is due
     for (std::size_t k = 0; k < obstacles_.size(); ++k) {
@@ -687,7 +815,7 @@ void MissionRunner::avoid(std::size_t step) {
     avoid_.set_command(guidance_);
     avoid_.update(now_, slot.period);
   });
-  const std::string& id = step < mission_.steps.size() ? mission_.steps[step].id : kNoStep;
+  const std::string& id = step_id;
   if (avoid_.engaged() != avoiding_) {
     avoiding_ = avoid_.engaged();
     note("note", avoiding_ ? "avoid.detour" : "avoid.clear", id);
@@ -810,6 +938,13 @@ void MissionRunner::account() {
     const math::Vec2 c(ob.center.ned.north_m + ob.vel_north_mps * t_s_, ob.center.ned.east_m + ob.vel_east_mps * t_s_);
     const double d = (pos - c).norm() - ob.radius_m;
     min_obstacle_ = std::min(min_obstacle_.value_or(1e18), d);
+  }
+  for (std::size_t k = 0; k < sim_contacts_.size(); ++k) {
+    math::Vec2 cp, cv;
+    sim_contacts_[k].truth(t_s_, cp, cv);
+    const double d = (pos - cp).norm() - 0.5 * sim_contacts_[k].plan().length_m;
+    if (d < contact_min_[k].first) contact_min_[k] = {d, t_s_};
+    min_contact_ = std::min(min_contact_.value_or(1e18), d);
   }
   if (last_track_t_ < 0 || t_s_ - last_track_t_ >= 1.0) {
     last_track_t_ = t_s_;
@@ -954,6 +1089,39 @@ RunReport MissionRunner::report() const {
     r.thrust_rate_rms_nps = s.rate_n ? std::sqrt(s.rate_sum2 / static_cast<double>(s.rate_n)) : 0.0;
   }
   r.min_obstacle_distance_m = min_obstacle_;
+  r.min_contact_distance_m = min_contact_;
+  for (const tasks::EncounterRecord& e : colregs_.encounters()) {
+    if (e.id == 0 || e.situation == tasks::Encounter::None) continue;
+    EncounterReport x;
+    x.situation = std::string(tasks::encounter_name(e.situation));
+    x.contact = std::to_string(e.id);
+    for (std::size_t k = 0; k < sim_contacts_.size(); ++k)
+      if (sim_contacts_[k].id() == e.id) {
+        x.contact = sim_contacts_[k].plan().name;
+        x.cpa_m = contact_min_[k].first;
+        x.t_cpa_s = contact_min_[k].second;
+      }
+    if (const tasks::ContactTrack* t = contacts_.find(e.id); t != nullptr && t->name[0] != '\0' && x.contact == std::to_string(e.id))
+      x.contact = t->name.data();
+    if (e.acted) {
+      x.first_action_deg = math::rad_to_deg(e.first_action_rad);
+      x.t_action_s = math::to_seconds(e.action_time.time_since_epoch());
+      x.tcpa_at_action_s = e.tcpa_at_action_s;
+      x.range_at_action_m = e.range_at_action_m;
+    }
+    // The oracle (docs/runtime.md): the safety distance kept; the give-way vessel alters to
+    // starboard by at least 15° before the stand-on vessel may act; the stand-on vessel keeps
+    // on until the rule lets it act, then not to port; overtaking keeps clear.
+    const bool kept = !x.cpa_m || *x.cpa_m >= safety_distance_m_;
+    const bool stand_on = e.situation == tasks::Encounter::CrossingStandOn || e.situation == tasks::Encounter::Overtaken;
+    if (e.situation == tasks::Encounter::HeadOn || e.situation == tasks::Encounter::CrossingGiveWay)
+      x.rule_ok = kept && e.acted && x.first_action_deg.value_or(0) >= 15.0 && e.tcpa_at_action_s > colregs_.stand_on_act_tcpa_s();
+    else if (stand_on)
+      x.rule_ok = kept && (!e.acted || (e.tcpa_at_action_s <= colregs_.stand_on_act_tcpa_s() + 1.0 && *x.first_action_deg > 0.0));
+    else
+      x.rule_ok = kept;
+    r.encounters.push_back(std::move(x));
+  }
   r.geofence_breaches = breaches_;
   r.docked = docked_;
   r.dock_rel_speed_mps = dock_rel_speed_;

@@ -19,6 +19,7 @@
 
 #include "gannet/engine/pnml.hpp"
 #include "gannet/math/angles.hpp"
+#include "gannet/math/geodesy.hpp"
 #include "gannet/runtime/vehicle_io.hpp"
 #include "gannet/storage/database.hpp"
 #include "gannet/storage/log_writer.hpp"
@@ -107,6 +108,7 @@ struct Vehicle::Impl {
   VehicleStatus status;
   std::deque<storage::EventRecord> live;  // recent events of status.run
   std::deque<std::string> commands;
+  std::vector<tasks::ContactReport> contact_reports;  ///< POST /api/contacts, for the loop
   bool link_traffic = false;  // heartbeats or commands since the loop last looked
   std::unique_ptr<Mission> starting;      // handed to the control thread
   std::optional<RunReport> report;
@@ -339,6 +341,8 @@ struct Vehicle::Impl {
           r.post(commands.front());
           commands.pop_front();
         }
+        for (const auto& c : contact_reports) r.push_contact(c);
+        contact_reports.clear();
       }
       const auto woke = Clock::now();
       if (pace > 0 && r.cycles() > c0) m.late_ms.push_back(std::chrono::duration<double, std::milli>(woke - deadline).count());
@@ -753,6 +757,37 @@ CommandResult Vehicle::release() {
 void Vehicle::heartbeat() {
   std::lock_guard lock(impl_->mu);
   impl_->link_traffic = true;
+}
+
+CommandResult Vehicle::report_contact(const ContactInput& c) {
+  Impl& I = *impl_;
+  std::lock_guard lock(I.mu);
+  if (!I.mission_active && !I.holding)
+    return {CommandResult::Code::Conflict, "no mission is running: contacts are tracked by a mission's loop", I.status.run,
+            I.status.state};
+  if (I.contact_reports.size() >= tasks::ContactTracker::kQueue)
+    return {CommandResult::Code::Conflict, "64 contact reports are already waiting for the loop", I.status.run, I.status.state};
+  tasks::ContactReport r;
+  r.id = c.id;
+  r.stamp = math::Time{} + std::chrono::duration_cast<math::Duration>(std::chrono::duration<double>(c.t_s));
+  r.has_position = true;
+  if (c.geodetic) {
+    const missions::Plan* plan = I.net_mission ? I.net_mission->plan.get() : nullptr;
+    if (plan == nullptr || !plan->origin_lat_deg || !plan->origin_lon_deg)
+      return {CommandResult::Code::Invalid, "/position: {lat, lon} needs a plan with an origin; this mission's plan has none (send {n, e})",
+              I.status.run, I.status.state};
+    const math::LocalTangentPlane ltp({math::deg_to_rad(*plan->origin_lat_deg), math::deg_to_rad(*plan->origin_lon_deg), 0.0});
+    r.pos_ned_m = ltp.to_ned_horizontal(math::deg_to_rad(c.lat_deg), math::deg_to_rad(c.lon_deg));
+  } else {
+    r.pos_ned_m = {c.n_m, c.e_m};
+  }
+  r.cog_rad = math::deg_to_rad(c.cog_deg);
+  r.sog_mps = c.sog_mps;
+  if (!c.name.empty()) r.name = tasks::contact_name(c.name);
+  r.length_m = c.length_m;
+  I.contact_reports.push_back(r);
+  I.link_traffic = true;
+  return {CommandResult::Code::Ok, "", I.status.run, I.status.state};
 }
 
 CommandResult Vehicle::command(std::string_view name) {

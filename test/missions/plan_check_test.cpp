@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -59,6 +60,61 @@ TEST(PlanCheck, MinimalPlanIsValidAndVerified) {
   EXPECT_EQ(r.stats.steps, 1u);
   EXPECT_NEAR(r.stats.length_m, 100.0, 1e-9);
   EXPECT_NEAR(r.stats.duration_s, 100.0, 1e-9);
+}
+
+json with_contacts(const json& contacts) {
+  json p = base_plan();
+  p["contacts"] = contacts;
+  return p;
+}
+
+json ferry() {
+  return json::parse(R"({"name": "ferry", "start": {"n": 0, "e": 900}, "heading_deg": 270, "speed_mps": 2.5, "length_m": 20})");
+}
+
+TEST(PlanCheck, ScriptedContactsAreParsedInSiUnits) {
+  json c = ferry();
+  c["turn_rate_dps"] = -0.5;
+  const CheckReport r = check(with_contacts(json::array({c})));
+  ASSERT_TRUE(r.valid()) << (r.errors.empty() ? "" : r.errors[0].to_string());
+  ASSERT_EQ(r.plan->contacts.size(), 1u);
+  const PlanContact& k = r.plan->contacts[0];
+  EXPECT_EQ(k.name, "ferry");
+  EXPECT_EQ(k.pointer, "/contacts/0");
+  EXPECT_NEAR(k.heading_rad, 3 * std::acos(0.0), 1e-12);  // 270°
+  EXPECT_NEAR(k.turn_rate_rps, -0.5 * std::acos(-1.0) / 180, 1e-15);
+  EXPECT_EQ(k.length_m, 20.0);
+  EXPECT_EQ(k.start.ned.east_m, 900.0);
+}
+
+TEST(PlanCheckErrors, ContactsMustBeAnArrayOfVessels) {
+  expect_error(with_contacts(ferry()), "plan.type", "/contacts");
+  expect_error(with_contacts(json::array({42})), "plan.type", "/contacts/0");
+}
+
+TEST(PlanCheckErrors, ContactFieldsAreRequiredAndRanged) {
+  json c = ferry();
+  c.erase("length_m");
+  expect_error(with_contacts(json::array({c})), "plan.missing_field", "/contacts/0/length_m");
+  c = ferry();
+  c["speed_mps"] = 31;
+  expect_error(with_contacts(json::array({c})), "param.range", "/contacts/0/speed_mps");
+  c = ferry();
+  c["turn_rate_dps"] = "fast";
+  expect_error(with_contacts(json::array({c})), "plan.type", "/contacts/0/turn_rate_dps");
+  c = ferry();
+  c["colour"] = "red";
+  expect_error(with_contacts(json::array({c})), "plan.unknown_field", "/contacts/0/colour");
+  c = ferry();
+  c.erase("start");
+  expect_error(with_contacts(json::array({c})), "plan.missing_field", "/contacts/0/start");
+}
+
+TEST(PlanCheckErrors, ContactNamesAreShortAndUnique) {
+  json c = ferry();
+  c["name"] = "a name much longer than AIS allows";
+  expect_error(with_contacts(json::array({c})), "contact.bad_name", "/contacts/0/name");
+  expect_error(with_contacts(json::array({ferry(), ferry()})), "contact.duplicate_name", "/contacts/1/name");
 }
 
 TEST(PlanCheckErrors, MalformedJsonNamesLineAndColumn) {

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include <boost/asio/connect.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -228,6 +231,51 @@ TEST_F(ApiTest, MissionCommandsFollowTheVehicleState) {
   EXPECT_EQ(sc.post("/api/mission/abort", "").status, 202u);
   slow.vehicle->wait(30);
   EXPECT_EQ(body(sc.get("/api/runs"))["runs"][0]["outcome"], "aborted");
+}
+
+TEST_F(ApiTest, ContactReportsAreCheckedWithPointersAndReachTheContactTask) {
+  auto c = served.client();
+  const std::string good = R"({"id": 235000001, "t": 1.0, "position": {"n": 50, "e": 20}, "cog_deg": 90, "sog_mps": 1.5, "name": "MOTHER"})";
+  EXPECT_EQ(body(c.post("/api/contacts", good))["error"]["code"], "conflict");  // no mission yet
+  EXPECT_EQ(served.client("wrong").post("/api/contacts", good).status, 401u);
+  ServedVehicle slow(1.0);
+  auto sc = slow.client();
+  ASSERT_EQ(sc.post("/api/mission/start", json{{"plan_id", slow.upload(short_plan())}}.dump()).status, 202u);
+  const auto pointers = [&](const std::string& b) {
+    const auto r = sc.post("/api/contacts", b);
+    EXPECT_EQ(r.status, 400u) << b;
+    std::vector<std::string> out;
+    const json j = body(r);
+    for (const auto& d : j["error"]["details"]) out.push_back(d["pointer"]);
+    EXPECT_EQ(j["error"]["code"], "bad_contact") << r.body;
+    return out;
+  };
+  EXPECT_EQ(pointers(R"({"t": 1, "position": {"n": 0, "e": 0}})"), std::vector<std::string>{"/id"});
+  EXPECT_EQ(pointers(R"({"id": 0, "t": -1, "position": {"n": 0}})"), (std::vector<std::string>{"/id", "/t", "/position/e"}));
+  EXPECT_EQ(pointers(R"({"id": 5, "t": 1, "position": {"lat": 91, "lon": 0}, "cog_deg": 10})"),
+            (std::vector<std::string>{"/position/lat", "/sog_mps"}));
+  EXPECT_EQ(pointers(R"({"id": 5, "t": 1, "position": [0, 0], "speed": 3})"), (std::vector<std::string>{"/speed", "/position"}));
+  EXPECT_EQ(pointers(R"({"id": 5, "t": 1, "position": {"n": 0, "e": 0}, "name": "a name much longer than twenty"})"),
+            std::vector<std::string>{"/name"});
+  // {lat, lon} needs the plan's origin; this plan has none.
+  const auto geo = sc.post("/api/contacts", R"({"id": 5, "t": 1, "position": {"lat": 38.5, "lon": -28.6}})");
+  EXPECT_EQ(geo.status, 400u);
+  EXPECT_NE(body(geo)["error"]["message"].get<std::string>().find("origin"), std::string::npos);
+  ASSERT_EQ(sc.post("/api/contacts", good).status, 202u);
+  json seen = nullptr;
+  for (int i = 0; i < 100 && seen.is_null(); ++i) {
+    const json status = body(sc.get("/api/status"));
+    for (const auto& k : status["contacts"])
+      if (k["id"] == 235000001) seen = k;
+    if (seen.is_null()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(seen.is_null()) << "the contact never appeared in the status: " << sc.get("/api/status").body;
+  EXPECT_EQ(seen["name"], "MOTHER");
+  EXPECT_NEAR(seen["cog_deg"].get<double>(), 90.0, 1e-6);
+  EXPECT_NEAR(seen["sog_mps"].get<double>(), 1.5, 1e-6);
+  EXPECT_TRUE(seen["cpa_m"].is_number());
+  EXPECT_EQ(sc.post("/api/mission/abort", "").status, 202u);
+  slow.vehicle->wait(30);
 }
 
 TEST_F(ApiTest, EventsAfterSeqPageExactlyTheRest) {

@@ -105,6 +105,25 @@ std::optional<storage::TelemetryRecord> telemetry_from_json(const json& j) {
   return t;
 }
 
+json contacts_json(const runtime::LoopSnapshot& s) {
+  json out = json::array();
+  for (std::size_t i = 0; i < s.contact_count && i < s.contacts.size(); ++i) {
+    const runtime::ContactView& c = s.contacts[i];
+    out.push_back({{"id", c.id},
+                   {"name", c.name[0] != '\0' ? json(std::string(c.name.data())) : json(nullptr)},
+                   {"position", {{"n", num(c.pos_ned_m.x())}, {"e", num(c.pos_ned_m.y())}}},
+                   {"cog_deg", num(heading_deg(c.cog_rad))},
+                   {"sog_mps", num(c.sog_mps)},
+                   {"length_m", c.length_m > 0 ? num(c.length_m) : json(nullptr)},
+                   {"range_m", num(c.range_m)},
+                   {"cpa_m", num(c.cpa_m)},
+                   {"tcpa_s", num(c.tcpa_s)},
+                   {"age_s", num(c.age_s)},
+                   {"warning", c.warning}});
+  }
+  return out;
+}
+
 json loop_telemetry_json(const runtime::LoopSnapshot& s, bool simulated) {
   json truth = nullptr;
   if (simulated) {
@@ -118,7 +137,8 @@ json loop_telemetry_json(const runtime::LoopSnapshot& s, bool simulated) {
             {"speed_mps", num(s.speed_mps)}}},
           {"cmd", {{"port_n", num(s.cmd_port_n)}, {"stbd_n", num(s.cmd_stbd_n)}}},
           {"cross_track_m", num(s.cross_track_m)},
-          {"step", s.step.empty() ? json(nullptr) : json(s.step)}};
+          {"step", s.step.empty() ? json(nullptr) : json(s.step)},
+          {"contacts", contacts_json(s)}};
 }
 
 json status_json(const runtime::VehicleStatus& s) {
@@ -158,7 +178,9 @@ json status_json(const runtime::VehicleStatus& s) {
               {"cross_track_m", num(l.cross_track_m)},
               {"steps", std::move(steps)},
               {"tasks", std::move(tasks)},
-              {"alarms", std::move(alarms)}};
+              {"alarms", std::move(alarms)},
+              {"contacts", contacts_json(l)},
+              {"safety_distance_m", num(l.safety_distance_m)}};
   if (s.simulated) {
     out["true_position"] = {{"n", num(l.true_pos.x())}, {"e", num(l.true_pos.y())}};
     out["true_heading_deg"] = num(heading_deg(l.true_heading_rad));

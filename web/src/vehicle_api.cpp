@@ -254,6 +254,74 @@ Router vehicle_routes(runtime::Vehicle& vehicle, std::size_t json_depth) {
                           {"link_lost", s.link_lost}});
   });
 
+  // A contact report from outside the loop: a mothership's own GNSS, a shore radar track.
+  r.add("POST", "/api/contacts", Access::Command, [v, json_depth](const Request& req) {
+    auto parsed = parse_json_body(req.body, json_depth);
+    if (auto* bad = std::get_if<Response>(&parsed)) return std::move(*bad);
+    const json& b = std::get<json>(parsed);
+    if (!b.is_object())
+      return error_response(400, "bad_contact", "body must be {id, t, position, cog_deg, sog_mps}",
+                            json::array({{{"pointer", ""}, {"message", "expected an object, found " + std::string(b.type_name())}}}));
+    json errors = json::array();
+    const auto bad = [&](const std::string& pointer, const std::string& message) {
+      errors.push_back({{"pointer", pointer}, {"message", message}});
+    };
+    const auto number = [&](const json& obj, const std::string& base, const char* key, bool required, double lo, double hi,
+                            const char* unit) -> std::optional<double> {
+      const std::string p = base + "/" + key;
+      if (!obj.contains(key)) {
+        if (required) bad(p, std::string("missing required field \"") + key + "\"");
+        return std::nullopt;
+      }
+      const json& x = obj[key];
+      if (!x.is_number()) {
+        bad(p, std::string("expected a number (") + unit + "), found " + x.type_name());
+        return std::nullopt;
+      }
+      const double d = x.get<double>();
+      if (!(d >= lo && d <= hi)) {
+        bad(p, std::string(key) + " must be in [" + json(lo).dump() + ", " + json(hi).dump() + "] " + unit + ", found " + x.dump());
+        return std::nullopt;
+      }
+      return d;
+    };
+    for (const auto& [k, _] : b.items())
+      if (k != "id" && k != "t" && k != "position" && k != "cog_deg" && k != "sog_mps" && k != "name" && k != "length_m")
+        bad("/" + k, "unknown field \"" + k + "\" (accepted: id, t, position, cog_deg, sog_mps, name, length_m)");
+    runtime::ContactInput c;
+    if (!b.contains("id")) bad("/id", "missing required field \"id\" (the MMSI, or a number of your own)");
+    else if (!b["id"].is_number_integer() || b["id"].get<long long>() < 1 || b["id"].get<long long>() > 4294967295LL)
+      bad("/id", "id must be an integer in [1, 4294967295], found " + b["id"].dump());
+    else c.id = static_cast<std::uint32_t>(b["id"].get<long long>());
+    if (auto t = number(b, "", "t", true, 0.0, 1e9, "s of mission time")) c.t_s = *t;
+    if (!b.contains("position")) {
+      bad("/position", "missing required field \"position\" ({n, e} in metres or {lat, lon} in degrees)");
+    } else if (const json& p = b["position"]; !p.is_object()) {
+      bad("/position", std::string("expected an object {n, e} or {lat, lon}, found ") + p.type_name());
+    } else if (p.contains("lat") || p.contains("lon")) {
+      c.geodetic = true;
+      if (p.contains("n") || p.contains("e")) bad("/position", "give either {n, e} or {lat, lon}, not both");
+      if (auto x = number(p, "/position", "lat", true, -90.0, 90.0, "deg")) c.lat_deg = *x;
+      if (auto x = number(p, "/position", "lon", true, -180.0, 180.0, "deg")) c.lon_deg = *x;
+    } else {
+      if (auto x = number(p, "/position", "n", true, -1e7, 1e7, "m")) c.n_m = *x;
+      if (auto x = number(p, "/position", "e", true, -1e7, 1e7, "m")) c.e_m = *x;
+    }
+    const auto cog = number(b, "", "cog_deg", false, 0.0, 360.0, "deg");
+    const auto sog = number(b, "", "sog_mps", false, 0.0, 60.0, "m/s");
+    if (b.contains("cog_deg") != b.contains("sog_mps"))
+      bad(b.contains("cog_deg") ? "/sog_mps" : "/cog_deg", "cog_deg and sog_mps come together (or neither)");
+    if (cog && sog) c.cog_deg = *cog, c.sog_mps = *sog;
+    if (b.contains("name")) {
+      if (!b["name"].is_string() || b["name"].get<std::string>().size() > 20)
+        bad("/name", "name must be a string of at most 20 characters, found " + b["name"].dump());
+      else c.name = b["name"].get<std::string>();
+    }
+    if (auto l = number(b, "", "length_m", false, 1.0, 500.0, "m")) c.length_m = *l;
+    if (!errors.empty()) return error_response(400, "bad_contact", errors[0]["pointer"].get<std::string>() + ": " + errors[0]["message"].get<std::string>(), errors);
+    return command_response(v->report_contact(c));
+  });
+
   r.add("GET", "/api/runs", Access::Read, [v](const Request&) {
     json runs = json::array();
     for (const auto& run : v->runs()) runs.push_back(run_json(run));

@@ -36,6 +36,19 @@ struct PlanTarget {
   std::string pointer;
 };
 
+/// A vessel scripted for simulation (`gannet sim`): from `start` on `heading_rad` at constant
+/// speed, turning at a constant rate. The simulator reports it to the contact task as AIS
+/// would (class A reporting intervals, position noise); the loop never sees its truth.
+struct PlanContact {
+  std::string name;
+  PlanPoint start;
+  double heading_rad = 0;
+  double speed_mps = 0;
+  double turn_rate_rps = 0;  ///< positive turns to starboard
+  double length_m = 0;
+  std::string pointer;
+};
+
 struct PlanObstacle {
   PlanPoint center;
   double radius_m = 0;
@@ -110,6 +123,7 @@ struct Plan {
   PlanLimits limits;
   std::map<std::string, PlanTarget> targets;
   std::vector<PlanObstacle> obstacles;
+  std::vector<PlanContact> contacts;
   std::vector<PlanStep> steps;
   std::vector<PlanStep> on_abort;
   LinkLostPolicy on_link_lost = LinkLostPolicy::Abort;

@@ -19,7 +19,9 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/engine/executor.hpp"
 #include "gannet/missions/compiler.hpp"
+#include "gannet/tasks/colregs_avoidance.hpp"
 #include "gannet/tasks/complementary_navigation_task.hpp"
+#include "gannet/tasks/contact_tracker.hpp"
 #include "gannet/tasks/ekf_navigation_task.hpp"
 #include "gannet/primitives/behaviour.hpp"
 #include "gannet/tasks/heading_controller.hpp"
@@ -32,6 +34,7 @@ namespace gannet::runtime {
 
 class VehicleIo;
 class SimulatedTarget;
+class SimulatedContact;
 
 /// A system task's health and timing, for status (GET /api/status "tasks").
 struct TaskHealth {
@@ -110,6 +113,21 @@ struct StepRecord {
   double cross_track_max_m = -1;
 };
 
+/// One encounter with a vessel under COLREGs (Woerner et al. 2018's per-encounter figures).
+/// Distances are from the own ship's centre to the edge of the contact's disc (half its
+/// length), as min_obstacle_distance_m is to an obstacle's edge; on the simulated truth.
+struct EncounterReport {
+  std::string contact;    ///< its name (plan or AIS static data), else its MMSI
+  std::string situation;  ///< head_on | crossing_give_way | crossing_stand_on | overtaking | overtaken
+  std::optional<double> first_action_deg;  ///< signed heading change of the first action, + starboard; none: kept on
+  double t_action_s = -1;          ///< mission time of that action
+  double tcpa_at_action_s = 0;     ///< the tracked TCPA then
+  double range_at_action_m = 0;    ///< the tracked range then
+  std::optional<double> cpa_m;     ///< closest true distance over the run (simulated contacts)
+  std::optional<double> t_cpa_s;   ///< mission time of it
+  bool rule_ok = false;            ///< docs/runtime.md, "Contacts and COLREGs": the oracle
+};
+
 /// What `gannet sim --report` writes.
 struct RunReport {
   std::string outcome;  ///< completed | aborted | failed
@@ -131,6 +149,9 @@ struct RunReport {
   int thrust_reversals = 0;
   double thrust_rate_rms_nps = 0;
   std::optional<double> min_obstacle_distance_m;
+  /// Closest the true track came to a simulated contact (its disc of half its length).
+  std::optional<double> min_contact_distance_m;
+  std::vector<EncounterReport> encounters;
   int geofence_breaches = 0;
   std::optional<bool> docked;
   std::optional<double> dock_rel_speed_mps;
@@ -149,6 +170,18 @@ struct TraceSample {
   double cmd_port_n = 0, cmd_stbd_n = 0;
   double cross_track_m = 0;  ///< true, on a scored straight leg; NaN elsewhere
   double true_heading_rad = 0, est_heading_rad = 0;
+};
+
+/// A tracked vessel as status and telemetry show it (plan units at the edge: the API converts).
+struct ContactView {
+  std::uint32_t id = 0;
+  tasks::ContactName name{};
+  math::Vec2 pos_ned_m = math::Vec2::Zero();
+  double cog_rad = 0, sog_mps = 0;
+  double length_m = 0;  ///< 0: unknown
+  double cpa_m = 0, tcpa_s = 0, range_m = 0;
+  double age_s = 0;     ///< since its last position report
+  bool warning = false;  ///< CPA under the safety distance, still ahead in time
 };
 
 /// A sample of the loop for progress display and telemetry.
@@ -170,6 +203,10 @@ struct LoopSnapshot {
   bool paused = false;
   bool holding = false;      ///< keeping station after the mission's end (until released)
   int dock_stage = 0;        ///< the current dock step's stage (1 approach .. 4 docked); 0 when not docking
+  /// The contact task's tracks (the first contact_count entries), refreshed at its rate.
+  std::array<ContactView, tasks::ContactTracker::kMaxContacts> contacts{};
+  std::size_t contact_count = 0;
+  double safety_distance_m = 0;  ///< what a contact's warning is judged against
 };
 
 /// What a checkpoint restores without replay (a run with real drivers in the loop): the net,
@@ -202,6 +239,10 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Every posted event is recorded with the cycle that read it (inputs()): with the seed and
   /// the options, that is all a replay needs to reproduce the run exactly.
   void post(std::string event);
+  /// Queues a contact report from outside the loop (the API, AIS through gpsd), read at the
+  /// next cycle. Control thread only (runtime::Vehicle hands reports over through its inputs).
+  void push_contact(const tasks::ContactReport& report);
+  [[nodiscard]] const tasks::ContactTracker& contacts() const noexcept { return contacts_; }
   /// Appends an entry to the event log (kind "resumed", "alarm", "operator", ...) at the
   /// current time, with the next seq. Not an event of the net.
   void note(std::string kind, std::string name, std::string step = {});
@@ -318,9 +359,24 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double avoid_horizon_m_ = 150;  ///< how much of the path ahead is tested
   bool avoiding_ = false;
   bool emergency_ = false;
-  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold, avoid.
-  std::array<TaskSlot, 8> slots_{};
+  /// The vessels around (plan contacts as AIS in simulation, the API, gpsd) and COLREGs.
+  tasks::ContactTracker contacts_;
+  tasks::ColregsAvoidance colregs_;
+  std::vector<SimulatedContact> sim_contacts_;
+  std::vector<tasks::ContactReport> external_contacts_;  ///< push_contact(), for the next cycle
+  double safety_distance_m_ = 0;
+  bool colregs_active_ = false;
+  void track_contacts();
+  void log_contacts();
+  [[nodiscard]] const std::string& current_step_id() const noexcept;
+  std::array<std::uint32_t, tasks::ContactTracker::kMaxContacts> logged_ids_{};  ///< tracks the log has announced
+  double next_contacts_log_s_ = 0;
+  /// ekf, cf, heading, speed, allocation, guidance (the running behaviours), hold, avoid,
+  /// contacts, colregs.
+  std::array<TaskSlot, 10> slots_{};
   static constexpr std::size_t kAvoidSlot = 7;
+  static constexpr std::size_t kContactsSlot = 8;
+  static constexpr std::size_t kColregsSlot = 9;
   void avoid(std::size_t motion_step);
   std::unique_ptr<engine::Executor> executor_;
 
@@ -394,6 +450,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   } thrust_stats_;
   void account_thrust() noexcept;
   std::optional<double> min_obstacle_;
+  std::optional<double> min_contact_;
+  std::vector<std::pair<double, double>> contact_min_;  ///< by simulated contact: closest distance, its time
   int breaches_ = 0;
   std::uint64_t cycles_ = 0;
   double wall_s_ = 0;

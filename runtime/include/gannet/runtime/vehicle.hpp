@@ -10,6 +10,7 @@
 // threads (plan upload, history queries), never on the control thread.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -78,6 +79,22 @@ struct CommandResult {
   [[nodiscard]] bool ok() const noexcept { return code == Code::Ok; }
 };
 
+/// A contact report from outside the loop (POST /api/contacts): a mothership's own GNSS, a
+/// shore radar track. `t_s` is mission time (as telemetry's t); the position is local NED or
+/// WGS-84 latitude/longitude (needs the plan's origin); course and speed over the ground (NaN:
+/// unknown). Name and length are optional (empty / NaN: unchanged).
+struct ContactInput {
+  std::uint32_t id = 0;
+  double t_s = 0;
+  bool geodetic = false;
+  double n_m = 0, e_m = 0;
+  double lat_deg = 0, lon_deg = 0;
+  double cog_deg = std::numeric_limits<double>::quiet_NaN();
+  double sog_mps = std::numeric_limits<double>::quiet_NaN();
+  std::string name;
+  double length_m = std::numeric_limits<double>::quiet_NaN();
+};
+
 /// A plan upload's outcome.
 struct UploadResult {
   std::string plan_id;  ///< content hash (set when stored)
@@ -131,6 +148,10 @@ class Vehicle {
   /// too). A plan with limits.link_timeout_s applies its on_link_lost after that long of
   /// mission time without any, and lifts a hold when traffic returns.
   void heartbeat();
+  /// Hands a contact report to the running mission's contact task (read at its next cycle;
+  /// counts as link traffic). Conflict with no mission running or holding, or with 64 reports
+  /// already waiting; Invalid for lat/lon when the plan has no origin.
+  CommandResult report_contact(const ContactInput& contact);
   /// The latest published status (a copy; cheap).
   [[nodiscard]] VehicleStatus status() const;
   /// Live events of run `run` with seq > after_seq, from memory if still there, else from the

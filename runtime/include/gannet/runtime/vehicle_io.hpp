@@ -33,6 +33,8 @@ class NavSink {
   virtual void push(const math::DopplerSample& s) noexcept = 0;
   /// IMU samples (nav drivers sending PGANIMU); a sink without an IMU input ignores them.
   virtual void push(const math::ImuSample&) noexcept {}
+  /// Other vessels (AIS through gpsd), positions in the mission frame.
+  virtual void push(const tasks::ContactReport&) noexcept {}
 };
 
 /// Health of one driver, for status.

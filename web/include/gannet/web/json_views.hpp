@@ -28,6 +28,9 @@ namespace gannet::web {
 /// TELEMETRY -> run-log row; nullopt if mistyped.
 [[nodiscard]] std::optional<storage::TelemetryRecord> telemetry_from_json(const nlohmann::json& j);
 /// TELEMETRY from the live loop snapshot (no true state unless `simulated`).
+/// The contact task's tracks of a snapshot: [{id, name, position {n, e}, cog_deg, sog_mps,
+/// length_m, range_m, cpa_m, tcpa_s, age_s, warning}] (GET /api/status "contacts", telemetry).
+[[nodiscard]] nlohmann::json contacts_json(const runtime::LoopSnapshot& s);
 [[nodiscard]] nlohmann::json loop_telemetry_json(const runtime::LoopSnapshot& s, bool simulated);
 
 /// GET /api/status.
