@@ -394,7 +394,7 @@ class GpsdCore final : public SourceCore {
   void handle(const std::string& line) {
     const math::Time now = io_.now();
     const GpsdReport r = parse_gpsd_report(line);
-    bool fix = false, heading = false;
+    bool fix = false, heading = false, ais = false;
     if (r.kind == GpsdReport::Kind::Tpv && r.mode >= 2 && r.has_position) {
       math::GpsFix f;
       f.stamp = now;
@@ -402,6 +402,18 @@ class GpsdCore final : public SourceCore {
       f.sigma_m = r.sigma_m;
       channels_->push(f);
       fix = true;
+    } else if (r.kind == GpsdReport::Kind::Ais && r.mmsi != 0 && (r.has_position || !r.shipname.empty() || !std::isnan(r.length_m))) {
+      tasks::ContactReport c;
+      c.id = r.mmsi;
+      c.stamp = now;
+      c.has_position = r.has_position;
+      if (r.has_position) c.pos_ned_m = plane_.to_ned_horizontal(r.lat_rad, r.lon_rad);
+      c.cog_rad = r.course_rad;
+      c.sog_mps = r.speed_mps;
+      c.name = tasks::contact_name(r.shipname);
+      c.length_m = r.length_m;
+      channels_->push(c);
+      ais = true;
     } else if (r.kind == GpsdReport::Kind::Att && !std::isnan(r.heading_rad)) {
       math::HeadingSample h;
       h.stamp = now;
@@ -425,6 +437,7 @@ class GpsdCore final : public SourceCore {
         s.last_lon_deg = math::rad_to_deg(r.lon_rad);
         s.last_sample = now;
       }
+      if (ais) ++s.ais_reports;
       if (heading) {
         ++s.headings;
         s.last_heading_deg = math::rad_to_deg(r.heading_rad);
@@ -538,6 +551,30 @@ GpsdReport parse_gpsd_report(std::string_view line) {
         if (s.is_object() && s.value("used", false)) ++n;
       r.satellites_used = n;
     }
+  } else if (cls == "AIS") {
+    r.kind = GpsdReport::Kind::Ais;
+    const double type = num("type"), mmsi = num("mmsi");
+    r.ais_type = std::isnan(type) ? 0 : static_cast<int>(type);
+    r.mmsi = std::isnan(mmsi) || mmsi < 1 || mmsi > 999999999 ? 0u : static_cast<std::uint32_t>(mmsi);
+    const bool scaled = j.value("scaled", false);
+    constexpr double kKnot = 1852.0 / 3600.0;
+    const int t = r.ais_type;
+    if (t == 1 || t == 2 || t == 3 || t == 18 || t == 19 || t == 27) {
+      // Raw units: 1/10000 minute (type 27: 1/10 minute), 0.1 kn (27: 1 kn), 0.1° (27: 1°).
+      const double pos_div = scaled ? 1.0 : t == 27 ? 600.0 : 600000.0;
+      const double speed_div = scaled || t == 27 ? 1.0 : 10.0;
+      const double course_div = scaled || t == 27 ? 1.0 : 10.0;
+      const double lat = num("lat") / pos_div, lon = num("lon") / pos_div;
+      r.has_position = std::isfinite(lat) && std::isfinite(lon) && std::abs(lat) <= 90.0 && std::abs(lon) <= 180.0;
+      if (r.has_position) r.lat_rad = math::deg_to_rad(lat), r.lon_rad = math::deg_to_rad(lon);
+      const double speed = num("speed") / speed_div, course = num("course") / course_div;
+      const double speed_na = t == 27 ? 63.0 : 102.3;
+      if (std::isfinite(speed) && speed >= 0 && speed < speed_na - 1e-6) r.speed_mps = speed * kKnot;
+      if (std::isfinite(course) && course >= 0 && course < 360.0) r.course_rad = math::deg_to_rad(course);
+    }
+    r.shipname = text("shipname");
+    const double bow = num("to_bow"), stern = num("to_stern");
+    if (std::isfinite(bow) && std::isfinite(stern) && bow + stern > 0) r.length_m = bow + stern;
   } else if (cls == "VERSION") {
     r.kind = GpsdReport::Kind::Version;
     r.message = text("release");

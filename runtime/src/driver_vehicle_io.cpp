@@ -54,6 +54,15 @@ class DriverVehicleIo final : public VehicleIo {
       while (ch.pop(h)) h.stamp += shift, sink.push(h);
       while (ch.pop(d)) d.stamp += shift, sink.push(d);
       while (ch.pop(m)) m.stamp += shift, sink.push(m);
+      tasks::ContactReport c;
+      while (ch.pop(c)) {
+        c.stamp += shift;
+        if (mission_plane_ && c.has_position) {
+          const auto p = set_->plane().to_geodetic({c.pos_ned_m.x(), c.pos_ned_m.y(), 0.0});
+          c.pos_ned_m = mission_plane_->to_ned_horizontal(p.lat_rad, p.lon_rad);
+        }
+        sink.push(c);
+      }
     }
   }
 

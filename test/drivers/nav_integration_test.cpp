@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -224,6 +226,111 @@ TEST(GpsdClientGpsfake, ReceivesTheLoggedPositions) {
     EXPECT_GE(best, previous);  // in order along the track
     previous = best;
   }
+}
+
+// AIS through gpsd: gpsfake replays a real AIVDM log; gpsd decodes it and our client turns its
+// "class": "AIS" reports into contacts. Every contact must be one of the reports gpsd's own
+// regression decoding (the log's .chk) lists, at its position (to 1 mm) and with its course
+// and speed; the static reports name the vessels.
+TEST(GpsdClientGpsfake, TurnsGpsdAisReportsIntoContactsAsTheChkFileDecodesThem) {
+  if (!have_gpsfake()) GTEST_SKIP() << "gpsfake/gpsd not installed (apt-get install gpsd gpsd-clients)";
+  const std::string log = std::string(GANNET_SHARED_DIR) + "/gpsd-logs/ais-nmea.log";
+  std::ifstream chk(log + ".chk");
+  if (!chk) GTEST_SKIP() << "no " << log << ".chk (the shared gpsd logs)";
+  const math::LocalTangentPlane plane({math::deg_to_rad(52.85), math::deg_to_rad(5.7), 0.0});
+  struct Want {
+    std::uint32_t mmsi;
+    bool position;
+    math::Vec2 ned;
+    double sog, cog;
+    std::string name;
+  };
+  std::vector<Want> want;
+  std::size_t positions = 0;
+  for (std::string line; std::getline(chk, line);) {
+    const GpsdReport r = parse_gpsd_report(line);
+    if (r.kind != GpsdReport::Kind::Ais || r.mmsi == 0) continue;
+    if (!r.has_position && r.shipname.empty() && std::isnan(r.length_m)) continue;
+    want.push_back({r.mmsi, r.has_position, r.has_position ? plane.to_ned_horizontal(r.lat_rad, r.lon_rad) : math::Vec2::Zero(),
+                    r.speed_mps, r.course_rad, r.shipname});
+    positions += r.has_position;
+  }
+  ASSERT_GE(positions, 50u);
+  std::uint16_t port = 0;
+  const int probe = listen_loopback(SOCK_STREAM, port);
+  ::close(probe);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setenv("PATH", "/usr/sbin:/usr/bin:/bin", 1);
+    ::setpgid(0, 0);
+    const std::string p = std::to_string(port);
+    ::execlp("gpsfake", "gpsfake", "-q", "-1", "-c", "0.01", "-P", p.c_str(), log.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  DriverIo io;
+  io.start();
+  std::error_code ec;
+  auto src = open_nav_source("gpsd://127.0.0.1:" + std::to_string(port), plane, io, ec);
+  ASSERT_FALSE(ec);
+  std::vector<tasks::ContactReport> got;
+  const auto drain = [&] {
+    tasks::ContactReport c;
+    while (src->channels().pop(c)) got.push_back(c);
+    math::GpsFix f;
+    while (src->channels().pop(f)) {
+    }
+  };
+  std::size_t got_positions = 0;
+  int wstatus = 0;
+  bool exited = false;
+  std::size_t last_count = 0;
+  auto last_change = std::chrono::steady_clock::now();
+  wait_until([&] {
+    drain();
+    got_positions = 0;
+    for (const auto& c : got) got_positions += c.has_position;
+    if (got.size() != last_count) last_count = got.size(), last_change = std::chrono::steady_clock::now();
+    // gpsfake ends after one pass, or when its gpsd dies: gpsd here stops partway through
+    // this log ("daemon died") after about half of it; then nothing more comes.
+    exited = exited || ::waitpid(pid, &wstatus, WNOHANG) == pid;
+    const bool stalled = got_positions > 0 && std::chrono::steady_clock::now() - last_change > 5s;
+    return got_positions >= positions || exited || stalled;
+  }, 60000ms);
+  const auto st = src->status();
+  ::kill(-pid, SIGTERM);
+  // gpsfake whose gpsd died does not always honour SIGTERM: then SIGKILL.
+  if (!exited && !wait_until([&] { return ::waitpid(pid, &wstatus, WNOHANG) == pid; }, 2000ms)) {
+    ::kill(-pid, SIGKILL);
+    ::waitpid(pid, &wstatus, 0);
+  }
+  io.stop();
+  drain();
+  got_positions = 0;
+  for (const auto& c : got) got_positions += c.has_position;
+  std::printf("# %zu of the log's %zu AIS position reports arrived as contacts (%llu AIS reports in all)\n", got_positions,
+              positions, static_cast<unsigned long long>(st.ais_reports));
+  EXPECT_EQ(st.queue_overruns, 0u);
+  ASSERT_GE(got_positions, 100u) << st.ais_reports << " AIS reports, last error: " << st.last_error;
+  std::size_t named = 0;
+  for (const auto& c : got) {
+    bool match = false;
+    for (const auto& w : want) {
+      if (w.mmsi != c.id || w.position != c.has_position) continue;
+      if (c.has_position) {
+        if ((w.ned - c.pos_ned_m).norm() > 1e-3) continue;
+        if (std::isnan(w.sog) != std::isnan(c.sog_mps) || (!std::isnan(w.sog) && std::abs(w.sog - c.sog_mps) > 1e-9)) continue;
+        if (std::isnan(w.cog) != std::isnan(c.cog_rad) || (!std::isnan(w.cog) && std::abs(w.cog - c.cog_rad) > 1e-9)) continue;
+      } else if (std::string(c.name.data()) != std::string(tasks::contact_name(w.name).data())) {
+        continue;
+      }
+      match = true;
+      break;
+    }
+    EXPECT_TRUE(match) << "contact " << c.id << " at " << c.pos_ned_m.transpose() << " is not in the .chk decoding";
+    named += c.name[0] != '\0';
+  }
+  EXPECT_GT(named, 0u);
 }
 
 }  // namespace

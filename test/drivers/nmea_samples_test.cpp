@@ -1,5 +1,6 @@
 #include "gannet/drivers/nmea_samples.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -116,6 +117,57 @@ TEST(GpsdReport, DecodesTpvWithErrorEstimates) {
   EXPECT_DOUBLE_EQ(r.sigma_m, 3.1);
   EXPECT_DOUBLE_EQ(r.speed_mps, 1.502);
   EXPECT_EQ(r.time, "2023-06-15T12:00:01.000Z");
+}
+
+// AIS reports as gpsd sends them unscaled (lines of the shared ais-nmea.log.chk and
+// ais-18-27.log.chk): raw 1/10000 minute positions, 0.1 kn and 0.1° (type 27: 1/10 minute, kn, °).
+TEST(GpsdReport, DecodesAisPositionReportsInRawUnits) {
+  const auto a = parse_gpsd_report(
+      R"({"class":"AIS","type":1,"repeat":0,"mmsi":244660274,"scaled":false,"status":0,"turn":-128,"speed":83,)"
+      R"("accuracy":false,"lon":3406970,"lat":31713237,"course":2153,"heading":511,"second":47})");
+  EXPECT_EQ(a.kind, GpsdReport::Kind::Ais);
+  EXPECT_EQ(a.ais_type, 1);
+  EXPECT_EQ(a.mmsi, 244660274u);
+  ASSERT_TRUE(a.has_position);
+  EXPECT_NEAR(math::rad_to_deg(a.lat_rad), 31713237 / 600000.0, 1e-12);  // 52.855395° N
+  EXPECT_NEAR(math::rad_to_deg(a.lon_rad), 3406970 / 600000.0, 1e-12);   // 5.678283° E
+  EXPECT_NEAR(a.speed_mps, 8.3 * 1852.0 / 3600.0, 1e-12);
+  EXPECT_NEAR(a.course_rad, deg_to_rad(215.3), 1e-12);
+  const auto b = parse_gpsd_report(
+      R"({"class":"AIS","type":27,"repeat":0,"mmsi":230108610,"scaled":false,"status":0,"accuracy":false,)"
+      R"("lon":14978,"lat":36098,"speed":1,"course":30,"raim":false,"gnss":true})");
+  ASSERT_TRUE(b.has_position);
+  EXPECT_NEAR(math::rad_to_deg(b.lat_rad), 36098 / 600.0, 1e-12);
+  EXPECT_NEAR(b.speed_mps, 1852.0 / 3600.0, 1e-12);
+  EXPECT_NEAR(b.course_rad, deg_to_rad(30.0), 1e-12);
+  const auto scaled = parse_gpsd_report(
+      R"({"class":"AIS","type":18,"mmsi":244014164,"scaled":true,"speed":12.5,"lon":5.70718,"lat":52.84119,"course":90.0})");
+  EXPECT_NEAR(math::rad_to_deg(scaled.lat_rad), 52.84119, 1e-12);
+  EXPECT_NEAR(scaled.speed_mps, 12.5 * 1852.0 / 3600.0, 1e-12);
+}
+
+TEST(GpsdReport, AisNotAvailableValuesGiveNoPositionCourseOrSpeed) {
+  const auto a = parse_gpsd_report(
+      R"({"class":"AIS","type":18,"mmsi":244014164,"scaled":false,"speed":1023,"lon":108600000,"lat":54600000,"course":3600})");
+  EXPECT_EQ(a.kind, GpsdReport::Kind::Ais);
+  EXPECT_FALSE(a.has_position);
+  EXPECT_TRUE(std::isnan(a.speed_mps));
+  EXPECT_TRUE(std::isnan(a.course_rad));
+}
+
+TEST(GpsdReport, DecodesAisStaticDataNameAndLength) {
+  const auto s = parse_gpsd_report(
+      R"({"class":"AIS","type":5,"repeat":0,"mmsi":371255000,"scaled":false,"imo":9266633,"callsign":"HP6683",)"
+      R"("shipname":"SEA ENTERPRISE","shiptype":90,"to_bow":13,"to_stern":15,"to_port":1,"to_starboard":6})");
+  EXPECT_EQ(s.ais_type, 5);
+  EXPECT_FALSE(s.has_position);
+  EXPECT_EQ(s.shipname, "SEA ENTERPRISE");
+  EXPECT_EQ(s.length_m, 28.0);
+  const auto b = parse_gpsd_report(
+      R"({"class":"AIS","type":24,"repeat":0,"mmsi":211736530,"scaled":false,"shipname":"LIBERTAS","shiptype":37,)"
+      R"("to_bow":8,"to_stern":3,"to_port":3,"to_starboard":1})");
+  EXPECT_EQ(b.shipname, "LIBERTAS");
+  EXPECT_EQ(b.length_m, 11.0);
 }
 
 TEST(GpsdReport, TpvWithoutFixHasNoPosition) {

@@ -9,6 +9,7 @@
 
 #include "gannet/drivers/mailbox.hpp"
 #include "gannet/math/signals.hpp"
+#include "gannet/tasks/contact_tracker.hpp"
 
 namespace gannet::drivers {
 
@@ -27,6 +28,7 @@ struct NavSensorStatus {
   std::uint64_t headings = 0;
   std::uint64_t dopplers = 0;
   std::uint64_t imus = 0;
+  std::uint64_t ais_reports = 0;    ///< AIS position and static reports handed on as contacts
   std::uint64_t reconnects = 0;
   std::uint64_t queue_overruns = 0;
   double last_lat_deg = 0.0;        ///< of the last fix, for display
@@ -46,10 +48,12 @@ class NavSensorChannels {
   bool pop(math::HeadingSample& out) noexcept { return heading_.pop(out); }
   bool pop(math::DopplerSample& out) noexcept { return doppler_.pop(out); }
   bool pop(math::ImuSample& out) noexcept { return imu_.pop(out); }
+  /// AIS contacts (gpsd "class": "AIS"), positions in the driver's plane.
+  bool pop(tasks::ContactReport& out) noexcept { return contacts_.pop(out); }
   NavSensorStatus status() const {
     std::lock_guard lock(mutex_);
     NavSensorStatus s = status_;
-    s.queue_overruns = gps_.overruns() + heading_.overruns() + doppler_.overruns() + imu_.overruns();
+    s.queue_overruns = gps_.overruns() + heading_.overruns() + doppler_.overruns() + imu_.overruns() + contacts_.overruns();
     return s;
   }
 
@@ -58,6 +62,7 @@ class NavSensorChannels {
   void push(const math::HeadingSample& s) noexcept { (void)heading_.push(s); }
   void push(const math::DopplerSample& s) noexcept { (void)doppler_.push(s); }
   void push(const math::ImuSample& s) noexcept { (void)imu_.push(s); }
+  void push(const tasks::ContactReport& s) noexcept { (void)contacts_.push(s); }
   template <class F>
   void update_status(F&& f) {
     std::lock_guard lock(mutex_);
@@ -69,6 +74,7 @@ class NavSensorChannels {
   SpscQueue<math::HeadingSample, kQueueSize> heading_;
   SpscQueue<math::DopplerSample, kQueueSize> doppler_;
   SpscQueue<math::ImuSample, kQueueSize> imu_;
+  SpscQueue<tasks::ContactReport, kQueueSize> contacts_;
   mutable std::mutex mutex_;
   NavSensorStatus status_;
 };

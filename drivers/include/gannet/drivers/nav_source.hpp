@@ -8,7 +8,7 @@
 //   udp://0.0.0.0:10110                NMEA datagrams (listens on that address and port)
 //   file:///logs/run.nmea?speed=1      an NMEA log replayed at its own timing (the sentences' UTC
 //                                      times; speed=0 as fast as possible; loop=1 to repeat)
-//   gpsd://127.0.0.1:2947              gpsd's JSON protocol (?WATCH; TPV, ATT, SKY)
+//   gpsd://127.0.0.1:2947              gpsd's JSON protocol (?WATCH; TPV, ATT, SKY; AIS as contacts)
 
 #include <limits>
 #include <memory>
@@ -54,7 +54,7 @@ std::unique_ptr<NavSource> open_nav_source(std::string_view uri, const math::Loc
 /// One gpsd JSON report decoded (exposed for tests). Unknown classes and unusable reports give
 /// `kind == None`. Allocates (JSON); runs on the I/O thread only.
 struct GpsdReport {
-  enum class Kind : std::uint8_t { None, Tpv, Att, Sky, Version, Devices, Watch, Error } kind = Kind::None;
+  enum class Kind : std::uint8_t { None, Tpv, Att, Sky, Version, Devices, Watch, Error, Ais } kind = Kind::None;
   int mode = 0;                  ///< TPV: 0 unknown, 1 no fix, 2 2D, 3 3D
   double lat_rad = 0.0, lon_rad = 0.0, alt_hae_m = 0.0;
   bool has_position = false;
@@ -66,6 +66,14 @@ struct GpsdReport {
   int satellites_used = -1;      ///< SKY
   std::string time;              ///< ISO 8601 as sent
   std::string message;           ///< ERROR message / VERSION release
+  /// AIS (types 1/2/3, 18/19 and 27 positions; 5, 19 and 24 static data), in SI units whether
+  /// gpsd sent them scaled or raw (lat/lon 1/600000° — 1/600° for type 27 —, speed 0.1 kn, course
+  /// 0.1°); "not available" values (lat 91, lon 181, speed 102.3 kn, course 360) are NaN / no position.
+  int ais_type = 0;
+  std::uint32_t mmsi = 0;
+  double course_rad = std::numeric_limits<double>::quiet_NaN();  ///< AIS course over ground
+  std::string shipname;          ///< AIS 5, 19, 24 (part A)
+  double length_m = std::numeric_limits<double>::quiet_NaN();     ///< AIS to_bow + to_stern
 };
 GpsdReport parse_gpsd_report(std::string_view json_line);
 
