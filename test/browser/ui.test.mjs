@@ -388,6 +388,49 @@ test("the UI's event log equals the server's run log", async () => {
   await shot("10-event-log");
 });
 
+test("contacts: a scripted vessel and one reported over the API are drawn with heading and name, in warning colour", async () => {
+  const plan = {
+    gannet_plan: 1, name: "contacts-probe", vehicle: "morvarid",
+    contacts: [{ name: "ferry", start: { n: 0, e: 900 }, heading_deg: 270, speed_mps: 2.5, length_m: 20 }],
+    steps: [{ id: "east", do: "follow_path", path: [{ n: 0, e: 0 }, { n: 0, e: 900 }], speed_mps: 1.2, timeout_s: 3000 }],
+  };
+  await byTestId("tab-plan").click();
+  await byTestId("plan-editor").fill(JSON.stringify(plan, null, 2));
+  await byTestId("plan-upload").click();
+  await page.waitForSelector('[data-testid="plan-verdict"][data-verified="true"]', { timeout: 15000 });
+  const id = await page.$eval('[data-testid="plan-result"] table.kv td', (td) => td.textContent);
+  await page.waitForFunction((v) => document.querySelector('[data-testid="plan-select"]').value === v, id, { timeout: 10000 });
+  await byTestId("btn-start").click();
+  await byTestId("tab-mission").click();
+  await waitState("running");
+  // The simulated AIS reports it within its first 10 s interval; head-on, its CPA is under the
+  // safety distance until the own ship has turned away: the warning colour.
+  await page.waitForSelector('[data-testid="contact-marker"][data-name="ferry"]', { timeout: 20000 });
+  const cog = Number(await page.getAttribute('[data-testid="contact-marker"][data-name="ferry"]', "data-cog"));
+  assert.ok(Math.abs(cog - 270) < 5, `ferry drawn heading ${cog}°, expected about 270°`);
+  const label = await page.textContent('[data-testid="contact-marker"][data-name="ferry"] .contact-label');
+  assert.equal(label, "ferry");
+  const status = (await api("/api/status")).body;
+  const ferry = status.contacts.find((c) => c.name === "ferry");
+  assert.ok(ferry && Number.isFinite(ferry.cpa_m) && Number.isFinite(ferry.tcpa_s), `status contacts: ${JSON.stringify(status.contacts)}`);
+  if (ferry.warning) assert.equal(await page.getAttribute('[data-testid="contact-marker"][data-name="ferry"]', "data-warning"), "true");
+  // One more from the API, on a collision course: bad input first, then a good report.
+  const post = (body) => fetch(new URL("/api/contacts", baseUrl), {
+    method: "POST", headers: { Authorization: `Bearer ${TOKEN}`, "Content-Type": "application/json" }, body: JSON.stringify(body),
+  }).then(async (r) => ({ status: r.status, body: await r.json() }));
+  const bad = await post({ id: 7, t: status.t, position: { n: "x", e: 10 }, cog_deg: 400, sog_mps: 1 });
+  assert.equal(bad.status, 400);
+  assert.deepEqual(bad.body.error.details.map((d) => d.pointer), ["/position/n", "/cog_deg"]);
+  const ok = await post({ id: 235000001, t: status.t, position: { n: status.position.n + 5, e: status.position.e + 60 },
+    cog_deg: 270, sog_mps: 1.0, name: "MOTHER" });
+  assert.equal(ok.status, 202, JSON.stringify(ok.body));
+  await page.waitForSelector('[data-testid="contact-marker"][data-name="MOTHER"][data-warning="true"]', { timeout: 15000 });
+  await shot("12-contacts");
+  const abort = await fetch(new URL("/api/mission/abort", baseUrl), { method: "POST", headers: { Authorization: `Bearer ${TOKEN}` } });
+  assert.equal(abort.status, 202);
+  await waitState("aborted", 30000);
+});
+
 test("a second run: a step that times out shows failed, the log restarts with the new run", async () => {
   const plan = JSON.parse(readFileSync(join(opts.repo, "missions/examples/harbour_survey.json"), "utf8"));
   plan.name = "timeout-probe";

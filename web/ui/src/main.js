@@ -431,6 +431,7 @@ class App {
     this.renderAlarms(s.alarms ?? []);
     this.renderTasks(s.tasks ?? []);
     if (s.position) this.map.setVehicle({ ...s.position, heading_deg: s.heading_deg }, s.true_position ? { ...s.true_position, heading_deg: s.true_heading_deg } : null);
+    if ("contacts" in s) this.map.setContacts(s.contacts);
   }
 
   renderKinematics(k) {
@@ -562,6 +563,7 @@ class App {
 
   applyTelemetry(m) {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
+    if ("contacts" in m) this.map.setContacts(m.contacts);
     this.plots.add(m);
     if (m.state) this.acceptState(m.state, m.paused, m.t);
     if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);

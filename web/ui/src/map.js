@@ -98,6 +98,21 @@ function arrowIcon(kind) {
   return L.divIcon({ className: `vehicle-icon vehicle-icon-${kind}`, html, iconSize: [28, 28], iconAnchor: [14, 14] });
 }
 
+function contactIcon(c) {
+  // A ship outline pointing up (north) at 0°, rotated by its course; the label stays upright.
+  const name = escapeText(c.name ?? String(c.id));
+  const cls = c.warning ? "contact-icon contact-warning" : "contact-icon";
+  const html =
+    `<div class="contact-arrow" style="transform: rotate(${Number(c.cog_deg ?? 0)}deg)">` +
+    `<svg viewBox="-12 -12 24 24" width="22" height="22" aria-hidden="true"><path d="M0,-11 L6,-2 L6,10 L-6,10 L-6,-2 Z"/></svg></div>` +
+    `<span class="contact-label">${name}</span>`;
+  return L.divIcon({ className: cls, html, iconSize: [22, 22], iconAnchor: [11, 11] });
+}
+
+function escapeText(t) {
+  return String(t).replace(/[&<>"']/g, (ch) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[ch]);
+}
+
 export class MissionMap {
   constructor(element, config, noticeEl) {
     this.el = element;
@@ -138,6 +153,8 @@ export class MissionMap {
     this.estLine = L.polyline([], { className: "track-est", weight: 3, interactive: false }).addTo(this.map);
     this.trueMarker = L.marker(this.proj.toLatLng([0, 0]), { icon: arrowIcon("true"), interactive: false, keyboard: false });
     this.estMarker = L.marker(this.proj.toLatLng([0, 0]), { icon: arrowIcon("est"), keyboard: false, title: "vehicle (estimated)" });
+    this.contactLayer = L.layerGroup().addTo(this.map);
+    this.contactMarkers = new Map();
     this.addControls();
     if (this.config.tiles && !origin) {
       this.notice("A tile server is configured but the plan has no geodetic origin: showing the local NED grid.");
@@ -271,6 +288,44 @@ export class MissionMap {
     }
   }
 
+  /// Draws the contact task's tracks (GET /api/status "contacts", telemetry): a ship symbol
+  /// turned to its course, its name, in the warning colour while its CPA is under the safety
+  /// distance. Tracks no longer listed are removed.
+  setContacts(contacts) {
+    const seen = new Set();
+    for (const c of contacts ?? []) {
+      if (!c?.position || !Number.isFinite(c.position.n) || !Number.isFinite(c.position.e)) continue;
+      seen.add(c.id);
+      const latlng = this.proj.toLatLng([c.position.n, c.position.e]);
+      let m = this.contactMarkers.get(c.id);
+      if (!m) {
+        m = L.marker(latlng, { icon: contactIcon(c), keyboard: false });
+        m.addTo(this.contactLayer);
+        this.contactMarkers.set(c.id, m);
+      } else {
+        m.setLatLng(latlng);
+        m.setIcon(contactIcon(c));
+      }
+      const tip = `${c.name ?? c.id}: ${Math.round(c.sog_mps * 10) / 10} m/s, COG ${Math.round(c.cog_deg)}°` +
+        (Number.isFinite(c.cpa_m) ? `, CPA ${Math.round(c.cpa_m)} m in ${Math.round(c.tcpa_s)} s` : "");
+      m.unbindTooltip().bindTooltip(tip);
+      const el = m.getElement();
+      if (el) {
+        el.dataset.testid = "contact-marker";
+        el.dataset.id = String(c.id);
+        el.dataset.name = c.name ?? "";
+        el.dataset.cog = Number(c.cog_deg ?? 0).toFixed(1);
+        el.dataset.warning = c.warning ? "true" : "false";
+      }
+    }
+    for (const [id, m] of this.contactMarkers) {
+      if (!seen.has(id)) {
+        m.remove();
+        this.contactMarkers.delete(id);
+      }
+    }
+  }
+
   placeMarker(marker, p) {
     marker.setLatLng(this.proj.toLatLng([p.n, p.e]));
     if (!this.map.hasLayer(marker)) marker.addTo(this.map);
@@ -312,6 +367,7 @@ export class MissionMap {
     this.lastVehicle = null;
     this.estMarker.remove();
     this.trueMarker.remove();
+    this.setContacts([]);
   }
 
   invalidate() {
