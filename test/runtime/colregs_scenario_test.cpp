@@ -164,6 +164,23 @@ TEST(ColregsInTheLoop, OvertakingKeepsClear) {
   }
 }
 
+TEST(ColregsInTheLoop, OvertakenStandsOnThenActsWhenTheOvertakingVesselDoesNot) {
+  // A faster vessel comes up astern on our line and does not keep clear (rule 13 is its duty).
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    const Flight f = fly(line_with({vessel("launch", 0, -150, 90, 2.5)}), seed);
+    print(f, "overtaken");
+    ASSERT_EQ(f.report.outcome, "completed");
+    const EncounterReport* e = encounter(f, "launch");
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(e->situation, "overtaken");
+    ASSERT_TRUE(e->first_action_deg.has_value());
+    EXPECT_GT(*e->first_action_deg, 0.0);
+    EXPECT_LE(e->tcpa_at_action_s, 61.0);
+    EXPECT_GE(e->cpa_m.value_or(0), f.safety_m);
+    EXPECT_TRUE(e->rule_ok);
+  }
+}
+
 TEST(ColregsInTheLoop, HeadOnAndCrossingAtOnceKeepTheSafetyDistanceFromBoth) {
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const double meet_e = 400, t = meet_e / kSpeed;
