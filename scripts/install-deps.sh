@@ -8,7 +8,7 @@ packages=(
   libcli11-dev libpugixml-dev nlohmann-json3-dev libeigen3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libboost1.81-dev libsqlite3-dev sqlite3 libgeographiclib-dev
-  libmosquitto-dev mosquitto openssl libssl-dev
+  libmosquitto-dev mosquitto openssl libssl-dev   # MQTT; TLS for MQTT, HTTPS/WSS and the test PKIs
   python3 python3-jsonschema python3-geojson python3-gpxpy
   python3-can gpsd gpsd-clients
   chromium

@@ -5,6 +5,8 @@ find_package(Threads REQUIRED)
 # The MQTT client of the broker links (Debian: libmosquitto-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
+# HTTPS/WSS for the API and the shore's links (Debian: libssl-dev).
+find_package(OpenSSL REQUIRED)
 gannet_add_library(web
   SOURCES
     src/beast_impl.cpp
@@ -24,7 +26,7 @@ gannet_add_library(web
     src/vehicle_broker.cpp
     src/shore_broker.cpp
   PUBLIC_DEPS gannet::runtime gannet::storage Boost::headers Threads::Threads nlohmann_json::nlohmann_json
-  PRIVATE_DEPS gannet::engine gannet::missions PkgConfig::MOSQUITTO
+  PRIVATE_DEPS gannet::engine gannet::missions PkgConfig::MOSQUITTO OpenSSL::SSL OpenSSL::Crypto
 )
 # Asio and Beast are compiled once (src/beast_impl.cpp) instead of in every file that uses them.
 target_compile_definitions(gannet_web PUBLIC BOOST_ASIO_SEPARATE_COMPILATION BOOST_BEAST_SEPARATE_COMPILATION

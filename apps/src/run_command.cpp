@@ -132,6 +132,7 @@ int run_onboard(RunArgs a) {
     }
   }
   if (!broker_args_ok(a.broker, "run")) return kExitUsage;
+  if (!tls_server_args_ok(a.serve.tls_cert, a.serve.tls_key, "run")) return kExitUsage;
   std::optional<runtime::Vehicle> car;
   try {
     car.emplace(vo);

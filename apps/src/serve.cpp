@@ -26,6 +26,19 @@ void add_serve_options(CLI::App& cmd, ServeArgs& a) {
   cmd.add_option("--telemetry-rate", a.telemetry_hz, "Default WebSocket telemetry rate, Hz")
       ->check(CLI::Range(0.1, 50.0))
       ->capture_default_str();
+  add_tls_server_options(cmd, a.tls_cert, a.tls_key);
+}
+
+void add_tls_server_options(CLI::App& cmd, std::string& cert, std::string& key) {
+  cmd.add_option("--tls-cert", cert, "Serve HTTPS/WSS only, with this PEM certificate (chain); needs --tls-key");
+  cmd.add_option("--tls-key", key, "The PEM private key of --tls-cert");
+}
+
+bool tls_server_args_ok(const std::string& cert, const std::string& key, const char* command) {
+  if (cert.empty() == key.empty()) return true;
+  std::fprintf(stderr, "gannet %s: %s needs %s too\n", command, cert.empty() ? "--tls-key" : "--tls-cert",
+               cert.empty() ? "--tls-cert" : "--tls-key");
+  return false;
 }
 
 bool parse_listen(const std::string& text, std::string& address, std::uint16_t& port, const char* option) {
@@ -75,6 +88,8 @@ std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const Serv
   so.token = token.token;
   so.protect_reads = a.protect_reads;
   so.static_dir = a.ui_dir.empty() ? web::default_static_dir() : std::filesystem::path(a.ui_dir);
+  so.tls_cert = a.tls_cert;
+  so.tls_key = a.tls_key;
   web::LiveHubOptions live;
   live.default_rate_hz = a.telemetry_hz;
   auto api = std::make_unique<web::VehicleApi>(vehicle, so, live);
@@ -87,14 +102,16 @@ std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const Serv
   if (!std::filesystem::exists(so.static_dir / "index.html"))
     std::fprintf(stderr, "gannet: no web UI in %s (build it with scripts/build-ui.sh); the API is served\n",
                  so.static_dir.string().c_str());
-  std::cout << "listening on http://" << so.address << ":" << api->port() << "/" << std::endl;
+  std::cout << "listening on " << (so.tls() ? "https://" : "http://") << so.address << ":" << api->port() << "/" << std::endl;
   return api;
 }
 
 void add_broker_options(CLI::App& cmd, BrokerArgs& a) {
   cmd.add_option("--broker", a.url,
                  "MQTT broker, mqtt://HOST[:PORT] or mqtts://[USER@]HOST[:PORT] (password: $GANNET_BROKER_PASSWORD)");
-  cmd.add_option("--tls-ca", a.tls_ca, "CA certificate (PEM) that signed the broker's certificate (mqtts://)");
+  cmd.add_option("--tls-ca", a.tls_ca,
+                 "CA certificate (PEM) that signed the broker's certificate (mqtts://); for gannet shore also the "
+                 "vehicles' (https://)");
 }
 
 web::MqttOptions broker_options(const BrokerArgs& a) {

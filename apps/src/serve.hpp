@@ -28,10 +28,12 @@ struct ServeArgs {
   std::string ui_dir;  ///< default web/ui/dist of the source tree
   double telemetry_hz = 5.0;
   const char* option = "--serve";  ///< the option `listen` came from, for messages
+  std::string tls_cert;  ///< --tls-cert: serve HTTPS/WSS only (with tls_key)
+  std::string tls_key;   ///< --tls-key
 };
 
-/// Adds --token, --protect-reads, --ui and --telemetry-rate to `cmd` (the caller adds its own
-/// --serve / --listen option into `a.listen`).
+/// Adds --token, --protect-reads, --ui, --telemetry-rate, --tls-cert and --tls-key to `cmd`
+/// (the caller adds its own --serve / --listen option into `a.listen`).
 void add_serve_options(CLI::App& cmd, ServeArgs& a);
 
 /// Splits "ADDR:PORT" / "PORT". False (and a message on stderr naming `option`) if malformed.
@@ -44,8 +46,15 @@ void block_stop_signals();
 /// Waits up to `timeout_s` for SIGINT/SIGTERM; returns the signal or 0.
 int wait_for_signal(double timeout_s);
 
-/// Starts the API of `vehicle` as `a` says and prints "listening on http://ADDR:PORT/" on
-/// stdout (and a generated token on stderr). Throws std::runtime_error with a clear message.
+/// Adds --tls-cert and --tls-key (into `cert`, `key`) to `cmd`.
+void add_tls_server_options(CLI::App& cmd, std::string& cert, std::string& key);
+/// Checks --tls-cert/--tls-key before anything starts: both or neither. False with
+/// "gannet COMMAND: what is wrong" on stderr.
+bool tls_server_args_ok(const std::string& cert, const std::string& key, const char* command);
+
+/// Starts the API of `vehicle` as `a` says and prints "listening on http[s]://ADDR:PORT/" on
+/// stdout (and a generated token on stderr). Throws std::runtime_error with a clear message
+/// (a certificate or key that cannot be loaded is named).
 std::unique_ptr<web::VehicleApi> start_api(runtime::Vehicle& vehicle, const ServeArgs& a);
 
 /// A broker to publish to or subscribe from (docs/web.md "Fleets over a broker").

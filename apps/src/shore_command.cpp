@@ -1,6 +1,9 @@
 // `gannet shore --vehicle NAME=URL ...`: the shore station (docs/web.md): mirrors each vehicle's
 // run log into its own database and serves the UI and /api/vehicles/... for all of them.
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -25,13 +28,23 @@ struct ShoreArgs {
   std::string ui_dir;
   double mirror_hz = 1.0;
   BrokerArgs broker;
+  std::string name;  ///< --name: who the shore says it is to vehicles
+  std::string tls_cert, tls_key;
+  std::vector<std::string> plain_vehicles;  ///< --plain-vehicle: http:// accepted (read-only) despite --tls-ca
 };
+
+std::string default_shore_name() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "shore";
+  return std::string("shore@") + host;
+}
 
 int run_shore(const ShoreArgs& a) {
   if (a.vehicles.empty() && a.broker.url.empty()) {
     std::fprintf(stderr, "gannet shore: give --vehicle NAME=URL (repeatable) or --broker URL\n");
     return kExitUsage;
   }
+  if (!tls_server_args_ok(a.tls_cert, a.tls_key, "shore")) return kExitUsage;
   std::optional<web::ShoreBrokerOptions> bo;
   if (!a.broker.url.empty()) {
     try {
@@ -49,7 +62,18 @@ int run_shore(const ShoreArgs& a) {
   o.server.token = token.token;
   o.server.protect_reads = a.protect_reads;
   o.server.static_dir = a.ui_dir.empty() ? web::default_static_dir() : std::filesystem::path(a.ui_dir);
+  o.server.tls_cert = a.tls_cert;
+  o.server.tls_key = a.tls_key;
   o.telemetry_rate_hz = a.mirror_hz;
+  o.name = a.name.empty() ? default_shore_name() : a.name;
+  if (bo && !a.name.empty()) bo->mqtt.client_id = a.name;
+  if (!a.broker.tls_ca.empty()) {
+    if (const auto error = web::tls_ca_error(a.broker.tls_ca); !error.empty()) {
+      std::fprintf(stderr, "gannet shore: --tls-ca: %s\n", error.c_str());
+      return kExitUsage;
+    }
+    o.vehicle_tls.ca_file = a.broker.tls_ca;
+  }
   std::map<std::string, std::string> tokens;
   for (const auto& t : a.vehicle_tokens) {
     const auto eq = t.find('=');
@@ -62,8 +86,22 @@ int run_shore(const ShoreArgs& a) {
   for (const auto& arg : a.vehicles) {
     auto v = web::parse_vehicle_arg(arg);
     if (!v) {
-      std::fprintf(stderr, "gannet shore: --vehicle expects NAME=http://HOST:PORT (got \"%s\")\n", arg.c_str());
+      std::fprintf(stderr, "gannet shore: --vehicle expects NAME=http://HOST:PORT or NAME=https://HOST:PORT (got \"%s\")\n",
+                   arg.c_str());
       return kExitUsage;
+    }
+    // No token crosses a plain link once TLS is configured: a plain vehicle is refused unless
+    // named by --plain-vehicle, and even then it is mirrored read-only, without the token.
+    if (!v->url.tls && !o.vehicle_tls.ca_file.empty()) {
+      if (std::find(a.plain_vehicles.begin(), a.plain_vehicles.end(), v->name) == a.plain_vehicles.end()) {
+        std::fprintf(stderr,
+                     "gannet shore: --vehicle %s: %s is plain http:// but --tls-ca is given: refusing to send the token "
+                     "in clear (use https://, or --plain-vehicle %s to mirror it read-only without the token)\n",
+                     v->name.c_str(), v->url.str().c_str(), v->name.c_str());
+        return kExitUsage;
+      }
+      std::fprintf(stderr, "gannet shore: warning: vehicle %s over plain %s: mirrored read-only, never sent the token\n",
+                   v->name.c_str(), v->url.str().c_str());
     }
     for (const auto& existing : o.vehicles) {
       if (existing.name == v->name) {
@@ -101,7 +139,7 @@ int run_shore(const ShoreArgs& a) {
     return kExitFailure;
   }
   if (token.generated) std::fprintf(stderr, "gannet shore: API token (commands need it): %s\n", token.token.c_str());
-  std::cout << "shore listening on http://" << o.server.address << ":" << shore->port() << "/ (" << o.vehicles.size()
+  std::cout << "shore listening on " << (o.server.tls() ? "https://" : "http://") << o.server.address << ":" << shore->port() << "/ (" << o.vehicles.size()
             << " vehicle" << (o.vehicles.size() == 1 ? "" : "s") << (bo ? " listed, and every one on the broker" : "")
             << ", mirror " << a.db << ")" << std::endl;
   std::map<std::string, bool> up;
@@ -121,7 +159,7 @@ int run_shore(const ShoreArgs& a) {
 void register_shore_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<ShoreArgs>();
   auto* cmd = app.add_subcommand("shore", "Shore station: mirror vehicles' run logs and serve the UI for all of them");
-  cmd->add_option("--vehicle", args->vehicles, "A vehicle to follow, NAME=http://HOST:PORT (repeatable)");
+  cmd->add_option("--vehicle", args->vehicles, "A vehicle to follow, NAME=http[s]://HOST:PORT (repeatable)");
   cmd->add_option("--vehicle-token", args->vehicle_tokens,
                   "The command token of a vehicle, NAME=TOKEN (default: the shore's own token)");
   cmd->add_option("--db", args->db, "The shore's mirror database")->capture_default_str();
@@ -133,6 +171,14 @@ void register_shore_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.1, 50.0))
       ->capture_default_str();
   add_broker_options(*cmd, args->broker);
+  // --tls-ca (added with the broker options) also verifies https:// vehicles.
+  add_tls_server_options(*cmd, args->tls_cert, args->tls_key);
+  cmd->add_option("--name", args->name,
+                  "Who this shore is, logged by vehicles with each command it forwards (default: shore@HOSTNAME); "
+                  "also its MQTT client id");
+  cmd->add_option("--plain-vehicle", args->plain_vehicles,
+                  "With --tls-ca: accept this vehicle's http:// URL, mirrored read-only and never sent the token "
+                  "(repeatable)");
   cmd->callback([args, &exit_code] { exit_code = run_shore(*args); });
 }
 

@@ -310,6 +310,7 @@ int run_sim(const SimArgs& a) {
   std::uint16_t listen_port = 0;
   if (listening && !parse_listen(a.serve.listen, listen_address, listen_port)) return kExitUsage;
   if (!broker_args_ok(a.broker, "sim")) return kExitUsage;
+  if (!tls_server_args_ok(a.serve.tls_cert, a.serve.tls_key, "sim")) return kExitUsage;
 
   // The vehicle: --vehicle overrides the plan's (without a plan: --vehicle, else DELFIM).
   std::optional<drivers::VehicleDefinition> vehicle;

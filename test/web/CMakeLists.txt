@@ -16,3 +16,7 @@ gannet_add_test(web_broker_test
   SOURCES broker_test.cpp
   DEPS gannet::web gannet::storage gannet_test_support
   LABELS integration TIMEOUT 300)
+gannet_add_test(web_tls_test
+  SOURCES tls_test.cpp
+  DEPS gannet::web gannet::storage gannet_test_support
+  LABELS integration TIMEOUT 180)

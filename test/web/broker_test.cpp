@@ -12,6 +12,7 @@
 
 #include "gannet/web/vehicle_broker.hpp"
 #include "mosquitto_broker.hpp"
+#include "test_pki.hpp"
 #include "web_fixture.hpp"
 
 namespace gannet::web::test {
@@ -361,27 +362,8 @@ TEST(ShoreBrokerOutage, ShoreThatWasDownCatchesUpOnStart) {
 // ---------------------------------------------------------------------------------------------
 // MQTT over TLS with broker authentication: a throwaway CA and certificates from the openssl CLI.
 
-void sh(const std::string& cmd) { ASSERT_EQ(std::system((cmd + " >/dev/null 2>&1").c_str()), 0) << cmd; }
-
-struct Pki {
-  fs::path ca, server_crt, server_key, other_ca, passwd;
-};
-
-Pki make_pki(const fs::path& d) {
-  const std::string ec = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1";
-  const std::string q = "'" + d.string() + "/";
-  sh("openssl req -x509 " + ec + " -subj /CN=gannet-test-ca -keyout " + q + "ca.key' -out " + q + "ca.crt'");
-  sh("openssl req -x509 " + ec + " -subj /CN=another-ca -keyout " + q + "other.key' -out " + q + "other.crt'");
-  sh("openssl req " + ec + " -subj /CN=127.0.0.1 -keyout " + q + "server.key' -out " + q + "server.csr'");
-  {
-    std::ofstream ext(d / "ext.cnf");
-    ext << "subjectAltName=IP:127.0.0.1\n";
-  }
-  sh("openssl x509 -req -days 1 -in " + q + "server.csr' -CA " + q + "ca.crt' -CAkey " + q + "ca.key' -CAcreateserial -extfile " +
-     q + "ext.cnf' -out " + q + "server.crt'");
-  sh("mosquitto_passwd -c -b " + q + "passwd' fleet secret-pw");
-  return {d / "ca.crt", d / "server.crt", d / "server.key", d / "other.crt", d / "passwd"};
-}
+using Pki = gannet::test::TestPki;
+Pki make_pki(const fs::path& d) { return gannet::test::make_test_pki(d, true); }
 
 std::string tls_config(const Pki& p) {
   return "cafile " + p.ca.string() + "\ncertfile " + p.server_crt.string() + "\nkeyfile " + p.server_key.string() +

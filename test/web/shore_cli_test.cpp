@@ -1,6 +1,8 @@
 // `gannet shore` on the command line: usage errors say what is wrong and exit 64.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include "cli_run.hpp"
 
 namespace gannet::web {
@@ -48,6 +50,38 @@ TEST(ShoreCli, RefusesMqttsWithoutACaOrWithAnUnreadableOne) {
   r = shore("--broker mqtts://127.0.0.1:8883 --tls-ca /nonexistent/ca.pem --listen 127.0.0.1:0");
   EXPECT_EQ(r.exit_code, 64);
   EXPECT_NE(r.err.find("/nonexistent/ca.pem cannot be read"), std::string::npos) << r.err;
+}
+
+TEST(ShoreCli, RefusesATlsCertificateWithoutItsKey) {
+  const auto r = shore("--vehicle a=https://127.0.0.1:1 --tls-cert /tmp/x.crt --listen 127.0.0.1:0");
+  EXPECT_EQ(r.exit_code, 64);
+  EXPECT_NE(r.err.find("--tls-cert needs --tls-key too"), std::string::npos) << r.err;
+}
+
+TEST(ShoreCli, RefusesAnUnloadableCaNamingIt) {
+  const auto r = shore("--vehicle a=https://127.0.0.1:1 --tls-ca /nonexistent/fleet-ca.pem --listen 127.0.0.1:0");
+  EXPECT_EQ(r.exit_code, 64);
+  EXPECT_NE(r.err.find("/nonexistent/fleet-ca.pem"), std::string::npos) << r.err;
+}
+
+TEST(ShoreCli, RefusesAPlainVehicleWhenTlsIsConfiguredUnlessNamedReadOnly) {
+  // Any readable PEM CA will do for the check: the test's own source tree has none, so make one.
+  const std::string dir = ::testing::TempDir();
+  const std::string ca = dir + "/gannet-cli-ca.crt";
+  ASSERT_EQ(std::system(("openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 1 "
+                         "-subj /CN=cli-test -keyout '" + dir + "/gannet-cli-ca.key' -out '" + ca + "' >/dev/null 2>&1")
+                            .c_str()),
+            0);
+  const auto r = shore("--vehicle a=http://127.0.0.1:1 --tls-ca " + ca + " --listen 127.0.0.1:0");
+  EXPECT_EQ(r.exit_code, 64);
+  EXPECT_NE(r.err.find("--vehicle a: http://127.0.0.1:1 is plain http:// but --tls-ca is given"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--plain-vehicle a"), std::string::npos) << r.err;
+}
+
+TEST(SimCli, RefusesATlsKeyWithoutItsCertificate) {
+  const auto r = gannet::test::run_command(GANNET_BINARY, "sim --serve 127.0.0.1:0 --tls-key /tmp/x.key", "gannet_sim_cli");
+  EXPECT_EQ(r.exit_code, 64);
+  EXPECT_NE(r.err.find("--tls-key needs --tls-cert too"), std::string::npos) << r.err;
 }
 
 TEST(SimCli, RefusesABadBrokerUrl) {

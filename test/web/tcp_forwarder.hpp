@@ -1,7 +1,8 @@
 #pragma once
 // A TCP forwarder between the shore and a vehicle that the link-outage test can cut and
 // restore: the radio link, without a radio. cut() closes every connection and stops listening
-// (reconnection attempts are refused); restore() listens again on the same port.
+// (reconnection attempts are refused); restore() listens again on the same port. It also keeps
+// every byte the clients sent (what a listener on the link would see: sent()).
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -12,7 +13,9 @@
 #include <array>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -38,13 +41,23 @@ class TcpForwarder {
   [[nodiscard]] std::uint16_t port() const { return port_; }
   void cut() { run_on_io([this] { close_all(); }); }
   void restore() { run_on_io([this] { listen(port_); }); }
+  /// Every byte clients sent through the forwarder so far, in order per connection.
+  [[nodiscard]] std::string sent() const {
+    std::lock_guard lock(capture_->mu);
+    return capture_->bytes;
+  }
 
  private:
   using tcp = boost::asio::ip::tcp;
+  struct Capture {
+    mutable std::mutex mu;
+    std::string bytes;
+  };
   struct Pipe : std::enable_shared_from_this<Pipe> {
     tcp::socket a, b;
     std::array<char, 16384> buf_ab{}, buf_ba{};
-    explicit Pipe(tcp::socket s) : a(std::move(s)), b(a.get_executor()) {}
+    std::shared_ptr<Capture> capture;
+    Pipe(tcp::socket s, std::shared_ptr<Capture> c) : a(std::move(s)), b(a.get_executor()), capture(std::move(c)) {}
     void close() {
       boost::system::error_code ec;
       a.close(ec);
@@ -53,6 +66,10 @@ class TcpForwarder {
     void pump(tcp::socket& from, tcp::socket& to, std::array<char, 16384>& buf) {
       from.async_read_some(boost::asio::buffer(buf), [self = shared_from_this(), &from, &to, &buf](boost::system::error_code ec, std::size_t n) {
         if (ec) return self->close();
+        if (&from == &self->a) {
+          std::lock_guard lock(self->capture->mu);
+          self->capture->bytes.append(buf.data(), n);
+        }
         boost::asio::async_write(to, boost::asio::buffer(buf.data(), n), [self, &from, &to, &buf](boost::system::error_code ec2, std::size_t) {
           if (ec2) return self->close();
           self->pump(from, to, buf);
@@ -85,7 +102,7 @@ class TcpForwarder {
   void accept() {
     acceptor_->async_accept([this](boost::system::error_code ec, tcp::socket s) {
       if (ec) return;
-      auto pipe = std::make_shared<Pipe>(std::move(s));
+      auto pipe = std::make_shared<Pipe>(std::move(s), capture_);
       pipes_.push_back(pipe);
       pipe->b.async_connect(target_, [pipe](boost::system::error_code ec2) {
         if (ec2) return pipe->close();
@@ -113,6 +130,7 @@ class TcpForwarder {
   std::vector<std::weak_ptr<Pipe>> pipes_;
   tcp::endpoint target_;
   std::uint16_t port_ = 0;
+  std::shared_ptr<Capture> capture_ = std::make_shared<Capture>();
   std::thread thread_;
 };
 

@@ -3,10 +3,16 @@
 #include <boost/asio/connect.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 
+#include <openssl/ssl.h>
+
+#include <memory>
 #include <optional>
 
 namespace gannet::web {
@@ -16,17 +22,25 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+namespace ssl = net::ssl;
 using boost::system::error_code;
+using TlsStream = beast::ssl_stream<beast::tcp_stream>;
 
-std::string Url::str() const { return "http://" + host + ":" + port + base; }
+std::string Url::str() const { return (tls ? "https://" : "http://") + host + ":" + port + base; }
 
 std::optional<Url> parse_url(std::string_view text) {
-  constexpr std::string_view kScheme = "http://";
-  if (text.substr(0, kScheme.size()) != kScheme) return std::nullopt;
-  text.remove_prefix(kScheme.size());
+  Url url;
+  if (text.substr(0, 7) == "http://") {
+    text.remove_prefix(7);
+  } else if (text.substr(0, 8) == "https://") {
+    text.remove_prefix(8);
+    url.tls = true;
+    url.port = "443";
+  } else {
+    return std::nullopt;
+  }
   const auto slash = text.find('/');
   std::string_view authority = text.substr(0, slash);
-  Url url;
   if (slash != std::string_view::npos) {
     url.base = std::string(text.substr(slash));
     while (!url.base.empty() && url.base.back() == '/') url.base.pop_back();
@@ -65,18 +79,72 @@ void drain(net::io_context& ioc, Pred done) {
   }
 }
 
+// A client context: TLS 1.2 or later, the peer verified against `ca_file` (else the system's CAs).
+std::shared_ptr<ssl::context> client_context(const ClientTls& tls, error_code& ec) {
+  auto ctx = std::make_shared<ssl::context>(ssl::context::tls_client);
+  ctx->set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 |
+                   ssl::context::no_tlsv1 | ssl::context::no_tlsv1_1);
+  ctx->set_verify_mode(ssl::verify_peer, ec);
+  if (!ec) {
+    if (tls.ca_file.empty()) ctx->set_default_verify_paths(ec);
+    else ctx->load_verify_file(tls.ca_file, ec);
+  }
+  return ctx;
+}
+
+// Before the handshake: SNI for a host name, and the certificate must name the host (an IP
+// address is checked against the certificate's IP subjectAltNames).
+void prepare_tls(TlsStream& stream, const std::string& host) {
+  error_code not_an_address;
+  (void)net::ip::make_address(host, not_an_address);
+  if (not_an_address) SSL_set_tlsext_host_name(stream.native_handle(), host.c_str());
+  stream.set_verify_callback(ssl::host_name_verification(host));
+}
+
 }  // namespace
+
+std::string tls_ca_error(const std::string& ca_file) {
+  if (ca_file.empty()) return "no CA file given";
+  error_code ec;
+  ssl::context ctx(ssl::context::tls_client);
+  ctx.load_verify_file(ca_file, ec);
+  if (ec) return "cannot load the CA certificate " + ca_file + ": " + ec.message();
+  return {};
+}
 
 struct HttpClient::Impl {
   Url url;
   std::string token;
   std::chrono::milliseconds timeout;
+  ClientTls tls_options;
+  std::shared_ptr<ssl::context> tls;  // only for https
+  error_code tls_error;               // the context could not be set up (bad CA file)
   net::io_context ioc;
-  std::optional<beast::tcp_stream> stream;
+  std::optional<beast::tcp_stream> plain;
+  std::optional<TlsStream> secure;
   beast::flat_buffer buffer;
 
+  [[nodiscard]] bool connected() const { return plain.has_value() || secure.has_value(); }
+  beast::tcp_stream& lowest() { return secure ? beast::get_lowest_layer(*secure) : *plain; }
+  void reset() {
+    plain.reset();
+    secure.reset();
+  }
+  template <class F>
+  void with_stream(F&& f) {
+    if (secure) f(*secure);
+    else f(*plain);
+  }
+
   error_code connect() {
-    stream.emplace(ioc);
+    if (url.tls) {
+      if (!tls) tls = client_context(tls_options, tls_error);
+      if (tls_error) return tls_error;
+      secure.emplace(ioc, *tls);
+      prepare_tls(*secure, url.host);
+    } else {
+      plain.emplace(ioc);
+    }
     tcp::resolver resolver(ioc);
     error_code result;
     bool done = false;
@@ -88,20 +156,28 @@ struct HttpClient::Impl {
         return;
       }
       endpoints = r;
-      stream->expires_after(timeout);
-      stream->async_connect(endpoints, [&](error_code ec2, const tcp::endpoint&) {
-        result = ec2;
-        done = true;
+      lowest().expires_after(timeout);
+      lowest().async_connect(endpoints, [&](error_code ec2, const tcp::endpoint&) {
+        if (ec2 || !secure) {
+          result = ec2;
+          done = true;
+          return;
+        }
+        // Nothing is written before the server's certificate is verified.
+        secure->async_handshake(ssl::stream_base::client, [&](error_code ec3) {
+          result = ec3;
+          done = true;
+        });
       });
     });
     if (!run_until(ioc, [&] { return done; }, std::chrono::steady_clock::now() + timeout + std::chrono::seconds(1))) {
       resolver.cancel();
-      stream->close();
+      lowest().close();
       drain(ioc, [&] { return done; });
-      stream.reset();
+      reset();
       return beast::error::timeout;
     }
-    if (result) stream.reset();
+    if (result) reset();
     return result;
   }
 
@@ -111,25 +187,27 @@ struct HttpClient::Impl {
     http::response_parser<http::string_body> parser;
     parser.body_limit(256u << 20);
     if (req.method() == http::verb::head) parser.skip(true);  // a HEAD answer has a length, no body
-    stream->expires_after(timeout);
-    http::async_write(*stream, req, [&](error_code ec, std::size_t) {
-      if (ec) {
-        out.error = ec;
-        done = true;
-        return;
-      }
-      http::async_read(*stream, buffer, parser, [&](error_code ec2, std::size_t) {
-        out.error = ec2;
-        done = true;
+    lowest().expires_after(timeout);
+    with_stream([&](auto& stream) {
+      http::async_write(stream, req, [&](error_code ec, std::size_t) {
+        if (ec) {
+          out.error = ec;
+          done = true;
+          return;
+        }
+        http::async_read(stream, buffer, parser, [&](error_code ec2, std::size_t) {
+          out.error = ec2;
+          done = true;
+        });
       });
     });
     if (!run_until(ioc, [&] { return done; }, std::chrono::steady_clock::now() + timeout + std::chrono::seconds(1))) {
-      stream->close();
+      lowest().close();
       drain(ioc, [&] { return done; });
       out.error = beast::error::timeout;
     }
     if (out.error) {
-      stream.reset();
+      reset();
       return out;
     }
     auto res = parser.release();
@@ -141,21 +219,22 @@ struct HttpClient::Impl {
       out.headers[name] = std::string(f.value());
     }
     if (auto it = out.headers.find("content-type"); it != out.headers.end()) out.content_type = it->second;
-    if (!res.keep_alive()) stream.reset();
+    if (!res.keep_alive()) reset();
     return out;
   }
 };
 
-HttpClient::HttpClient(Url url, std::string token, std::chrono::milliseconds timeout)
+HttpClient::HttpClient(Url url, std::string token, std::chrono::milliseconds timeout, ClientTls tls)
     : impl_(std::make_unique<Impl>()) {
   impl_->url = std::move(url);
   impl_->token = std::move(token);
   impl_->timeout = timeout;
+  impl_->tls_options = std::move(tls);
 }
 
 HttpClient::~HttpClient() = default;
 
-void HttpClient::disconnect() { impl_->stream.reset(); }
+void HttpClient::disconnect() { impl_->reset(); }
 
 HttpResult HttpClient::request(std::string_view method, std::string_view target, std::string body,
                                const std::map<std::string, std::string>& headers) {
@@ -174,7 +253,7 @@ HttpResult HttpClient::request(std::string_view method, std::string_view target,
   req.prepare_payload();
   // A kept-alive connection the server has since closed fails on first use: retry once fresh.
   for (int attempt = 0; attempt < 2; ++attempt) {
-    const bool reused = I.stream.has_value();
+    const bool reused = I.connected();
     if (!reused) {
       if (auto ec = I.connect()) {
         HttpResult r;
@@ -192,25 +271,41 @@ HttpResult HttpClient::request(std::string_view method, std::string_view target,
 
 struct WsClient::Impl {
   std::chrono::milliseconds connect_timeout, idle_timeout;
+  ClientTls tls_options;
+  std::shared_ptr<ssl::context> tls;
+  error_code tls_error;
   net::io_context ioc;
-  std::optional<websocket::stream<beast::tcp_stream>> ws;
+  std::optional<websocket::stream<beast::tcp_stream>> plain;
+  std::optional<websocket::stream<TlsStream>> secure;
   beast::flat_buffer buffer;
   bool reading = false, read_done = false;
   error_code read_result;
   int code = 0;
   std::string reason;
+
+  [[nodiscard]] bool connected() const { return plain.has_value() || secure.has_value(); }
+  beast::tcp_stream& lowest() { return secure ? beast::get_lowest_layer(*secure) : beast::get_lowest_layer(*plain); }
+  template <class F>
+  decltype(auto) with_ws(F&& f) {
+    if (secure) return f(*secure);
+    return f(*plain);
+  }
+  void close_socket() {
+    error_code ignored;
+    lowest().socket().close(ignored);
+  }
 };
 
-WsClient::WsClient(std::chrono::milliseconds connect_timeout, std::chrono::milliseconds idle_timeout)
+WsClient::WsClient(std::chrono::milliseconds connect_timeout, std::chrono::milliseconds idle_timeout, ClientTls tls)
     : impl_(std::make_unique<Impl>()) {
   impl_->connect_timeout = connect_timeout;
   impl_->idle_timeout = idle_timeout;
+  impl_->tls_options = std::move(tls);
 }
 
 WsClient::~WsClient() {
-  if (impl_->ws) {
-    error_code ec;
-    beast::get_lowest_layer(*impl_->ws).socket().close(ec);
+  if (impl_->connected()) {
+    impl_->close_socket();
     impl_->ioc.restart();
     impl_->ioc.poll();
   }
@@ -218,7 +313,22 @@ WsClient::~WsClient() {
 
 error_code WsClient::connect(const Url& url, std::string_view target, const std::string& token) {
   auto& I = *impl_;
-  I.ws.emplace(I.ioc);
+  // Pending handlers of an earlier connection refer to it: run them out before replacing it.
+  if (I.connected()) {
+    I.close_socket();
+    I.ioc.restart();
+    I.ioc.poll();
+  }
+  I.plain.reset();
+  I.secure.reset();
+  if (url.tls) {
+    if (!I.tls) I.tls = client_context(I.tls_options, I.tls_error);
+    if (I.tls_error) return I.tls_error;
+    I.secure.emplace(I.ioc, *I.tls);
+    prepare_tls(I.secure->next_layer(), url.host);
+  } else {
+    I.plain.emplace(I.ioc);
+  }
   I.buffer.clear();
   I.reading = I.read_done = false;
   I.code = 0;
@@ -228,64 +338,78 @@ error_code WsClient::connect(const Url& url, std::string_view target, const std:
   bool done = false;
   const std::string path = url.base + std::string(target);
   const std::string host = url.host + ":" + url.port;
+  auto upgrade = [&] {
+    I.with_ws([&](auto& ws) {
+      websocket::stream_base::timeout opt{I.connect_timeout, I.idle_timeout, true};
+      ws.set_option(opt);
+      ws.set_option(websocket::stream_base::decorator([token](websocket::request_type& req) {
+        req.set(http::field::user_agent, "gannet");
+        if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
+      }));
+      ws.read_message_max(64u << 20);
+      ws.async_handshake(host, path, [&](error_code ec3) {
+        result = ec3;
+        done = true;
+      });
+    });
+  };
   resolver.async_resolve(url.host, url.port, [&](error_code ec, tcp::resolver::results_type r) {
     if (ec) {
       result = ec;
       done = true;
       return;
     }
-    auto& lowest = beast::get_lowest_layer(*I.ws);
-    lowest.expires_after(I.connect_timeout);
-    lowest.async_connect(r, [&](error_code ec2, const tcp::endpoint&) {
+    I.lowest().expires_after(I.connect_timeout);
+    I.lowest().async_connect(r, [&](error_code ec2, const tcp::endpoint&) {
       if (ec2) {
         result = ec2;
         done = true;
         return;
       }
-      beast::get_lowest_layer(*I.ws).expires_never();
       error_code ignored;
-      beast::get_lowest_layer(*I.ws).socket().set_option(tcp::no_delay(true), ignored);
-      websocket::stream_base::timeout opt{I.connect_timeout, I.idle_timeout, true};
-      I.ws->set_option(opt);
-      I.ws->set_option(websocket::stream_base::decorator([token](websocket::request_type& req) {
-        req.set(http::field::user_agent, "gannet");
-        if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
-      }));
-      I.ws->read_message_max(64u << 20);
-      I.ws->async_handshake(host, path, [&](error_code ec3) {
-        result = ec3;
-        done = true;
+      I.lowest().socket().set_option(tcp::no_delay(true), ignored);
+      if (!I.secure) {
+        I.lowest().expires_never();
+        return upgrade();
+      }
+      // The token goes out in the upgrade request: only after the certificate is verified.
+      I.secure->next_layer().async_handshake(ssl::stream_base::client, [&](error_code ec3) {
+        I.lowest().expires_never();
+        if (ec3) {
+          result = ec3;
+          done = true;
+          return;
+        }
+        upgrade();
       });
     });
   });
   if (!run_until(I.ioc, [&] { return done; }, std::chrono::steady_clock::now() + I.connect_timeout * 2)) {
     resolver.cancel();
-    error_code ignored;
-    beast::get_lowest_layer(*I.ws).socket().close(ignored);
+    I.close_socket();
     drain(I.ioc, [&] { return done; });
     result = beast::error::timeout;
   }
-  if (result) {
-    error_code ignored;
-    beast::get_lowest_layer(*I.ws).socket().close(ignored);
-  }
+  if (result) I.close_socket();
   return result;
 }
 
 error_code WsClient::read_for(std::string& text, std::chrono::milliseconds timeout) {
   auto& I = *impl_;
-  if (!I.ws) return net::error::not_connected;
+  if (!I.connected()) return net::error::not_connected;
   if (!I.reading) {
     I.reading = true;
     I.read_done = false;
-    I.ws->async_read(I.buffer, [&I](error_code ec, std::size_t) {
-      I.read_result = ec;
-      I.read_done = true;
-      I.reading = false;
-      if (ec == websocket::error::closed) {
-        I.code = I.ws->reason().code;
-        I.reason = std::string(I.ws->reason().reason.c_str());
-      }
+    I.with_ws([&I](auto& ws) {
+      ws.async_read(I.buffer, [&I, &ws](error_code ec, std::size_t) {
+        I.read_result = ec;
+        I.read_done = true;
+        I.reading = false;
+        if (ec == websocket::error::closed) {
+          I.code = ws.reason().code;
+          I.reason = std::string(ws.reason().reason.c_str());
+        }
+      });
     });
   }
   if (!run_until(I.ioc, [&] { return I.read_done; }, std::chrono::steady_clock::now() + timeout))
@@ -306,17 +430,18 @@ error_code WsClient::read(std::string& text) {
 
 error_code WsClient::write(std::string_view text) {
   auto& I = *impl_;
-  if (!I.ws) return net::error::not_connected;
+  if (!I.connected()) return net::error::not_connected;
   bool done = false;
   error_code result;
-  I.ws->text(true);
-  I.ws->async_write(net::buffer(text.data(), text.size()), [&](error_code ec, std::size_t) {
-    result = ec;
-    done = true;
+  I.with_ws([&](auto& ws) {
+    ws.text(true);
+    ws.async_write(net::buffer(text.data(), text.size()), [&](error_code ec, std::size_t) {
+      result = ec;
+      done = true;
+    });
   });
   if (!run_until(I.ioc, [&] { return done; }, std::chrono::steady_clock::now() + I.idle_timeout)) {
-    error_code ignored;
-    beast::get_lowest_layer(*I.ws).socket().close(ignored);
+    I.close_socket();
     drain(I.ioc, [&] { return done; });
     return beast::error::timeout;
   }
@@ -325,17 +450,18 @@ error_code WsClient::write(std::string_view text) {
 
 void WsClient::close() {
   auto& I = *impl_;
-  if (!I.ws || !I.ws->is_open()) return;
+  if (!is_open()) return;
   bool done = false;
-  I.ws->async_close(websocket::close_code::normal, [&](error_code) { done = true; });
+  I.with_ws([&](auto& ws) { ws.async_close(websocket::close_code::normal, [&](error_code) { done = true; }); });
   // The pending read (if any) completes with `closed` once the server answers.
   run_until(I.ioc, [&] { return done && !I.reading; }, std::chrono::steady_clock::now() + std::chrono::seconds(2));
-  error_code ignored;
-  beast::get_lowest_layer(*I.ws).socket().close(ignored);
+  I.close_socket();
   drain(I.ioc, [&] { return done; });
 }
 
-bool WsClient::is_open() const noexcept { return impl_->ws && impl_->ws->is_open(); }
+bool WsClient::is_open() const noexcept {
+  return (impl_->plain && impl_->plain->is_open()) || (impl_->secure && impl_->secure->is_open());
+}
 int WsClient::close_code() const noexcept { return impl_->code; }
 std::string WsClient::close_reason() const { return impl_->reason; }
 

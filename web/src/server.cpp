@@ -5,12 +5,16 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/ssl/context.hpp>
+#include <boost/asio/ssl/error.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 
 #include <array>
 #include <cstdio>
@@ -20,6 +24,7 @@
 #include <set>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -33,6 +38,13 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+namespace ssl = net::ssl;
+
+// One session implementation for both: a plain TCP stream, or TLS over it (--tls-cert).
+using PlainStream = beast::tcp_stream;
+using TlsStream = beast::ssl_stream<beast::tcp_stream>;
+template <class Stream>
+inline constexpr bool kIsTls = std::is_same_v<Stream, TlsStream>;
 
 std::filesystem::path default_static_dir() { return std::filesystem::path(GANNET_SOURCE_DIR) / "web" / "ui" / "dist"; }
 
@@ -42,7 +54,8 @@ namespace {
 void fail(beast::error_code ec, const char* what) {
   if (ec == net::error::operation_aborted || ec == websocket::error::closed || ec == http::error::end_of_stream ||
       ec == net::error::eof || ec == net::error::connection_reset || ec == beast::error::timeout ||
-      ec == net::error::broken_pipe || ec == net::error::not_connected || ec == net::error::bad_descriptor)
+      ec == net::error::broken_pipe || ec == net::error::not_connected || ec == net::error::bad_descriptor ||
+      ec == net::ssl::error::stream_truncated)  // a TLS peer that hung up without close_notify
     return;
   std::fprintf(stderr, "gannet web: %s: %s\n", what, ec.message().c_str());
 }
@@ -72,6 +85,8 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   StaticFiles files;
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::optional<net::thread_pool> workers;
+  /// Set when the server speaks TLS (ServerOptions::tls_cert/tls_key): then only TLS.
+  std::optional<ssl::context> tls;
   tcp::acceptor acceptor;
   std::vector<std::thread> threads;
   std::atomic<std::uint16_t> bound_port{0};
@@ -139,6 +154,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
       return error_response(404, "not_found", "no route for " + req.method + " " + req.path);
     }
     if ((match.access == Access::Command || options.protect_reads) && !authorized(req)) return unauthorized();
+    if (match.access == Access::Command && !req.path.ends_with("/heartbeat")) log_command(req);  // a keep-alive a second: not news
     try {
       return (*match.handler)(req);
     } catch (const std::exception& e) {
@@ -146,6 +162,18 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     } catch (...) {
       return error_response(500, "internal", "unknown error");
     }
+  }
+
+  // Who sent each command, as the broker's cmd channel logs it: a shore names itself in
+  // X-Gannet-From (shown printable and at most 64 characters; it is a claim, not an identity:
+  // the token is what authorises).
+  static void log_command(const Request& req) {
+    std::string from = "an HTTP client";
+    if (const auto h = req.header("x-gannet-from"); h && !h->empty()) {
+      from.clear();
+      for (const char c : h->substr(0, 64)) from += (c >= 0x20 && c < 0x7f) ? c : '?';
+    }
+    std::fprintf(stderr, "gannet: command %s %s from %s\n", req.method.c_str(), req.path.c_str(), from.c_str());
   }
 
   void track(const std::shared_ptr<void>& s, std::function<void()> closer) {
@@ -166,6 +194,9 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   }
 
   void do_accept();
+  template <class Stream, class... Tls>
+  void start_session(tcp::socket&& socket, Tls&... context);
+  void load_tls();
 };
 
 namespace {
@@ -173,12 +204,15 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // WebSocket session: one read loop, one write queue (events and one pending telemetry).
 
-class WsSession final : public WsConnection, public std::enable_shared_from_this<WsSession> {
+template <class Stream>
+class WsSession final : public WsConnection, public std::enable_shared_from_this<WsSession<Stream>> {
  public:
-  WsSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> server, Request request,
+  using std::enable_shared_from_this<WsSession<Stream>>::shared_from_this;
+
+  WsSession(Stream&& stream, std::shared_ptr<Server::Impl> server, Request request,
             std::shared_ptr<WsEndpoint> endpoint, std::uint64_t id, std::shared_ptr<void> slot)
       : slot_(std::move(slot)),
-        ws_(std::move(socket)),
+        ws_(std::move(stream)),
         server_(std::move(server)),
         request_(std::move(request)),
         endpoint_(std::move(endpoint)),
@@ -332,7 +366,7 @@ class WsSession final : public WsConnection, public std::enable_shared_from_this
   }
 
   std::shared_ptr<void> slot_;
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   std::shared_ptr<Server::Impl> server_;
   Request request_;
   std::shared_ptr<WsEndpoint> endpoint_;
@@ -352,29 +386,51 @@ class WsSession final : public WsConnection, public std::enable_shared_from_this
 // HTTP session: read a header (idle timeout), then its body (read timeout, body limit), answer
 // on the worker pool, write, and read the next one if kept alive.
 
-class HttpSession final : public std::enable_shared_from_this<HttpSession> {
+template <class Stream>
+class HttpSession final : public std::enable_shared_from_this<HttpSession<Stream>> {
  public:
-  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> server, std::shared_ptr<void> slot)
-      : slot_(std::move(slot)), stream_(std::move(socket)), server_(std::move(server)) {}
+  using std::enable_shared_from_this<HttpSession<Stream>>::shared_from_this;
+
+  /// `tls...`: the server's ssl::context for a TlsStream, nothing for a plain one.
+  template <class... Tls>
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::Impl> server, std::shared_ptr<void> slot, Tls&... tls)
+      : slot_(std::move(slot)), stream_(std::move(socket), tls...), server_(std::move(server)) {}
 
   void run() {
-    net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
+    net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::start, shared_from_this()));
   }
 
   void force_close() {
     net::post(stream_.get_executor(), [self = shared_from_this()] {
       beast::error_code ec;
-      self->stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
-      self->stream_.close();
+      auto& tcp_stream = beast::get_lowest_layer(self->stream_);
+      tcp_stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+      tcp_stream.close();
     });
   }
 
  private:
+  beast::tcp_stream& lowest() { return beast::get_lowest_layer(stream_); }
+
+  void start() {
+    if constexpr (kIsTls<Stream>) {
+      // The handshake is bounded like a request header: a client that connects and says
+      // nothing (or speaks plain HTTP to a TLS port) is dropped.
+      lowest().expires_after(server_->options.read_timeout);
+      stream_.async_handshake(ssl::stream_base::server, [self = shared_from_this()](beast::error_code ec) {
+        if (ec) return fail(ec, "tls handshake");
+        self->do_read();
+      });
+    } else {
+      do_read();
+    }
+  }
+
   void do_read() {
     parser_.emplace();
     parser_->body_limit(server_->options.body_limit_bytes);
     parser_->header_limit(static_cast<std::uint32_t>(server_->options.header_limit_bytes));
-    stream_.expires_after(server_->options.idle_timeout);
+    lowest().expires_after(server_->options.idle_timeout);
     http::async_read_header(stream_, buffer_, *parser_,
                             beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
   }
@@ -388,7 +444,7 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
         length && *length > server_->options.body_limit_bytes) {
       return reply_too_large();
     }
-    stream_.expires_after(server_->options.read_timeout);
+    lowest().expires_after(server_->options.read_timeout);
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
   }
 
@@ -422,7 +478,7 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
   void do_linger() {
     static constexpr std::size_t kLingerBytes = 64u << 20;
     if (lingered_ >= kLingerBytes) return do_close();
-    stream_.expires_after(std::chrono::seconds(5));
+    lowest().expires_after(std::chrono::seconds(5));
     stream_.async_read_some(net::buffer(scratch_), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
       if (ec) return self->do_close();
       self->lingered_ += n;
@@ -464,10 +520,10 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
       keep_alive_ = false;
       return write(std::move(*refusal), req.version(), false);
     }
-    stream_.expires_never();  // the WebSocket stream keeps its own timeouts
-    auto session = std::make_shared<WsSession>(stream_.release_socket(), server_, std::move(request), std::move(endpoint),
-                                               impl.next_ws_id++, std::move(slot_));
-    impl.track(session, [weak = std::weak_ptr<WsSession>(session)] {
+    lowest().expires_never();  // the WebSocket stream keeps its own timeouts
+    auto session = std::make_shared<WsSession<Stream>>(std::move(stream_), server_, std::move(request),
+                                                       std::move(endpoint), impl.next_ws_id++, std::move(slot_));
+    impl.track(session, [weak = std::weak_ptr<WsSession<Stream>>(session)] {
       if (auto s = weak.lock()) s->force_close();
     });
     session->run(std::move(req));
@@ -485,7 +541,7 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
       out.body() = std::move(res.body);
       out.prepare_payload();
     }
-    stream_.expires_after(server_->options.read_timeout);
+    lowest().expires_after(server_->options.read_timeout);
     beast::async_write(stream_, http::message_generator(std::move(out)),
                        beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), keep_alive_));
   }
@@ -494,7 +550,7 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
     if (ec) return fail(ec, "http write");
     if (linger_) {
       beast::error_code ignored;
-      stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      lowest().socket().shutdown(tcp::socket::shutdown_send, ignored);
       return do_linger();
     }
     if (!keep_alive || server_->stopping) return do_close();
@@ -502,12 +558,21 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
   }
 
   void do_close() {
-    beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    if constexpr (kIsTls<Stream>) {
+      // close_notify, then the TCP close once the peer answered (or the deadline passed).
+      lowest().expires_after(std::chrono::seconds(5));
+      stream_.async_shutdown([self = shared_from_this()](beast::error_code) {
+        beast::error_code ignored;
+        self->lowest().socket().shutdown(tcp::socket::shutdown_send, ignored);
+      });
+    } else {
+      beast::error_code ec;
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    }
   }
 
   std::shared_ptr<void> slot_;
-  beast::tcp_stream stream_;
+  Stream stream_;
   beast::flat_buffer buffer_;
   std::shared_ptr<Server::Impl> server_;
   std::optional<http::request_parser<http::string_body>> parser_;
@@ -518,6 +583,15 @@ class HttpSession final : public std::enable_shared_from_this<HttpSession> {
 };
 
 }  // namespace
+
+template <class Stream, class... Tls>
+void Server::Impl::start_session(tcp::socket&& socket, Tls&... context) {
+  auto session = std::make_shared<HttpSession<Stream>>(std::move(socket), shared_from_this(), take_slot(), context...);
+  track(session, [weak = std::weak_ptr<HttpSession<Stream>>(session)] {
+    if (auto s = weak.lock()) s->force_close();
+  });
+  session->run();
+}
 
 void Server::Impl::do_accept() {
   acceptor.async_accept(net::make_strand(ioc), [self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
@@ -534,14 +608,29 @@ void Server::Impl::do_accept() {
         return;
       }
       socket.set_option(tcp::no_delay(true), ignored);
-      auto session = std::make_shared<HttpSession>(std::move(socket), self, self->take_slot());
-      self->track(session, [weak = std::weak_ptr<HttpSession>(session)] {
-        if (auto s = weak.lock()) s->force_close();
-      });
-      session->run();
+      if (self->tls) self->start_session<TlsStream>(std::move(socket), *self->tls);
+      else self->start_session<PlainStream>(std::move(socket));
     }
     if (!self->stopping) self->do_accept();
   });
+}
+
+void Server::Impl::load_tls() {
+  const auto& cert = options.tls_cert;
+  const auto& key = options.tls_key;
+  if (cert.empty() && key.empty()) return;
+  if (cert.empty() || key.empty())
+    throw std::invalid_argument("TLS needs both a certificate and its key (--tls-cert FILE --tls-key FILE)");
+  ssl::context ctx(ssl::context::tls_server);
+  ctx.set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 | ssl::context::no_sslv3 |
+                  ssl::context::no_tlsv1 | ssl::context::no_tlsv1_1 | ssl::context::single_dh_use);
+  beast::error_code ec;
+  if (ctx.use_certificate_chain_file(cert.string(), ec); ec)
+    throw std::runtime_error("cannot load the TLS certificate " + cert.string() + ": " + ec.message());
+  // OpenSSL checks here that the key belongs to the certificate.
+  if (ctx.use_private_key_file(key.string(), ssl::context::pem, ec); ec)
+    throw std::runtime_error("cannot load the TLS key " + key.string() + ": " + ec.message());
+  tls.emplace(std::move(ctx));
 }
 
 Server::Server(ServerOptions options, Router router, WsResolver websocket)
@@ -553,6 +642,7 @@ void Server::start() {
   auto& impl = *impl_;
   if (impl.started) return;
   if (impl.options.token.empty()) throw std::invalid_argument("web::Server needs a non-empty token");
+  impl.load_tls();
   const auto address = net::ip::make_address(impl.options.address);
   const tcp::endpoint endpoint(address, impl.options.port);
   impl.acceptor.open(endpoint.protocol());

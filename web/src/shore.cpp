@@ -164,19 +164,25 @@ class Mirror {
 class HttpChannel final : public VehicleChannel {
  public:
   HttpChannel(Url url, std::string token, const ShoreOptions& o)
-      : url_(std::move(url)), token_(std::move(token)), ws_(o.request_timeout, o.idle_timeout), http_(url_, token_, o.request_timeout) {}
+      : url_(std::move(url)),
+        token_(std::move(token)),
+        from_(o.name),
+        ws_(o.request_timeout, o.idle_timeout, o.vehicle_tls),
+        http_(url_, token_, o.request_timeout, o.vehicle_tls) {}
   boost::system::error_code connect() override { return ws_.connect(url_, "/ws", token_); }
   boost::system::error_code read_for(std::string& text, std::chrono::milliseconds timeout) override {
     return ws_.read_for(text, timeout);
   }
   boost::system::error_code write(std::string_view text) override { return ws_.write(text); }
   HttpResult request(std::string_view method, std::string_view target, std::string body) override {
-    return http_.request(method, target, std::move(body));
+    // The vehicle logs each command with who sent it (two shores may command one fleet).
+    return http_.request(method, target, std::move(body), {{"X-Gannet-From", from_}});
   }
 
  private:
   Url url_;
   std::string token_;
+  std::string from_;
   WsClient ws_;
   HttpClient http_;
 };
@@ -200,6 +206,10 @@ class Link final : public LiveSource {
   }
 
   const std::string& name() const { return name_; }
+
+  /// Why commands to this vehicle are refused by the shore itself (empty: they are forwarded).
+  void refuse_commands(std::string why) { refusal_ = std::move(why); }
+  const std::string& command_refusal() const { return refusal_; }
 
   /// A request of the vehicle's API on a channel of its own (the shore's forwarded commands).
   HttpResult request(const std::string& method, const std::string& target, const std::string& body) {
@@ -632,6 +642,7 @@ class Link final : public LiveSource {
   std::string name_;
   std::string where_;  ///< the vehicle's URL, or the broker's
   ChannelFactory channels_;
+  std::string refusal_;  ///< set before start(), read-only afterwards
   const ShoreOptions& options_;
   Mirror& mirror_;
   std::thread thread_;
@@ -699,7 +710,9 @@ struct Shore::Impl {
 
 namespace {
 
-Response forward(Link& link, const std::string& method, const std::string& target, const std::string& body) {
+Response forward(Link& link, const std::string& method, const std::string& target, const std::string& body,
+                 bool command = false) {
+  if (command && !link.command_refusal().empty()) return error_response(403, "insecure_link", link.command_refusal());
   auto r = link.request(method, target, body);
   if (r.error) return error_response(503, "unreachable", "vehicle " + link.name() + " is unreachable: " + r.error.message());
   Response out;
@@ -727,9 +740,21 @@ Router Shore::Impl::routes() {
     json out = json::array();
     for (const auto& l : self->all_links()) {
       const auto s = l->status();
-      out.push_back({{"name", s.name}, {"url", s.url}, {"link", s.up ? "up" : "down"}, {"last_seq", s.last_seq},
-                     {"run", s.run ? json(*s.run) : json(nullptr)}, {"state", s.state},
-                     {"error", s.error.empty() ? json(nullptr) : json(s.error)}});
+      json v{{"name", s.name}, {"url", s.url}, {"link", s.up ? "up" : "down"}, {"last_seq", s.last_seq},
+             {"run", s.run ? json(*s.run) : json(nullptr)}, {"state", s.state},
+             {"error", s.error.empty() ? json(nullptr) : json(s.error)}};
+      // What the fleet map draws of each vehicle, from its last status (one request for all).
+      const json st = l->status_json();
+      const auto field = [&](const char* key) { return st.contains(key) ? st[key] : json(nullptr); };
+      v["plan_id"] = field("plan_id");
+      v["step"] = field("step");
+      v["position"] = field("position");
+      v["heading_deg"] = field("heading_deg");
+      v["progress_pct"] = field("progress_pct");
+      const json alarms = field("alarms");
+      v["alarms"] = alarms.is_array() ? alarms.size() : 0;
+      v["last_alarm"] = alarms.is_array() && !alarms.empty() ? alarms.back() : json(nullptr);
+      out.push_back(std::move(v));
     }
     return json_response({{"vehicles", std::move(out)}});
   });
@@ -847,7 +872,7 @@ Router Shore::Impl::routes() {
 
   r.add("POST", "/api/vehicles/{name}/plans", Access::Command, [=](const Request& req) {
     const auto l = link_of(req);
-    return l ? forward(*l, "POST", "/api/plans", req.body) : no_vehicle(req);
+    return l ? forward(*l, "POST", "/api/plans", req.body, true) : no_vehicle(req);
   });
 
   r.add("POST", "/api/vehicles/{name}/mission/{command}", Access::Command, [=](const Request& req) {
@@ -856,7 +881,7 @@ Router Shore::Impl::routes() {
     const auto& c = req.params.at("command");
     if (c != "start" && c != "pause" && c != "resume" && c != "abort")
       return error_response(404, "not_found", "no mission command " + c);
-    return forward(*l, "POST", "/api/mission/" + c, req.body);
+    return forward(*l, "POST", "/api/mission/" + c, req.body, true);
   });
   return r;
 }
@@ -875,7 +900,16 @@ Shore::Shore(ShoreOptions options) : impl_(std::make_shared<Impl>(std::move(opti
   });
   for (const auto& v : I.options.vehicles) {
     const ShoreOptions* o = &I.options;
-    I.add(v.name, v.url.str(), [v, o] { return std::make_unique<HttpChannel>(v.url, v.token, *o); });
+    // With TLS configured the token never crosses a plain link: such a vehicle is mirrored
+    // from its open reads only, and commands to it are refused here (docs/web.md).
+    const bool plain_refused = !v.url.tls && !o->vehicle_tls.ca_file.empty();
+    const std::string token = plain_refused ? std::string() : v.token;
+    I.add(v.name, v.url.str(), [url = v.url, token, o] { return std::make_unique<HttpChannel>(url, token, *o); });
+    if (plain_refused) {
+      I.find(v.name)->refuse_commands("vehicle " + v.name + " is linked over plain " + v.url.str() +
+                                      " while TLS is configured (--tls-ca): the shore does not send its token in "
+                                      "clear; give the vehicle an https:// URL");
+    }
   }
 }
 

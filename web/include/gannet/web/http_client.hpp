@@ -15,15 +15,25 @@
 
 namespace gannet::web {
 
-/// `http://HOST:PORT[/base]` split up (only plain http; the link is a radio or a LAN).
+/// `http[s]://HOST:PORT[/base]` split up.
 struct Url {
   std::string host;
   std::string port = "80";
   std::string base;  ///< path prefix without a trailing slash ("" for none)
+  bool tls = false;  ///< https:// (then `port` defaults to 443)
   [[nodiscard]] std::string str() const;
 };
-/// nullopt unless `text` is http://host[:port][/path].
+/// nullopt unless `text` is http[s]://host[:port][/path].
 [[nodiscard]] std::optional<Url> parse_url(std::string_view text);
+
+/// How a client verifies a TLS server (used only for https:// URLs). The server's certificate
+/// must chain to `ca_file` (PEM; empty: the system's CAs) and name the URL's host (DNS name,
+/// or IP address in its subjectAltName). There is no way to turn verification off.
+struct ClientTls {
+  std::string ca_file;
+};
+/// Empty when `ca_file` loads as a PEM CA certificate, else why not (naming the file).
+[[nodiscard]] std::string tls_ca_error(const std::string& ca_file);
 
 struct HttpResult {
   boost::system::error_code error;  ///< transport failure (then status is 0)
@@ -38,8 +48,11 @@ struct HttpResult {
 class HttpClient {
  public:
   /// `token` (if not empty) is sent as `Authorization: Bearer` on every request. `timeout`
-  /// bounds connecting and each request/response exchange.
-  HttpClient(Url url, std::string token = {}, std::chrono::milliseconds timeout = std::chrono::seconds(5));
+  /// bounds connecting (with the TLS handshake) and each request/response exchange. A server
+  /// that fails TLS verification gives a transport error (ssl category: "certificate verify
+  /// failed") and nothing, the token included, is sent to it.
+  HttpClient(Url url, std::string token = {}, std::chrono::milliseconds timeout = std::chrono::seconds(5),
+             ClientTls tls = {});
   ~HttpClient();
   HttpClient(const HttpClient&) = delete;
   HttpClient& operator=(const HttpClient&) = delete;
@@ -62,8 +75,9 @@ class WsClient {
  public:
   /// `idle_timeout`: a read fails with a timeout when nothing (not even a pong to the client's
   /// keep-alive pings, sent at half of it) arrived for this long.
+  /// `tls` verifies wss:// servers (an https:// Url), as HttpClient does.
   explicit WsClient(std::chrono::milliseconds connect_timeout = std::chrono::seconds(5),
-                    std::chrono::milliseconds idle_timeout = std::chrono::seconds(10));
+                    std::chrono::milliseconds idle_timeout = std::chrono::seconds(10), ClientTls tls = {});
   ~WsClient();
   WsClient(const WsClient&) = delete;
   WsClient& operator=(const WsClient&) = delete;

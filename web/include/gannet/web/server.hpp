@@ -41,6 +41,12 @@ struct ServerOptions {
   std::size_t ws_message_max_bytes = 64u << 10;  ///< client -> server messages
   /// Open connections (HTTP and WebSocket) at most; more are closed as soon as accepted.
   std::size_t max_connections = 1024;
+  /// TLS (`--tls-cert`, `--tls-key`): a PEM certificate chain and its private key. When both
+  /// are set the server speaks only TLS on its port (HTTPS, WSS); both empty: plain HTTP.
+  /// Loaded by start(), which throws naming the file that cannot be loaded.
+  std::filesystem::path tls_cert;
+  std::filesystem::path tls_key;
+  [[nodiscard]] bool tls() const noexcept { return !tls_cert.empty() || !tls_key.empty(); }
 };
 
 /// A WebSocket client as the application sees it. Every method is thread-safe and returns at
@@ -92,8 +98,10 @@ class Server {
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
 
-  /// Binds, listens and starts the threads. Throws std::system_error when the address cannot be
-  /// bound, std::invalid_argument for an empty token.
+  /// Loads the TLS certificate and key (if any), binds, listens and starts the threads. Throws
+  /// std::system_error when the address cannot be bound, std::invalid_argument for an empty
+  /// token or only one of tls_cert/tls_key, std::runtime_error naming a certificate or key file
+  /// that cannot be loaded (unreadable, not PEM, or a key that is not the certificate's).
   void start();
   /// Closes the listener and every connection and joins the threads. Idempotent.
   void stop();

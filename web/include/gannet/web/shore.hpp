@@ -47,6 +47,13 @@ struct ShoreVehicle {
 
 struct ShoreOptions {
   std::vector<ShoreVehicle> vehicles;
+  /// Who the shore is: sent with every request to a vehicle over HTTP (`X-Gannet-From`), so
+  /// the vehicle logs which shore sent a command.
+  std::string name = "shore";
+  /// Verifies https:// vehicles (`--tls-ca`). With a CA set, TLS is required: a vehicle with a
+  /// plain http:// URL is never sent a token (its link reads without one, and commands to it
+  /// answer 403 `insecure_link` from the shore without reaching it).
+  ClientTls vehicle_tls;
   std::string db_path;  ///< the mirror (created if absent; a restart continues from it)
   ServerOptions server; ///< where the shore serves its UI and API, and the shore's own token
   double telemetry_rate_hz = 1.0;  ///< rate of the telemetry mirrored from each vehicle's /ws
@@ -107,7 +114,7 @@ class Shore {
   std::shared_ptr<Impl> impl_;
 };
 
-/// Parses `NAME=URL` (URL http://host:port); nullopt with nothing said on error.
+/// Parses `NAME=URL` (URL http[s]://host:port); nullopt with nothing said on error.
 [[nodiscard]] std::optional<ShoreVehicle> parse_vehicle_arg(const std::string& arg);
 
 }  // namespace gannet::web
