@@ -15,6 +15,12 @@ if(GANNET_NODE)
             --gannet $<TARGET_FILE:gannet> --repo ${CMAKE_SOURCE_DIR}
             --artifacts ${CMAKE_BINARY_DIR}/test-artifacts)
   set_tests_properties(browser.editor PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+  # The shore's fleet view, everything over TLS (vehicles, shore, the page and its wss feed).
+  add_test(NAME browser.fleet
+    COMMAND ${GANNET_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/fleet.test.mjs
+            --gannet $<TARGET_FILE:gannet> --repo ${CMAKE_SOURCE_DIR}
+            --artifacts ${CMAKE_BINARY_DIR}/test-artifacts)
+  set_tests_properties(browser.fleet PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
   # Unit tests of UI modules in plain node, no browser: the JSON-pointer locator (plan errors
   # -> editor selection) and the current step's progress estimate.
   add_test(NAME browser.ui_units COMMAND ${GANNET_NODE} --test

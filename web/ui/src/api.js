@@ -134,6 +134,14 @@ export class Api {
   command(name, body = {}) { return this.request("POST", `/mission/${name}`, body); }
 }
 
+/// GET of any server path (the shore's /api/vehicles/{name}/… for the fleet view), with the
+/// token when there is one. Throws ApiError like Api.request.
+export function getJson(path, getToken) {
+  const api = new Api(null, getToken);
+  api.base = "";
+  return api.get(path);
+}
+
 /// GET /api/vehicles: the shore station's vehicle list, or null on a single vehicle
 /// (any 404/405, or a body without a vehicles array).
 export async function fetchVehicles(token) {

@@ -2,7 +2,8 @@
 // Data flow: REST for the snapshot (status every 2 s and after events, plan geometry, the
 // telemetry history of the run), the WebSocket for live telemetry and every event.
 import "./app.css";
-import { Api, ApiError, fetchConfig, fetchVehicles, loadToken, saveToken } from "./api.js";
+import { Api, ApiError, fetchConfig, fetchVehicles, getJson, loadToken, saveToken } from "./api.js";
+import { FleetView } from "./fleet.js";
 import { LiveFeed } from "./live.js";
 import { MissionMap } from "./map.js";
 import { NetView } from "./net.js";
@@ -14,7 +15,7 @@ import { el, fmtDuration, fmtNum, throttle } from "./util.js";
 
 const $ = (id) => document.getElementById(id);
 const STATUS_POLL_MS = 2000;
-const VEHICLES_POLL_MS = 5000;
+const VEHICLES_POLL_MS = 2000; // the shore's vehicle list also feeds the fleet map
 const MAX_LOG_ROWS = 2000;
 const TELEMETRY_PAGES = 20; // at most 20 × 10000 samples of history
 
@@ -200,6 +201,11 @@ class App {
     this.vehicles = await fetchVehicles(this.token());
     if (this.vehicles) {
       const wanted = new URLSearchParams(location.search).get("vehicle");
+      // A shore: every vehicle on the one map; a click selects it.
+      this.fleet = new FleetView(this.map, {
+        get: (path) => getJson(path, () => this.token()),
+        onSelect: (name) => { if (name !== this.vehicle) this.selectVehicle(name); },
+      });
       this.renderVehicles();
       $("vehicle-select-wrap").hidden = false;
       const first = this.vehicles.find((v) => v.name === wanted) ?? this.vehicles[0];
@@ -225,6 +231,7 @@ class App {
     if (v) {
       this.vehicles = v;
       this.renderVehicles();
+      this.fleet?.update(v, this.vehicle);
       const me = v.find((x) => x.name === this.vehicle);
       if (me) this.setVehicleLink(me.link, me.error);
     }
@@ -257,6 +264,7 @@ class App {
     this.net.setApi(this.api);
     const me = this.vehicles?.find((x) => x.name === name);
     if (me) this.setVehicleLink(me.link, me.error);
+    if (this.vehicles) this.fleet?.update(this.vehicles, name);
     this.resetRun();
     this.status = null;
     $("plan-select").value = ""; // this vehicle's own plan is chosen from its status
