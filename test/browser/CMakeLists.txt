@@ -25,7 +25,7 @@ if(GANNET_NODE)
   # -> editor selection) and the current step's progress estimate.
   add_test(NAME browser.ui_units COMMAND ${GANNET_NODE} --test
            ${CMAKE_CURRENT_SOURCE_DIR}/pointer.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/step_progress.test.mjs
-           ${CMAKE_CURRENT_SOURCE_DIR}/plan_model.test.mjs)
+           ${CMAKE_CURRENT_SOURCE_DIR}/plan_model.test.mjs ${CMAKE_CURRENT_SOURCE_DIR}/frames.test.mjs)
   set_tests_properties(browser.ui_units PROPERTIES LABELS browser TIMEOUT 60)
 else()
   add_test(NAME browser.ui COMMAND sh -c "echo 'SKIP: node not found'; exit 77")

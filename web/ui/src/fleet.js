@@ -8,18 +8,9 @@
 // is drawn in both have a geodetic origin, positions are carried over through lat/lon (the
 // flat-earth approximation the map uses); otherwise they are drawn as reported.
 import L from "leaflet";
+import { reframe } from "./frames.js";
 
-const EARTH_RADIUS_M = 6378137.0;
-const DEG = 180 / Math.PI;
 const DECIMATE_M = 0.5;
-
-/// [n, e] about origin `from` -> [n, e] about origin `to` (both {lat, lon}).
-export function reframe([n, e], from, to) {
-  if (!from || !to || (from.lat === to.lat && from.lon === to.lon)) return [n, e];
-  const lat = from.lat + (n / EARTH_RADIUS_M) * DEG;
-  const lon = from.lon + (e / (EARTH_RADIUS_M * Math.cos(from.lat / DEG))) * DEG;
-  return [((lat - to.lat) / DEG) * EARTH_RADIUS_M, ((lon - to.lon) / DEG) * EARTH_RADIUS_M * Math.cos(to.lat / DEG)];
-}
 
 const escapeHtml = (s) => String(s ?? "").replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
 
