@@ -175,6 +175,15 @@ TEST(TlsShore, MirrorsAVehicleOverHttpsAndServesItsOwnApiOverHttps) {
   ASSERT_EQ(vehicles.size(), 1u);
   EXPECT_EQ(vehicles[0]["url"], v.url.str());
   EXPECT_EQ(vehicles[0]["link"], "up");
+  // What the fleet map draws, from the vehicle's last status (the position as of the shore's
+  // last poll: the vehicle keeps station after the end, so it is not compared).
+  const auto vstatus = body(c.get("/api/status"));
+  EXPECT_EQ(vehicles[0]["plan_id"], id);
+  EXPECT_TRUE(vehicles[0]["position"]["n"].is_number() && vehicles[0]["position"]["e"].is_number());
+  EXPECT_TRUE(vehicles[0]["heading_deg"].is_number());
+  EXPECT_EQ(vehicles[0]["step"], vstatus["step"]);
+  EXPECT_EQ(vehicles[0]["alarms"], vstatus["alarms"].size());
+  EXPECT_EQ(vehicles[0]["last_alarm"].is_null(), vstatus["alarms"].empty());
   // A command through the shore reaches the vehicle over TLS with the vehicle's token.
   const auto started = sc.post("/api/vehicles/delfim/mission/start", json{{"plan_id", id}}.dump());
   ASSERT_EQ(started.status, 202u) << started.body;
