@@ -59,7 +59,7 @@ bool ContactTracker::push(const ContactReport& r) noexcept {
 
 std::size_t ContactTracker::count() const noexcept {
   std::size_t n = 0;
-  for (std::size_t i = 0; i < kMaxContacts; ++i) n += used_[i] && tracks_[i].has_state ? 1 : 0;
+  for (std::size_t i = 0; i < kMaxContacts; ++i) n += used_[i] && tracks_[i].has_state ? 1u : 0u;
   return n;
 }
 
