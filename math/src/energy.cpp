@@ -55,4 +55,11 @@ TransitEstimate cheapest_transit(const BatterySpec& b, const HullCoefficients& h
   return best;
 }
 
+TransitEstimate way_home(const BatterySpec& b, const HullCoefficients& h, double max_speed_mps, double return_speed_mps,
+                         double distance_m, double current_along_mps, double current_across_mps) noexcept {
+  return return_speed_mps > 0.0
+             ? transit_at(b, h, std::min(return_speed_mps, max_speed_mps), distance_m, current_along_mps, current_across_mps)
+             : cheapest_transit(b, h, max_speed_mps, distance_m, current_along_mps, current_across_mps);
+}
+
 }  // namespace gannet::math

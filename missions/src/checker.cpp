@@ -73,12 +73,9 @@ struct Estimator {
   double used_j() const { return vehicle.battery ? vehicle.battery->hotel_w * elapsed_s + propulsion_j : 0.0; }
   void check_energy(const PlanStep& s) {
     if (!vehicle.battery || runs_out != nullptr) return;
-    const double home = dist(pos, plan.home);
-    const double back =
-        plan.limits.return_speed_mps
-            ? math::transit_at(*vehicle.battery, vehicle.hull, std::min(*plan.limits.return_speed_mps, vehicle.max_speed_mps), home)
-                  .energy_j
-            : math::cheapest_transit(*vehicle.battery, vehicle.hull, vehicle.max_speed_mps, home).energy_j;
+    const double back = math::way_home(*vehicle.battery, vehicle.hull, vehicle.max_speed_mps,
+                                       plan.limits.return_speed_mps.value_or(0.0), dist(pos, plan.home))
+                            .energy_j;
     if (used_j() + back > vehicle.battery->capacity_j - vehicle.battery->reserve_j())
       runs_out = &s, runs_out_drawn_j = used_j(), runs_out_return_j = back;
   }

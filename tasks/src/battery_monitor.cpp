@@ -28,7 +28,7 @@ const ParamSchema& BatteryMonitor::static_schema() {
 void BatteryMonitor::do_configure(const ParamSet& p) {
   home_ = {param_real(p, "home_north_m", 0.0), param_real(p, "home_east_m", 0.0)};
   max_speed_mps_ = param_real(p, "max_speed_mps", max_speed_mps_);
-  return_speed_mps_ = std::min(max_speed_mps_, param_real(p, "return_speed_mps", 0.0));
+  return_speed_mps_ = param_real(p, "return_speed_mps", 0.0);
   initial_used_j_ = (1.0 - param_real(p, "initial_charge", 1.0)) * battery_.capacity_j;
   check_period_s_ = param_real(p, "check_period_s", check_period_s_);
 }
@@ -65,9 +65,7 @@ void BatteryMonitor::estimate_return() noexcept {
     along = nav_.current_ned_mps.dot(dir);
     across = nav_.current_ned_mps.x() * dir.y() - nav_.current_ned_mps.y() * dir.x();
   }
-  return_j_ = return_speed_mps_ > 0.0
-                  ? math::transit_at(battery_, hull_, return_speed_mps_, distance, along, across).energy_j
-                  : math::cheapest_transit(battery_, hull_, max_speed_mps_, distance, along, across).energy_j;
+  return_j_ = math::way_home(battery_, hull_, max_speed_mps_, return_speed_mps_, distance, along, across).energy_j;
 }
 
 void BatteryMonitor::do_update(math::Time now, math::Duration dt) noexcept {

@@ -56,4 +56,10 @@ struct TransitEstimate {
                                                double distance_m, double current_along_mps = 0.0,
                                                double current_across_mps = 0.0) noexcept;
 
+/// The way home the battery keeps energy for (the supervisor and the plan checker alike): at
+/// `return_speed_mps` (capped at `max_speed_mps`) when it is > 0, else the cheapest transit.
+[[nodiscard]] TransitEstimate way_home(const BatterySpec& b, const HullCoefficients& h, double max_speed_mps,
+                                       double return_speed_mps, double distance_m, double current_along_mps = 0.0,
+                                       double current_across_mps = 0.0) noexcept;
+
 }  // namespace gannet::math
