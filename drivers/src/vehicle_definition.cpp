@@ -266,7 +266,6 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
     result.diagnostics = v.take();
     return result;
   }
-  const std::set<std::string> groups{"hull", "inertia", "damping", "thrusters"};
   v.check_known_keys(doc, "", {"format", "name", "description", "source", "notes", "navigation", "hull",
                                "inertia", "damping", "thrusters", "battery", "supervision"});
 
@@ -292,40 +291,32 @@ VehicleLoadResult parse_vehicle_definition(std::string_view json_text, std::stri
     if (!ok) v.add("vehicle.type", "/notes", "must be an array of strings");
   }
 
-  for (const std::string& group : groups) {
-    if (!v.require_object(doc, group, "/" + group)) continue;
-    std::set<std::string> known;
-    for (const auto& spec : field_specs()) {
-      if (spec.group == group) known.insert(std::string(spec.key));
-    }
-    v.check_known_keys(doc.at(group), "/" + group, known);
+  // Each group of quantities: the required ones must be objects; "supervision" and "battery"
+  // may be left out as a whole. Known keys: the group's fields plus its extras.
+  struct Group {
+    const char* name;
+    bool required;
+    std::set<std::string> extra;
+  };
+  const Group groups[] = {{"damping", true, {}},     {"hull", true, {}},
+                          {"inertia", true, {}},     {"thrusters", true, {}},
+                          {"supervision", false, {"note"}}, {"battery", false, {"source", "note"}}};
+  for (const Group& g : groups) {
+    const std::string pointer = "/" + std::string(g.name);
+    if (!g.required && !doc.contains(g.name)) continue;
+    if (!v.require_object(doc, g.name, pointer)) continue;
+    std::set<std::string> known = g.extra;
+    for (const auto& spec : field_specs())
+      if (spec.group == g.name) known.insert(std::string(spec.key));
+    v.check_known_keys(doc.at(g.name), pointer, known);
   }
-  if (doc.contains("supervision")) {
-    if (!doc.at("supervision").is_object()) {
-      v.add("vehicle.type", "/supervision", "must be an object");
-    } else {
-      std::set<std::string> known{"note"};
-      for (const auto& spec : field_specs())
-        if (spec.group == "supervision") known.insert(std::string(spec.key));
-      v.check_known_keys(doc.at("supervision"), "/supervision", known);
-    }
-  }
-  const bool has_battery = doc.contains("battery");
-  if (has_battery) {
-    if (!doc.at("battery").is_object()) {
-      v.add("vehicle.type", "/battery", "must be an object");
-    } else {
-      std::set<std::string> known{"source", "note"};
-      for (const auto& spec : field_specs())
-        if (spec.group == "battery") known.insert(std::string(spec.key));
-      v.check_known_keys(doc.at("battery"), "/battery", known);
-      const json& b = doc.at("battery");
-      if (!b.contains("source") || !b.at("source").is_string() || b.at("source").get<std::string>().empty())
-        v.add("vehicle.missing_field", "/battery/source",
-              "required string \"source\" is missing: say where the battery's figures come from (or that they are an assumption)");
-      else
-        def.battery_source = b.at("source").get<std::string>();
-    }
+  if (doc.contains("battery") && doc.at("battery").is_object()) {
+    const json& b = doc.at("battery");
+    if (!b.contains("source") || !b.at("source").is_string() || b.at("source").get<std::string>().empty())
+      v.add("vehicle.missing_field", "/battery/source",
+            "required string \"source\" is missing: say where the battery's figures come from (or that they are an assumption)");
+    else
+      def.battery_source = b.at("source").get<std::string>();
   }
   for (const auto& spec : field_specs()) {
     const std::string group(spec.group);
