@@ -177,8 +177,8 @@ void register_net_commands(CLI::App& app, int& exit_code) {
   analyze_cmd->add_flag("--no-liveness", args->no_liveness,
                         "Do not keep the graph: faster, less memory; live and queries become unknown");
   analyze_cmd->add_flag("--reduce", args->reduce,
-                        "Stubborn-set reduction for the deadlock question (P/T nets without read and inhibitor "
-                        "arcs and priorities): every deadlock is found, other verdicts become unknown");
+                        "Stubborn-set reduction for the deadlock question (nets without priorities): every "
+                        "deadlock is found, other verdicts become unknown");
   analyze_cmd->callback([args, &exit_code] {
     exit_code = analyze(args->file, args->json, args->max_states, !args->no_liveness, args->reduce);
   });

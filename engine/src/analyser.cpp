@@ -360,6 +360,9 @@ struct FlatNet {
   std::vector<bool> inhibited;                          // place -> some transition has an inhibitor arc on it
   std::vector<std::vector<TransitionId>> consumers;     // place -> transitions with an input arc on it
   std::vector<std::vector<TransitionId>> producers;     // place -> transitions that add tokens to it
+  // For the stubborn sets: place -> transitions that take tokens from it (net), that need
+  // tokens there (input or read arc), that have an inhibitor arc on it.
+  std::vector<std::vector<TransitionId>> decreasers, needers, inhibitor_holders;
   bool has_reads = false;
   bool has_inhibitors = false;
   // place -> highest priority of an unconditional transition with an input or read arc on it
@@ -374,6 +377,9 @@ struct FlatNet {
     inhibited.assign(net.place_count(), false);
     consumers.resize(net.place_count());
     producers.resize(net.place_count());
+    decreasers.resize(net.place_count());
+    needers.resize(net.place_count());
+    inhibitor_holders.resize(net.place_count());
     preemptor_priority.assign(net.place_count(), std::numeric_limits<std::int32_t>::min());
     const std::int32_t p0 = nt > 0 ? net.transition(0).priority : 0;
     for (TransitionId i = 0; i < nt; ++i) {
@@ -394,6 +400,9 @@ struct FlatNet {
       has_reads |= !tr.reads.empty();
       has_inhibitors |= !tr.inhibitors.empty();
       for (const Arc& a : tr.inputs) consumers[a.place].push_back(i);
+      for (const Arc& a : tr.inputs) needers[a.place].push_back(i);
+      for (const Arc& a : tr.reads) needers[a.place].push_back(i);
+      for (const Arc& a : tr.inhibitors) inhibitor_holders[a.place].push_back(i);
       if (tr.unconditional()) {
         for (const Arc& a : tr.inputs) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
         for (const Arc& a : tr.reads) preemptor_priority[a.place] = std::max(preemptor_priority[a.place], tr.priority);
@@ -415,7 +424,7 @@ struct FlatNet {
       }
       f.ch_e = static_cast<std::uint32_t>(changes.size());
       for (std::uint32_t k = f.ch_b; k < f.ch_e; ++k)
-        if (changes[k].increase) producers[changes[k].place].push_back(i);
+        (changes[k].increase ? producers : decreasers)[changes[k].place].push_back(i);
       // Trigger: one place whose emptiness disables t (the first input or read arc).
       if (!tr.inputs.empty())
         triggered_by[tr.inputs.front().place].push_back(i);
@@ -508,20 +517,36 @@ class Stubborn {
       const TransitionId t = work_.back();
       work_.pop_back();
       const auto& ft = f_.t[t];
-      // The first input place short of tokens, if any.
-      std::uint32_t short_arc = ft.in_e;
-      for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
-        if (m[f_.arcs[k].place] < f_.arcs[k].weight) {
-          short_arc = k;
-          break;
-        }
-      if (short_arc == ft.in_e) {
-        picked_.push_back(t);
-        if (picked_.size() >= bound) return false;
-        for (std::uint32_t k = ft.in_b; k < ft.in_e; ++k)
-          for (TransitionId u : f_.consumers[f_.arcs[k].place]) add(u);
-      } else {
-        for (TransitionId u : f_.producers[f_.arcs[short_arc].place]) add(u);
+      // Disabled: one reason, and every transition that could remove it (so that nothing
+      // outside the set can enable t). An input or read place short of tokens: whatever adds
+      // tokens there; an inhibitor place holding too many: whatever takes tokens from it.
+      // (A transition's input arcs are followed by its read arcs in `arcs`.)
+      const Arc* short_arc = nullptr;
+      for (std::uint32_t k = ft.in_b; k < ft.rd_e && short_arc == nullptr; ++k)
+        if (m[f_.arcs[k].place] < f_.arcs[k].weight) short_arc = &f_.arcs[k];
+      if (short_arc != nullptr) {
+        for (TransitionId u : f_.producers[short_arc->place]) add(u);
+        continue;
+      }
+      const Arc* over_arc = nullptr;
+      for (std::uint32_t k = ft.inh_b; k < ft.inh_e && over_arc == nullptr; ++k)
+        if (m[f_.arcs[k].place] >= f_.arcs[k].weight) over_arc = &f_.arcs[k];
+      if (over_arc != nullptr) {
+        for (TransitionId u : f_.decreasers[over_arc->place]) add(u);
+        continue;
+      }
+      // Enabled: every transition it conflicts with, either way. What can disable t: taking
+      // tokens from a place it needs, adding to a place it inhibits on. What t can disable:
+      // transitions needing a place t takes from, inhibited on a place t adds to.
+      picked_.push_back(t);
+      if (picked_.size() >= bound) return false;
+      for (std::uint32_t k = ft.in_b; k < ft.rd_e; ++k)
+        for (TransitionId u : f_.decreasers[f_.arcs[k].place]) add(u);
+      for (std::uint32_t k = ft.inh_b; k < ft.inh_e; ++k)
+        for (TransitionId u : f_.producers[f_.arcs[k].place]) add(u);
+      for (std::uint32_t k = ft.ch_b; k < ft.ch_e; ++k) {
+        const auto& c = f_.changes[k];
+        for (TransitionId u : c.increase ? f_.inhibitor_holders[c.place] : f_.needers[c.place]) add(u);
       }
     }
     return true;
@@ -728,7 +753,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
 
   const FlatNet flat(net);
   const std::vector<Tokens> m0 = net.initial_marking();
-  r.reduced = options.reduce_deadlocks && !flat.has_reads && !flat.has_inhibitors && !flat.has_priorities;
+  r.reduced = options.reduce_deadlocks && !flat.has_priorities;
   std::optional<Stubborn> stubborn;
   if (r.reduced) stubborn.emplace(flat);
   const bool keep_graph = options.liveness && !r.reduced;

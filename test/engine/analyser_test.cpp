@@ -529,6 +529,52 @@ TEST(AnalyserReduction, StubbornSetsFindEveryDeadlockOfRandomPlainNets) {
   EXPECT_LT(with_deadlocks, compared - 30);
 }
 
+// A random net with read and inhibitor arcs on top of plain_random_net's arcs.
+Net guarded_random_net(std::uint32_t seed) {
+  std::mt19937 rng(seed * 7919u + 1);
+  auto pick = [&](std::uint32_t n) { return static_cast<std::uint32_t>(rng() % n); };
+  const Net plain = plain_random_net(seed);
+  NetBuilder b("guarded" + std::to_string(seed));
+  for (const Place& p : plain.places()) b.add_place(p.id, p.initial);
+  const auto np = static_cast<std::uint32_t>(plain.place_count());
+  for (const Transition& tr : plain.transitions()) {
+    const TransitionId t = b.add_transition(tr.id);
+    for (const Arc& a : tr.inputs) b.add_input(t, a.place, a.weight);
+    for (const Arc& a : tr.outputs) b.add_output(t, a.place, a.weight);
+    if (pick(3) == 0) b.add_read(t, pick(np), 1 + pick(2));
+    if (pick(3) == 0) b.add_inhibitor(t, pick(np), 1 + pick(2));
+  }
+  return b.build();
+}
+
+TEST(AnalyserReduction, StubbornSetsFindEveryDeadlockOfRandomNetsWithReadAndInhibitorArcs) {
+  int compared = 0, smaller = 0, with_deadlocks = 0;
+  for (std::uint32_t seed = 1; seed <= 800; ++seed) {
+    const Net net = guarded_random_net(seed);
+    AnalysisOptions full, reduced;
+    // Inhibitor arcs make many of these nets unbounded; they are skipped below, cheaply.
+    full.max_states = reduced.max_states = 5'000;
+    full.detect_unbounded = reduced.detect_unbounded = false;
+    full.liveness = false;
+    reduced.reduce_deadlocks = true;
+    const AnalysisResult a = analyse(net, full);
+    const AnalysisResult b = analyse(net, reduced);
+    ASSERT_TRUE(b.reduced);
+    if (!a.complete || !b.complete) continue;
+    ++compared;
+    EXPECT_EQ(a.deadlocks, b.deadlocks) << "seed " << seed;
+    EXPECT_EQ(a.final_deadlocks, b.final_deadlocks) << "seed " << seed;
+    EXPECT_LE(b.states, a.states) << "seed " << seed;
+    smaller += b.states < a.states ? 1 : 0;
+    with_deadlocks += a.deadlocks > 0 ? 1 : 0;
+  }
+  // Measured: 404 compared, 170 smaller, 372 with deadlocks (inhibitors stop the rings).
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(smaller, 100);
+  EXPECT_GT(with_deadlocks, 30);
+  EXPECT_GT(compared - with_deadlocks, 20);
+}
+
 TEST(AnalyserReduction, IndependentChainsExploreLinearlyInsteadOfExponentially) {
   // Eight independent chains of three steps: 4^8 = 65,536 markings, one deadlock at the end.
   NetBuilder b("chains");
@@ -557,14 +603,13 @@ TEST(AnalyserReduction, IndependentChainsExploreLinearlyInsteadOfExponentially) 
   EXPECT_EQ(r.states, 25u);  // one chain at a time: 8 x 3 firings + the start
 }
 
-TEST(AnalyserReduction, IsNotAppliedToNetsWithInhibitorArcsOrPriorities) {
+TEST(AnalyserReduction, IsNotAppliedToNetsWithPriorities) {
   AnalysisOptions reduce;
   reduce.reduce_deadlocks = true;
   reduce.max_states = 1000;
   for (std::uint32_t seed = 1; seed <= 20; ++seed) {
     const Net net = testing::random_net(seed);
     bool plain = true;
-    for (const Transition& t : net.transitions()) plain = plain && t.reads.empty() && t.inhibitors.empty();
     for (const Transition& t : net.transitions()) plain = plain && t.priority == net.transition(0).priority;
     EXPECT_EQ(analyse(net, reduce).reduced, plain) << "seed " << seed;
   }

@@ -62,8 +62,8 @@ struct AnalysisOptions {
   /// Partial-order reduction for the deadlock question: from each marking fire only the
   /// enabled transitions of a stubborn set (see analyse()). Every reachable dead marking is
   /// still found, with its count, but the graph is smaller and every other verdict becomes
-  /// unknown. Applied only to nets without read arcs, inhibitor arcs and priorities
-  /// (AnalysisResult::reduced says whether it was); `liveness` and `queries` are then ignored.
+  /// unknown. Applied only to nets without priorities (AnalysisResult::reduced says whether it
+  /// was); `liveness` and `queries` are then ignored.
   bool reduce_deadlocks = false;
 };
 
@@ -133,13 +133,19 @@ struct AnalysisResult {
 [[nodiscard]] AnalysisResult analyse(const Net& net, const AnalysisOptions& options = {});
 
 /// With `reduce_deadlocks`, the stubborn sets are built by closure (Valmari's strong stubborn
-/// sets for P/T nets): start from one enabled transition; for an enabled transition in the set
-/// add every transition that consumes from one of its input places (the ones it can disable or
-/// be disabled by); for a disabled one, pick an input place short of tokens and add every
-/// transition that adds tokens to it. Firing only the enabled transitions of such a set from
-/// every marking reaches every reachable dead marking (Valmari 1990; Schmidt's LoLA uses the
-/// same closure). Of the candidate start transitions the one giving the fewest enabled
-/// transitions is kept.
+/// sets): start from one enabled transition; for an enabled transition in the set add every
+/// transition it can disable or be disabled by — those taking tokens from a place it needs
+/// (input or read arc), adding tokens to a place it is inhibited on, needing a place it takes
+/// from, or inhibited on a place it adds to (net changes; a self-loop changes nothing); for a
+/// disabled one, pick one reason — an input or read place short of tokens, or an inhibitor
+/// place holding too many — and add every transition that could remove it (those adding
+/// tokens there, or taking them). Then nothing outside the set can enable a disabled member
+/// or disable an enabled one, so every enabled member commutes with every sequence outside
+/// the set (D1) and stays enabled along it (D2), and firing only the set's enabled transitions
+/// from every marking reaches every reachable dead marking (Valmari 1990; Schmidt's LoLA uses
+/// the same closure for P/T nets). Priorities are not handled (a transition outside the set
+/// could enable a preempting one), so nets with priorities are explored in full. Of the
+/// candidate start transitions the one giving the fewest enabled transitions is kept.
 
 /// Names of the transitions of a trace, for messages ("t1 t7 t3").
 [[nodiscard]] std::string format_trace(const Net& net, std::span<const TransitionId> trace);
