@@ -609,6 +609,25 @@ bool backward_closure_sweeps(const Graph& g, Bits& reach, int max_sweeps) {
   return false;
 }
 
+/// True when the graph has no cycle (Kahn's algorithm: peel states without predecessors; a
+/// self-loop is a cycle).
+bool acyclic(const Graph& g) {
+  std::vector<std::uint32_t> indegree(g.n, 0);
+  for (std::uint64_t e = 0; e < g.offsets[g.n]; ++e) ++indegree[g.targets[e]];
+  std::vector<std::uint32_t> ready;
+  for (std::uint64_t v = 0; v < g.n; ++v)
+    if (indegree[v] == 0) ready.push_back(static_cast<std::uint32_t>(v));
+  std::uint64_t peeled = 0;
+  while (!ready.empty()) {
+    const std::uint32_t v = ready.back();
+    ready.pop_back();
+    ++peeled;
+    for (std::uint64_t e = g.offsets[v]; e < g.offsets[v + 1]; ++e)
+      if (--indegree[g.targets[e]] == 0) ready.push_back(g.targets[e]);
+  }
+  return peeled == g.n;
+}
+
 /// Strongly connected components, numbered in completion order: a reverse topological order
 /// of the condensation (an edge leaving component c enters a component numbered below c).
 struct Components {
@@ -756,7 +775,7 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
   r.reduced = options.reduce_deadlocks && !flat.has_priorities;
   std::optional<Stubborn> stubborn;
   if (r.reduced) stubborn.emplace(flat);
-  const bool keep_graph = options.liveness && !r.reduced;
+  const bool keep_graph = (options.liveness && !r.reduced) || options.decide_acyclic;
 
   // Field widths: structural bound where an invariant gives one, else start at 8 bits.
   std::vector<std::uint32_t> widths(np);
@@ -968,7 +987,8 @@ AnalysisResult analyse(const Net& net, const AnalysisOptions& options) {
     r.quasi_live = r.dead_transitions.empty();
   }
 
-  if (r.complete && keep_graph) {
+  if (r.complete && options.decide_acyclic) r.acyclic = acyclic(Graph{offsets, targets, r.states});
+  if (r.complete && keep_graph && options.liveness && !r.reduced) {
     const Graph g{offsets, targets, r.states};
     std::optional<Components> comps;
     auto components = [&]() -> const Components& {

@@ -603,6 +603,30 @@ TEST(AnalyserReduction, IndependentChainsExploreLinearlyInsteadOfExponentially) 
   EXPECT_EQ(r.states, 25u);  // one chain at a time: 8 x 3 firings + the start
 }
 
+TEST(AnalyserReduction, AcyclicityIsTheSameOnTheReducedGraph) {
+  int cyclic = 0, acyclic = 0;
+  for (std::uint32_t seed = 1; seed <= 400; ++seed) {
+    const Net net = seed % 2 ? guarded_random_net(seed) : plain_random_net(seed);
+    AnalysisOptions full, reduced;
+    full.max_states = reduced.max_states = 5'000;
+    full.detect_unbounded = reduced.detect_unbounded = false;
+    full.liveness = false;
+    full.decide_acyclic = reduced.decide_acyclic = true;
+    reduced.reduce_deadlocks = true;
+    const AnalysisResult a = analyse(net, full);
+    const AnalysisResult b = analyse(net, reduced);
+    if (!a.complete || !b.complete) {
+      EXPECT_EQ(b.acyclic, std::nullopt);
+      continue;
+    }
+    ASSERT_TRUE(a.acyclic.has_value() && b.acyclic.has_value());
+    EXPECT_EQ(*a.acyclic, *b.acyclic) << "seed " << seed;
+    (*a.acyclic ? acyclic : cyclic) += 1;
+  }
+  EXPECT_GT(cyclic, 30);
+  EXPECT_GT(acyclic, 30);
+}
+
 TEST(AnalyserReduction, IsNotAppliedToNetsWithPriorities) {
   AnalysisOptions reduce;
   reduce.reduce_deadlocks = true;

@@ -65,6 +65,8 @@ struct AnalysisOptions {
   /// unknown. Applied only to nets without priorities (AnalysisResult::reduced says whether it
   /// was); `liveness` and `queries` are then ignored.
   bool reduce_deadlocks = false;
+  /// Keep the graph (also a reduced one) to decide AnalysisResult::acyclic.
+  bool decide_acyclic = false;
 };
 
 /// Everything the analyser found. Counters are 64-bit. Optional booleans are nullopt when the
@@ -90,6 +92,12 @@ struct AnalysisResult {
   /// the exploration was complete; nullopt otherwise.
   std::optional<bool> one_safe;
   std::optional<bool> live;
+  /// With `decide_acyclic` and a complete exploration: no reachable marking can be reached
+  /// again from itself (every run is finite). Exact on a stubborn-set reduced graph too: the
+  /// reduction keeps an infinite run from every marking that has one (Valmari's D1 and D2 let
+  /// a run's first stubborn transition move to the front, or the key transition go first), and
+  /// a reduced graph is a subgraph of the full one.
+  std::optional<bool> acyclic;
   std::optional<bool> quasi_live;
   std::vector<TransitionId> dead_transitions;  ///< never fire (meaningful when complete)
   InvariantAnalysis invariants;
