@@ -76,6 +76,7 @@ int load(const PlanArgs& a, std::unique_ptr<missions::CheckReport>& report) {
   options.max_states = a.max_states;
   options.method = a.method == "exhaustive"      ? missions::CheckOptions::Method::Exhaustive
                    : a.method == "compositional" ? missions::CheckOptions::Method::Compositional
+                   : a.method == "reduced"       ? missions::CheckOptions::Method::Reduced
                                                  : missions::CheckOptions::Method::Auto;
   report = std::make_unique<missions::CheckReport>(missions::check_plan(text, a.file, vehicle_lookup(), options));
   return 0;
@@ -95,9 +96,10 @@ void register_plan_commands(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   check->add_option("--method", check_args->method,
-                    "Verification: exhaustive (every marking of the net), compositional (the plan's "
+                    "Verification: exhaustive (every marking of the net), reduced (the net with "
+                    "partial-order reduction, split at the abort), compositional (the plan's "
                     "synchronisation skeleton), or auto (exhaustive while small)")
-      ->check(CLI::IsMember({"auto", "exhaustive", "compositional"}))
+      ->check(CLI::IsMember({"auto", "exhaustive", "compositional", "reduced"}))
       ->capture_default_str();
   check->callback([check_args, &exit_code] {
     std::unique_ptr<missions::CheckReport> r;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "gannet/engine/analyser.hpp"
@@ -246,6 +247,8 @@ class Verifier {
     v.ran = true;
     if (options_.method == CheckOptions::Method::Compositional) {
       compositional();
+    } else if (options_.method == CheckOptions::Method::Reduced) {
+      reduced();
     } else if (!exhaustive() && options_.method == CheckOptions::Method::Auto) {
       report_.errors.resize(errors_before_);
       v = Verification{};
@@ -254,7 +257,9 @@ class Verifier {
     }
     if (!v.complete)
       error("verify.state_space_too_large", "",
-            std::string(v.method == "compositional" ? "even the plan's synchronisation skeleton" : "the compiled net") +
+            std::string(v.method == "compositional" ? "even the plan's synchronisation skeleton"
+                        : v.method == "reduced"     ? "the compiled net, even reduced,"
+                                                    : "the compiled net") +
                 " has more than " + std::to_string(options_.max_states) +
                 " reachable markings; verification is incomplete, unknown verdicts are reported as null "
                 "(reduce parallel branches or raise --max-states)");
@@ -442,6 +447,262 @@ class Verifier {
       dead(main, rm);
       dead(abort, ra);
     }
+  }
+
+  // Partial-order reduction on the compiled net itself (docs/plans.md, "The reduced method").
+  // The net has priorities (the drain preempts everything once an abort is requested), and a
+  // stubborn set cannot leave out a transition that may preempt it — the operator's abort
+  // conflicts with every step — so the net is split at its one phase change, each side
+  // explored with what suits it, and the split is checked for this plan:
+  // - the running phase (before any abort): the compiled net without the operator's and the
+  //   supervisors' transitions, the drain, on_abort and the steps' failure exits, explored
+  //   with stubborn sets (no priorities are left there). A failure exit (a step's failure
+  //   that aborts the mission) leaves its trigger enabled until it fires, so no run through
+  //   one reaches a dead end of the running phase: leaving them out keeps every dead end, and
+  //   a dead marking where one would be enabled is an end. Every place gets an overflow
+  //   transition taking two tokens into `overflow`, so a place that can hold two tokens is a
+  //   dead end like any other — found by the reduction — once every run is known to be
+  //   finite (decided on the reduced graph, where it is exact).
+  // - the abort phase: whatever marking an abort came from, the drain empties the main
+  //   mission (drain_completes) and on_abort starts from one marking, `abort.entry` and the
+  //   actuators; the compiled net is explored exhaustively from there.
+  void reduced() {
+    Verification& v = report_.verification;
+    v.method = "reduced";
+    const auto& g = m_.places;
+    const engine::Net& net = m_.net;
+    const std::size_t np = net.place_count(), nt = net.transition_count();
+
+    v.checks = check_skeleton_argument(m_);
+    v.checks.push_back(failure_exits());
+    bool structure_ok = true;
+    for (const ArgumentCheck& c : v.checks) {
+      structure_ok = structure_ok && c.holds;
+      if (!c.holds) error("verify.argument", "", "the reduced method's split does not hold for this plan (" + c.name + "): " + c.detail);
+    }
+
+    // Which transitions the running phase keeps.
+    const auto abort_entry = net.find_place("abort.entry");
+    std::vector<bool> in_abort(np, false);
+    for (PlaceId p = 0; p < np; ++p) {
+      const int step = m_.place_source[p].step;
+      in_abort[p] = (abort_entry && p == *abort_entry) || (step >= 0 && m_.steps[static_cast<std::size_t>(step)].in_abort);
+    }
+    std::vector<bool> control(nt, false), exit(nt, false), drop(nt, false);
+    for (TransitionId t : m_.control_transitions) control[t] = true;
+    std::vector<bool> give_up(np, false);
+    for (TransitionId t = 0; t < nt; ++t) {
+      const engine::Transition& tr = net.transition(t);
+      const auto touches = [&](const std::vector<engine::Arc>& arcs, PlaceId p) {
+        return std::any_of(arcs.begin(), arcs.end(), [p](const engine::Arc& a) { return a.place == p; });
+      };
+      const bool abort_side = touches(tr.inputs, g.abort_requested) || touches(tr.reads, g.abort_requested) ||
+                              std::any_of(tr.inputs.begin(), tr.inputs.end(), [&](const engine::Arc& a) { return in_abort[a.place]; });
+      const bool trigger = !control[t] && touches(tr.outputs, g.abort_requested);
+      if (trigger)
+        for (const engine::Arc& a : tr.inputs)
+          if (a.place != g.active) give_up[a.place] = true;
+      drop[t] = control[t] || abort_side || trigger;
+    }
+    for (TransitionId t = 0; t < nt; ++t)
+      for (const engine::Arc& a : net.transition(t).outputs)
+        if (give_up[a.place] && !drop[t]) exit[t] = drop[t] = true;
+
+    engine::NetBuilder b(std::string(net.name()) + ".running");
+    for (const engine::Place& p : net.places()) b.add_place(p.id, p.initial, p.name);
+    const PlaceId overflow = b.add_place("overflow", 0);
+    for (TransitionId t = 0; t < nt; ++t) {
+      if (drop[t]) continue;
+      const engine::Transition& tr = net.transition(t);
+      const TransitionId n = b.add_transition(tr.id, 0, tr.name);
+      // The actuators are a lock that motion steps take with their entry token and give back
+      // on leaving `running`, waiting for nothing while they hold it (steps_as_instantiated):
+      // any run without the lock can be reordered into one with it — each motion step's start
+      // moved to just before its end — reaching the same marking, but for the steps still
+      // running at the end, which are then still ready. So without the lock the running phase
+      // has the same dead markings, the same places that can hold two tokens and the same
+      // reachable steps, while the order in which parallel branches take the lock, a real
+      // conflict no reduction could drop, no longer multiplies the states.
+      for (const auto& a : tr.inputs)
+        if (a.place != g.actuators) b.add_input(n, a.place, a.weight);
+      for (const auto& a : tr.outputs)
+        if (a.place != g.actuators) b.add_output(n, a.place, a.weight);
+      for (const auto& a : tr.reads) b.add_read(n, a.place, a.weight);
+      for (const auto& a : tr.inhibitors) b.add_inhibitor(n, a.place, a.weight);
+    }
+    for (PlaceId p = 0; p < np; ++p) {
+      const TransitionId o = b.add_transition("overflow." + net.place(p).id);
+      b.add_input(o, p, 2);
+      b.add_output(o, overflow);
+    }
+    const engine::Net running = b.build();
+
+    std::vector<TransitionId> exits;
+    for (TransitionId t = 0; t < nt; ++t)
+      if (exit[t]) exits.push_back(t);
+    const PlaceId completed = g.completed;
+    auto enabled_in_net = [&net](TransitionId t, std::span<const Tokens> mk) {
+      const engine::Transition& tr = net.transition(t);
+      for (const auto& a : tr.inputs)
+        if (mk[a.place] < a.weight) return false;
+      for (const auto& a : tr.reads)
+        if (mk[a.place] < a.weight) return false;
+      for (const auto& a : tr.inhibitors)
+        if (mk[a.place] >= a.weight) return false;
+      return true;
+    };
+    engine::AnalysisOptions ro = compiled_net_options(options_.max_states);
+    ro.reduce_deadlocks = true;
+    ro.decide_acyclic = true;
+    ro.liveness = false;
+    ro.is_final = [&](std::span<const Tokens> mk) {
+      if (mk[completed] > 0 || mk[overflow] > 0) return true;
+      return std::any_of(exits.begin(), exits.end(), [&](TransitionId t) { return enabled_in_net(t, mk); });
+    };
+    const engine::AnalysisResult rr = engine::analyse(running, ro);
+
+    // The abort phase, from its one start marking.
+    std::vector<Tokens> start(np, 0);
+    if (abort_entry) start[*abort_entry] = 1;
+    start[g.actuators] = 1;
+    engine::NetBuilder ab(std::string(net.name()) + ".abort");
+    for (PlaceId p = 0; p < np; ++p) ab.add_place(net.place(p).id, start[p], net.place(p).name);
+    for (TransitionId t = 0; t < nt; ++t) {
+      const engine::Transition& tr = net.transition(t);
+      const TransitionId n = ab.add_transition(tr.id, tr.priority, tr.name);
+      for (const auto& a : tr.inputs) ab.add_input(n, a.place, a.weight);
+      for (const auto& a : tr.outputs) ab.add_output(n, a.place, a.weight);
+      for (const auto& a : tr.reads) ab.add_read(n, a.place, a.weight);
+      for (const auto& a : tr.inhibitors) ab.add_inhibitor(n, a.place, a.weight);
+      if (tr.event != engine::kNoLabel) ab.set_event(n, net.label(tr.event));
+      if (tr.guard != engine::kNoLabel) ab.set_guard(n, net.label(tr.guard));
+    }
+    const engine::Net abort_net = ab.build();
+    engine::AnalysisOptions ao = compiled_net_options(options_.max_states);
+    const PlaceId aborted = g.aborted;
+    ao.is_final = [aborted](std::span<const Tokens> mk) { return mk[aborted] > 0; };
+    ao.queries.push_back({"always_ends", {}, ao.is_final});
+    const engine::AnalysisResult ra = engine::analyse(abort_net, ao);
+
+    v.states = rr.states + ra.states;
+    v.complete = rr.complete && ra.complete && rr.acyclic.has_value();
+    const bool finite = rr.acyclic == true;
+    if (rr.acyclic == false)
+      error("verify.argument", "", "the running phase has a cycle, so the reduced method cannot decide one-safety and completion; use --method exhaustive or compositional");
+
+    // Running phase: a place with two tokens, a dead end, completion.
+    std::optional<bool> running_safe;
+    if (rr.max_tokens_place > 1 || rr.place_max[overflow] > 0) running_safe = false;
+    else if (rr.complete && finite) running_safe = true;
+    std::optional<bool> running_dead_free;
+    if (rr.deadlocks != rr.final_deadlocks) running_dead_free = false;
+    else if (rr.complete && finite) running_dead_free = true;
+    std::optional<bool> can_complete;
+    if (rr.place_max[completed] > 0) can_complete = true;
+    else if (rr.complete && finite) can_complete = false;
+
+    v.one_safe = both(both(running_safe, ra.one_safe), structure_ok);
+    v.bounded = v.one_safe == true ? both(true, ra.bounded) : std::nullopt;
+    if (v.one_safe == false && (running_safe == false || ra.one_safe == false))
+      error("verify.not_one_safe", "", "a place of the compiled net can hold more than one token");
+    v.deadlock_free = both(both(running_dead_free, ra.deadlock_free_verdict()), structure_ok);
+    v.can_complete = can_complete;
+    std::optional<bool> abort_reaches_end;
+    if (ra.place_max[aborted] > 0) abort_reaches_end = true;
+    else if (ra.complete) abort_reaches_end = false;
+    v.abort_always_reachable = both(structure_ok, abort_reaches_end);
+    v.can_always_finish = both(structure_ok, ra.queries[0].holds);
+
+    if (running_dead_free == false) {
+      for (TransitionId t : rr.deadlock_trace) v.deadlock_trace.push_back(running.transition(t).id);
+      const auto mk = replay(running, rr.deadlock_trace);
+      error("verify.deadlock", pointer_of_marking(mk), "deadlock: " + explain_marking(running, mk) + trace_text(running, rr.deadlock_trace));
+    } else if (ra.deadlock_free_verdict() == false) {
+      const auto mk = replay(abort_net, ra.deadlock_trace);
+      error("verify.cannot_finish", pointer_of_marking(mk),
+            "on_abort can get stuck, so an aborted mission may never finish: " + explain_marking(abort_net, mk) +
+                trace_text(abort_net, ra.deadlock_trace));
+    } else if (v.can_complete == false) {
+      error("verify.cannot_complete", "", "the mission can never complete (every run aborts)");
+    }
+    if (ra.queries[0].holds == false && ra.deadlock_free_verdict() != false)
+      error("verify.cannot_finish", pointer_of_trace_in(abort_net, ra.queries[0].trace),
+            "from some state of on_abort the mission can neither complete nor abort" + trace_text(abort_net, ra.queries[0].trace));
+    if (v.abort_always_reachable == false && abort_reaches_end == false)
+      error("verify.abort_unreachable", "", "abort cannot be reached: on_abort can never end from its start");
+
+    // Dead steps: on_abort's are exact (explored in full). A step of the main mission seen in
+    // the reduced graph is reachable; when the mission can complete every one is seen (a run
+    // that completes passes every step of the main mission), else those not seen are unknown.
+    if (v.complete) {
+      std::vector<const CompiledStep*> unseen_main;
+      std::vector<std::string> dead;
+      for (const CompiledStep& s : m_.steps) {
+        if (!s.ready || s.plan->type != PlanStep::Type::Primitive) continue;
+        if (s.in_abort) {
+          if (ra.place_max[*s.ready] == 0) dead.push_back(s.id);
+        } else if (rr.place_max[*s.ready] == 0) {
+          unseen_main.push_back(&s);
+        }
+      }
+      if (unseen_main.empty()) {
+        v.dead_steps = dead;
+        for (const std::string& id : dead) {
+          const CompiledStep* s = m_.step_by_id(id);
+          error("verify.dead_step", s->pointer, "step " + quote(id) + " can never start");
+        }
+      }
+    }
+  }
+
+  // The failure exits of the main mission as the reduced method needs them: each takes one
+  // step's failure token and `mission.active`, tests nothing else and only requests the abort,
+  // and nothing else takes that failure token; so once a failure exit is enabled it stays so
+  // until it fires or the mission ends.
+  ArgumentCheck failure_exits() const {
+    ArgumentCheck c{"failure_exits", false, ""};
+    const engine::Net& net = m_.net;
+    const auto& g = m_.places;
+    std::vector<bool> control(net.transition_count(), false);
+    for (TransitionId t : m_.control_transitions) control[t] = true;
+    std::int32_t top = std::numeric_limits<std::int32_t>::min();
+    for (const engine::Transition& tr : net.transitions()) top = std::max(top, tr.priority);
+    // Per place: the transitions below the drain's priority that take from it or test it
+    // with an inhibitor arc (the drain takes every main token, but only once abort began).
+    std::vector<std::vector<TransitionId>> takers(net.place_count());
+    for (TransitionId u = 0; u < net.transition_count(); ++u) {
+      const engine::Transition& other = net.transition(u);
+      for (const engine::Arc& a : other.inputs)
+        if (other.priority < top) takers[a.place].push_back(u);
+      for (const engine::Arc& a : other.inhibitors) takers[a.place].push_back(u);
+    }
+    for (TransitionId t = 0; t < net.transition_count(); ++t) {
+      const engine::Transition& tr = net.transition(t);
+      const bool requests = std::any_of(tr.outputs.begin(), tr.outputs.end(),
+                                        [&](const engine::Arc& a) { return a.place == g.abort_requested; });
+      if (control[t] || !requests) continue;
+      const bool shape = tr.inputs.size() == 2 && tr.outputs.size() == 1 && tr.reads.empty() && tr.inhibitors.empty() &&
+                         tr.unconditional() &&
+                         std::count_if(tr.inputs.begin(), tr.inputs.end(), [&](const engine::Arc& a) { return a.place == g.active && a.weight == 1; }) == 1 &&
+                         tr.outputs[0].weight == 1;
+      if (!shape) {
+        c.detail = "transition `" + tr.id + "` requests the abort but is not a failure exit (one failure token and `mission.active`)";
+        return c;
+      }
+      const engine::Arc& token = tr.inputs[0].place == g.active ? tr.inputs[1] : tr.inputs[0];
+      for (TransitionId u : takers[token.place]) {
+        if (u == t) continue;
+        c.detail = "`" + net.transition(u).id + "` also takes or tests `" + net.place(token.place).id +
+                   "`, the failure token of `" + tr.id + "`";
+        return c;
+      }
+    }
+    c.holds = true;
+    return c;
+  }
+
+  std::string pointer_of_trace_in(const engine::Net& net, const std::vector<TransitionId>& trace) const {
+    return pointer_of_marking(replay(net, trace));
   }
 
   std::string explain_waits(const Skeleton& sk, const std::vector<Tokens>& mk) const {

@@ -25,7 +25,9 @@ struct Verification {
   /// "exhaustive": every reachable marking of the compiled net was explored;
   /// "compositional": the net was too large, so the plan's synchronisation skeleton (main
   /// mission and on_abort, docs/plans.md) was explored exhaustively instead, and `checks`
-  /// verified on the compiled net what carries its verdicts over.
+  /// verified on the compiled net what carries its verdicts over;
+  /// "reduced": the compiled net's running phase with stubborn sets and its abort phase in
+  /// full, `checks` holding what the split needs.
   std::string method;
   bool complete = false;            ///< every exploration the method needs ran to the end
   std::uint64_t states = 0;         ///< reachable markings explored (all explorations)
@@ -66,7 +68,9 @@ struct PlanStats {
 };
 
 struct CheckOptions {
-  enum class Method : std::uint8_t { Auto, Exhaustive, Compositional };
+  /// Reduced: the compiled net split at the abort, its running phase explored with stubborn
+  /// sets and its abort phase in full (docs/plans.md, "The reduced method").
+  enum class Method : std::uint8_t { Auto, Exhaustive, Compositional, Reduced };
   /// Auto: exhaustive up to `exhaustive_states` markings and `exhaustive_place_states`
   /// markings x places of work, compositional beyond.
   Method method = Method::Auto;
