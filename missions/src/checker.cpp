@@ -245,15 +245,24 @@ class Verifier {
     const auto started = std::chrono::steady_clock::now();
     Verification& v = report_.verification;
     v.ran = true;
-    if (options_.method == CheckOptions::Method::Compositional) {
-      compositional();
-    } else if (options_.method == CheckOptions::Method::Reduced) {
-      reduced();
-    } else if (!exhaustive() && options_.method == CheckOptions::Method::Auto) {
+    errors_before_ = report_.errors.size();
+    auto restart = [&] {
       report_.errors.resize(errors_before_);
       v = Verification{};
       v.ran = true;
-      compositional();
+    };
+    switch (options_.method) {
+      case CheckOptions::Method::Compositional: compositional(); break;
+      case CheckOptions::Method::Reduced: reduced(options_.max_states); break;
+      case CheckOptions::Method::Exhaustive: exhaustive(); break;
+      case CheckOptions::Method::Auto:
+        // The full net while it is small, then the full net reduced, then the skeleton.
+        if (exhaustive()) break;
+        restart();
+        if (reduced_fits(auto_budget()) && reduced(auto_budget())) break;
+        restart();
+        compositional();
+        break;
     }
     if (!v.complete)
       error("verify.state_space_too_large", "",
@@ -275,16 +284,26 @@ class Verifier {
   /// state count grows with its length, goes to the skeleton instead of paying states x places.
   std::uint64_t exhaustive_budget() const {
     if (options_.method == CheckOptions::Method::Exhaustive) return options_.max_states;
+    return std::min(options_.exhaustive_states, auto_budget());
+  }
+  /// The reduced running phase fires each step of the main mission at least twice on the way
+  /// to its end (start, finish): a budget below that cannot be enough, so Auto does not try.
+  bool reduced_fits(std::uint64_t budget) const {
+    std::uint64_t steps = 0;
+    for (const CompiledStep& s : m_.steps) steps += !s.in_abort && s.plan->type == PlanStep::Type::Primitive ? 1 : 0;
+    return budget > 2 * steps;
+  }
+  /// What Auto spends on one exploration of the full net: at most `exhaustive_place_states`
+  /// place visits (markings are dense, so each costs work proportional to the net).
+  std::uint64_t auto_budget() const {
     const std::uint64_t places = std::max<std::uint64_t>(1, m_.net.place_count());
-    return std::max<std::uint64_t>(1, std::min({options_.max_states, options_.exhaustive_states,
-                                                options_.exhaustive_place_states / places}));
+    return std::max<std::uint64_t>(1, std::min(options_.max_states, options_.exhaustive_place_states / places));
   }
 
   /// Every reachable marking of the compiled net. Returns false when the full net's
   /// exploration stopped at its budget (Auto then falls back to the skeleton).
   bool exhaustive() {
     Verification& v = report_.verification;
-    errors_before_ = report_.errors.size();
     const auto& g = m_.places;
     const PlaceId completed = g.completed, aborted = g.aborted, active = g.active, idle = g.idle;
     auto final = [=](std::span<const Tokens> mk) { return mk[completed] > 0 || mk[aborted] > 0; };
@@ -466,7 +485,9 @@ class Verifier {
   // - the abort phase: whatever marking an abort came from, the drain empties the main
   //   mission (drain_completes) and on_abort starts from one marking, `abort.entry` and the
   //   actuators; the compiled net is explored exhaustively from there.
-  void reduced() {
+  /// Returns false when Auto should go on to the skeleton: the running phase was not
+  /// explored to the end within `budget` markings, or has a cycle.
+  bool reduced(std::uint64_t budget) {
     Verification& v = report_.verification;
     v.method = "reduced";
     const auto& g = m_.places;
@@ -551,7 +572,7 @@ class Verifier {
         if (mk[a.place] >= a.weight) return false;
       return true;
     };
-    engine::AnalysisOptions ro = compiled_net_options(options_.max_states);
+    engine::AnalysisOptions ro = compiled_net_options(budget);
     ro.reduce_deadlocks = true;
     ro.decide_acyclic = true;
     ro.liveness = false;
@@ -560,6 +581,7 @@ class Verifier {
       return std::any_of(exits.begin(), exits.end(), [&](TransitionId t) { return enabled_in_net(t, mk); });
     };
     const engine::AnalysisResult rr = engine::analyse(running, ro);
+    if (options_.method == CheckOptions::Method::Auto && (!rr.complete || rr.acyclic != true)) return false;
 
     // The abort phase, from its one start marking.
     std::vector<Tokens> start(np, 0);
@@ -653,6 +675,7 @@ class Verifier {
         }
       }
     }
+    return true;
   }
 
   // The failure exits of the main mission as the reduced method needs them: each takes one

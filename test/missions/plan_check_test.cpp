@@ -907,12 +907,13 @@ class RandomPlan {
   std::set<std::string> raised_, waited_;
 };
 
-TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnHardRandomPlans) {
-  // Every verdict of both methods on 600 seeded plans, counting how often each fails so
+TEST(PlanVerification, CompositionalAndReducedAgreeWithExhaustiveOnHardRandomPlans) {
+  // Every verdict of the three methods on 600 seeded plans, counting how often each fails so
   // agreement is not agreement on "yes". `GANNET_RANDOM_PLANS=N` runs N plans instead.
   std::uint32_t plans = 600;
   if (const char* n = std::getenv("GANNET_RANDOM_PLANS")) plans = static_cast<std::uint32_t>(std::stoul(n));
-  int compared = 0, too_large = 0;
+  int compared = 0, too_large = 0, reduced_unknown_dead = 0;
+  std::uint64_t reduced_states = 0, full_states = 0;
   std::map<std::string, int> failing;
   for (std::uint32_t seed = 1; seed <= plans; ++seed) {
     const std::string text = RandomPlan(seed).make().dump();
@@ -928,25 +929,41 @@ TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnHardRandomPlans) {
     }
     const CheckReport b = check_plan(text, "random.json", kVehicles, co);
     ASSERT_TRUE(b.verification.complete) << seed;
+    CheckOptions re;
+    re.method = CheckOptions::Method::Reduced;
+    const CheckReport c = check_plan(text, "random.json", kVehicles, re);
+    ASSERT_TRUE(c.verification.complete) << seed;
     ++compared;
-    const Verification &x = a.verification, &y = b.verification;
-    auto same = [&](const char* name, std::optional<bool> u, std::optional<bool> w) {
-      EXPECT_EQ(u, w) << name << ", seed " << seed << "\n" << text;
+    const Verification &x = a.verification, &y = b.verification, &z = c.verification;
+    reduced_states += z.states;
+    full_states += x.states;
+    auto same = [&](const char* name, std::optional<bool> u, std::optional<bool> w, std::optional<bool> r) {
+      EXPECT_EQ(u, w) << name << " (compositional), seed " << seed << "\n" << text;
+      EXPECT_EQ(u, r) << name << " (reduced), seed " << seed << "\n" << text;
       if (u == false) ++failing[name];
     };
-    same("deadlock_free", x.deadlock_free, y.deadlock_free);
-    same("can_complete", x.can_complete, y.can_complete);
-    same("can_always_finish", x.can_always_finish, y.can_always_finish);
-    same("abort_always_reachable", x.abort_always_reachable, y.abort_always_reachable);
-    same("one_safe", x.one_safe, y.one_safe);
-    same("bounded", x.bounded, y.bounded);
+    same("deadlock_free", x.deadlock_free, y.deadlock_free, z.deadlock_free);
+    same("can_complete", x.can_complete, y.can_complete, z.can_complete);
+    same("can_always_finish", x.can_always_finish, y.can_always_finish, z.can_always_finish);
+    same("abort_always_reachable", x.abort_always_reachable, y.abort_always_reachable, z.abort_always_reachable);
+    same("one_safe", x.one_safe, y.one_safe, z.one_safe);
+    same("bounded", x.bounded, y.bounded, z.bounded);
     EXPECT_EQ(x.dead_steps, y.dead_steps) << "seed " << seed << "\n" << text;
-    if (x.dead_steps && !x.dead_steps->empty()) ++failing["dead_steps"];
-    for (const ArgumentCheck& c : y.checks) {
-      if (c.name == "on_abort_always_ends") continue;
-      EXPECT_TRUE(c.holds) << c.name << ": " << c.detail << ", seed " << seed;
+    // The reduced method leaves the main mission's dead steps unknown when the mission cannot
+    // complete (then it fails on can_complete anyway); otherwise they are the same.
+    if (z.dead_steps || x.can_complete == true) {
+      EXPECT_EQ(x.dead_steps, z.dead_steps) << "reduced, seed " << seed << "\n" << text;
+    } else {
+      ++reduced_unknown_dead;
     }
+    if (x.dead_steps && !x.dead_steps->empty()) ++failing["dead_steps"];
+    for (const ArgumentCheck& k : y.checks) {
+      if (k.name == "on_abort_always_ends") continue;
+      EXPECT_TRUE(k.holds) << k.name << ": " << k.detail << ", seed " << seed;
+    }
+    for (const ArgumentCheck& k : z.checks) EXPECT_TRUE(k.holds) << k.name << ": " << k.detail << ", seed " << seed;
     EXPECT_EQ(a.verified(), b.verified()) << "seed " << seed;
+    EXPECT_EQ(a.verified(), c.verified()) << "reduced, seed " << seed;
     if (!a.verified()) ++failing["verified"];
   }
   std::string counts;
@@ -954,6 +971,13 @@ TEST(PlanVerification, CompositionalAgreesWithExhaustiveOnHardRandomPlans) {
   RecordProperty("failing", counts);
   RecordProperty("compared", compared);
   RecordProperty("too_large", too_large);
+  RecordProperty("reduced_states", std::to_string(reduced_states));
+  RecordProperty("exhaustive_states", std::to_string(full_states));
+  RecordProperty("reduced_unknown_dead_steps", reduced_unknown_dead);
+  std::printf("%d plans compared (%d too large for the exhaustive method); states: exhaustive %llu, reduced %llu; "
+              "reduced left dead steps unknown in %d; failing: %s\n",
+              compared, too_large, static_cast<unsigned long long>(full_states),
+              static_cast<unsigned long long>(reduced_states), reduced_unknown_dead, counts.c_str());
   EXPECT_GE(compared, static_cast<int>(plans * 5 / 6)) << too_large << " too large";
   // Each verdict the compiler can break fails in a fair share of the plans, and holds in
   // most. (The compiler cannot produce an unbounded or non-one-safe net: those two hold in
