@@ -144,6 +144,30 @@ BENCHMARK(BM_CompileSequentialGoto)
 void BM_CheckParallel8x20Signals(benchmark::State& state) { run(state, parallel_plan(8, 20)); }
 BENCHMARK(BM_CheckParallel8x20Signals)->Unit(benchmark::kMillisecond);
 
+// B branches x 20 steps with one method forced; counters: markings explored (`states`).
+// Exhaustive stops at its budget beyond 3 branches (the 8 x 20 full net is not enumerable).
+void check_with(benchmark::State& state, CheckOptions::Method method) {
+  const std::string text = parallel_plan(static_cast<int>(state.range(0)), 20);
+  CheckOptions o;
+  o.method = method;
+  o.max_states = 2'000'000;
+  std::uint64_t states = 0;
+  bool ok = true;
+  for (auto _ : state) {
+    const CheckReport r = check_plan(text, "bench.json", kVehicles, o);
+    ok = ok && r.verified();
+    states = r.verification.states;
+  }
+  state.counters["states"] = static_cast<double>(states);
+  if (!ok) state.SkipWithError("plan did not verify");
+}
+void BM_CheckParallelBx20Exhaustive(benchmark::State& s) { check_with(s, CheckOptions::Method::Exhaustive); }
+void BM_CheckParallelBx20Reduced(benchmark::State& s) { check_with(s, CheckOptions::Method::Reduced); }
+void BM_CheckParallelBx20Compositional(benchmark::State& s) { check_with(s, CheckOptions::Method::Compositional); }
+BENCHMARK(BM_CheckParallelBx20Exhaustive)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CheckParallelBx20Reduced)->Arg(2)->Arg(3)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CheckParallelBx20Compositional)->Arg(2)->Arg(3)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+
 // The same plan verified exhaustively where that is still feasible, for the ratio.
 void BM_CheckParallel2x20Exhaustive(benchmark::State& state) {
   const std::string text = parallel_plan(2, 20);

@@ -60,6 +60,7 @@ JsonDocument read_json(std::string_view text, std::string_view source, std::size
     doc.error = math::Diagnostic{"plan.json", "", std::move(message), std::string(source)};
   };
   if (const auto deep = too_deep_at(text, max_depth)) {
+    doc.error_offset = *deep;
     fail("malformed JSON at " + at(position_of(text, *deep)) + ": arrays and objects nested deeper than the limit of " +
          std::to_string(max_depth));
     return doc;
@@ -70,7 +71,8 @@ JsonDocument read_json(std::string_view text, std::string_view source, std::size
     // e.byte counts from 1 and points at the offending character.
     std::string what = e.what();
     if (auto p = what.find("syntax error "); p != std::string::npos) what = what.substr(p);
-    fail("malformed JSON at " + at(position_of(text, e.byte == 0 ? 0 : e.byte - 1)) + ": " + what);
+    doc.error_offset = e.byte == 0 ? 0 : e.byte - 1;
+    fail("malformed JSON at " + at(position_of(text, *doc.error_offset)) + ": " + what);
   } catch (const nlohmann::json::exception& e) {
     // e.g. a number too large for a double ("1e999").
     std::string what = e.what();

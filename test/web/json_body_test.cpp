@@ -14,9 +14,9 @@ using nlohmann::json;
 std::string nested(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
 TEST(JsonBody, DepthCountsArraysAndObjectsButNotStrings) {
-  EXPECT_EQ(json_depth(R"({"a": [1, {"b": "[[[[{{{"}]})", 100), 3u);
-  EXPECT_EQ(json_depth(R"("\"[[[")", 100), 0u);
-  EXPECT_EQ(json_depth(nested(10), 100), 10u);
+  // Three levels of brackets, the rest inside strings (one with an escaped quote).
+  EXPECT_TRUE(std::holds_alternative<json>(parse_json_body(R"({"a": [1, {"b": "[[[[{{{", "c": "\"[[["}]})", 3)));
+  EXPECT_TRUE(std::holds_alternative<Response>(parse_json_body(R"({"a": [1, {"b": [0]}]})", 3)));
 }
 
 TEST(JsonBody, AcceptsTheDepthLimitAndRefusesOneDeeper) {

@@ -800,9 +800,12 @@ export class PlanEditor {
       ...(r.errors?.length || r.warnings?.length ? [el("ul", { class: "issues", "data-testid": "ed-issue-list" },
         ...(r.errors ?? []).map((d) => li(d, "error")), ...(r.warnings ?? []).map((d) => li(d, "warning")))] : [el("p", {}, "No errors or warnings.")]));
     if (r.verification && !r.verification.passed) {
-      this.issues.append(el("p", { class: "err" }, `Verification (${r.verification.method}): ` +
-        ["bounded", "one_safe", "deadlock_free", "can_complete", "can_always_finish", "abort_always_reachable", "single_actuator_owner"]
-          .filter((k) => r.verification[k] === false).join(", ") + " failed"));
+      const v = r.verification;
+      const props = ["bounded", "one_safe", "deadlock_free", "can_complete", "can_always_finish", "abort_always_reachable", "single_actuator_owner"];
+      const failed = props.filter((k) => v[k] === false), unknown = props.filter((k) => k in v && v[k] === null);
+      this.issues.append(el("p", { class: "err", "data-testid": "ed-verification" }, `Verification (${v.method}): ` +
+        [failed.length ? failed.join(", ") + " failed" : "", unknown.length ? unknown.join(", ") + " unknown" : ""]
+          .filter((x) => x).join("; ")));
     }
   }
 

@@ -60,9 +60,15 @@ export class PlanUpload {
     if (v) {
       row("Verification", `${v.passed ? "passed" : "FAILED"} (${v.method ?? "?"}, ${v.states ?? "?"} states, ${(v.seconds ?? 0).toFixed(3)} s)`);
       const props = ["bounded", "one_safe", "deadlock_free", "can_complete", "can_always_finish", "abort_always_reachable", "single_actuator_owner"];
+      // A verdict is true, false, or null: unknown (the exploration stopped before it was
+      // settled), which is never shown as holding.
       const bad = props.filter((p) => v[p] === false);
-      row("Properties", bad.length ? `violated: ${bad.join(", ")}` : props.filter((p) => p in v).join(", "));
-      if (v.dead_steps?.length) row("Dead steps", v.dead_steps.join(", "));
+      const unknown = props.filter((p) => p in v && v[p] === null);
+      const held = props.filter((p) => v[p] === true);
+      row("Properties", [bad.length ? `violated: ${bad.join(", ")}` : "", unknown.length ? `unknown: ${unknown.join(", ")}` : "",
+        held.length ? `hold: ${held.join(", ")}` : ""].filter((x) => x).join("; "));
+      if (v.dead_steps === null) row("Dead steps", "unknown");
+      else if (v.dead_steps?.length) row("Dead steps", v.dead_steps.join(", "));
     }
     if (r.stats) {
       row("Steps", r.stats.steps);

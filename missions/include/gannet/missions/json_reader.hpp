@@ -22,6 +22,7 @@ inline constexpr std::size_t kMaxJsonDepth = 64;
 struct JsonDocument {
   nlohmann::json value;
   std::optional<math::Diagnostic> error;  ///< code `plan.json`, pointer "", source = the document name
+  std::optional<std::size_t> error_offset; ///< byte offset (from 0) the error points at, when it has one
   [[nodiscard]] bool ok() const noexcept { return !error.has_value(); }
 };
 

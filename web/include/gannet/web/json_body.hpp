@@ -13,15 +13,13 @@
 
 namespace gannet::web {
 
+/// The depth limit of every external JSON document (missions::kMaxJsonDepth).
 inline constexpr std::size_t kDefaultJsonDepth = 64;
 
-/// The deepest nesting of arrays and objects in `text` (strings skipped, escapes honoured),
-/// scanning without recursion. Stops counting once past `stop_above` (returns stop_above + 1).
-[[nodiscard]] std::size_t json_depth(std::string_view text, std::size_t stop_above);
-
-/// Parses `text` as JSON; on failure the 400 `bad_json` response (syntax error with its byte
-/// position, or "nested deeper than N"). An empty body parses as `empty_as` when that is not
-/// discarded (commands accept no body).
+/// Parses `text` with the one external-JSON reader (missions::read_json); on failure the 400
+/// `bad_json` response (syntax error or "nested deeper than N", with line and column in the
+/// message and the byte offset in `details`). An empty body parses as `empty_as` when that is
+/// not discarded (commands accept no body).
 [[nodiscard]] std::variant<nlohmann::json, Response> parse_json_body(
     std::string_view text, std::size_t max_depth,
     const nlohmann::json& empty_as = nlohmann::json(nlohmann::json::value_t::discarded));
