@@ -381,6 +381,53 @@ class ArgumentChecker {
 
 std::vector<ArgumentCheck> check_skeleton_argument(const CompiledMission& mission) { return ArgumentChecker(mission).run(); }
 
+// The failure exits of the main mission as the reduced method needs them: each takes one
+// step's failure token and `mission.active`, tests nothing else and only requests the abort,
+// and nothing else takes that failure token; so once a failure exit is enabled it stays so
+// until it fires or the mission ends.
+ArgumentCheck check_failure_exits(const CompiledMission& mission) {
+  ArgumentCheck c{"failure_exits", false, ""};
+  const engine::Net& net = mission.net;
+  const auto& g = mission.places;
+  std::vector<bool> control(net.transition_count(), false);
+  for (TransitionId t : mission.control_transitions) control[t] = true;
+  std::int32_t top = std::numeric_limits<std::int32_t>::min();
+  for (const engine::Transition& tr : net.transitions()) top = std::max(top, tr.priority);
+  // Per place: the transitions below the drain's priority that take from it or test it
+  // with an inhibitor arc (the drain takes every main token, but only once abort began).
+  std::vector<std::vector<TransitionId>> takers(net.place_count());
+  for (TransitionId u = 0; u < net.transition_count(); ++u) {
+    const engine::Transition& other = net.transition(u);
+    for (const engine::Arc& a : other.inputs)
+      if (other.priority < top) takers[a.place].push_back(u);
+    for (const engine::Arc& a : other.inhibitors) takers[a.place].push_back(u);
+  }
+  for (TransitionId t = 0; t < net.transition_count(); ++t) {
+    const engine::Transition& tr = net.transition(t);
+    const bool requests = std::any_of(tr.outputs.begin(), tr.outputs.end(),
+                                      [&](const engine::Arc& a) { return a.place == g.abort_requested; });
+    if (control[t] || !requests) continue;
+    const bool shape = tr.inputs.size() == 2 && tr.outputs.size() == 1 && tr.reads.empty() && tr.inhibitors.empty() &&
+                       tr.unconditional() &&
+                       std::count_if(tr.inputs.begin(), tr.inputs.end(), [&](const engine::Arc& a) { return a.place == g.active && a.weight == 1; }) == 1 &&
+                       tr.outputs[0].weight == 1;
+    if (!shape) {
+      c.detail = "transition `" + tr.id + "` requests the abort but is not a failure exit (one failure token and `mission.active`)";
+      return c;
+    }
+    const engine::Arc& token = tr.inputs[0].place == g.active ? tr.inputs[1] : tr.inputs[0];
+    for (TransitionId u : takers[token.place]) {
+      if (u == t) continue;
+      c.detail = "`" + net.transition(u).id + "` also takes or tests `" + net.place(token.place).id +
+                 "`, the failure token of `" + tr.id + "`";
+      return c;
+    }
+  }
+  c.holds = true;
+  return c;
+}
+
+
 
 
 }  // namespace gannet::missions

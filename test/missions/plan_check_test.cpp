@@ -513,6 +513,89 @@ TEST(PlanVerification, TwentyThousandSequentialStepsAreVerifiedNotRefused) {
   EXPECT_TRUE(r.verification.dead_steps->empty());
 }
 
+// B branches of 20 steps, each raising a signal the next one waits for mid-branch (the
+// shape of bench/plan_bench.cpp's 8 x 20 plan).
+nlohmann::json chained_branches(int branches) {
+  nlohmann::json par = nlohmann::json::array();
+  for (int b = 0; b < branches; ++b) {
+    nlohmann::json br = nlohmann::json::array();
+    for (int k = 0; k < 20; ++k) {
+      const std::string id = "b" + std::to_string(b) + "s" + std::to_string(k);
+      if (k == 10 && b > 0) br.push_back({{"id", id}, {"do", "wait_signal"}, {"name", "go" + std::to_string(b - 1)}});
+      else if (k == 9 && b < branches - 1) br.push_back({{"id", id}, {"do", "signal"}, {"name", "go" + std::to_string(b)}});
+      else if (k % 3 == 0) br.push_back({{"id", id}, {"do", "goto"}, {"to", {{"n", 10.0 * b}, {"e", 10.0 * k}}}, {"speed_mps", 1.0}});
+      else br.push_back({{"id", id}, {"do", "wait"}, {"duration_s", 10}});
+    }
+    par.push_back(br);
+  }
+  return {{"gannet_plan", 1}, {"name", "parallel"}, {"vehicle", "testboat"},
+          {"steps", nlohmann::json::array({{{"id", "p"}, {"parallel", par}}})}};
+}
+
+TEST(PlanVerification, ReducedVerifiesWideParallelPlansOnTheFullNetLinearly) {
+  CheckOptions re;
+  re.method = CheckOptions::Method::Reduced;
+  std::uint64_t previous = 0;
+  for (int branches : {2, 4, 8, 16}) {
+    const CheckReport r = check_plan(chained_branches(branches).dump(), "wide.json", kVehicles, re);
+    ASSERT_TRUE(r.valid());
+    EXPECT_TRUE(r.verified()) << branches << ": " << (r.errors.empty() ? "" : r.errors[0].to_string());
+    EXPECT_EQ(r.verification.method, "reduced");
+    // Linear in the branches (measured: 38 markings per branch and the abort phase's few).
+    EXPECT_LT(r.verification.states, 45u * static_cast<std::uint64_t>(branches)) << branches;
+    EXPECT_GT(r.verification.states, previous);
+    previous = r.verification.states;
+    std::vector<std::string> names;
+    for (const ArgumentCheck& c : r.verification.checks) {
+      names.push_back(c.name);
+      EXPECT_TRUE(c.holds) << c.name << ": " << c.detail;
+    }
+    EXPECT_NE(std::find(names.begin(), names.end(), "failure_exits"), names.end());
+    EXPECT_NE(std::find(names.begin(), names.end(), "steps_as_instantiated"), names.end());
+  }
+  // Auto takes the same route once the exhaustive budget is spent; the skeleton of 16 chained
+  // branches is beyond a budget the reduced method does not come near.
+  const CheckReport a = check_plan(chained_branches(16).dump(), "wide.json", kVehicles);
+  EXPECT_TRUE(a.verified());
+  EXPECT_EQ(a.verification.method, "reduced");
+  CheckOptions co;
+  co.method = CheckOptions::Method::Compositional;
+  co.max_states = 100'000;
+  const CheckReport c = check_plan(chained_branches(16).dump(), "wide.json", kVehicles, co);
+  EXPECT_FALSE(c.verification.complete);
+}
+
+TEST(PlanVerification, ReducedFindsADeadlockAcrossBranchesInPlanTerms) {
+  // Each branch waits for the signal the other raises after its wait, with motion steps in
+  // between competing for the actuators.
+  const nlohmann::json plan = {
+      {"gannet_plan", 1}, {"name", "crossed"}, {"vehicle", "testboat"},
+      {"steps", nlohmann::json::array({{{"id", "p"}, {"parallel", nlohmann::json::array({
+          nlohmann::json::array({{{"id", "a0"}, {"do", "goto"}, {"to", {{"n", 5}, {"e", 0}}}, {"speed_mps", 1}},
+                                 {{"id", "a1"}, {"do", "wait_signal"}, {"name", "s1"}},
+                                 {{"id", "a2"}, {"do", "signal"}, {"name", "s2"}}}),
+          nlohmann::json::array({{{"id", "b0"}, {"do", "goto"}, {"to", {{"n", 0}, {"e", 5}}}, {"speed_mps", 1}},
+                                 {{"id", "b1"}, {"do", "wait_signal"}, {"name", "s2"}},
+                                 {{"id", "b2"}, {"do", "signal"}, {"name", "s1"}}})})}}})}};
+  CheckOptions re;
+  re.method = CheckOptions::Method::Reduced;
+  const CheckReport r = check_plan(plan.dump(), "crossed.json", kVehicles, re);
+  ASSERT_TRUE(r.valid());
+  EXPECT_FALSE(r.verified());
+  EXPECT_EQ(r.verification.deadlock_free, std::optional<bool>(false));
+  EXPECT_EQ(r.verification.can_complete, std::optional<bool>(false));
+  // The abort phase still ends: aborting is always possible.
+  EXPECT_EQ(r.verification.abort_always_reachable, std::optional<bool>(true));
+  EXPECT_EQ(r.verification.can_always_finish, std::optional<bool>(true));
+  EXPECT_EQ(r.verification.dead_steps, std::nullopt);  // unseen main steps when it cannot complete
+  bool explained = false;
+  for (const auto& e : r.errors)
+    if (e.code == "verify.deadlock")
+      explained = e.message.find("step `a1` waits for signal `s1`, which only step `b2` raises, after `b1`") != std::string::npos;
+  EXPECT_TRUE(explained) << (r.errors.empty() ? "" : r.errors[0].to_string());
+  EXPECT_FALSE(r.verification.deadlock_trace.empty());
+}
+
 TEST(PlanVerification, AutoMethodStaysExhaustiveForShortSequentialPlans) {
   const CheckReport r = check(sequential_gotos(50));
   EXPECT_TRUE(r.verified());

@@ -159,6 +159,47 @@ TEST(SkeletonArgument, StepWhoseTaskEventNeedsMoreFails) {
                "steps_as_instantiated", "step `back`, transition `back.finish`: leaves `running` on more than its own task event");
 }
 
+TEST(FailureExits, HoldForACompiledPlanAndEveryShippedExample) {
+  const ArgumentCheck c = check_failure_exits(compile(kPlan));
+  EXPECT_EQ(c.name, "failure_exits");
+  EXPECT_TRUE(c.holds) << c.detail;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(GANNET_SOURCE_DIR) / "missions/examples")) {
+    std::ifstream in(e.path());
+    std::stringstream ss;
+    ss << in.rdbuf();
+    json plan = json::parse(ss.str());
+    plan["vehicle"] = "testboat";
+    const CheckReport r = check_plan(plan.dump(), e.path().string(), kVehicles);
+    if (!r.mission) continue;
+    const ArgumentCheck x = check_failure_exits(*r.mission);
+    EXPECT_TRUE(x.holds) << e.path() << ": " << x.detail;
+  }
+}
+
+TEST(FailureExits, AnotherTakerOfTheFailureTokenFails) {
+  // `go` retries twice; its failure exit takes `go.gave_up`. A transition that takes that
+  // token elsewhere could disable the exit, and a run through the failure could then stop.
+  const CompiledMission m = compile(kPlan);
+  const CompiledMission broken = tweaked(m, [&](NetBuilder& b) {
+    const TransitionId x = b.add_transition("steal");
+    b.add_input(x, p(m, "go.gave_up"));
+    b.add_output(x, p(m, "go.exit"));
+  });
+  const ArgumentCheck c = check_failure_exits(broken);
+  EXPECT_FALSE(c.holds);
+  EXPECT_NE(c.detail.find("`steal` also takes or tests `go.gave_up`"), std::string::npos) << c.detail;
+  const CompiledMission inhibited = tweaked(m, [&](NetBuilder& b) { b.add_inhibitor(t(m, "b2.start"), p(m, "go.gave_up")); });
+  EXPECT_FALSE(check_failure_exits(inhibited).holds);
+}
+
+TEST(FailureExits, ATriggerThatTestsMoreFails) {
+  const CompiledMission m = compile(kPlan);
+  const CompiledMission broken2 = tweaked(m, [&](NetBuilder& b) { b.add_read(t(m, "b2.fail_abort"), p(m, "signal.s")); });
+  const ArgumentCheck c2 = check_failure_exits(broken2);
+  EXPECT_FALSE(c2.holds);
+  EXPECT_NE(c2.detail.find("`b2.fail_abort` requests the abort but is not a failure exit"), std::string::npos) << c2.detail;
+}
+
 TEST(SkeletonArgument, CompositionalReportsEveryCheckInTheVerificationJson) {
   CheckOptions o;
   o.method = CheckOptions::Method::Compositional;

@@ -71,4 +71,12 @@ struct ArgumentCheck {
 ///   firing (so it is one-safe whenever its entry place is).
 [[nodiscard]] std::vector<ArgumentCheck> check_skeleton_argument(const CompiledMission& mission);
 
+/// `failure_exits`, which the reduced method (checker.hpp) needs besides: every transition of
+/// the main mission that requests the abort and is not the operator's or a supervisor's is a
+/// failure exit — it takes one step's failure token and `mission.active`, tests nothing else,
+/// adds only `abort_requested` — and nothing below the drain's priority takes or tests that
+/// failure token. So once a failure exit is enabled it stays enabled until it fires or the
+/// mission completes, and no run through it reaches a dead end of the running phase.
+[[nodiscard]] ArgumentCheck check_failure_exits(const CompiledMission& mission);
+
 }  // namespace gannet::missions
