@@ -73,10 +73,27 @@ void NavEkf::propagate(double dt_s) noexcept {
   // The filter's thruster model advances with the state: thrust at the start of each
   // sub-step drives it (REFERENCE.md §2.2, Euler).
   const State f = dynamics(x_, wrench());
-  const Covariance fj = Covariance::Identity() + dt_s * jacobian(x_);
+  const Covariance j = jacobian(x_);
   x_ += dt_s * f;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
-  p_ = fj * p_ * fj.transpose();
+  // P ← F P Fᵀ with F = I + dt J, as P + dt (A + Aᵀ) + dt² A Jᵀ with A = J P, using the
+  // fixed sparsity of J (kinematics rows: heading, surge, sway and one current; heading row:
+  // yaw rate; the 3 × 3 dynamics block; nothing for the current's random walk): about a
+  // quarter of the multiplications of the dense product, the same result to rounding.
+  static constexpr int kNone = -1;
+  static constexpr int kCols[kStates][4] = {{kPsi, kU, kV, kCurN}, {kPsi, kU, kV, kCurE},
+                                            {kR, kNone, kNone, kNone},  {kU, kV, kR, kNone},
+                                            {kU, kV, kR, kNone},        {kU, kV, kR, kNone},
+                                            {kNone, kNone, kNone, kNone}, {kNone, kNone, kNone, kNone}};
+  Covariance a = Covariance::Zero();  // J P
+  for (int i = 0; i < kStates; ++i)
+    for (int c : kCols[i])
+      if (c != kNone) a.row(i) += j(i, c) * p_.row(c);
+  Covariance ajt = Covariance::Zero();  // A Jᵀ = J P Jᵀ
+  for (int col = 0; col < kStates; ++col)
+    for (int c : kCols[col])
+      if (c != kNone) ajt.col(col) += j(col, c) * a.col(c);
+  p_ += dt_s * (a + a.transpose()) + (dt_s * dt_s) * ajt;
   const double qc = config_.estimate_current ? config_.q_current_m2_per_s3 : 0.0;
   const double q[kStates] = {config_.q_position_m2_per_s, config_.q_position_m2_per_s, config_.q_heading_rad2_per_s,
                              config_.q_surge_m2_per_s3,   config_.q_sway_m2_per_s3,    config_.q_yaw_rad2_per_s3,
@@ -101,15 +118,19 @@ double NavEkf::age_s(math::Time stamp) const noexcept { return math::to_seconds(
 template <int M>
 MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<M, kStates>& h,
                                 const math::Mat<M, M>& r, double gate, double& nis_out) noexcept {
-  const math::Mat<M, M> s = h * p_ * h.transpose() + r;
+  const math::Mat<M, kStates> hp = h * p_;
+  const math::Mat<M, M> s = hp * h.transpose() + r;
   const Eigen::LDLT<math::Mat<M, M>> ldlt(s);
   nis_out = innovation.dot(ldlt.solve(innovation));
   if (!(nis_out <= gate)) return MeasurementResult::Rejected;
-  const math::Mat<kStates, M> k = ldlt.solve(h * p_).transpose();
+  const math::Mat<kStates, M> k = ldlt.solve(hp).transpose();
   x_ += k * innovation;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
-  const Covariance ikh = Covariance::Identity() - k * h;
-  p_ = ikh * p_ * ikh.transpose() + k * r * k.transpose();  // Joseph form
+  // Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, expanded so that every product is 8 × M × 8:
+  // P − K HP − (K HP)ᵀ + K (HPHᵀ + R) Kᵀ = P − K HP − (K HP)ᵀ + K S Kᵀ (the same expression,
+  // still valid for a suboptimal gain, at an eighth of the two dense 8 × 8 × 8 products).
+  const Covariance khp = k * hp;
+  p_ += k * s * k.transpose() - khp - khp.transpose();
   p_ = 0.5 * (p_ + p_.transpose());
   return MeasurementResult::Accepted;
 }
