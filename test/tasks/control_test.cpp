@@ -139,7 +139,7 @@ TEST(HeadingController, ErrorToStarboardGivesPositiveMomentAndSaturates) {
     n.vel_water_body_mps = {1.0, 0.0};
     h.set_nav(n);
     h.set_command(setpoint(desired, 1.0));
-    h.update(math::Time{}, period);
+    for (int i = 0; i < 5; ++i) h.update(math::time_at(static_cast<double>(i)), period);
     return h.wrench().yaw_nm;
   };
   EXPECT_GT(moment_for(0.0, 0.05), 0.0);
@@ -165,31 +165,48 @@ TEST(HeadingController, ReferenceTurnsAtTheRateLimit) {
   EXPECT_NEAR(h.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s
 }
 
-TEST(HeadingController, GainsAreScheduledOnSpeed) {
+TEST(HeadingController, GainsAreScheduledOnSpeedAndEveryDesignIsStable) {
   const auto def = testing::morvarid();
   HeadingController h(def.hull, def.thrusters);
   ASSERT_TRUE(h.configure({}).empty());
-  const auto rest = h.gains_at(0.0);
-  const auto fast = h.gains_at(3.0);
-  EXPECT_GT(fast.kp, rest.kp);
-  EXPECT_GE(fast.kd, rest.kd);
-  // At rest the sway–yaw coupling vanishes and the design is the decoupled one: kp = m33 ω².
-  EXPECT_NEAR(rest.kp, def.hull.m33_kgm2 * 0.25 * 0.25, 1e-9);
-  // At speed the placed closed loop must be stable: Routh–Hurwitz on the sway–yaw model.
-  for (double u : {0.5, 1.0, 2.0, 3.5}) {
-    const auto g = h.gains_at(u);
-    const auto& m = def.hull;
-    const double alpha = m.dv / m.m22_kg;
-    const double cpl = m.m11_kg * (m.m22_kg - m.m11_kg) * u * u / (m.m22_kg * m.m33_kgm2);
-    const double c0 = g.kp / m.m33_kgm2;
-    const double c1 = (m.dr + g.kd) / m.m33_kgm2;
-    const double a2 = c1 + alpha;
-    const double a1 = c0 + alpha * c1 - cpl;
-    const double a0 = alpha * c0;
-    EXPECT_GT(a1, 0.0) << u;
-    EXPECT_GT(a2 * a1, a0) << u;
+  const auto& m = def.hull;
+  // The schedule spans the model's top speed (full thrust, steady surge: 3.8 m/s).
+  const std::size_t last = HeadingController::kScheduleSize - 1;
+  EXPECT_NEAR(h.schedule_speed_mps(last), 3.8, 0.01);
+  for (std::size_t i = 0; i <= last; ++i) {
+    EXPECT_GT(h.design_spectral_radius(i), 0.0) << i;  // 0 would be a failed Riccati solution
+    EXPECT_LT(h.design_spectral_radius(i), 1.0) << i;
   }
-  EXPECT_FALSE(h.configure({{"bandwidth_low_rps", 1.0}, {"bandwidth_high_rps", 0.5}}).empty());
+  // At rest the sway–yaw coupling vanishes and the sway gain with it; at speed the sway
+  // feedback grows (the Munk moment grows like u²) and stays of the sign that counters it.
+  EXPECT_NEAR(h.gains_at(0.0).k_sway, 0.0, 1e-6);
+  EXPECT_LT(h.gains_at(1.0).k_sway, 0.0);
+  EXPECT_LT(h.gains_at(3.8).k_sway, h.gains_at(1.0).k_sway);
+  EXPECT_DOUBLE_EQ(h.gains_at(-1.0).k_sway, -h.gains_at(1.0).k_sway);
+  EXPECT_GT(h.gains_at(3.8).k_yaw_rate, h.gains_at(0.0).k_yaw_rate);
+  EXPECT_GT(h.gains_at(1.0).k_heading, 0.0);
+  // Independent check of the turn-rate limit on the model (REFERENCE.md §2.1 at ṙ = v̇ = 0):
+  // the steady-turn moment at the limit is at most half the full moment, and the limit falls
+  // with speed once the hull is directionally unstable.
+  auto turn_moment = [&](double u, double r) {
+    const double side = -m.m11_kg * u * r;
+    double lo = -10.0, hi = 10.0;  // d_v(v) = side, monotone
+    for (int i = 0; i < 100; ++i) {
+      const double v = 0.5 * (lo + hi);
+      (math::axis_damping(m.dv, m.dv2, m.dv3, v) < side ? lo : hi) = v;
+    }
+    return math::axis_damping(m.dr, m.dr2, m.dr3, r) - (m.m11_kg - m.m22_kg) * u * lo;
+  };
+  double previous = 1.0;
+  for (double u : {1.0, 1.5, 2.0, 3.0, 3.8}) {
+    const double r = h.max_turn_rate_at(u);
+    EXPECT_LE(std::abs(turn_moment(u, r)), 0.5 * h.max_yaw_moment_nm() * 1.02) << u;
+    EXPECT_LT(r, previous) << u;
+    previous = r;
+  }
+  EXPECT_NEAR(h.max_turn_rate_at(3.8), 0.011, 0.001);
+  EXPECT_NEAR(h.max_yaw_moment_nm(), 445.0 * 1.2, 1e-9);
+  EXPECT_NEAR(h.max_moment_rate_nmps(), 220.0 * 1.2, 1e-9);  // both thrusters slewing oppositely
 }
 
 TEST(HeadingController, NinetyDegreeStepSettlesWithSmallOvershoot) {
