@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/math/frames.hpp"
 #include "gannet/missions/checker.hpp"
+#include "gannet/tasks/heading_controller.hpp"
 #include "../support/mission_fixture.hpp"
 #include "gannet/math/angles.hpp"
 
@@ -42,30 +45,63 @@ TEST(MissionRunner, EveryExampleCompletes) {
 }
 
 // The top speed a plan may ask for is one the vehicle can steer at: every built-in vehicle,
-// at its max_speed_mps() (the model's top speed, or the file's max_operating_speed), turns
-// onto a new heading and holds it. Morvarid's hull is directionally unstable at speed: at
-// 2.0 m/s (above its operating limit) the same manoeuvre spins it, which this test catches
-// when the limit is raised.
+// at its max_speed_mps() (the model's top speed at full thrust unless the file sets a lower
+// max_operating_speed; none does), steps its heading by 30° and by 110° and holds it. The loop
+// turns at its reference rate, which at speed is the hull's sustainable turn rate
+// (HeadingController::max_turn_rate_at; Morvarid 0.0105 rad/s at 3.79 m/s, its hull being
+// directionally unstable at speed). Bounds: within 1° of the new heading by the reference's
+// turn time at top speed plus 40 s (the vehicle slows in the turn, which lets it turn faster),
+// at most 0.5° past it and within 0.5° afterwards (measured ≤ 0.21°: the simulator's waves),
+// and back above 90 % of top speed once settled (the turn itself costs up to 30 %: the
+// allocation gives up surge for the yaw moment when both thrusters are at full ahead).
 TEST(MissionRunner, EveryVehicleHoldsAHeadingAtItsTopSpeed) {
   for (const std::string& name : drivers::builtin_vehicle_names()) {
     const auto v = drivers::resolve_vehicle(name);
     ASSERT_TRUE(v.ok()) << name;
     const double top = std::floor(v.vehicle->max_speed_mps() * 100.0) / 100.0;
+    tasks::HeadingController loop(v.vehicle->hull, v.vehicle->thrusters);
+    ASSERT_TRUE(loop.configure({}).empty());
+    for (const double kStepDeg : {30.0, 110.0}) {
+    constexpr double kRampS = 90.0;
+    const double turn_s = math::deg_to_rad(kStepDeg) / std::min(0.15, loop.max_turn_rate_at(top));
+    const double settle_by_s = kRampS + turn_s + 40.0;
+    const double end_s = settle_by_s + 60.0;
     const std::string plan = R"({"gannet_plan": 1, "name": "top-speed", "vehicle": ")" + name + R"(",
-      "steps": [{"id": "a", "do": "hold_heading", "heading_deg": 0, "speed_mps": )" + std::to_string(top) + R"(, "duration_s": 60},
-                {"id": "b", "do": "hold_heading", "heading_deg": 250, "speed_mps": )" + std::to_string(top) + R"(, "duration_s": 150}]})";
+      "steps": [{"id": "a", "do": "hold_heading", "heading_deg": 0, "speed_mps": )" + std::to_string(top) +
+                             R"(, "duration_s": )" + std::to_string(kRampS) + R"(},
+                {"id": "b", "do": "hold_heading", "heading_deg": )" + std::to_string(kStepDeg) + R"(, "speed_mps": )" +
+                             std::to_string(top) + R"(, "duration_s": )" + std::to_string(end_s - kRampS) + R"(}]})";
     const Loaded l = load(plan);
     ASSERT_TRUE(l.check.verified()) << name << ": " << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
     MissionRunner runner(*l.check.mission, l.vehicle, options_for(l));
-    double worst_deg = 0, slowest = 1e9;
+    double before_deg = 0, overshoot_deg = 0, after_deg = 0, slowest = 1e9, settled_s = -1, at_step = 0, dip = 1e9;
     while (runner.cycle()) {
       const LoopSnapshot& s = runner.snapshot();
-      if (s.t_s < 150.0) continue;  // 90 s to turn 110° and settle
-      worst_deg = std::max(worst_deg, std::abs(math::rad_to_deg(math::angle_difference(s.true_heading_rad, math::deg_to_rad(250.0)))));
-      slowest = std::min(slowest, s.speed_mps);
+      const double heading_deg = math::rad_to_deg(s.true_heading_rad);
+      if (s.t_s > 60.0 && s.t_s < kRampS) before_deg = std::max(before_deg, std::abs(heading_deg));
+      if (s.t_s < kRampS) {
+        at_step = s.speed_mps;
+        continue;
+      }
+      const double off_deg = math::rad_to_deg(math::angle_difference(s.true_heading_rad, math::deg_to_rad(kStepDeg)));
+      overshoot_deg = std::max(overshoot_deg, off_deg);
+      if (std::abs(off_deg) > 1.0) settled_s = -1;
+      else if (settled_s < 0) settled_s = s.t_s;
+      if (s.t_s > settle_by_s) after_deg = std::max(after_deg, std::abs(off_deg));
+      if (s.t_s > settle_by_s) slowest = std::min(slowest, s.speed_mps);
+      dip = std::min(dip, s.speed_mps);
     }
-    EXPECT_LT(worst_deg, 3.0) << name << " at " << top << " m/s";
+    std::cout << "[ measured ] " << name << " at " << top << " m/s, step " << kStepDeg << " deg: before the step within " << before_deg
+              << " deg, overshoot " << overshoot_deg << " deg, within 1 deg from " << settled_s - kRampS
+              << " s after the step (reference turn " << turn_s << " s), then within " << after_deg
+              << " deg, speed at the step " << at_step << " m/s, slowest in the turn " << dip << " m/s, after it " << slowest << " m/s\n";
+    EXPECT_LT(before_deg, 1.0) << name << " at " << top << " m/s";
+    EXPECT_GE(settled_s, 0.0) << name;
+    EXPECT_LT(settled_s, settle_by_s) << name << " at " << top << " m/s";
+    EXPECT_LT(overshoot_deg, 0.5) << name << " at " << top << " m/s";
+    EXPECT_LT(after_deg, 0.5) << name << " at " << top << " m/s";
     EXPECT_GT(slowest, 0.9 * top) << name << " at " << top << " m/s";
+    }
   }
 }
 
