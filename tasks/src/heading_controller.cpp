@@ -37,9 +37,9 @@ AugmentedMat matrix_exponential(const AugmentedMat& m) noexcept {
 
 const ParamSchema& HeadingController::static_schema() {
   static const ParamSchema schema{
-      {"heading_error_scale_rad", ParamType::Real, "rad", 0.05, 1e-3, 1.0,
+      {"heading_error_scale_rad", ParamType::Real, "rad", 0.1, 1e-3, 1.0,
        "design weight (Bryson): the heading error accepted against the full moment rate"},
-      {"yaw_rate_scale_rps", ParamType::Real, "rad/s", 0.05, 1e-3, 5.0,
+      {"yaw_rate_scale_rps", ParamType::Real, "rad/s", 0.02, 1e-3, 5.0,
        "design weight (Bryson): the yaw-rate deviation accepted"},
       {"sway_scale_mps", ParamType::Real, "m/s", 0.2, 1e-3, 10.0, "design weight (Bryson): the sway deviation accepted"},
       {"turn_moment_fraction", ParamType::Real, "1", 0.5, 0.05, 1.0,

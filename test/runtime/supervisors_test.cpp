@@ -73,7 +73,8 @@ TEST(BatterySupervisor, LowBatteryAbortsHomeAndArrivesWithTheReserve) {
   const LogEntry* alarm = find(runner.log(), "alarm", "battery.low");
   ASSERT_NE(alarm, nullptr);
   const json detail = json::parse(alarm->detail);
-  EXPECT_LT(detail["remaining_wh"].get<double>(), detail["home_wh"].get<double>() + detail["reserve_wh"].get<double>());
+  // The detail's figures are printed to 0.1 Wh: remaining below home + reserve may print equal.
+  EXPECT_LE(detail["remaining_wh"].get<double>(), detail["home_wh"].get<double>() + detail["reserve_wh"].get<double>());
   EXPECT_NEAR(detail["reserve_wh"].get<double>(), battery.reserve_j() / kWh, 0.1);
   // The supervisor event went into the net (taken, not ignored), the way home was flown.
   bool taken = false;

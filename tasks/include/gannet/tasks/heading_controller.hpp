@@ -100,8 +100,8 @@ class HeadingController final : public SystemTask {
 
   math::HullCoefficients hull_;
   math::ThrusterSpec thrusters_;
-  double heading_scale_ = 0.05;
-  double rate_scale_ = 0.05;
+  double heading_scale_ = 0.1;
+  double rate_scale_ = 0.02;
   double sway_scale_ = 0.2;
   double turn_fraction_ = 0.5;
   double ti_s_ = 30.0;
