@@ -96,7 +96,7 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // std ≤ 15 N and no reversal cruising) are met only in part (docs/validation.md, "Navigation
   // and control quality"): the bounds below are the measured figures with a margin, so that a
   // regression fails, and they are not the issue's targets. Morvarid's cruising differential
-  // thrust (27 N, the 1.5 m/s return leg) is reported, not bounded by the 15 N target.
+  // thrust (25 N: the 1.5 m/s return leg and the leg captures) is reported, not bounded by the 15 N target.
   struct Worst {
     double survey = 0, mission = 0, max = 0, nav = 0, diff = 0, report_diff = 0, rate = 0;
     int reversals = 0, report_reversals = 0, incomplete = 0;
@@ -130,9 +130,9 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.61 m (before: 0.88 m)
-    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.69 m (before: 1.87 m)
-    EXPECT_LE(w.max, 8.0) << vehicle;      // measured ≤ 6.5 m (before: 21.8 m)
+    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.63 m (issue 6's start: 0.88 m)
+    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.73 m (issue 6's start: 1.87 m)
+    EXPECT_LE(w.max, 8.0) << vehicle;      // measured ≤ 6.7 m (issue 6's start: 21.8 m)
     if (std::string(vehicle) != "morvarid") {
       EXPECT_LE(w.report_diff, 15.0) << vehicle;
     }

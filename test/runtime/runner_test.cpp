@@ -51,7 +51,7 @@ TEST(MissionRunner, EveryExampleCompletes) {
 // (HeadingController::max_turn_rate_at; Morvarid 0.0105 rad/s at 3.79 m/s, its hull being
 // directionally unstable at speed). Bounds: within 1° of the new heading by the reference's
 // turn time at top speed plus 40 s (the vehicle slows in the turn, which lets it turn faster),
-// at most 0.5° past it and within 0.5° afterwards (measured ≤ 0.21°: the simulator's waves),
+// at most 0.5° past it and within 0.5° afterwards (measured ≤ 0.26°: the simulator's waves),
 // and back above 90 % of top speed once settled (the turn itself costs up to 30 %: the
 // allocation gives up surge for the yaw moment when both thrusters are at full ahead).
 TEST(MissionRunner, EveryVehicleHoldsAHeadingAtItsTopSpeed) {
