@@ -14,7 +14,7 @@ namespace gannet::tasks {
 /// LQR on the vehicle's own sway–yaw model with its thrusters' lag and command rate, plus a
 /// rate-limited reference model and the model's steady-turn feedforward.
 ///
-/// Design (configure time, tasks/dlqr.hpp; see docs/validation.md "Heading loop"): at each of
+/// Design (configure time, tasks/dlqr.hpp; see docs/validation.md "Heading loop at speed"): at each of
 /// kScheduleSize surge speeds u from 0 to the model's top speed (full thrust, steady surge) the
 /// linearised model of REFERENCE.md §2.1 at (u, v = 0, r = 0),
 ///   v̇ = −(dv/m22) v − (m11 u/m22) r,  ṙ = ((m11 − m22) u/m33) v − (dr/m33) r + N/m33,
