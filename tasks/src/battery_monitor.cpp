@@ -95,4 +95,19 @@ void BatteryMonitor::do_update(math::Time now, math::Duration dt) noexcept {
   }
 }
 
+void BatteryMonitor::do_snapshot(StateWriter& out) const {
+  out.put(used_j_), out.put(return_j_), out.put(power_w_), out.put(since_check_s_), out.put(have_power_);
+  out.put(low_), out.put(empty_);
+}
+
+RestoreResult BatteryMonitor::do_restore(StateReader& in) noexcept {
+  const double used = in.real(), ret = in.real(), power = in.real(), since = in.real();
+  const bool have_power = in.flag(), low = in.flag(), empty = in.flag();
+  if (!(used >= 0.0) || !std::isfinite(used) || std::isnan(ret) || !std::isfinite(power) || !std::isfinite(since)) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  used_j_ = used, return_j_ = ret, power_w_ = power, since_check_s_ = since, have_power_ = have_power;
+  low_ = low, empty_ = empty;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

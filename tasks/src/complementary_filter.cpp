@@ -116,4 +116,20 @@ MeasurementResult ComplementaryFilter::update_gps(const math::GpsFix& fix) noexc
   return MeasurementResult::Accepted;
 }
 
+void ComplementaryFilter::save(StateWriter& out) const {
+  out.put(initialised_), out.put(have_input_), out.put(t_);
+  out.put_matrix(x_), out.put_matrix(p_), out.put_matrix(u_ned_), out.put_matrix(u_cov_);
+  out.put(last_nis_);
+}
+
+bool ComplementaryFilter::load(StateReader& in) noexcept {
+  initialised_ = in.flag(), have_input_ = in.flag(), t_ = in.time();
+  in.matrix(x_), in.matrix(p_), in.matrix(u_ned_), in.matrix(u_cov_);
+  last_nis_ = in.real();
+  bool fits = x_.allFinite() && p_.allFinite() && u_ned_.allFinite() && u_cov_.allFinite();
+  for (int i = 0; i < 4; ++i) fits = fits && p_(i, i) >= 0.0;
+  if (!fits) in.reject();
+  return fits;
+}
+
 }  // namespace gannet::tasks

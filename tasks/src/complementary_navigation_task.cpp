@@ -163,4 +163,36 @@ void ComplementaryNavigationTask::on_advance(math::Time now) noexcept {
   }
 }
 
+void ComplementaryNavigationTask::do_snapshot(StateWriter& out) const {
+  cf_->save(out);
+  out.put(have_heading_), out.put(heading_.stamp), out.put(heading_.heading_rad), out.put(heading_.yaw_rate_rps);
+  out.put(heading_.yaw_rate_valid);
+  out.put(have_doppler_), out.put(doppler_.stamp), out.put_matrix(doppler_.vel_water_body_mps);
+  out.put(consecutive_rejections_), out.put(gps_rejections_);
+}
+
+RestoreResult ComplementaryNavigationTask::do_restore(StateReader& in) noexcept {
+  ComplementaryFilter cf = *cf_;
+  cf.load(in);
+  const bool have_heading = in.flag();
+  math::HeadingSample heading;
+  heading.stamp = in.time();
+  heading.heading_rad = in.real();
+  heading.yaw_rate_rps = in.real();
+  heading.yaw_rate_valid = in.flag();
+  const bool have_doppler = in.flag();
+  math::DopplerSample doppler;
+  doppler.stamp = in.time();
+  in.matrix(doppler.vel_water_body_mps);
+  constexpr std::int64_t kMax = std::int64_t{1} << 52;
+  const std::int64_t rejections = in.integer(0, kMax), gps_rejections = in.integer(0, kMax);
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  *cf_ = cf;
+  have_heading_ = have_heading, heading_ = heading;
+  have_doppler_ = have_doppler, doppler_ = doppler;
+  consecutive_rejections_ = rejections;
+  gps_rejections_ = static_cast<std::uint64_t>(gps_rejections);
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

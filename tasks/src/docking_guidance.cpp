@@ -204,4 +204,24 @@ void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept 
   cmd_.speed_mps = thesis_speed_ ? cap : std::clamp(own_.speed_mps + ax / lag_, std::min(min_speed_, cap), cap);
 }
 
+void DockingGuidance::do_snapshot(StateWriter& out) const {
+  out.put(static_cast<int>(stage_)), out.put(retries_), out.put(done_raised_), out.put(last_course_);
+  out.put(have_platform_), out.put_matrix(platform_pos_), out.put_matrix(platform_vel_), out.put_matrix(err_);
+}
+
+RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
+  const auto stage = static_cast<Stage>(in.integer(static_cast<int>(Stage::Approach), static_cast<int>(Stage::Docked)));
+  const int retries = static_cast<int>(in.integer(0, 1 << 30));
+  const bool done_raised = in.flag();
+  const double last_course = in.real();
+  const bool have_platform = in.flag();
+  math::Vec3 pos, vel, err;
+  in.matrix(pos), in.matrix(vel), in.matrix(err);
+  if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite()) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  stage_ = stage, retries_ = retries, done_raised_ = done_raised, last_course_ = last_course;
+  have_platform_ = have_platform, platform_pos_ = pos, platform_vel_ = vel, err_ = err;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

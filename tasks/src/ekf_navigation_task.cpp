@@ -181,4 +181,45 @@ void EkfNavigationTask::on_advance(math::Time now) noexcept {
   }
 }
 
+void EkfNavigationTask::do_snapshot(StateWriter& out) const {
+  ekf_->save(out);
+  out.put(have_fix_), out.put(have_heading_);
+  out.put(first_fix_.stamp), out.put_matrix(first_fix_.pos_ned_m), out.put(first_fix_.sigma_m);
+  out.put(first_heading_.stamp), out.put(first_heading_.heading_rad), out.put(first_heading_.yaw_rate_rps);
+  out.put(first_heading_.yaw_rate_valid);
+  out.put(last_command_.stamp), out.put(last_command_.port_n), out.put(last_command_.stbd_n);
+  out.put(consecutive_rejections_), out.put(heading_rejections_), out.put(gps_rejections_), out.put(gps_reacquisitions_);
+}
+
+RestoreResult EkfNavigationTask::do_restore(StateReader& in) noexcept {
+  NavEkf ekf = *ekf_;  // the configured filter; only its state is read
+  ekf.load(in);
+  const bool have_fix = in.flag(), have_heading = in.flag();
+  math::GpsFix fix;
+  fix.stamp = in.time();
+  in.matrix(fix.pos_ned_m);
+  fix.sigma_m = in.real();
+  math::HeadingSample heading;
+  heading.stamp = in.time();
+  heading.heading_rad = in.real();
+  heading.yaw_rate_rps = in.real();
+  heading.yaw_rate_valid = in.flag();
+  math::ThrusterCommand command;
+  command.stamp = in.time();
+  command.port_n = in.real();
+  command.stbd_n = in.real();
+  constexpr std::int64_t kMax = std::int64_t{1} << 52;
+  const std::int64_t rejections = in.integer(0, kMax), heading_rejections = in.integer(0, kHeadingReacquireAfter);
+  const std::int64_t gps_rejections = in.integer(0, kMax), reacquisitions = in.integer(0, kMax);
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  *ekf_ = ekf;
+  have_fix_ = have_fix, have_heading_ = have_heading;
+  first_fix_ = fix, first_heading_ = heading, last_command_ = command;
+  consecutive_rejections_ = rejections;
+  heading_rejections_ = static_cast<int>(heading_rejections);
+  gps_rejections_ = static_cast<std::uint64_t>(gps_rejections);
+  gps_reacquisitions_ = static_cast<std::uint64_t>(reacquisitions);
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -252,4 +252,40 @@ void FadingFilterTask::on_advance(math::Time now) noexcept {
   (void)now;
 }
 
+void FadingFilterTask::do_snapshot(StateWriter& out) const {
+  out.put(initialised_), out.put(have_heading_);
+  out.put(heading_.stamp), out.put(heading_.heading_rad), out.put(heading_.yaw_rate_rps), out.put(heading_.yaw_rate_valid);
+  out.put(t_), out.put(armed_at_), out.put(last_doppler_), out.put(alarm_since_), out.put(first_alarm_);
+  out.put_matrix(demand_n_), out.put_matrix(thrust_n_);
+  out.put(quiet_updates_), out.put(reinits_);
+  out.put_matrix(kf_.state()), out.put_matrix(kf_.covariance());
+}
+
+RestoreResult FadingFilterTask::do_restore(StateReader& in) noexcept {
+  const bool initialised = in.flag(), have_heading = in.flag();
+  math::HeadingSample heading;
+  heading.stamp = in.time();
+  heading.heading_rad = in.real();
+  heading.yaw_rate_rps = in.real();
+  heading.yaw_rate_valid = in.flag();
+  const math::Time t = in.time(), armed_at = in.time(), last_doppler = in.time(), alarm_since = in.time(), first_alarm = in.time();
+  math::Vec2 demand, thrust;
+  in.matrix(demand), in.matrix(thrust);
+  const int quiet = static_cast<int>(in.integer(0, 1 << 30));
+  const auto reinits = static_cast<std::uint32_t>(in.integer(0, 1 << 30));
+  Filter::State x;
+  Filter::Covariance p;
+  in.matrix(x), in.matrix(p);
+  bool fits = x.allFinite() && p.allFinite() && demand.allFinite() && thrust.allFinite();
+  for (int i = 0; i < 4; ++i) fits = fits && p(i, i) >= 0.0;
+  if (!fits) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  initialised_ = initialised, have_heading_ = have_heading, heading_ = heading;
+  t_ = t, armed_at_ = armed_at, last_doppler_ = last_doppler, alarm_since_ = alarm_since, first_alarm_ = first_alarm;
+  demand_n_ = demand, thrust_n_ = thrust;
+  quiet_updates_ = quiet, reinits_ = reinits;
+  kf_.initialise(x, p);
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -138,4 +138,19 @@ void HeadingController::do_update(math::Time now, math::Duration dt) noexcept {
   saturated_ = out_.yaw_nm != n;
 }
 
+void HeadingController::do_snapshot(StateWriter& out) const {
+  out.put(ref_heading_), out.put(ref_valid_), out.put(integral_), out.put(saturated_);
+}
+
+RestoreResult HeadingController::do_restore(StateReader& in) noexcept {
+  const double ref = in.real();
+  const bool ref_valid = in.flag();
+  const double integral = in.real();
+  const bool saturated = in.flag();
+  if (!std::isfinite(ref) || !std::isfinite(integral)) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  ref_heading_ = ref, ref_valid_ = ref_valid, integral_ = integral, saturated_ = saturated;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -61,4 +61,19 @@ GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress
   return c;
 }
 
+void LosGuidance::save_law(StateWriter& out) const {
+  out.put_matrix(integral_ned_);
+  out.put(integral_offset_);
+}
+
+void LosGuidance::load_law(StateReader& in) noexcept {
+  math::Vec2 integral = math::Vec2::Zero();
+  in.matrix(integral);
+  const double offset = in.real();
+  if (!integral.allFinite() || !std::isfinite(offset)) in.reject();
+  if (in.result() != RestoreResult::Ok) return;
+  integral_ned_ = integral;
+  integral_offset_ = offset;
+}
+
 }  // namespace gannet::tasks

@@ -232,4 +232,29 @@ void NavEkf::reset_position(const math::Vec2& pos, double var_m2) noexcept {
   p_(0, 0) = p_(1, 1) = var_m2;
 }
 
+void NavEkf::save(StateWriter& out) const {
+  out.put(initialised_);
+  out.put(t_);
+  out.put_matrix(x_);
+  out.put_matrix(p_);
+  out.put_matrix(demand_n_);
+  out.put_matrix(thrust_n_);
+  out.put(last_gps_nis_), out.put(last_heading_nis_), out.put(last_imu_nis_), out.put(last_doppler_nis_);
+}
+
+bool NavEkf::load(StateReader& in) noexcept {
+  initialised_ = in.flag();
+  t_ = in.time();
+  in.matrix(x_);
+  in.matrix(p_);
+  in.matrix(demand_n_);
+  in.matrix(thrust_n_);
+  last_gps_nis_ = in.real(), last_heading_nis_ = in.real(), last_imu_nis_ = in.real(), last_doppler_nis_ = in.real();
+  bool fits = x_.allFinite() && p_.allFinite() && demand_n_.allFinite() && thrust_n_.allFinite();
+  for (int i = 0; i < kStates; ++i) fits = fits && p_(i, i) >= 0.0;
+  fits = fits && (p_ - p_.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + p_.cwiseAbs().maxCoeff());
+  if (!fits) in.reject();
+  return fits;
+}
+
 }  // namespace gannet::tasks

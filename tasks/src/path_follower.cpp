@@ -114,4 +114,17 @@ void PathFollower::do_update(math::Time now, math::Duration dt) noexcept {
   cmd_.stamp = now;
 }
 
+void PathFollower::do_snapshot(StateWriter& out) const {
+  out.put(done_), out.put(failed_);
+  save_law(out);
+}
+
+RestoreResult PathFollower::do_restore(StateReader& in) noexcept {
+  const bool done = in.flag(), failed = in.flag();
+  load_law(in);
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  done_ = done, failed_ = failed;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -74,4 +74,19 @@ void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
   saturated_ = out_.surge_n != x;
 }
 
+void SpeedController::do_snapshot(StateWriter& out) const {
+  out.put(u_ref_), out.put(ref_init_), out.put(integral_), out.put(saturated_);
+}
+
+RestoreResult SpeedController::do_restore(StateReader& in) noexcept {
+  const double ref = in.real();
+  const bool ref_init = in.flag();
+  const double integral = in.real();
+  const bool saturated = in.flag();
+  if (!std::isfinite(ref) || !std::isfinite(integral)) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  u_ref_ = ref, ref_init_ = ref_init, integral_ = integral, saturated_ = saturated;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -55,6 +55,35 @@ void SystemTask::raise(TaskEventKind kind, math::Time time, std::string_view cod
   if (!events_.push({kind, time, code})) ++dropped_events_;
 }
 
+TaskSnapshot SystemTask::snapshot() const {
+  TaskSnapshot s;
+  if (state_ != TaskState::Running) return s;
+  s.version = do_state_version();
+  if (s.version == 0) return s;
+  StateWriter out(s.values);
+  do_snapshot(out);
+  return s;
+}
+
+RestoreResult SystemTask::restore(const TaskSnapshot& s) noexcept {
+  if (state_ != TaskState::Running) return RestoreResult::NotRunning;
+  if (s.version != do_state_version()) return RestoreResult::WrongVersion;
+  StateReader in(s.values);
+  if (s.version == 0) return in.result();
+  return do_restore(in);
+}
+
+std::string_view restore_result_name(RestoreResult r) noexcept {
+  switch (r) {
+    case RestoreResult::Ok: return "ok";
+    case RestoreResult::NotRunning: return "task.not_running";
+    case RestoreResult::WrongVersion: return "task.state_version";
+    case RestoreResult::WrongSize: return "task.state_size";
+    case RestoreResult::BadValue: return "task.state_value";
+  }
+  return "?";
+}
+
 std::string_view health_level_name(HealthLevel level) noexcept {
   switch (level) {
     case HealthLevel::Ok: return "ok";

@@ -51,6 +51,9 @@ class BatteryMonitor final : public SystemTask {
   void do_start(math::Time now) noexcept override;
   void do_update(math::Time now, math::Duration dt) noexcept override;
   void estimate_return() noexcept;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   math::HullCoefficients hull_;
   math::BatterySpec battery_;

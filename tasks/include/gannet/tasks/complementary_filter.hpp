@@ -10,6 +10,7 @@
 // covariance of this suboptimal filter and can gate outliers and be checked by NEES.
 // Both axes share the gain; x is stored as [p_n, p_e, c_n, c_e].
 
+#include "gannet/tasks/task_state.hpp"
 #include "gannet/math/signals.hpp"
 #include "gannet/math/types.hpp"
 #include "gannet/tasks/nav_ekf.hpp"
@@ -55,6 +56,10 @@ class ComplementaryFilter {
 
   void initialise(math::Time t, const math::Vec2& pos_ned_m, double pos_var_m2, double current_var) noexcept;
   bool initialised() const noexcept { return initialised_; }
+  /// Its state for a checkpoint (task_state.hpp); load() reads it back, false when it does not
+  /// fit (non-finite, a negative variance): load into a copy.
+  void save(StateWriter& out) const;
+  bool load(StateReader& in) noexcept;
 
   /// One Doppler step: propagate to `doppler.stamp` with the previous input, then take
   /// u = R(ψ) v_r of this sample as the input for the next interval.

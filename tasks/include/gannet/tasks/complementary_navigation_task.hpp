@@ -35,6 +35,9 @@ class ComplementaryNavigationTask final : public NavigationFilter {
   void on_heading(const math::HeadingSample& s) noexcept override;
   void on_doppler(const math::DopplerSample& s) noexcept override;
   void on_advance(math::Time now) noexcept override;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   ComplementaryFilterConfig config_{};
   std::optional<ComplementaryFilter> cf_;

@@ -74,6 +74,9 @@ class DockingGuidance final : public SystemTask {
   void do_configure(const ParamSet& p) override;
   void do_start(math::Time now) noexcept override;
   void do_update(math::Time now, math::Duration dt) noexcept override;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
   math::Vec3 goal_for(Stage s, const math::Vec3& pos, double course) const noexcept;
   double course_of(const math::Vec3& vel) const noexcept;
 

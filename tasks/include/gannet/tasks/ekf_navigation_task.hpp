@@ -37,6 +37,9 @@ class EkfNavigationTask final : public NavigationFilter {
   void on_doppler(const math::DopplerSample& s) noexcept override;
   void on_thrust(const math::ThrusterCommand& s) noexcept override;
   void on_advance(math::Time now) noexcept override;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
   void try_initialise() noexcept;
 
   math::HullCoefficients hull_;

@@ -65,6 +65,11 @@ class FadingFilterTask final : public NavigationFilter {
   void on_advance(math::Time now) noexcept override;
   void predict_to(math::Time t) noexcept;
   void judge(bool alarm, math::Time stamp) noexcept;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  /// The filter's state and covariance and the detector's clocks; its innovation window
+  /// starts again (it refills within `window` updates).
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   math::HullCoefficients hull_;
   math::ThrusterSpec thrusters_;

@@ -62,6 +62,9 @@ class HeadingController final : public SystemTask {
   math::Diagnostics do_validate(const ParamSet& p) const override;
   void do_start(math::Time now) noexcept override;
   void do_update(math::Time now, math::Duration dt) noexcept override;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   math::HullCoefficients hull_;
   math::ThrusterSpec thrusters_;

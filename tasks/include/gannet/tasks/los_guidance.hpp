@@ -30,6 +30,8 @@ class LosGuidance final : public PathFollower {
   GuidanceCommand guide(const math::NavState& nav, const PathProgress& p, double dt_s) noexcept override;
   void configure_law(const ParamSet& p) override;
   void start_law(math::Time now) noexcept override;
+  void save_law(StateWriter& out) const override;
+  void load_law(StateReader& in) noexcept override;
 
   double lookahead_m_ = 8.0;
   double sigma_ = 0.25;

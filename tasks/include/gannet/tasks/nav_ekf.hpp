@@ -15,6 +15,7 @@
 
 #include <cstdint>
 
+#include "gannet/tasks/task_state.hpp"
 #include "gannet/math/maneuvering_model.hpp"
 #include "gannet/math/signals.hpp"
 #include "gannet/math/types.hpp"
@@ -62,6 +63,13 @@ class NavEkf {
 
   void initialise(math::Time t, const State& x0, const Covariance& p0) noexcept;
   bool initialised() const noexcept { return initialised_; }
+  /// Its state for a checkpoint (task_state.hpp): initialised, time, state, covariance, the
+  /// thrust model's lag states and the last NIS figures; 2 + 8 + 64 + 8 values.
+  void save(StateWriter& out) const;
+  /// Reads what save() wrote into this filter; false (and the filter may be partly written:
+  /// load into a copy) when the values do not fit — a covariance that is not symmetric
+  /// positive semi-definite on its diagonal, a non-finite state.
+  bool load(StateReader& in) noexcept;
 
   /// Thruster demand from `cmd.stamp` on; the filter runs its own first-order thruster model.
   void set_command(const math::ThrusterCommand& cmd) noexcept;

@@ -59,6 +59,15 @@ class PathFollower : public SystemTask {
   virtual void start_law(math::Time now) noexcept = 0;
   /// True if the law wants guide() called after the end (to reproduce a published behaviour).
   virtual bool law_handles_end() const noexcept { return false; }
+  /// The law's own state for a checkpoint (an integrator), after the follower's; the default:
+  /// none. The tracker's segment is not in it: a restored step rebuilds its path from the
+  /// segment being flown (primitives' BehaviourSetup::resume_segment).
+  virtual void save_law(StateWriter& /*out*/) const {}
+  /// Reads what save_law() wrote into locals; assigns only if in.result() is Ok at the end.
+  virtual void load_law(StateReader& /*in*/) noexcept {}
+  std::uint32_t do_state_version() const noexcept final { return 1; }
+  void do_snapshot(StateWriter& out) const final;
+  RestoreResult do_restore(StateReader& in) noexcept final;
 
   void do_configure(const ParamSet& p) final;
   void do_start(math::Time now) noexcept final;

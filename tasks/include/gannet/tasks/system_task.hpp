@@ -19,6 +19,7 @@
 #include "gannet/math/static_ring.hpp"
 #include "gannet/math/time.hpp"
 #include "gannet/tasks/param_schema.hpp"
+#include "gannet/tasks/task_state.hpp"
 
 namespace gannet::tasks {
 
@@ -102,6 +103,17 @@ class SystemTask {
   bool poll_event(TaskEvent& out) noexcept;
   std::uint64_t dropped_events() const noexcept { return dropped_events_; }
 
+  /// The task's dynamic state, to restore in a later process (a checkpoint of a run with real
+  /// drivers): version 0 and no values for a stateless task, or one not Running. Allocates
+  /// (checkpoint time, not the real-time path).
+  [[nodiscard]] TaskSnapshot snapshot() const;
+  /// Continues from `s` (a snapshot() of a task of the same kind and configuration): only
+  /// while Running, typically right after start(). Checks the version, the number of values
+  /// and their ranges before changing anything: on any result but Ok the task is unchanged
+  /// (it goes on from its fresh start). A stateless task accepts only version 0 with no
+  /// values. noexcept, allocation-free.
+  RestoreResult restore(const TaskSnapshot& s) noexcept;
+
  protected:
   SystemTask() = default;
 
@@ -118,6 +130,13 @@ class SystemTask {
   virtual void do_start(math::Time now) noexcept = 0;
   virtual void do_stop(math::Time /*now*/) noexcept {}
   virtual void do_update(math::Time now, math::Duration dt) noexcept = 0;
+  /// The state layout's version; 0 (the default): the task has no state worth restoring.
+  /// Change it whenever the hooks below read or write other values.
+  virtual std::uint32_t do_state_version() const noexcept { return 0; }
+  virtual void do_snapshot(StateWriter& /*out*/) const {}
+  /// Reads every value (StateReader: into locals first), returns in.result() and assigns only
+  /// when that is Ok.
+  virtual RestoreResult do_restore(StateReader& in) noexcept { return in.result(); }
 
   TaskState state_ = TaskState::Unconfigured;
   TaskHealth health_{};
