@@ -396,8 +396,20 @@ bool MissionRunner::run_task(TaskSlot& slot, F&& update) {
   return true;
 }
 
-RunnerState MissionRunner::state() const {
+RunnerState MissionRunner::state(bool with_tasks) const {
   RunnerState st;
+  if (with_tasks) {
+    for (const tasks::SystemTask* t : std::initializer_list<const tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &fkf_, &battery_, &hold_})
+      if (tasks::TaskSnapshot snap = t->snapshot(); snap.version != 0) st.tasks.emplace_back(std::string(t->name()), std::move(snap));
+    for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+      if (!behaviours_[i]) continue;
+      for (const tasks::SystemTask* t : behaviours_[i]->tasks())
+        if (tasks::TaskSnapshot snap = t->snapshot(); snap.version != 0)
+          st.tasks.emplace_back(records_[i].id + "/" + std::string(t->name()), std::move(snap));
+    }
+    for (const auto& entry : restart_tasks_) st.tasks.push_back(entry);  // restored, behaviour not yet re-created
+    st.tasks.emplace_back(kRunnerStateName, own_snapshot());
+  }
   st.executor = executor_->snapshot();
   st.steps = records_;
   st.step_clocks_s = step_clock_s_;
@@ -452,6 +464,127 @@ void MissionRunner::restore(const RunnerState& st) {
   actuator_fault_restored_ = st.actuator_fault;
   if (actuator_fault_restored_) slots_[kFadingSlot].fault_event.reset();
   refeed_recent_contacts();
+  // The tasks' own states: the filters continue with their state and covariance (the next
+  // live fixes correct them), the integrators and latches where they were. A running step's
+  // tasks are fed when its behaviour is re-created (guide()).
+  restart_tasks_.clear();
+  for (const auto& [name, snap] : st.tasks) {
+    if (name == kRunnerStateName) {
+      if (const tasks::RestoreResult r = restore_own(snap); r != tasks::RestoreResult::Ok) {
+        char detail[160];
+        std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"reason\":\"%s\"}", kRunnerStateName,
+                      std::string(tasks::restore_result_name(r)).c_str());
+        log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", detail});
+      }
+      continue;
+    }
+    if (name.find('/') != std::string::npos) {
+      restart_tasks_.emplace_back(name, snap);
+      continue;
+    }
+    bool found = false;
+    for (tasks::SystemTask* t : std::initializer_list<tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &fkf_, &battery_, &hold_})
+      if (t->name() == name) {
+        found = true;
+        if (t->running()) restore_task(*t, name, snap);  // hold_ runs only while paused: it starts again
+      }
+    if (!found) log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", "{\"task\":\"" + name + "\",\"reason\":\"task.unknown\"}"});
+  }
+}
+
+void MissionRunner::restore_task(tasks::SystemTask& task, const std::string& name, const tasks::TaskSnapshot& snapshot) {
+  const tasks::RestoreResult r = task.restore(snapshot);
+  if (r == tasks::RestoreResult::Ok) return;
+  // Not fatal: this task goes on from its fresh start, as it did before tasks were restored.
+  char detail[200];
+  std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"reason\":\"%s\",\"values\":%zu}", name.c_str(),
+                std::string(tasks::restore_result_name(r)).c_str(), snapshot.values.size());
+  log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", detail});
+}
+
+tasks::TaskSnapshot MissionRunner::own_snapshot() const {
+  tasks::TaskSnapshot s{.version = 1, .values = {}};
+  tasks::StateWriter out(s.values);
+  // The report's accumulators.
+  out.put(track_length_), out.put(xt_sum2_), out.put(xt_max_), out.put(xt_n_), out.put(nav_sum2_), out.put(nav_n_);
+  out.put(static_cast<std::uint64_t>(step_xt_.size()));
+  for (const CrossTrack& c : step_xt_) out.put(c.sum2), out.put(c.max), out.put(c.n);
+  const ThrustStats& ts = thrust_stats_;
+  out.put(ts.diff_sum), out.put(ts.diff_sum2), out.put(ts.rate_sum2), out.put(ts.n), out.put(ts.rate_n), out.put(ts.reversals);
+  out.put(ts.sign[0]), out.put(ts.sign[1]), out.put(ts.have_last), out.put(ts.last.port_n), out.put(ts.last.stbd_n);
+  auto optional = [&](const std::optional<double>& v) { out.put(v.has_value()), out.put(v.value_or(0.0)); };
+  optional(min_obstacle_), optional(min_contact_);
+  out.put(breaches_);
+  out.put(docked_.has_value()), out.put(docked_.value_or(false));
+  optional(dock_rel_speed_), optional(miss_distance_);
+  // The supervisors' latches (battery.low, nav_degraded and the actuator fault are RunnerState's).
+  out.put(battery_empty_reported_), out.put(geofence_reported_), out.put(time_reported_), out.put(was_outside_);
+  out.put(nav_bad_since_s_), out.put(nav_hold_), out.put(link_hold_);
+  // A simulated plant's velocity and thruster states (the sea keeps them while the computer
+  // reboots); zeros with live navigation.
+  const drivers::VehicleTruth& tr = sim_.truth();
+  out.put_matrix(live_ ? math::Vec3(math::Vec3::Zero()) : tr.nu_water);
+  out.put_matrix(live_ ? math::Vec2(math::Vec2::Zero()) : tr.thruster_state_n);
+  return s;
+}
+
+tasks::RestoreResult MissionRunner::restore_own(const tasks::TaskSnapshot& s) noexcept {
+  if (s.version != 1) return tasks::RestoreResult::WrongVersion;
+  tasks::StateReader in(s.values);
+  constexpr std::int64_t kMax = std::int64_t{1} << 52;
+  const double track = in.real(), xt_sum2 = in.real(), xt_max = in.real();
+  const auto xt_n = static_cast<std::uint64_t>(in.integer(0, kMax));
+  const double nav_sum2 = in.real();
+  const auto nav_n = static_cast<std::uint64_t>(in.integer(0, kMax));
+  const auto steps = static_cast<std::size_t>(in.integer(0, 1 << 20));
+  if (steps != step_xt_.size()) return tasks::RestoreResult::WrongSize;  // another mission
+  // Read the per-step figures in a second pass once the rest is known to fit.
+  const std::size_t step_values_at = 7;
+  for (std::size_t i = 0; i < steps; ++i) in.real(), in.real(), in.integer(0, kMax);
+  ThrustStats ts;
+  ts.diff_sum = in.real(), ts.diff_sum2 = in.real(), ts.rate_sum2 = in.real();
+  ts.n = static_cast<std::uint64_t>(in.integer(0, kMax)), ts.rate_n = static_cast<std::uint64_t>(in.integer(0, kMax));
+  ts.reversals = static_cast<int>(in.integer(0, 1 << 30));
+  ts.sign[0] = static_cast<int>(in.integer(-1, 1)), ts.sign[1] = static_cast<int>(in.integer(-1, 1));
+  ts.have_last = in.flag();
+  ts.last.port_n = in.real(), ts.last.stbd_n = in.real();
+  auto optional = [&]() -> std::optional<double> {
+    const bool has = in.flag();
+    const double v = in.real();
+    return has ? std::optional<double>(v) : std::nullopt;
+  };
+  const auto min_obstacle = optional(), min_contact = optional();
+  const int breaches = static_cast<int>(in.integer(0, 1 << 30));
+  const bool has_docked = in.flag(), docked = in.flag();
+  const auto dock_rel_speed = optional(), miss_distance = optional();
+  const bool battery_empty = in.flag(), geofence = in.flag(), time_reported = in.flag(), was_outside = in.flag();
+  const double nav_bad_since = in.real();
+  const bool nav_hold = in.flag(), link_hold = in.flag();
+  math::Vec3 nu;
+  math::Vec2 thrust;
+  in.matrix(nu), in.matrix(thrust);
+  if (!std::isfinite(track) || track < 0 || !nu.allFinite() || !thrust.allFinite()) in.reject();
+  if (const tasks::RestoreResult r = in.result(); r != tasks::RestoreResult::Ok) return r;
+  track_length_ = track, xt_sum2_ = xt_sum2, xt_max_ = xt_max, xt_n_ = xt_n, nav_sum2_ = nav_sum2, nav_n_ = nav_n;
+  for (std::size_t i = 0; i < steps; ++i) {
+    const std::size_t k = step_values_at + 3 * i;
+    step_xt_[i] = {s.values[k], s.values[k + 1], static_cast<std::uint64_t>(s.values[k + 2])};
+  }
+  thrust_stats_ = ts;
+  min_obstacle_ = min_obstacle, min_contact_ = min_contact, breaches_ = breaches;
+  docked_ = has_docked ? std::optional<bool>(docked) : std::nullopt;
+  dock_rel_speed_ = dock_rel_speed, miss_distance_ = miss_distance;
+  battery_empty_reported_ = battery_empty, geofence_reported_ = geofence, time_reported_ = time_reported;
+  was_outside_ = was_outside, nav_bad_since_s_ = nav_bad_since, nav_hold_ = nav_hold, link_hold_ = link_hold;
+  if (!live_) {
+    drivers::VehicleInitialState init;
+    init.pos_ned_m = sim_.truth().pos_ned_m;
+    init.heading_rad = sim_.truth().heading_rad;
+    init.nu_water = nu;
+    init.thrust_n = thrust;
+    sim_.reset(now_, init);
+  }
+  return tasks::RestoreResult::Ok;
 }
 
 void MissionRunner::refeed_recent_contacts() {
@@ -871,9 +1004,17 @@ void MissionRunner::guide() {
     for (const auto& [i, segment] : restart_) {
       const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
       if (kind != nullptr && kind->make_behaviour != nullptr) behaviours_[i] = kind->make_behaviour(args_[i], setup(segment));
+      if (behaviours_[i]) {
+        const std::string prefix = records_[i].id + "/";
+        for (tasks::SystemTask* t : behaviours_[i]->tasks())
+          for (const auto& [name, snap] : restart_tasks_)
+            if (name.size() == prefix.size() + t->name().size() && name.starts_with(prefix) && name.ends_with(t->name()))
+              restore_task(*t, name, snap);
+      }
       schedule(i);
     }
     restart_.clear();
+    restart_tasks_.clear();
   }
   const math::Vec2 truth = position();
   for (auto& target : targets_)

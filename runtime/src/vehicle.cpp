@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <deque>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -265,9 +266,38 @@ struct Vehicle::Impl {
     }
     if ((s.t_s >= m.next_checkpoint && !r.finished()) || (r.finished() && !m.final_checkpoint)) {
       m.final_checkpoint = r.finished();
-      m.next_checkpoint += opt.checkpoint_period_s;
+      m.next_checkpoint += checkpoint_period();
       if (emit) m.writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, checkpoint_state(m).dump()});
     }
+  }
+
+  double checkpoint_period() const { return opt.sim.io ? opt.driver_checkpoint_period_s : opt.checkpoint_period_s; }
+
+  /// A TaskSnapshot in a checkpoint: [name, version, [values]], NaN as null and ±∞ as "inf" /
+  /// "-inf" (JSON has neither).
+  static json task_json(const std::string& name, const tasks::TaskSnapshot& t) {
+    json values = json::array();
+    for (const double v : t.values) {
+      if (std::isnan(v)) values.push_back(nullptr);
+      else if (std::isinf(v)) values.push_back(v > 0 ? "inf" : "-inf");
+      else values.push_back(v);
+    }
+    return json::array({name, t.version, std::move(values)});
+  }
+  /// The inverse of task_json; throws if an entry is malformed.
+  static std::pair<std::string, tasks::TaskSnapshot> task_from_json(const json& j) {
+    std::pair<std::string, tasks::TaskSnapshot> out;
+    out.first = j.at(0).get<std::string>();
+    out.second.version = j.at(1).get<std::uint32_t>();
+    for (const auto& v : j.at(2)) {
+      if (v.is_null()) out.second.values.push_back(std::numeric_limits<double>::quiet_NaN());
+      else if (v.is_string()) {
+        const std::string text = v.get<std::string>();
+        if (text != "inf" && text != "-inf") throw std::invalid_argument("task state: unknown value \"" + text + "\"");
+        out.second.values.push_back(text == "inf" ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity());
+      } else out.second.values.push_back(v.get<double>());
+    }
+    return out;
   }
 
   static json checkpoint_state(const Mission& m) {
@@ -279,7 +309,10 @@ struct Vehicle::Impl {
     json steps = json::array();
     for (const auto& s : r.steps()) steps.push_back({{"id", s.id}, {"state", step_state_name(s.state)}, {"t_start", s.t_start}, {"t_end", s.t_end}});
     const LoopSnapshot& s = r.snapshot();
-    const RunnerState st = r.state();
+    // With drivers (restored, not replayed) the tasks' own states too; a simulated run's
+    // replay rebuilds them, and its checkpoints stay as they were.
+    const bool drivers = m.sim.io != nullptr;
+    const RunnerState st = r.state(drivers);
     json clocks = st.step_clocks_s;
     json running = json::array();
     for (const auto& [i, seg] : st.running) running.push_back({i, seg ? json(*seg) : json(nullptr)});
@@ -299,6 +332,11 @@ struct Vehicle::Impl {
     // Only when there are any: a checkpoint from before API contacts were recorded still
     // compares equal to its replay.
     if (!contacts.empty()) out["contacts"] = std::move(contacts);
+    if (drivers) {
+      json tasks = json::array();
+      for (const auto& [name, t] : st.tasks) tasks.push_back(task_json(name, t));
+      out["tasks"] = std::move(tasks);
+    }
     return out;
   }
 
@@ -332,6 +370,17 @@ struct Vehicle::Impl {
     }
     st.nav_degraded = j.value("nav_degraded", false);
     st.actuator_fault = j.value("actuator_fault", false);  // checkpoints before the actuator monitor have none
+    // Checkpoints before the tasks' states were kept have none: the tasks start afresh. An
+    // entry that does not parse is handed on as a version no task has, so the runner logs it
+    // and that task starts afresh; the rest are restored.
+    for (const auto& t : j.value("tasks", json::array())) {
+      try {
+        st.tasks.push_back(task_from_json(t));
+      } catch (const std::exception&) {
+        const std::string name = t.is_array() && !t.empty() && t[0].is_string() ? t[0].get<std::string>() : std::string("?");
+        st.tasks.emplace_back(name, tasks::TaskSnapshot{.version = ~std::uint32_t{0}, .values = {}});
+      }
+    }
     return st;
   }
 
@@ -627,7 +676,7 @@ struct Vehicle::Impl {
         return fail(std::string("its checkpoint does not fit the mission: ") + e.what());
       }
       m->next_telemetry = cp->sim_time_s + 1.0 / opt.log_telemetry_hz;
-      m->next_checkpoint = cp->sim_time_s + opt.checkpoint_period_s;
+      m->next_checkpoint = cp->sim_time_s + checkpoint_period();
       return continue_resumed(std::move(m), *run, *check, target, last_seq, "restored");
     }
     if (const auto why = replay_to_checkpoint(*m, run->id, cp ? &state : nullptr, target, last_seq)) return fail(*why);

@@ -283,7 +283,15 @@ struct RunnerState {
   bool battery_low = false;  ///< the battery supervisor has fired (latched)
   bool nav_degraded = false;  ///< the navigation supervisor has fired and not yet recovered
   bool actuator_fault = false;  ///< the actuator monitor has raised actuators.fault (latched)
+  /// The system tasks' states (SystemTask::snapshot), with state(true) only: the loop's by task
+  /// name ("nav.ekf", "control.heading", ...), a running step's as "<step id>/<task name>", and
+  /// the runner's own as kRunnerStateName (the report's accumulators, the supervisors' latches,
+  /// a simulated plant's velocity). restore() feeds each back to its task; one that does not
+  /// fit is logged (an `alarm` "restore.task_state") and that task goes on from its fresh
+  /// start, as after a reboot.
+  std::vector<std::pair<std::string, tasks::TaskSnapshot>> tasks;
 };
+inline constexpr const char* kRunnerStateName = "runner";
 
 /// Runs a compiled mission against the simulated vehicle, faster than real time (the caller
 /// paces it for real time). One thread; cycle() is the loop body.
@@ -321,8 +329,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// Cycles run so far.
   [[nodiscard]] std::uint64_t cycles() const noexcept { return cycles_; }
   [[nodiscard]] const std::vector<StepRecord>& steps() const noexcept { return records_; }
-  /// The state to checkpoint for a restore (RunnerState). Allocates.
-  [[nodiscard]] RunnerState state() const;
+  /// The state to checkpoint for a restore (RunnerState); with `with_tasks`, also the system
+  /// tasks' and the runner's own (RunnerState::tasks). Allocates.
+  [[nodiscard]] RunnerState state(bool with_tasks = false) const;
   /// Continues from `state` (taken from a runner of the same mission): before the first
   /// cycle only. Throws std::invalid_argument if it does not fit the mission. The contact
   /// tracker starts again from the last recorded report of each vessel not yet stale.
@@ -463,6 +472,14 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void log_contacts();
   /// After a restore: the recorded contacts' last reports, into the next cycle's queue.
   void refeed_recent_contacts();
+  /// The runner's own restorable state (RunnerState::tasks' kRunnerStateName entry).
+  [[nodiscard]] tasks::TaskSnapshot own_snapshot() const;
+  tasks::RestoreResult restore_own(const tasks::TaskSnapshot& s) noexcept;
+  /// Feeds `snapshot` to `task`, logging an alarm "restore.task_state" if it does not fit.
+  void restore_task(tasks::SystemTask& task, const std::string& name, const tasks::TaskSnapshot& snapshot);
+  /// After a restore: the snapshots of the running steps' tasks, for when their behaviours are
+  /// re-created ("<step id>/<task name>").
+  std::vector<std::pair<std::string, tasks::TaskSnapshot>> restart_tasks_;
   [[nodiscard]] const std::string& current_step_id() const noexcept;
   std::array<std::uint32_t, tasks::ContactTracker::kMaxContacts> logged_ids_{};  ///< tracks the log has announced
   double next_contacts_log_s_ = 0;

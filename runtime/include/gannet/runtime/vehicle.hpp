@@ -48,7 +48,11 @@ struct VehicleOptions {
   /// Pace: 0 runs as fast as the CPU allows; 1 is real time; X > 1 is X times real time.
   double speedup = 1.0;
   double log_telemetry_hz = 1.0;     ///< telemetry rows in the run log
-  double checkpoint_period_s = 10.0; ///< mission time between checkpoints
+  double checkpoint_period_s = 10.0; ///< mission time between checkpoints (a simulated run: replayed)
+  /// Mission time between checkpoints with real drivers in the loop (SimOptions::io): such a run
+  /// is restored, not replayed, so this bounds the mission progress a crash loses (plus one
+  /// commit, docs/runtime.md "With real drivers in the loop: restore" has the figures).
+  double driver_checkpoint_period_s = 0.5;
   /// In-memory live event history kept for readers (older ones come from the database).
   std::size_t live_events = 4096;
 };
