@@ -54,7 +54,8 @@ class PathBehaviour final : public Behaviour {
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (already_there_) return Status::Done;
     if (!ok_) return Status::Failed;
-    if (!started_) started_ = law_->start(in.now);
+    // Already running: a restored run started it to feed back its checkpointed state.
+    if (!started_) started_ = law_->running() || law_->start(in.now);
     law_->set_nav(*in.nav);
     law_->update(in.now, std::chrono::duration_cast<math::Duration>(std::chrono::duration<double>(in.dt_s)));
     g = law_->command();

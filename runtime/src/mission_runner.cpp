@@ -1008,8 +1008,12 @@ void MissionRunner::guide() {
         const std::string prefix = records_[i].id + "/";
         for (tasks::SystemTask* t : behaviours_[i]->tasks())
           for (const auto& [name, snap] : restart_tasks_)
-            if (name.size() == prefix.size() + t->name().size() && name.starts_with(prefix) && name.ends_with(t->name()))
+            if (name.size() == prefix.size() + t->name().size() && name.starts_with(prefix) && name.ends_with(t->name())) {
+              // Started here (behaviours start their tasks at their first update, and leave a
+              // running one as it is) so that the first update already has the restored state.
+              if (!t->running()) t->start(now_);
               restore_task(*t, name, snap);
+            }
       }
       schedule(i);
     }

@@ -230,5 +230,118 @@ TEST(MissionRunner, RestoreTracksTheRecordedContactsThatAreNotYetStale) {
   EXPECT_EQ(second.contacts().find(111), nullptr);
 }
 
+// A restore without replay (real drivers) continues the tasks' own states: right after the
+// restore every task's snapshot is the checkpointed one, value for value, and the estimate
+// continues from the checkpointed one instead of a raw fix.
+const tasks::TaskSnapshot* task_state(const RunnerState& st, const std::string& name) {
+  for (const auto& [n, t] : st.tasks)
+    if (n == name) return &t;
+  return nullptr;
+}
+
+TEST(MissionRunner, RestoreContinuesEveryTaskFromItsCheckpointedState) {
+  const Loaded l = load(read(kExamples / "harbour_survey.json"));
+  MissionRunner first(*l.check.mission, l.vehicle, options_for(l));
+  while (first.time_s() < 600.0) ASSERT_TRUE(first.cycle());
+  const RunnerState st = first.state(true);
+  for (const char* name : {"nav.ekf", "nav.complementary", "control.heading", "control.speed", "nav.fading_kf", "supervisor.battery", kRunnerStateName})
+    EXPECT_NE(task_state(st, name), nullptr) << name;
+  bool step_task = false;  // the running survey step's path follower
+  for (const auto& [n, t] : st.tasks) step_task = step_task || (n.find('/') != std::string::npos && t.version != 0);
+  EXPECT_TRUE(step_task);
+
+  MissionRunner second(*l.check.mission, l.vehicle, options_for(l));
+  second.restore(st);
+  const RunnerState restored = second.state(true);
+  ASSERT_EQ(restored.tasks.size(), st.tasks.size());
+  for (std::size_t i = 0; i < st.tasks.size(); ++i) {
+    EXPECT_EQ(restored.tasks[i].first, st.tasks[i].first);
+    EXPECT_EQ(restored.tasks[i].second, st.tasks[i].second) << st.tasks[i].first;
+  }
+  for (const auto& e : second.log()) EXPECT_NE(e.name, "restore.task_state") << e.detail;
+
+  // One control period later both estimates have moved 0.02 s from the same state: the jump a
+  // restore makes is what the measurements of one period change, centimetres (a restart from
+  // the first fix is off by the GPS noise, metres).
+  const math::Vec2 before = first.snapshot().est_pos;
+  ASSERT_TRUE(first.cycle());
+  ASSERT_TRUE(second.cycle());
+  EXPECT_LT((second.snapshot().est_pos - first.snapshot().est_pos).norm(), 0.05);
+  EXPECT_LT((second.snapshot().est_pos - before).norm(), 0.1);
+  // The step's behaviour is re-created on that cycle with its tasks' states.
+  for (const auto& e : second.log()) EXPECT_NE(e.name, "restore.task_state") << e.detail;
+
+  // The report's totals cover the whole run: the track length within 0.5 % of an
+  // uninterrupted run's (the restored run's plant restarts from the checkpoint's true state
+  // with fresh sensor noise, so the track differs by the control's response to the noise).
+  while (first.cycle()) {
+  }
+  while (second.cycle()) {
+  }
+  const RunReport a = first.report(), b = second.report();
+  EXPECT_EQ(b.outcome, "completed");
+  EXPECT_NEAR(b.track_length_m, a.track_length_m, 0.005 * a.track_length_m);
+  EXPECT_NEAR(b.cross_track_rms_m, a.cross_track_rms_m, 0.1 * a.cross_track_rms_m + 0.05);
+  std::printf("track length: uninterrupted %.2f m, restored at 600 s %.2f m; cross-track rms %.3f / %.3f m\n",
+              a.track_length_m, b.track_length_m, a.cross_track_rms_m, b.cross_track_rms_m);
+}
+
+TEST(MissionRunner, RestoreWithoutTaskStatesRestartsTheFiltersFromTheSensors) {
+  // The counterfactual of the test above (what a checkpoint without task states gives): the
+  // estimate starts again from the first fix, so the 5 cm continuity bound would fail.
+  const Loaded l = load(read(kExamples / "harbour_survey.json"));
+  MissionRunner first(*l.check.mission, l.vehicle, options_for(l));
+  while (first.time_s() < 600.0) ASSERT_TRUE(first.cycle());
+  RunnerState st = first.state(true);
+  st.tasks.clear();
+  MissionRunner second(*l.check.mission, l.vehicle, options_for(l));
+  second.restore(st);
+  const math::Vec2 before = first.snapshot().est_pos;
+  double worst = 0;
+  bool valid = false;
+  for (int i = 0; i < 200; ++i) {  // 4 s: the first fix comes within it
+    ASSERT_TRUE(second.cycle());
+    ASSERT_TRUE(first.cycle());
+    if (second.nav().valid) {
+      valid = true;
+      worst = std::max(worst, (second.snapshot().est_pos - first.snapshot().est_pos).norm());
+    }
+  }
+  EXPECT_TRUE(valid);
+  EXPECT_GT(worst, 0.05) << "from " << before.transpose();
+  std::printf("restarted filter: estimate %.2f m from the uninterrupted one within 4 s\n", worst);
+}
+
+TEST(MissionRunner, ATaskStateThatDoesNotFitIsAnAlarmAndThatTaskStartsAfresh) {
+  const Loaded l = load(read(kExamples / "harbour_survey.json"));
+  MissionRunner first(*l.check.mission, l.vehicle, options_for(l));
+  while (first.time_s() < 300.0) ASSERT_TRUE(first.cycle());
+  RunnerState st = first.state(true);
+  for (auto& [name, t] : st.tasks) {
+    if (name == "nav.ekf") t.values.pop_back();         // one value short
+    if (name == "control.speed") t.version = 99;        // another layout
+    if (name == "nav.complementary") t.values[2] = std::nan("");   // a NaN time
+  }
+  MissionRunner second(*l.check.mission, l.vehicle, options_for(l));
+  ASSERT_NO_THROW(second.restore(st));
+  std::map<std::string, std::string> reasons;
+  for (const auto& e : second.log())
+    if (e.kind == "alarm" && e.name == "restore.task_state") {
+      const auto d = nlohmann::json::parse(e.detail);
+      reasons[d.at("task").get<std::string>()] = d.at("reason").get<std::string>();
+    }
+  EXPECT_EQ(reasons["nav.ekf"], "task.state_size");
+  EXPECT_EQ(reasons["control.speed"], "task.state_version");
+  EXPECT_EQ(reasons["nav.complementary"], "task.state_value");
+  EXPECT_EQ(reasons.count("control.heading"), 0u);
+  const RunnerState after = second.state(true);
+  EXPECT_EQ(*task_state(after, "control.heading"), *task_state(st, "control.heading"));  // the rest restored
+  EXPECT_NE(*task_state(after, "nav.ekf"), *task_state(st, "nav.ekf"));  // fresh: not initialised
+  // The log's seqs stay contiguous and the run goes on (the EKF from the sensors).
+  for (std::size_t i = 1; i < second.log().size(); ++i) EXPECT_EQ(second.log()[i].seq, second.log()[i - 1].seq + 1);
+  for (int i = 0; i < 500; ++i) ASSERT_TRUE(second.cycle());
+  EXPECT_TRUE(second.nav().valid);
+}
+
 }  // namespace
 }  // namespace gannet::runtime

@@ -355,6 +355,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   RunReport run(const std::function<void(const LoopSnapshot&)>& progress = {}, std::uint64_t every_cycles = 500);
 
   [[nodiscard]] const LoopSnapshot& snapshot() const noexcept { return snap_; }
+  /// The navigation estimate the loop used this cycle.
+  [[nodiscard]] const math::NavState& nav() const noexcept { return nav_; }
   [[nodiscard]] RunReport report() const;
   [[nodiscard]] const std::vector<LogEntry>& log() const noexcept { return log_; }
   /// True track and estimated track, one point a second.
