@@ -155,6 +155,8 @@ struct Mission {
   double next_checkpoint = 0;  ///< mission time of the next checkpoint (the first after cycle 0)
   Clock::time_point wall_start;
   std::vector<double> late_ms, compute_us;  ///< paced runs: wake-up lateness and per-cycle compute
+  std::vector<double> checkpoint_us;  ///< building and pushing each checkpoint (control thread)
+  std::size_t checkpoint_bytes = 0;   ///< the last one's JSON
   double last_link_s = 0;   ///< mission time of the last operator traffic the loop saw
   bool link_lost = false;   ///< the runner has been told (kInputLinkLost)
 };
@@ -267,7 +269,13 @@ struct Vehicle::Impl {
     if ((s.t_s >= m.next_checkpoint && !r.finished()) || (r.finished() && !m.final_checkpoint)) {
       m.final_checkpoint = r.finished();
       m.next_checkpoint += checkpoint_period();
-      if (emit) m.writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, checkpoint_state(m).dump()});
+      if (emit) {
+        const auto t0 = Clock::now();
+        std::string state = checkpoint_state(m).dump();
+        m.checkpoint_bytes = state.size();
+        m.writer->push(storage::Checkpoint{log.empty() ? 0 : log.back().seq, s.t_s, std::move(state)});
+        m.checkpoint_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+      }
     }
   }
 
@@ -422,11 +430,22 @@ struct Vehicle::Impl {
     publish(m);
     std::lock_guard lock(mu);
     report = rep;
-    if (!m.compute_us.empty())
+    if (!m.compute_us.empty()) {
       timing = LoopTiming{m.compute_us.size(),          percentile(m.late_ms, 0.5),    percentile(m.late_ms, 0.99),
                           percentile(m.late_ms, 1.0),   percentile(m.compute_us, 0.5), percentile(m.compute_us, 0.99),
                           percentile(m.compute_us, 1.0)};
-    else
+      timing->checkpoints = m.checkpoint_us.size();
+      if (!m.checkpoint_us.empty()) {
+        timing->checkpoint_p50_us = percentile(m.checkpoint_us, 0.5);
+        timing->checkpoint_max_us = percentile(m.checkpoint_us, 1.0);
+      }
+      timing->checkpoint_bytes = m.checkpoint_bytes;
+      if (m.writer) {
+        const auto ws = m.writer->stats();
+        timing->commit_max_ms = ws.max_commit_ms;
+        timing->commits = ws.batches;
+      }
+    } else
       timing.reset();
     true_track = m.runner->true_track();
     est_track = m.runner->est_track();

@@ -280,6 +280,14 @@ TEST(VehicleIo, KillNineWithDriversRestoresTheTasksStatesAndLosesUnderASecond) {
     ASSERT_EQ(rep->outcome, "completed");
     ref_track_m = rep->track_length_m;
     watch.finish();
+    if (const auto timing = v.loop_timing()) {
+      std::printf("checkpoints: %llu, building one on the control thread p50 %.0f us max %.0f us, %zu bytes; "
+                  "commits %llu, longest %.1f ms; loop compute p50 %.0f us p99 %.0f us\n",
+                  static_cast<unsigned long long>(timing->checkpoints), timing->checkpoint_p50_us, timing->checkpoint_max_us,
+                  timing->checkpoint_bytes, static_cast<unsigned long long>(timing->commits), timing->commit_max_ms,
+                  timing->compute_p50_us, timing->compute_p99_us);
+      EXPECT_GT(timing->checkpoints, 150u);  // every 0.5 s of the ~90 s run
+    }
     // The uninterrupted filter's corrections between consecutive checkpoints (0.5 s apart,
     // one GPS fix at most): what a restored filter is compared with.
     std::size_t pairs = 0;

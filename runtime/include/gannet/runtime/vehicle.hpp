@@ -62,6 +62,14 @@ struct LoopTiming {
   std::uint64_t cycles = 0;
   double jitter_p50_ms = 0, jitter_p99_ms = 0, jitter_max_ms = 0;
   double compute_p50_us = 0, compute_p99_us = 0, compute_max_us = 0;
+  /// Checkpoints: how many, what building one cost the control thread (the state, its JSON and
+  /// the push to the writer), the last one's size, and the writer's commits (the transaction
+  /// with the events, telemetry and checkpoint; off the loop), longest and how many.
+  std::uint64_t checkpoints = 0;
+  double checkpoint_p50_us = 0, checkpoint_max_us = 0;
+  std::size_t checkpoint_bytes = 0;
+  double commit_max_ms = 0;
+  std::uint64_t commits = 0;
 };
 
 struct Alarm {
