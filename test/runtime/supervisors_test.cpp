@@ -129,6 +129,45 @@ json long_leg(const char* on_nav_degraded) {
 // GPS lost for 1000 s: the EKF's position σ grows on dead reckoning past the vehicle's limit
 // (5 m); after nav_timeout_s (10 s) more the supervisor raises navigation.degraded and, by
 // default, aborts (on_abort flies home on dead reckoning). A 5 s outage never fires.
+// A run with real drivers is restored, not replayed: a battery.low raised before the crash
+// stays latched (the monitor's latch and the runner's), so the restored run does not raise it
+// again, and the energy drawn continues from the checkpoint's.
+TEST(BatterySupervisor, ARestoredRunKeepsTheLowBatteryLatchAndItsEnergy) {
+  const Loaded l = load(out_and_back(1.2).dump());
+  ASSERT_TRUE(l.check.verified());
+  SimOptions o = options_for(l, 3);
+  o.battery_charge = 0.20;
+  MissionRunner first(*l.check.mission, l.vehicle, o);
+  double t_low = -1;
+  while (first.cycle()) {
+    if (t_low < 0 && find(first.log(), "alarm", "battery.low")) t_low = first.time_s();
+    if (t_low >= 0 && first.time_s() > t_low + 30.0) break;
+  }
+  ASSERT_GE(t_low, 0) << "battery.low never fired";
+  const RunnerState st = first.state(true);
+  ASSERT_TRUE(st.battery_low);
+  MissionRunner second(*l.check.mission, l.vehicle, o);
+  second.restore(st);
+  while (second.cycle()) {
+  }
+  while (first.cycle()) {
+  }
+  int lows = 0, misfits = 0;
+  for (const auto& e : second.log()) {
+    lows += e.kind == "alarm" && e.name == "battery.low";
+    misfits += e.name == "restore.task_state";
+  }
+  EXPECT_EQ(lows, 1);  // the one before the checkpoint, none after
+  EXPECT_EQ(misfits, 0);
+  const RunReport a = first.report(), b = second.report();
+  EXPECT_EQ(b.outcome, "aborted");
+  ASSERT_TRUE(a.energy_used_wh && b.energy_used_wh);
+  std::printf("energy used: uninterrupted %.2f Wh, restored %.2f Wh; track %.1f / %.1f m\n", *a.energy_used_wh,
+              *b.energy_used_wh, a.track_length_m, b.track_length_m);
+  EXPECT_NEAR(*b.energy_used_wh, *a.energy_used_wh, 0.01 * *a.energy_used_wh);
+  EXPECT_NEAR(b.track_length_m, a.track_length_m, 0.005 * a.track_length_m);
+}
+
 TEST(NavigationSupervisor, AGpsOutageAbortsOnDeadReckoningAndAShortOneDoesNot) {
   const Loaded l = load(long_leg(nullptr).dump());
   ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());

@@ -438,5 +438,47 @@ TEST(NavEkf, CurrentFilterNeesWithinChiSquareBounds) {
   EXPECT_GE(fraction, 0.85);
 }
 
+TEST(NavEkf, SnapshotRestoresStateAndCovarianceExactlyAndRefusesAMisfit) {
+  const auto def = vehicle("morvarid");
+  SimHarness h(def, waves(2), sensors(2));
+  auto a_owner = make_ekf(def);
+  auto& a = *a_owner;
+  h.add(a);
+  h.start();
+  while (h.t_s() < 60.0) {
+    const auto [p, s] = thrust_at(h.t_s());
+    h.step(p, s);
+  }
+  const TaskSnapshot snap = a.snapshot();
+  EXPECT_EQ(snap.version, 1u);
+  EXPECT_EQ(snap.values.size(), 2u + 8 + 64 + 4 + 4 + 2 + 4 + 4 + 3 + 4);
+
+  auto b_owner = make_ekf(def);
+  auto& b = *b_owner;
+  EXPECT_EQ(b.restore(snap), RestoreResult::NotRunning);
+  ASSERT_TRUE(b.start(math::Time{}));
+  TaskSnapshot short_one = snap;
+  short_one.values.pop_back();
+  EXPECT_EQ(b.restore(short_one), RestoreResult::WrongSize);
+  TaskSnapshot other = snap;
+  other.version = 2;
+  EXPECT_EQ(b.restore(other), RestoreResult::WrongVersion);
+  TaskSnapshot negative = snap;
+  negative.values[2 + 8] = -1.0;  // P(0, 0)
+  EXPECT_EQ(b.restore(negative), RestoreResult::BadValue);
+  EXPECT_FALSE(b.filter().initialised());  // every refusal left it as started
+
+  ASSERT_EQ(b.restore(snap), RestoreResult::Ok);
+  EXPECT_EQ(b.snapshot(), snap);
+  EXPECT_EQ(b.filter().state(), a.filter().state());
+  EXPECT_EQ(b.filter().covariance(), a.filter().covariance());
+  // Both predict alike from there: the same estimate, bit for bit.
+  const math::Time later = b.filter().time() + std::chrono::milliseconds(100);
+  a.update(later, std::chrono::milliseconds(100));
+  b.update(later, std::chrono::milliseconds(100));
+  EXPECT_EQ(b.nav_state().pos_ned_m, a.nav_state().pos_ned_m);
+  EXPECT_EQ(b.nav_state().pos_sigma_m, a.nav_state().pos_sigma_m);
+}
+
 }  // namespace
 }  // namespace gannet::tasks

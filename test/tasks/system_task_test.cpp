@@ -90,5 +90,46 @@ TEST(SystemTask, UpdateAndEventsDoNotAllocate) {
   EXPECT_EQ(counter.count(), 0u);
 }
 
+TEST(SystemTask, AStatelessTaskSnapshotsNothingAndRefusesState) {
+  CountingTask t;
+  ASSERT_TRUE(t.configure({}).empty());
+  EXPECT_EQ(t.restore({}), RestoreResult::NotRunning);
+  ASSERT_TRUE(t.start(math::Time{}));
+  const TaskSnapshot s = t.snapshot();
+  EXPECT_EQ(s.version, 0u);
+  EXPECT_TRUE(s.values.empty());
+  EXPECT_EQ(t.restore(s), RestoreResult::Ok);
+  EXPECT_EQ(t.restore(TaskSnapshot{.version = 1, .values = {1.0}}), RestoreResult::WrongVersion);
+  EXPECT_EQ(t.restore(TaskSnapshot{.version = 0, .values = {1.0}}), RestoreResult::WrongSize);
+  EXPECT_EQ(restore_result_name(RestoreResult::WrongSize), "task.state_size");
+}
+
+TEST(StateReader, ReadsBackWhatWasWrittenAndFlagsMisfits) {
+  std::vector<double> v;
+  StateWriter w(v);
+  w.put(true), w.put(std::int64_t{42}), w.put(math::Time::max()), w.put(math::Time{} + std::chrono::nanoseconds(123456789));
+  w.put_matrix(math::Vec2(1.5, -2.5));
+  StateReader r(v);
+  EXPECT_TRUE(r.flag());
+  EXPECT_EQ(r.integer(0, 100), 42);
+  EXPECT_EQ(r.time(), math::Time::max());
+  EXPECT_EQ(r.time().time_since_epoch().count(), 123456789);
+  math::Vec2 m;
+  r.matrix(m);
+  EXPECT_EQ(m, math::Vec2(1.5, -2.5));
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.result(), RestoreResult::Ok);
+  (void)r.real();  // past the end
+  EXPECT_EQ(r.result(), RestoreResult::WrongSize);
+  StateReader range(v);
+  (void)range.flag();
+  (void)range.integer(0, 10);  // 42 is out of range
+  EXPECT_EQ(range.result(), RestoreResult::WrongSize);  // and not all read
+  const std::vector<double> half{0.5};
+  StateReader bad(half);
+  (void)bad.flag();  // neither 0 nor 1
+  EXPECT_EQ(bad.result(), RestoreResult::BadValue);
+}
+
 }  // namespace
 }  // namespace gannet::tasks
