@@ -157,7 +157,11 @@ TEST(BatterySupervisor, ARestoredRunKeepsTheLowBatteryLatchAndItsEnergy) {
     lows += e.kind == "alarm" && e.name == "battery.low";
     misfits += e.name == "restore.task_state";
   }
-  EXPECT_EQ(lows, 1);  // the one before the checkpoint, none after
+  EXPECT_EQ(lows, 0);  // the restored log starts after the checkpoint: not raised a second time
+  int first_lows = 0;
+  for (const auto& e : first.log()) first_lows += e.kind == "alarm" && e.name == "battery.low";
+  EXPECT_EQ(first_lows, 1);
+  EXPECT_TRUE(second.state().battery_low);
   EXPECT_EQ(misfits, 0);
   const RunReport a = first.report(), b = second.report();
   EXPECT_EQ(b.outcome, "aborted");
