@@ -263,6 +263,7 @@ void fly_survey(bool via_gpsd, bool kill_halfway = false) {
   std::string state;
   const auto t0 = std::chrono::steady_clock::now();
   bool killed = false;
+  double t_kill_seen = -1;  // the loop time of the last status before the kill
   while (state != "completed" && state != "aborted" && state != "failed" &&
          std::chrono::steady_clock::now() - t0 < std::chrono::seconds(420)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -272,6 +273,7 @@ void fly_survey(bool via_gpsd, bool kill_halfway = false) {
       // Power loss halfway along the first transect; the boat drifts on (its nodes stop the
       // thrusters after 500 ms without setpoints) until the onboard process is back.
       killed = true;
+      t_kill_seen = status.value("t", 0.0);
       ::kill(onboard.pid, SIGKILL);
       ::waitpid(onboard.pid, nullptr, 0);
       onboard.pid = -1;
@@ -290,15 +292,29 @@ void fly_survey(bool via_gpsd, bool kill_halfway = false) {
     EXPECT_EQ(status["run"], run) << status.dump();
     // The log: one resumed entry, the survey started once, seqs 1..N without gaps.
     const json ev = body_of(http(port, "GET", "/api/runs/" + std::to_string(run) + "/events?limit=10000"))["events"];
-    std::size_t resumed = 0, survey_starts = 0;
+    std::size_t resumed = 0, survey_starts = 0, misfits = 0;
+    double t_resumed = -1;
     std::int64_t expect_seq = 1;
     for (const auto& e : ev) {
       EXPECT_EQ(e["seq"].get<std::int64_t>(), expect_seq++) << e.dump();
-      resumed += str(e, "kind") == "resumed" ? 1u : 0u;
+      if (str(e, "kind") == "resumed") {
+        ++resumed;
+        t_resumed = e.value("t", e.value("sim_time_s", -1.0));
+      }
+      misfits += str(e, "name") == "restore.task_state" ? 1u : 0u;
       survey_starts += str(e, "kind") == "fired" && str(e, "name") == "survey.start" ? 1u : 0u;
     }
     EXPECT_EQ(resumed, 1u) << ev.dump();
     EXPECT_EQ(survey_starts, 1u) << ev.dump();
+    // Every task's state fitted, and the restore lost at most 1 s of mission progress: the
+    // kill came at most ~50 ms (the HTTP round trip, one 10 ms publication) after the status
+    // read, so kill time − the resumed (checkpoint) time is bounded by this.
+    EXPECT_EQ(misfits, 0u) << ev.dump();
+    const double lost_s = t_kill_seen + 0.05 - t_resumed;
+    std::printf("killed at t = %.2f s (status), resumed at the checkpoint t = %.2f s: at most %.2f s lost\n", t_kill_seen,
+                t_resumed, lost_s);
+    EXPECT_GE(t_resumed, 0.0) << ev.dump();
+    EXPECT_LE(lost_s, 1.0);
     std::printf("killed at t >= 60 s and restarted: %zu events, completed at t = %.1f s\n%s", ev.size(),
                 status.value("t", 0.0), read_text(dir / "run2.err").c_str());
   }
