@@ -343,5 +343,35 @@ TEST(MissionRunner, ATaskStateThatDoesNotFitIsAnAlarmAndThatTaskStartsAfresh) {
   EXPECT_TRUE(second.nav().valid);
 }
 
+TEST(MissionRunner, ARestoredDockStepContinuesAtItsStage) {
+  // The dock law's stage (and the platform it closes on) is restored with the step: the step
+  // goes on from the stage it was in, does not fail for the target's silence since the step
+  // began, and docks.
+  const Loaded l = load(read(kExamples / "dock_mothership.json"));
+  MissionRunner first(*l.check.mission, l.vehicle, options_for(l));
+  double t_stage2 = -1;
+  while (first.cycle()) {
+    if (t_stage2 < 0 && first.snapshot().dock_stage >= 2) t_stage2 = first.time_s();
+    if (t_stage2 >= 0 && first.time_s() > t_stage2 + 5.0) break;
+  }
+  ASSERT_GE(t_stage2, 0) << "the dock never reached its second stage";
+  const int stage = first.snapshot().dock_stage;
+  const RunnerState st = first.state(true);
+  MissionRunner second(*l.check.mission, l.vehicle, options_for(l));
+  second.restore(st);
+  ASSERT_TRUE(second.cycle());  // the step's behaviour is re-created and guides on it
+  EXPECT_EQ(second.snapshot().dock_stage, stage);
+  while (second.cycle()) {
+  }
+  const RunReport r = second.report();
+  for (const auto& e : second.log()) EXPECT_NE(e.name, "restore.task_state") << e.detail;
+  int dock_failures = 0;
+  for (const auto& e : second.log()) dock_failures += e.kind == "fired" && e.step == "dock" && e.name.find("fail") != std::string::npos;
+  EXPECT_EQ(dock_failures, 0);
+  EXPECT_EQ(r.outcome, "completed");
+  ASSERT_TRUE(r.docked.has_value());
+  EXPECT_TRUE(*r.docked);
+}
+
 }  // namespace
 }  // namespace gannet::runtime
