@@ -172,4 +172,35 @@ void TargetTracker::do_update(math::Time now, math::Duration /*dt*/) noexcept {
   set_health(initialised_ ? HealthLevel::Ok : HealthLevel::Degraded, initialised_ ? "" : "tracker.no_contact", now);
 }
 
+void TargetTracker::do_snapshot(StateWriter& out) const {
+  out.put(initialised_), out.put(t_), out.put_matrix(x_), out.put_matrix(p_), out.put_matrix(a_), out.put_matrix(pa_);
+  out.put(have_last_angles_), out.put(last_obs_.stamp), out.put(last_obs_.range_m), out.put(last_obs_.bearing_rad);
+  out.put(last_obs_.elevation_rad), out.put_matrix(last_obs_.own_pos_ned_m);
+}
+
+RestoreResult TargetTracker::do_restore(StateReader& in) noexcept {
+  const bool initialised = in.flag();
+  const math::Time t = in.time();
+  math::Vec<6> x;
+  math::Mat<6, 6> p;
+  math::Vec4 a;
+  math::Mat4 pa;
+  in.matrix(x), in.matrix(p), in.matrix(a), in.matrix(pa);
+  const bool have_last = in.flag();
+  TargetObservation last;
+  last.stamp = in.time();
+  last.range_m = in.real();  // NaN: an angles-only observation
+  last.bearing_rad = in.real();
+  last.elevation_rad = in.real();
+  in.matrix(last.own_pos_ned_m);
+  bool fits = x.allFinite() && p.allFinite() && a.allFinite() && pa.allFinite() && last.own_pos_ned_m.allFinite();
+  for (int i = 0; i < 6; ++i) fits = fits && p(i, i) >= 0.0;
+  for (int i = 0; i < 4; ++i) fits = fits && pa(i, i) >= 0.0;
+  if (!fits) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  initialised_ = initialised, t_ = t, x_ = x, p_ = p, a_ = a, pa_ = pa;
+  have_last_angles_ = have_last, last_obs_ = last;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

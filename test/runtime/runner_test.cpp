@@ -357,6 +357,8 @@ TEST(MissionRunner, ARestoredDockStepContinuesAtItsStage) {
   ASSERT_GE(t_stage2, 0) << "the dock never reached its second stage";
   const int stage = first.snapshot().dock_stage;
   const RunnerState st = first.state(true);
+  ASSERT_NE(task_state(st, "dock/guidance.dock"), nullptr);
+  ASSERT_NE(task_state(st, "dock/track.target"), nullptr);  // the target's filter, too
   MissionRunner second(*l.check.mission, l.vehicle, options_for(l));
   second.restore(st);
   ASSERT_TRUE(second.cycle());  // the step's behaviour is re-created and guides on it

@@ -70,6 +70,11 @@ class TargetTracker final : public SystemTask {
   void predict_to(math::Time t) noexcept;
   void update_cartesian(const TargetObservation& o) noexcept;
   void update_angles(const TargetObservation& o) noexcept;
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  /// The filter's state and covariance (and the angles filter's), its time and the last
+  /// observation; observations still queued are not kept (the next ones come from the sensor).
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   Mode mode_ = Mode::RangeAngle;
   double sigma_r_ = 10.0;
