@@ -91,8 +91,8 @@ class VelocityReference {
 /// comes filtered by track.contacts and the step takes its estimate.
 class TargetBehaviour : public Behaviour {
  protected:
-  TargetBehaviour(const StepArgs& a, tasks::SystemTask& guidance)
-      : source_(a.target), timeout_s_(a.number("target_timeout_s", 30.0)) {
+  TargetBehaviour(const StepArgs& a, const BehaviourSetup& s, tasks::SystemTask& guidance)
+      : source_(a.target), timeout_s_(a.number("target_timeout_s", 30.0)), silence_from_s_(s.resumed ? -1.0 : 0.0) {
     tracked_ = source_ != nullptr && source_->tracked();
     ok_ = source_ != nullptr && (tracked_ || tracker_.configure(a.params_of("track.target")).empty());
     if (source_ == nullptr) failure_ = "target.none";
@@ -104,7 +104,10 @@ class TargetBehaviour : public Behaviour {
   /// Updates the target's estimate (have_target_, target_pos_, target_vel_); false (and the
   /// failure set) when the target has not been reported for target_timeout_s.
   bool track(const BehaviourInput& in) noexcept {
-    double silent_s = in.step_time_s;  // never reported: since the step started
+    // Never reported: since the step started, or, re-created after a restore (the observation
+    // times died with the earlier process), since its first update here.
+    if (silence_from_s_ < 0) silence_from_s_ = in.step_time_s;
+    double silent_s = in.step_time_s - silence_from_s_;
     if (tracked_) {
       TargetEstimate e;
       if (source_->estimate(in.now, e)) {
@@ -152,13 +155,14 @@ class TargetBehaviour : public Behaviour {
   std::size_t task_count_ = 0;
   bool tracked_ = false;
   double timeout_s_;
+  double silence_from_s_ = 0;  ///< step time from which a never-reported target counts as silent
   double last_obs_ = 0.0;
   bool seen_ = false;
 };
 
 class Intercept final : public TargetBehaviour {
  public:
-  Intercept(const StepArgs& a, const BehaviourSetup& s, double speed_mps) : TargetBehaviour(a, law_), speed_(speed_mps) {
+  Intercept(const StepArgs& a, const BehaviourSetup& s, double speed_mps) : TargetBehaviour(a, s, law_), speed_(speed_mps) {
     tasks::ParamSet p = a.params_of("guidance.intercept");
     p["max_turn_rate_rps"] = std::min(tasks::param_real(p, "max_turn_rate_rps", 0.5), 0.5 * s.max_turn_rate_rps);
     if (ok_ && !law_.configure(p).empty()) {
@@ -197,7 +201,7 @@ class Intercept final : public TargetBehaviour {
 
 class Dock final : public TargetBehaviour {
  public:
-  Dock(const StepArgs& a, const BehaviourSetup& s) : TargetBehaviour(a, law_) {
+  Dock(const StepArgs& a, const BehaviourSetup& s) : TargetBehaviour(a, s, law_) {
     tasks::ParamSet p = a.params_of("guidance.dock");
     // The docking vehicle's own dynamics come from its model, not from the plan.
     p["max_speed_mps"] = s.max_speed_mps;

@@ -1003,7 +1003,9 @@ void MissionRunner::guide() {
   if (!restart_.empty() && nav_.valid) {  // after a restore: the running steps' behaviours
     for (const auto& [i, segment] : restart_) {
       const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
-      if (kind != nullptr && kind->make_behaviour != nullptr) behaviours_[i] = kind->make_behaviour(args_[i], setup(segment));
+      primitives::BehaviourSetup resumed_setup = setup(segment);
+      resumed_setup.resumed = true;
+      if (kind != nullptr && kind->make_behaviour != nullptr) behaviours_[i] = kind->make_behaviour(args_[i], resumed_setup);
       if (behaviours_[i]) {
         const std::string prefix = records_[i].id + "/";
         for (tasks::SystemTask* t : behaviours_[i]->tasks())

@@ -91,6 +91,8 @@ struct BehaviourSetup {
   /// After a restart: the path segment that was being flown (path_segment() of the earlier
   /// instance); a path behaviour then flies straight to that segment's end and on.
   std::optional<std::size_t> resume_segment;
+  /// Re-created after a restore (the step was already running in the earlier process).
+  bool resumed = false;
 };
 
 /// One guidance period's inputs.
