@@ -254,4 +254,25 @@ void HeadingController::do_update(math::Time now, math::Duration dt) noexcept {
   out_.yaw_nm = command_nm_;
 }
 
+// Version 2: the LQR loop's output integrator and its model of the thrusters' lagged moment
+// (the commanded moment is continuous, so a restore must not step it).
+void HeadingController::do_snapshot(StateWriter& out) const {
+  out.put(ref_heading_), out.put(ref_valid_), out.put(integral_), out.put(saturated_);
+  out.put(command_nm_), out.put(moment_nm_);
+}
+
+RestoreResult HeadingController::do_restore(StateReader& in) noexcept {
+  const double ref = in.real();
+  const bool ref_valid = in.flag();
+  const double integral = in.real();
+  const bool saturated = in.flag();
+  const double command = in.real();
+  const double moment = in.real();
+  if (!std::isfinite(ref) || !std::isfinite(integral) || !std::isfinite(command) || !std::isfinite(moment)) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  ref_heading_ = ref, ref_valid_ = ref_valid, integral_ = integral, saturated_ = saturated;
+  command_nm_ = command, moment_nm_ = moment;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

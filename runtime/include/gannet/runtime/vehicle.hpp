@@ -48,7 +48,11 @@ struct VehicleOptions {
   /// Pace: 0 runs as fast as the CPU allows; 1 is real time; X > 1 is X times real time.
   double speedup = 1.0;
   double log_telemetry_hz = 1.0;     ///< telemetry rows in the run log
-  double checkpoint_period_s = 10.0; ///< mission time between checkpoints
+  double checkpoint_period_s = 10.0; ///< mission time between checkpoints (a simulated run: replayed)
+  /// Mission time between checkpoints with real drivers in the loop (SimOptions::io): such a run
+  /// is restored, not replayed, so this bounds the mission progress a crash loses (plus one
+  /// commit, docs/runtime.md "With real drivers in the loop: restore" has the figures).
+  double driver_checkpoint_period_s = 0.5;
   /// In-memory live event history kept for readers (older ones come from the database).
   std::size_t live_events = 4096;
 };
@@ -58,6 +62,14 @@ struct LoopTiming {
   std::uint64_t cycles = 0;
   double jitter_p50_ms = 0, jitter_p99_ms = 0, jitter_max_ms = 0;
   double compute_p50_us = 0, compute_p99_us = 0, compute_max_us = 0;
+  /// Checkpoints: how many, what building one cost the control thread (the state, its JSON and
+  /// the push to the writer), the last one's size, and the writer's commits (the transaction
+  /// with the events, telemetry and checkpoint; off the loop), longest and how many.
+  std::uint64_t checkpoints = 0;
+  double checkpoint_p50_us = 0, checkpoint_max_us = 0;
+  std::size_t checkpoint_bytes = 0;
+  double commit_max_ms = 0;
+  std::uint64_t commits = 0;
 };
 
 struct Alarm {
