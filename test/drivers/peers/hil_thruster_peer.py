@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """A controller on gannet hil's CAN pty, written with python-can's slcan bus (an implementation
 independent of Gannet's): sends thruster setpoints (docs/actuators.dbc) to both nodes at 20 Hz
-for --seconds, then falls silent for 1 s, and prints one JSON line with what the nodes reported:
+for --seconds, then falls silent for 1 s (and on to the next heartbeat of each node, at most
+3 s), and prints one JSON line with what the nodes reported:
   {"status": {node: {"count", "thrust_n", "faults"}}, "silent": {node: {"thrust_n", "faults"}},
    "heartbeats": {node: [states]}}
 Run with /usr/bin/python3 (Debian's python3-can). Exits non-zero if no status arrives."""
@@ -51,8 +52,19 @@ def main():
             counter += 1
             next_send += 0.05
         take(bus.recv(timeout=0.01), status)
-    end = time.monotonic() + 1.0
-    while time.monotonic() < end:
+    # Silent for 1 s (the nodes' watchdog trips), then until each node has sent a heartbeat
+    # after the watchdog could have tripped (heartbeats come once a second, so on a loaded
+    # machine the one that says "stopped" may come after the first second), at most 3 s.
+    quiet = time.monotonic()
+    seen = {1: len(beats[1]), 2: len(beats[2])}
+    while True:
+        now = time.monotonic()
+        if now >= quiet + 3.0:
+            break
+        if now >= quiet + 1.0 and all(len(beats[n]) > seen[n] for n in (1, 2)):
+            break
+        if now < quiet + 1.0:
+            seen = {1: len(beats[1]), 2: len(beats[2])}
         take(bus.recv(timeout=0.05), silent)
     bus.shutdown()
     print(json.dumps({"status": status, "silent": silent, "heartbeats": beats}), flush=True)
