@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "gannet/engine/analyser.hpp"
@@ -191,23 +192,39 @@ struct Estimator {
   }
 };
 
-/// The net without some transitions (same places, same ids).
-engine::Net without(const engine::Net& net, const std::vector<bool>& drop) {
-  engine::NetBuilder b(std::string(net.name()));
-  for (const engine::Place& p : net.places()) b.add_place(p.id, p.initial, p.name);
+/// How copy_net() changes the net it copies.
+struct NetCopy {
+  std::vector<bool> drop;                      ///< per transition: leave it out (empty: keep all)
+  const std::vector<Tokens>* initial = nullptr;  ///< another initial marking
+  std::optional<PlaceId> without_place;        ///< leave out every arc on this place
+  bool flat_priority = false;                  ///< every transition at priority 0
+};
+
+/// A builder holding a copy of `net` (same places in the same order, so place ids and
+/// markings carry over; transitions renumbered when some are dropped), changed as `how` says;
+/// the caller may add to it before building.
+engine::NetBuilder copy_net(const engine::Net& net, const NetCopy& how, const std::string& suffix = "") {
+  engine::NetBuilder b(std::string(net.name()) + suffix);
+  for (PlaceId p = 0; p < net.place_count(); ++p)
+    b.add_place(net.place(p).id, how.initial ? (*how.initial)[p] : net.place(p).initial, net.place(p).name);
   for (TransitionId t = 0; t < net.transition_count(); ++t) {
-    if (drop[t]) continue;
+    if (!how.drop.empty() && how.drop[t]) continue;
     const engine::Transition& tr = net.transition(t);
-    const TransitionId n = b.add_transition(tr.id, tr.priority, tr.name);
-    for (const auto& a : tr.inputs) b.add_input(n, a.place, a.weight);
-    for (const auto& a : tr.outputs) b.add_output(n, a.place, a.weight);
-    for (const auto& a : tr.reads) b.add_read(n, a.place, a.weight);
-    for (const auto& a : tr.inhibitors) b.add_inhibitor(n, a.place, a.weight);
+    const TransitionId n = b.add_transition(tr.id, how.flat_priority ? 0 : tr.priority, tr.name);
+    auto kept = [&](const engine::Arc& a) { return a.place != how.without_place; };
+    for (const auto& a : tr.inputs)
+      if (kept(a)) b.add_input(n, a.place, a.weight);
+    for (const auto& a : tr.outputs)
+      if (kept(a)) b.add_output(n, a.place, a.weight);
+    for (const auto& a : tr.reads)
+      if (kept(a)) b.add_read(n, a.place, a.weight);
+    for (const auto& a : tr.inhibitors)
+      if (kept(a)) b.add_inhibitor(n, a.place, a.weight);
     if (tr.event != engine::kNoLabel) b.set_event(n, net.label(tr.event));
     if (tr.guard != engine::kNoLabel) b.set_guard(n, net.label(tr.guard));
     for (auto a : tr.actions) b.add_action(n, net.label(a));
   }
-  return b.build();
+  return b;
 }
 
 std::vector<Tokens> replay(const engine::Net& net, const std::vector<TransitionId>& trace) {
@@ -348,7 +365,7 @@ class Verifier {
     // "completed" or "aborted" (a step failure may still abort), and completing must be possible.
     std::vector<bool> drop(m_.net.transition_count(), false);
     for (TransitionId t : m_.control_transitions) drop[t] = true;
-    const engine::Net progress = without(m_.net, drop);
+    const engine::Net progress = copy_net(m_.net, {drop}).build();
     engine::AnalysisOptions popt = compiled_net_options(exhaustive_budget());
     popt.is_final = final;
     popt.queries.push_back({"can_complete", [=](std::span<const Tokens> mk) { return mk[idle] > 0; },
@@ -529,28 +546,17 @@ class Verifier {
       for (const engine::Arc& a : net.transition(t).outputs)
         if (give_up[a.place] && !drop[t]) exit[t] = drop[t] = true;
 
-    engine::NetBuilder b(std::string(net.name()) + ".running");
-    for (const engine::Place& p : net.places()) b.add_place(p.id, p.initial, p.name);
+    // The actuators are a lock that motion steps take with their entry token and give back
+    // on leaving `running`, waiting for nothing while they hold it (steps_as_instantiated):
+    // any run without the lock can be reordered into one with it — each motion step's start
+    // moved to just before its end — reaching the same marking, but for the steps still
+    // running at the end, which are then still ready. So without the lock the running phase
+    // has the same dead markings, the same places that can hold two tokens and the same
+    // reachable steps, while the order in which parallel branches take the lock, a real
+    // conflict no reduction could drop, no longer multiplies the states. (Task events and
+    // actions are copied too; the analyser treats every event as free.)
+    engine::NetBuilder b = copy_net(net, {drop, nullptr, g.actuators, true}, ".running");
     const PlaceId overflow = b.add_place("overflow", 0);
-    for (TransitionId t = 0; t < nt; ++t) {
-      if (drop[t]) continue;
-      const engine::Transition& tr = net.transition(t);
-      const TransitionId n = b.add_transition(tr.id, 0, tr.name);
-      // The actuators are a lock that motion steps take with their entry token and give back
-      // on leaving `running`, waiting for nothing while they hold it (steps_as_instantiated):
-      // any run without the lock can be reordered into one with it — each motion step's start
-      // moved to just before its end — reaching the same marking, but for the steps still
-      // running at the end, which are then still ready. So without the lock the running phase
-      // has the same dead markings, the same places that can hold two tokens and the same
-      // reachable steps, while the order in which parallel branches take the lock, a real
-      // conflict no reduction could drop, no longer multiplies the states.
-      for (const auto& a : tr.inputs)
-        if (a.place != g.actuators) b.add_input(n, a.place, a.weight);
-      for (const auto& a : tr.outputs)
-        if (a.place != g.actuators) b.add_output(n, a.place, a.weight);
-      for (const auto& a : tr.reads) b.add_read(n, a.place, a.weight);
-      for (const auto& a : tr.inhibitors) b.add_inhibitor(n, a.place, a.weight);
-    }
     for (PlaceId p = 0; p < np; ++p) {
       const TransitionId o = b.add_transition("overflow." + net.place(p).id);
       b.add_input(o, p, 2);
@@ -587,18 +593,7 @@ class Verifier {
     std::vector<Tokens> start(np, 0);
     if (abort_entry) start[*abort_entry] = 1;
     start[g.actuators] = 1;
-    engine::NetBuilder ab(std::string(net.name()) + ".abort");
-    for (PlaceId p = 0; p < np; ++p) ab.add_place(net.place(p).id, start[p], net.place(p).name);
-    for (TransitionId t = 0; t < nt; ++t) {
-      const engine::Transition& tr = net.transition(t);
-      const TransitionId n = ab.add_transition(tr.id, tr.priority, tr.name);
-      for (const auto& a : tr.inputs) ab.add_input(n, a.place, a.weight);
-      for (const auto& a : tr.outputs) ab.add_output(n, a.place, a.weight);
-      for (const auto& a : tr.reads) ab.add_read(n, a.place, a.weight);
-      for (const auto& a : tr.inhibitors) ab.add_inhibitor(n, a.place, a.weight);
-      if (tr.event != engine::kNoLabel) ab.set_event(n, net.label(tr.event));
-      if (tr.guard != engine::kNoLabel) ab.set_guard(n, net.label(tr.guard));
-    }
+    engine::NetBuilder ab = copy_net(net, {{}, &start}, ".abort");
     const engine::Net abort_net = ab.build();
     engine::AnalysisOptions ao = compiled_net_options(options_.max_states);
     const PlaceId aborted = g.aborted;

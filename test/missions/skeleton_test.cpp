@@ -88,7 +88,8 @@ TEST(SkeletonArgument, HoldsForACompiledPlanWithEveryConstruct) {
   for (const ArgumentCheck& c : checks) EXPECT_TRUE(c.holds) << c.name << ": " << c.detail;
 }
 
-TEST(SkeletonArgument, HoldsForEveryShippedExample) {
+/// Every shipped example compiled for the test boat.
+void for_each_example(const std::function<void(const std::string& path, const CompiledMission&)>& fn) {
   for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(GANNET_SOURCE_DIR) / "missions/examples")) {
     std::ifstream in(e.path());
     std::stringstream ss;
@@ -96,10 +97,14 @@ TEST(SkeletonArgument, HoldsForEveryShippedExample) {
     json plan = json::parse(ss.str());
     plan["vehicle"] = "testboat";
     const CheckReport r = check_plan(plan.dump(), e.path().string(), kVehicles);
-    if (!r.mission) continue;
-    for (const ArgumentCheck& c : check_skeleton_argument(*r.mission))
-      EXPECT_TRUE(c.holds) << e.path() << " " << c.name << ": " << c.detail;
+    if (r.mission) fn(e.path().string(), *r.mission);
   }
+}
+
+TEST(SkeletonArgument, HoldsForEveryShippedExample) {
+  for_each_example([](const std::string& path, const CompiledMission& m) {
+    for (const ArgumentCheck& c : check_skeleton_argument(m)) EXPECT_TRUE(c.holds) << path << " " << c.name << ": " << c.detail;
+  });
 }
 
 TEST(SkeletonArgument, AbortThatNeedsMoreThanActiveFails) {
@@ -163,17 +168,10 @@ TEST(FailureExits, HoldForACompiledPlanAndEveryShippedExample) {
   const ArgumentCheck c = check_failure_exits(compile(kPlan));
   EXPECT_EQ(c.name, "failure_exits");
   EXPECT_TRUE(c.holds) << c.detail;
-  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(GANNET_SOURCE_DIR) / "missions/examples")) {
-    std::ifstream in(e.path());
-    std::stringstream ss;
-    ss << in.rdbuf();
-    json plan = json::parse(ss.str());
-    plan["vehicle"] = "testboat";
-    const CheckReport r = check_plan(plan.dump(), e.path().string(), kVehicles);
-    if (!r.mission) continue;
-    const ArgumentCheck x = check_failure_exits(*r.mission);
-    EXPECT_TRUE(x.holds) << e.path() << ": " << x.detail;
-  }
+  for_each_example([](const std::string& path, const CompiledMission& m) {
+    const ArgumentCheck x = check_failure_exits(m);
+    EXPECT_TRUE(x.holds) << path << ": " << x.detail;
+  });
 }
 
 TEST(FailureExits, AnotherTakerOfTheFailureTokenFails) {
