@@ -1075,6 +1075,7 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
     }
   }
   g.stamp = now_;
+  snap_.heading_cmd_rad = g.heading_rad;
   heading_.set_nav(nav_);
   heading_.set_command(g);
   run_task(slots_[2], [&] { heading_.update(now_, slots_[2].period); });
@@ -1152,6 +1153,7 @@ void MissionRunner::account() {
   snap_.cmd_port_n = command_.port_n;
   snap_.cmd_stbd_n = command_.stbd_n;
   snap_.holding = holding();
+  snap_.cruising = cruising_;
   if (battery_.present()) {
     constexpr double kWh = math::kJoulesPerWattHour;
     snap_.battery_soc = battery_.state_of_charge();

@@ -1,5 +1,6 @@
 #include "gannet/tasks/los_guidance.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "gannet/math/angles.hpp"
@@ -14,7 +15,12 @@ const ParamSchema& LosGuidance::static_schema() {
       corner_turn_rate_spec(),
       corner_decel_spec(),
       speed_spec(),
-      {"lookahead_m", ParamType::Real, "m", 8.0, 0.5, 500.0, "look-ahead distance Delta"},
+      {"lookahead_m", ParamType::Real, "m", 8.0, 0.5, 500.0, "look-ahead distance Delta (the least, with lookahead_time_s)"},
+      {"lookahead_time_s", ParamType::Real, "s", 8.0, 0.0, 600.0,
+       "Delta grows with the speed commanded: Delta = max(lookahead_m, U * lookahead_time_s); 0 = fixed lookahead_m"},
+      {"cross_track_filter_time_s", ParamType::Real, "s", 4.0, 0.0, 600.0,
+       "complementary filter of the cross-track error: the estimated ground velocity across the path, corrected "
+       "towards the estimated position with this time constant; 0 = the position as estimated"},
       {"integral_gain", ParamType::Real, "1", 0.25, 0.0, 5.0, "sigma: weight of the integral state (0 = plain LOS)"},
       {"integral_limit_m", ParamType::Real, "m", 20.0, 0.0, 500.0, "bound on sigma * y_int"},
       {"freeze_cross_track_m", ParamType::Real, "m", 15.0, 0.1, 1e4, "the integral holds beyond this cross-track error"},
@@ -26,6 +32,8 @@ const ParamSchema& LosGuidance::static_schema() {
 
 void LosGuidance::configure_law(const ParamSet& p) {
   lookahead_m_ = param_real(p, "lookahead_m", lookahead_m_);
+  lookahead_time_s_ = param_real(p, "lookahead_time_s", lookahead_time_s_);
+  filter_time_s_ = param_real(p, "cross_track_filter_time_s", filter_time_s_);
   sigma_ = param_real(p, "integral_gain", sigma_);
   limit_m_ = param_real(p, "integral_limit_m", limit_m_);
   freeze_m_ = param_real(p, "freeze_cross_track_m", freeze_m_);
@@ -35,15 +43,34 @@ void LosGuidance::configure_law(const ParamSet& p) {
 void LosGuidance::start_law(math::Time) noexcept {
   integral_ned_.setZero();
   integral_offset_ = 0.0;
+  xt_valid_ = false;
 }
 
 GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress& p, double dt_s) noexcept {
   const math::Vec2 normal{-std::sin(p.path_angle_rad), std::cos(p.path_angle_rad)};  // starboard of the path
-  const double e = p.cross_track_m;
+  // The estimate's position steps at every GPS fix, and 1/Δ turns each step into heading
+  // demand that only costs differential thrust. Complementary filter: the cross-track follows
+  // the estimated ground velocity across the path (smooth: Doppler and the model), and the
+  // estimated position only below 1 / filter_time_s, above the path loop's U / Δ. A new
+  // segment starts from the position as estimated.
+  if (!xt_valid_ || p.segment != xt_segment_ || filter_time_s_ <= 0.0 || !(dt_s > 0.0)) {
+    xt_filtered_m_ = p.cross_track_m;
+    xt_valid_ = true;
+    xt_segment_ = p.segment;
+  } else {
+    xt_filtered_m_ += (nav.vel_ned_mps.dot(normal) + (p.cross_track_m - xt_filtered_m_) / filter_time_s_) * dt_s;
+  }
+  const double e = xt_filtered_m_;
+  // The path loop's time constant is Δ / U (Fossen 2011 §10.3.2: Δ from a look-ahead time).
+  // Behind a heading loop that lags by τ_h it is a second-order loop with ζ = ½ √(Δ / (U τ_h)):
+  // Δ = U · 2 τ_h keeps ζ ≈ 0.7 at every speed. τ_h = 1 / 0.25 rad/s, the heading reference's
+  // bandwidth, gives 8 s (8 m at 1 m/s, the former fixed Δ; 12 m at 1.5 m/s). The commanded
+  // speed (the path's, before the capture law), not the measured one: no sensor noise in Δ.
+  const double delta = std::max(lookahead_m_, speed_ref(p) * lookahead_time_s_);
   double y_int = normal.dot(integral_ned_);
   double e_eff = e + sigma_ * y_int;
   if (sigma_ > 0.0 && dt_s > 0.0 && std::abs(e) <= freeze_m_) {
-    const double y_dot = lookahead_m_ * e / (lookahead_m_ * lookahead_m_ + e_eff * e_eff);
+    const double y_dot = delta * e / (delta * delta + e_eff * e_eff);
     double y_new = y_int + y_dot * dt_s;
     const double bound = limit_m_ / sigma_;
     y_new = y_new > bound ? bound : (y_new < -bound ? -bound : y_new);
@@ -54,7 +81,7 @@ GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress
   integral_offset_ = sigma_ * y_int;
   GuidanceCommand c;
   c.mode = GuidanceCommand::Mode::Setpoint;
-  c.heading_rad = math::wrap_pi(p.path_angle_rad - std::atan(e_eff / lookahead_m_));
+  c.heading_rad = math::wrap_pi(p.path_angle_rad - std::atan(e_eff / delta));
   c.speed_mps = speed_ref(p);
   const double ground_speed = nav.vel_ned_mps.norm() > 0.05 ? nav.vel_ned_mps.norm() : c.speed_mps;
   c.yaw_rate_ff_rps = curvature_ff_ ? p.curvature_1pm * ground_speed : 0.0;

@@ -20,8 +20,8 @@ ParamSpec PathFollower::speed_spec() {
 
 ParamSpec PathFollower::corner_radius_spec() {
   return {"corner_radius_m", ParamType::Real, "m", 1.5, 0.0, 1000.0,
-          "capture law: overshoot allowed turning onto the next leg (speed limited before corners and on curves, "
-          "scaled by the cosine of the heading error); 0 = off"};
+          "capture law: overshoot allowed turning onto the next leg (speed limited before corners, on curves and "
+          "by the heading error still to turn, and scaled by its cosine); 0 = off"};
 }
 ParamSpec PathFollower::corner_turn_rate_spec() {
   return {"corner_turn_rate_rps", ParamType::Real, "rad/s", 0.15, 0.01, 5.0,
@@ -80,6 +80,8 @@ void PathFollower::do_start(math::Time now) noexcept {
   tracker_.reset();
   done_ = failed_ = false;
   progress_ = {};
+  turn_segment_ = SIZE_MAX;
+  turning_ = false;
   cmd_ = {now, GuidanceCommand::Mode::Idle};
   start_law(now);
 }
@@ -110,6 +112,17 @@ void PathFollower::do_update(math::Time now, math::Duration dt) noexcept {
   if (cmd_.mode == GuidanceCommand::Mode::Setpoint) {
     cmd_.speed_mps = capture_speed(cmd_.speed_mps);
     cmd_.turn_first = corner_radius_m_ > 0.0;
+    if (progress_.segment != turn_segment_) turn_segment_ = progress_.segment, turning_ = true;
+    if (cmd_.turn_first && turning_) {
+      // The turn still to make overshoots by about (U / r)(1 − cos e), e the heading error: the
+      // corner speed rule applied to it, so that the vehicle does not gather speed on the way
+      // out of a corner (or a run-in) before it has turned. Only until it has (the limit no
+      // longer binds): later heading errors are the avoidance's, which must not slow it.
+      const double left = 1.0 - std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad));
+      const double limit = left > 1e-9 ? corner_turn_rate_rps_ * corner_radius_m_ / left : cmd_.speed_mps;
+      if (limit >= cmd_.speed_mps) turning_ = false;
+      cmd_.speed_mps = std::min(cmd_.speed_mps, limit);
+    }
   }
   cmd_.stamp = now;
 }

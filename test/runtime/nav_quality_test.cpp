@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <vector>
 
+#include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
 #include "../support/mission_fixture.hpp"
 
@@ -43,8 +45,22 @@ drivers::VehicleDefinition with_default_navigation(const std::string& name) {
   return v;
 }
 
+/// The survey plan with `tasks` overrides for its path steps' ILOS law (a JSON object's body,
+/// e.g. `"lookahead_m": 12`), for the measurements below.
+std::string survey_plan(const std::string& ilos_params) {
+  std::string text = read(kExamples / "harbour_survey.json");
+  if (ilos_params.empty()) return text;
+  for (const char* step : {"\"do\": \"survey_grid\",", "\"do\": \"follow_path\","}) {
+    const auto at = text.find(step);
+    if (at != std::string::npos)
+      text.insert(at + std::string(step).size(), " \"tasks\": {\"guidance.ilos\": {" + ilos_params + "}},");
+  }
+  return text;
+}
+
 Quality run_survey(const std::string& vehicle, std::uint64_t seed, double current_mps = 0.2) {
-  Loaded l = load(read(kExamples / "harbour_survey.json"));
+  const char* ilos = std::getenv("GANNET_ILOS_PARAMS");
+  Loaded l = load(survey_plan(ilos ? ilos : ""));
   l.vehicle = with_default_navigation(vehicle);
   SimOptions o = options_for(l, seed);
   o.current_ned_mps = math::current_velocity_ned(current_mps, 0.0);  // across the east-west transects
@@ -72,6 +88,29 @@ Quality run_survey(const std::string& vehicle, std::uint64_t seed, double curren
   }
   return q;
 }
+
+/// What the differential thrust follows, on the report's cruising cycles of one step: the
+/// heading demand's rate, the heading error, and the navigation error across the track
+/// (the estimate's position error normal to the true heading, which ILOS turns into heading
+/// demand through 1/Δ).
+struct DemandStats {
+  std::uint64_t n = 0;
+  double diff = 0, diff2 = 0, rate_sum = 0, rate2 = 0, err2 = 0, nav2 = 0, nav_rate2 = 0, diff_rate = 0;
+  void add(double d, double rate, double err, double nav, double nav_rate) {
+    ++n, diff += d, diff2 += d * d, rate_sum += rate, rate2 += rate * rate, err2 += err * err, nav2 += nav * nav;
+    nav_rate2 += nav_rate * nav_rate, diff_rate += d * rate;
+  }
+  void print(const char* what) const {
+    if (n == 0) return;
+    const double k = static_cast<double>(n), mean = diff / k;
+    const double sd = std::sqrt(std::max(0.0, diff2 / k - mean * mean)), sr = std::sqrt(rate2 / k);
+    const double corr = (diff_rate / k - mean * rate_sum / k) / (sd * std::sqrt(std::max(1e-18, rate2 / k - (rate_sum / k) * (rate_sum / k))));
+    std::cout << "[ measured ]   " << what << ": " << n << " cycles, diff std " << sd << " N, demand rate RMS "
+              << 1e3 * sr << " mrad/s, corr(diff, demand rate) " << corr
+              << ", heading error RMS " << 1e3 * std::sqrt(err2 / k) << " mrad, nav error across RMS "
+              << std::sqrt(nav2 / k) << " m, its rate RMS " << 1e3 * std::sqrt(nav_rate2 / k) << " mm/s\n";
+  }
+};
 
 void print(const std::string& vehicle, std::uint64_t seed, const Quality& q) {
   const RunReport& r = q.report;
@@ -137,6 +176,58 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
       EXPECT_LE(w.report_diff, 15.0) << vehicle;
     }
   }
+}
+
+TEST(NavQuality, WhatTheDifferentialThrustFollows) {
+  // A measurement, not a bound: Morvarid seed 1 (GANNET_VEHICLE / GANNET_SEED to change), the
+  // report's cruising cycles split by step (1 m/s transects, 1.5 m/s return leg).
+  const char* ilos = std::getenv("GANNET_ILOS_PARAMS");
+  Loaded l = load(survey_plan(ilos ? ilos : ""));
+  ASSERT_TRUE(l.check.verified());
+  const char* vehicle = std::getenv("GANNET_VEHICLE");
+  l.vehicle = with_default_navigation(vehicle ? vehicle : "morvarid");
+  const char* seed = std::getenv("GANNET_SEED");
+  SimOptions o = options_for(l, seed ? std::strtoull(seed, nullptr, 10) : 1);
+  o.current_ned_mps = math::current_velocity_ned(0.2, 0.0);
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  DemandStats survey, home;
+  double last_t = -1, last_cmd = 0, last_nav = 0, max_xt = 0, max_xt_t = 0;
+  std::string max_xt_step;
+  struct Row {
+    double t, n, e, xt, speed, cmd, hdg, diff;
+    bool cruising;
+  };
+  std::vector<Row> rows;
+  const RunReport r = runner.run(
+      [&](const LoopSnapshot& s) {
+        if (std::getenv("GANNET_DUMP"))
+          rows.push_back({s.t_s, s.true_pos.x(), s.true_pos.y(), s.cross_track_m, s.speed_mps, s.heading_cmd_rad,
+                          s.true_heading_rad, s.cmd_port_n - s.cmd_stbd_n, s.cruising});
+        if (std::abs(s.cross_track_m) > max_xt) max_xt = std::abs(s.cross_track_m), max_xt_t = s.t_s, max_xt_step = s.step;
+        const math::Vec2 across{-std::sin(s.true_heading_rad), std::cos(s.true_heading_rad)};
+        const double nav = (s.est_pos - s.true_pos).dot(across);
+        if (s.cruising && last_t >= 0) {
+          const double dt = s.t_s - last_t;
+          const double rate = math::wrap_pi(s.heading_cmd_rad - last_cmd) / dt;
+          const double d = s.cmd_port_n - s.cmd_stbd_n;
+          const double err = math::wrap_pi(s.heading_cmd_rad - s.est_heading_rad);
+          (s.step == "home" ? home : survey).add(d, rate, err, nav, (nav - last_nav) / dt);
+        }
+        last_t = s.t_s, last_cmd = s.heading_cmd_rad, last_nav = nav;
+      },
+      1);
+  std::cout << "[ measured ] " << (vehicle ? vehicle : "morvarid") << " seed " << o.seed << " ilos {"
+            << (ilos ? ilos : "") << "}: report diff std " << r.thrust_diff_std_n << " N, reversals "
+            << r.thrust_reversals << ", survey xt RMS " << r.survey_cross_track_rms_m << " m, max "
+            << r.cross_track_max_m << " m (at " << max_xt_t << " s, step " << max_xt_step << ")\n";
+  for (const Row& w : rows)
+    if (std::abs(w.t - max_xt_t) < 120 && static_cast<long>(w.t * 50) % 50 == 0)
+      std::cout << "  t " << w.t << " ne " << w.n << " " << w.e << " xt " << w.xt << " U " << w.speed << " cmd "
+                << math::rad_to_deg(w.cmd) << " hdg " << math::rad_to_deg(w.hdg) << " diff " << w.diff << " cr "
+                << w.cruising << "\n";
+  survey.print("survey (1 m/s)");
+  home.print("home (1.5 m/s)");
+  EXPECT_EQ(r.outcome, "completed");
 }
 
 TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {

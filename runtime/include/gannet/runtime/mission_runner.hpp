@@ -241,7 +241,9 @@ struct LoopSnapshot {
   double speed_mps = 0;      ///< true speed over ground (the estimate's on live navigation)
   double est_speed_mps = 0;  ///< the navigation estimate's speed over ground
   double cmd_port_n = 0, cmd_stbd_n = 0;
+  double heading_cmd_rad = 0;  ///< the heading the heading loop is given (guidance after avoidance)
   double cross_track_m = 0;
+  bool cruising = false;       ///< the report's thrust figures count this cycle (≥ 30 s on a leg, ≥ 0.8 m/s)
   std::string step;         ///< current step ("" when none)
   double progress = 0;      ///< 0..1 of the planned length
   double eta_s = 0;         ///< estimated mission time left

@@ -17,6 +17,13 @@ namespace gannet::tasks {
 /// with it instead of having to be learnt again. It holds while |e| > freeze_cross_track_m
 /// (obstacle detours, path capture) and is bounded by |σ y_int| ≤ integral_limit_m.
 /// Curves: yaw-rate feedforward κ·U from the path's sampled curvature.
+///
+/// Δ = max(lookahead_m, U · lookahead_time_s), U the commanded speed: the path loop's time
+/// constant Δ / U stays the same at every speed (8 s: damped behind the heading loop's
+/// 0.25 rad/s reference). The cross-track e is the estimated one through a complementary filter
+/// (`cross_track_filter_time_s`, 4 s): the estimated ground velocity across the path at high
+/// frequency, the estimated position below 1/4 rad/s, so the steps the position estimate takes
+/// at each GPS fix do not become heading demand (docs/validation.md, "Guidance at speed").
 class LosGuidance final : public PathFollower {
  public:
   std::string_view name() const noexcept override { return "guidance.ilos"; }
@@ -32,6 +39,11 @@ class LosGuidance final : public PathFollower {
   void start_law(math::Time now) noexcept override;
 
   double lookahead_m_ = 8.0;
+  double lookahead_time_s_ = 8.0;
+  double filter_time_s_ = 4.0;
+  double xt_filtered_m_ = 0.0;
+  std::size_t xt_segment_ = 0;
+  bool xt_valid_ = false;
   double sigma_ = 0.25;
   double limit_m_ = 20.0;
   double freeze_m_ = 15.0;

@@ -2,6 +2,8 @@
 // The shared base of the path-following laws (STYLE.md: each guidance law tiny over a shared
 // path-tracking base, as DUNE's PurePursuit over PathController).
 
+#include <cstdint>
+
 #include "gannet/math/signals.hpp"
 #include "gannet/tasks/guidance_signals.hpp"
 #include "gannet/tasks/path.hpp"
@@ -24,7 +26,10 @@ namespace gannet::tasks {
 ///    be scaled by the cosine of the heading error (GuidanceCommand::turn_first, applied by the
 ///    speed controller to the heading executed; clamped at 0: a leg far off the bow is turned
 ///    onto before moving along it), and limits the speed before a corner of the path to what lets the vehicle turn onto
-///    the next leg within about `corner_radius_m`, braking at `corner_decel_mps2`.
+///    the next leg within about `corner_radius_m`, braking at `corner_decel_mps2`; and, with the
+///    heading error e still to turn, to `corner_turn_rate_rps` · `corner_radius_m` / (1 − cos e),
+///    so that the vehicle does not gather speed out of a corner before it has turned (from each
+///    new segment until that limit first stops binding).
 /// update() is noexcept and allocation-free.
 class PathFollower : public SystemTask {
  public:
@@ -79,6 +84,9 @@ class PathFollower : public SystemTask {
   double capture_speed(double speed_mps) const noexcept;
   bool done_ = false;
   bool failed_ = false;
+  /// The turn onto the active segment is not yet made (the exit speed limit applies).
+  bool turning_ = false;
+  std::size_t turn_segment_ = SIZE_MAX;
 };
 
 }  // namespace gannet::tasks
