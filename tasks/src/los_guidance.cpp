@@ -18,7 +18,7 @@ const ParamSchema& LosGuidance::static_schema() {
       {"lookahead_m", ParamType::Real, "m", 8.0, 0.5, 500.0, "look-ahead distance Delta (the least, with lookahead_time_s)"},
       {"lookahead_time_s", ParamType::Real, "s", 8.0, 0.0, 600.0,
        "Delta grows with the speed commanded: Delta = max(lookahead_m, U * lookahead_time_s); 0 = fixed lookahead_m"},
-      {"cross_track_filter_time_s", ParamType::Real, "s", 4.0, 0.0, 600.0,
+      {"cross_track_filter_time_s", ParamType::Real, "s", 0.0, 0.0, 600.0,
        "complementary filter of the cross-track error: the estimated ground velocity across the path, corrected "
        "towards the estimated position with this time constant; 0 = the position as estimated"},
       {"integral_gain", ParamType::Real, "1", 0.25, 0.0, 5.0, "sigma: weight of the integral state (0 = plain LOS)"},

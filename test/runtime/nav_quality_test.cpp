@@ -135,7 +135,9 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // std ≤ 15 N and no reversal cruising) are met only in part (docs/validation.md, "Navigation
   // and control quality"): the bounds below are the measured figures with a margin, so that a
   // regression fails, and they are not the issue's targets. Morvarid's cruising differential
-  // thrust (25 N: the 1.5 m/s return leg and the leg captures) is reported, not bounded by the 15 N target.
+  // thrust (16.7 N worst: the leg captures at 1.5 m/s) is bounded at 18 N, not at the 15 N
+  // target (met with ILOS's cross_track_filter_time_s 4 s, off by default: docs/validation.md,
+  // "Guidance at speed"). Reversals are reported, not bounded.
   struct Worst {
     double survey = 0, mission = 0, max = 0, nav = 0, diff = 0, report_diff = 0, rate = 0;
     int reversals = 0, report_reversals = 0, incomplete = 0;
@@ -169,12 +171,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.63 m (issue 6's start: 0.88 m)
-    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.73 m (issue 6's start: 1.87 m)
-    EXPECT_LE(w.max, 8.0) << vehicle;      // measured ≤ 6.7 m (issue 6's start: 21.8 m)
-    if (std::string(vehicle) != "morvarid") {
-      EXPECT_LE(w.report_diff, 15.0) << vehicle;
-    }
+    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.60 m (issue 6's start: 0.88 m)
+    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.64 m (issue 6's start: 1.87 m)
+    EXPECT_LE(w.max, 7.0) << vehicle;      // measured ≤ 5.6 m (issue 6's start: 21.8 m)
+    EXPECT_LE(w.report_diff, std::string(vehicle) == "morvarid" ? 18.0 : 15.0) << vehicle;  // 16.7 / 5.9 / 0.7 N
   }
 }
 

@@ -20,10 +20,11 @@ namespace gannet::tasks {
 ///
 /// Δ = max(lookahead_m, U · lookahead_time_s), U the commanded speed: the path loop's time
 /// constant Δ / U stays the same at every speed (8 s: damped behind the heading loop's
-/// 0.25 rad/s reference). The cross-track e is the estimated one through a complementary filter
-/// (`cross_track_filter_time_s`, 4 s): the estimated ground velocity across the path at high
-/// frequency, the estimated position below 1/4 rad/s, so the steps the position estimate takes
-/// at each GPS fix do not become heading demand (docs/validation.md, "Guidance at speed").
+/// 0.25 rad/s reference). Optionally (`cross_track_filter_time_s` > 0; off by default) the
+/// cross-track e goes through a complementary filter: the estimated ground velocity across the
+/// path at high frequency, the estimated position below 1 / filter_time_s, so the steps the
+/// position estimate takes at each GPS fix do not become heading demand. A bias b in that
+/// velocity offsets the track by b · filter_time_s (docs/validation.md, "Guidance at speed").
 class LosGuidance final : public PathFollower {
  public:
   std::string_view name() const noexcept override { return "guidance.ilos"; }
@@ -40,7 +41,7 @@ class LosGuidance final : public PathFollower {
 
   double lookahead_m_ = 8.0;
   double lookahead_time_s_ = 8.0;
-  double filter_time_s_ = 4.0;
+  double filter_time_s_ = 0.0;
   double xt_filtered_m_ = 0.0;
   std::size_t xt_segment_ = 0;
   bool xt_valid_ = false;
