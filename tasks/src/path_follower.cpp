@@ -28,8 +28,11 @@ ParamSpec PathFollower::corner_turn_rate_spec() {
           "capture law: the turn rate counted on in a corner (the heading controller's max_turn_rate_rps)"};
 }
 ParamSpec PathFollower::corner_decel_spec() {
-  return {"corner_decel_mps2", ParamType::Real, "m/s^2", 0.1, 0.01, 10.0,
-          "capture law: deceleration planned before a corner (coasting, without reverse thrust)"};
+  // REFERENCE.md §2.1: Morvarid coasts at (du u + du2 u² + du3 u³) / m11 = 0.098 m/s² from
+  // 0.8 m/s. Planning that much leaves both thrusters at zero, where any yaw moment reverses
+  // one; half of it keeps half the drag as thrust to steer with.
+  return {"corner_decel_mps2", ParamType::Real, "m/s^2", 0.05, 0.01, 10.0,
+          "capture law: deceleration planned before a corner (below coasting, so both thrusters stay ahead)"};
 }
 
 double PathFollower::capture_speed(double speed_mps) const noexcept {

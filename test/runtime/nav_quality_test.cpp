@@ -192,6 +192,8 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
   MissionRunner runner(*l.check.mission, l.vehicle, o);
   DemandStats survey, home;
   double last_t = -1, last_cmd = 0, last_nav = 0, max_xt = 0, max_xt_t = 0;
+  const double eps = 0.01 * l.vehicle.thrusters.max_forward_n;
+  int sign[2] = {0, 0};
   std::string max_xt_step;
   struct Row {
     double t, n, e, xt, speed, cmd, hdg, diff;
@@ -206,6 +208,16 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
         if (std::abs(s.cross_track_m) > max_xt) max_xt = std::abs(s.cross_track_m), max_xt_t = s.t_s, max_xt_step = s.step;
         const math::Vec2 across{-std::sin(s.true_heading_rad), std::cos(s.true_heading_rad)};
         const double nav = (s.est_pos - s.true_pos).dot(across);
+        if (s.cruising) {  // where the report's reversals are (its rule: a sign change beyond 1 % of full thrust)
+          const double th[2] = {s.cmd_port_n, s.cmd_stbd_n};
+          for (int i = 0; i < 2; ++i) {
+            const int sg = th[i] > eps ? 1 : th[i] < -eps ? -1 : 0;
+            if (sg != 0 && sign[i] != 0 && sg != sign[i])
+              std::cout << "[ measured ]   reversal at " << s.t_s << " s, step " << s.step << ", xt " << s.cross_track_m
+                        << " m, speed " << s.speed_mps << " m/s, " << (i == 0 ? "port" : "starboard") << "\n";
+            if (sg != 0) sign[i] = sg;
+          }
+        }
         if (s.cruising && last_t >= 0) {
           const double dt = s.t_s - last_t;
           const double rate = math::wrap_pi(s.heading_cmd_rad - last_cmd) / dt;

@@ -79,7 +79,7 @@ class PathFollower : public SystemTask {
   double speed_override_ = 0.0;
   double corner_radius_m_ = 0.0;
   double corner_turn_rate_rps_ = 0.15;
-  double corner_decel_mps2_ = 0.1;
+  double corner_decel_mps2_ = 0.05;
   /// The capture law's speed for `speed_mps` commanded (see the class comment).
   double capture_speed(double speed_mps) const noexcept;
   bool done_ = false;
