@@ -135,9 +135,9 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // std ≤ 15 N and no reversal cruising) are met only in part (docs/validation.md, "Navigation
   // and control quality"): the bounds below are the measured figures with a margin, so that a
   // regression fails, and they are not the issue's targets. Morvarid's cruising differential
-  // thrust (16.7 N worst: the leg captures at 1.5 m/s) is bounded at 18 N, not at the 15 N
+  // thrust (17.0 N worst: the leg captures at 1.5 m/s) is bounded at 18 N, not at the 15 N
   // target (met with ILOS's cross_track_filter_time_s 4 s, off by default: docs/validation.md,
-  // "Guidance at speed"). Reversals are reported, not bounded.
+  // "Guidance at speed"). No reversal while cruising (the issue's target, met) is asserted.
   struct Worst {
     double survey = 0, mission = 0, max = 0, nav = 0, diff = 0, report_diff = 0, rate = 0;
     int reversals = 0, report_reversals = 0, incomplete = 0;
@@ -171,10 +171,11 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.60 m (issue 6's start: 0.88 m)
-    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.64 m (issue 6's start: 1.87 m)
-    EXPECT_LE(w.max, 7.0) << vehicle;      // measured ≤ 5.6 m (issue 6's start: 21.8 m)
-    EXPECT_LE(w.report_diff, std::string(vehicle) == "morvarid" ? 18.0 : 15.0) << vehicle;  // 16.7 / 5.9 / 0.7 N
+    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.59 m (issue 6's start: 0.88 m)
+    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.66 m (issue 6's start: 1.87 m)
+    EXPECT_LE(w.max, 7.0) << vehicle;      // measured ≤ 5.9 m (issue 6's start: 21.8 m)
+    EXPECT_LE(w.report_diff, std::string(vehicle) == "morvarid" ? 18.0 : 15.0) << vehicle;  // 17.0 / 6.0 / 0.7 N
+    EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }
 
