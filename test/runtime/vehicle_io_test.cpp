@@ -378,11 +378,14 @@ TEST(VehicleIo, KillNineWithDriversRestoresTheTasksStatesAndLosesUnderASecond) {
   }
   ASSERT_TRUE(rep.has_value());
   EXPECT_EQ(rep->outcome, "completed");
-  // The report's totals cover the whole run: the track length within 1.5 m of the uninterrupted
-  // run's (≤ 1 s flown again at 1.5 m/s from the checkpoint's pose, plus the run-to-run spread
-  // of the real-time CAN loop, printed below).
+  // The report's totals cover the whole run: the track length within 3 m of the uninterrupted
+  // run's. Up to 1.5 m is the ≤ 1 s flown again at 1.5 m/s from the checkpoint's pose; the rest
+  // is geometry: the restored step flies straight from where the vehicle is to its goal, while
+  // the uninterrupted one is still capturing the second leg at the kill (measured 1.51 m
+  // shorter restored with the guidance whose look-ahead grows with speed and whose capture
+  // holds the speed down until the turn is made; 0.1 m with the guidance before). Printed below.
   std::printf("track length: uninterrupted %.2f m, killed and restored %.2f m\n", ref_track_m, rep->track_length_m);
-  EXPECT_NEAR(rep->track_length_m, ref_track_m, 1.5);
+  EXPECT_NEAR(rep->track_length_m, ref_track_m, 3.0);
   EXPECT_GT(rep->track_length_m, 0.8 * ref_track_m);  // not the resumed part only
 
   auto d = storage::Database::open(db);
