@@ -358,7 +358,6 @@ struct FlatNet {
   std::vector<std::vector<TransitionId>> triggered_by;  // place -> transitions needing tokens there
   std::vector<TransitionId> always_candidates;          // transitions needing no tokens
   std::vector<bool> inhibited;                          // place -> some transition has an inhibitor arc on it
-  std::vector<std::vector<TransitionId>> consumers;     // place -> transitions with an input arc on it
   std::vector<std::vector<TransitionId>> producers;     // place -> transitions that add tokens to it
   // For the stubborn sets: place -> transitions that take tokens from it (net), that need
   // tokens there (input or read arc), that have an inhibitor arc on it.
@@ -375,7 +374,6 @@ struct FlatNet {
     t.resize(nt);
     triggered_by.resize(net.place_count());
     inhibited.assign(net.place_count(), false);
-    consumers.resize(net.place_count());
     producers.resize(net.place_count());
     decreasers.resize(net.place_count());
     needers.resize(net.place_count());
@@ -399,7 +397,6 @@ struct FlatNet {
       for (const Arc& a : tr.inhibitors) inhibited[a.place] = true;
       has_reads |= !tr.reads.empty();
       has_inhibitors |= !tr.inhibitors.empty();
-      for (const Arc& a : tr.inputs) consumers[a.place].push_back(i);
       for (const Arc& a : tr.inputs) needers[a.place].push_back(i);
       for (const Arc& a : tr.reads) needers[a.place].push_back(i);
       for (const Arc& a : tr.inhibitors) inhibitor_holders[a.place].push_back(i);

@@ -526,7 +526,7 @@ class Verifier {
       const int step = m_.place_source[p].step;
       in_abort[p] = (abort_entry && p == *abort_entry) || (step >= 0 && m_.steps[static_cast<std::size_t>(step)].in_abort);
     }
-    std::vector<bool> control(nt, false), exit(nt, false), drop(nt, false);
+    std::vector<bool> control(nt, false), drop(nt, false);
     for (TransitionId t : m_.control_transitions) control[t] = true;
     std::vector<bool> give_up(np, false);
     for (TransitionId t = 0; t < nt; ++t) {
@@ -542,9 +542,14 @@ class Verifier {
           if (a.place != g.active) give_up[a.place] = true;
       drop[t] = control[t] || abort_side || trigger;
     }
+    // The failure exits: what puts a token where a trigger takes it.
+    std::vector<TransitionId> exits;
     for (TransitionId t = 0; t < nt; ++t)
       for (const engine::Arc& a : net.transition(t).outputs)
-        if (give_up[a.place] && !drop[t]) exit[t] = drop[t] = true;
+        if (give_up[a.place] && !drop[t]) {
+          drop[t] = true;
+          exits.push_back(t);
+        }
 
     // The actuators are a lock that motion steps take with their entry token and give back
     // on leaving `running`, waiting for nothing while they hold it (steps_as_instantiated):
@@ -564,9 +569,6 @@ class Verifier {
     }
     const engine::Net running = b.build();
 
-    std::vector<TransitionId> exits;
-    for (TransitionId t = 0; t < nt; ++t)
-      if (exit[t]) exits.push_back(t);
     const PlaceId completed = g.completed;
     auto enabled_in_net = [&net](TransitionId t, std::span<const Tokens> mk) {
       const engine::Transition& tr = net.transition(t);
