@@ -109,8 +109,9 @@ int run_import(const ImportArgs& a) {
     std::fprintf(stderr, "gannet: cannot write %s\n", a.output.c_str());
     return kExitFailure;
   }
-  std::fprintf(stderr, "imported %s: %zu steps, %.0f m, about %.0f s; valid and verified; %zu warnings%s%s\n", a.file.c_str(),
+  std::fprintf(stderr, "imported %s: %zu steps, %.0f m, about %.0f s; valid and verified; %zu warning%s%s%s\n", a.file.c_str(),
                report.stats.steps, report.stats.length_m, report.stats.duration_s, conv.warnings.size(),
+               conv.warnings.size() == 1 ? "" : "s",
                a.output.empty() ? "" : "; written to ", a.output.c_str());
   return kExitOk;
 }
@@ -147,8 +148,8 @@ int run_export(const ExportArgs& a) {
     std::fprintf(stderr, "gannet: cannot write %s\n", a.output.c_str());
     return kExitFailure;
   }
-  std::fprintf(stderr, "exported %s: %zu mission items, %zu warnings\n", a.file.c_str(), conv.plan["mission"]["items"].size(),
-               conv.warnings.size());
+  std::fprintf(stderr, "exported %s: %zu mission items, %zu warning%s\n", a.file.c_str(),
+               conv.plan["mission"]["items"].size(), conv.warnings.size(), conv.warnings.size() == 1 ? "" : "s");
   return kExitOk;
 }
 

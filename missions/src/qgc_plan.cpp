@@ -9,6 +9,8 @@
 #include <functional>
 #include <map>
 #include <numbers>
+#include <optional>
+#include <utility>
 
 namespace gannet::missions {
 
@@ -285,6 +287,9 @@ class Importer {
           warn("qgc.loiter_unlimited", ptr + "/command",
                "LOITER_UNLIM never ends; it becomes a station_keep of " + fmt(duration) + " s");
         }
+        // A loiter's time counts from arrival (MAVLink: "loiter at the location for an amount of
+        // time"), a station_keep's from its start: the transit is a goto of its own.
+        steps.push_back({seq, {{"id", "to_loiter" + n}, {"do", "goto"}, {"to", point_json(*at)}, {"speed_mps", speed_}}});
         json step = {{"id", "loiter" + n}, {"do", "station_keep"}, {"at", point_json(*at)}, {"duration_s", duration}};
         if (const auto r = param(*params, 2); r && *r != 0) step["radius_m"] = std::clamp(std::abs(*r), 0.5, 1000.0);
         steps.push_back({seq, std::move(step)});
@@ -667,6 +672,7 @@ class Exporter {
   }
 
   void step(const json& s, const std::string& ptr, json& items) {
+    const auto g = std::exchange(last_goto_, std::nullopt);  // only the step just before counts
     for (const char* k : {"timeout_s", "on_fail"})
       if (s.contains(k)) warn("qgc.not_exported", ptr + "/" + k, std::string(k) + " has no QGroundControl equivalent");
     if (s.contains("repeat")) {
@@ -685,6 +691,8 @@ class Exporter {
       set_speed(s, items);
       const auto p = lat_lon(s["to"]);
       items.push_back(simple(kNavWaypoint, {0, s.value("radius_m", 5.0), 0, nullptr, p.lat, p.lon, 0}, true));
+      last_goto_ = LastGoto{items.size() - 1, p, s.contains("radius_m")};
+      return;
     } else if (kind == "follow_path") {
       set_speed(s, items);
       warn("qgc.follow_path_as_waypoints", ptr, "follow_path becomes one waypoint per point (imported back as goto steps)");
@@ -694,6 +702,22 @@ class Exporter {
       }
     } else if (kind == "station_keep") {
       const auto p = lat_lon(s["at"]);
+      if (g && g->item + 1 == items.size() && near(g->at, p)) {
+        // A goto ending where the station is: QGC's loiter (time counted from arrival) or
+        // waypoint hold, as the import writes them, so a plan goes round the trip unchanged.
+        json& wp = items[g->item];
+        if (!g->has_radius) {
+          const json seq = wp["doJumpId"];
+          wp = simple(kNavLoiterTime, {s["duration_s"], 0, s.value("radius_m", 5.0), nullptr, p.lat, p.lon, 0}, true);
+          wp["doJumpId"] = seq;
+          --seq_;
+          return;
+        }
+        if (!s.contains("radius_m")) {
+          wp["params"][0] = s["duration_s"];
+          return;
+        }
+      }
       items.push_back(simple(kNavLoiterTime, {s["duration_s"], 0, s.value("radius_m", 5.0), nullptr, p.lat, p.lon, 0}, true));
     } else if (kind == "survey_grid") {
       set_speed(s, items);
@@ -764,6 +788,15 @@ class Exporter {
   std::map<std::string, const PlanStep*> by_pointer_;
   int seq_ = 0;
   std::optional<double> first_speed_;
+  struct LastGoto {
+    std::size_t item;  // its NAV_WAYPOINT in the items
+    LatLon at;
+    bool has_radius;
+  };
+  std::optional<LastGoto> last_goto_;  // set by a goto, cleared by every other step
+  static bool near(const LatLon& a, const LatLon& b) {
+    return std::abs(a.lat - b.lat) < 1e-7 && std::abs(a.lon - b.lon) < 1e-7;  // about a centimetre
+  }
   double speed_ = 0, cruise_ = 1.0;
 };
 

@@ -72,9 +72,12 @@ class PathBehaviour final : public Behaviour {
     return ok_ ? std::span<tasks::SystemTask* const>(task_) : std::span<tasks::SystemTask* const>();
   }
   std::optional<double> cross_track_at(const math::Vec2& pos) const noexcept override {
-    if (!started_ || !ok_ || law_->finished() || law_->progress().on_turn) return std::nullopt;
+    if (!started_ || !ok_ || law_->finished()) return std::nullopt;
     const tasks::Path& path = law_->path();
     const std::size_t i = std::min(law_->progress().segment, path.segments() - 1);
+    // Turns and the run-in are not scored (read from the path itself: the law's progress is
+    // not computed before its first update).
+    if (path.point(i).turn) return std::nullopt;
     const math::Vec2 a = path.point(i).pos_ned_m, b = path.point(i + 1).pos_ned_m;
     const math::Vec2 ab = b - a, ap = pos - a;
     const double len = ab.norm();

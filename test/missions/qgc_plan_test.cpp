@@ -133,11 +133,18 @@ TEST(QgcImport, LoitersBecomeStationKeepingAndUnlimitedOnesAreBoundedWithAWarnin
   const auto r = import_file("loiter.plan", o);
   ASSERT_TRUE(r.ok()) << dump(r.errors);
   const json& s = r.plan["steps"];
-  ASSERT_EQ(s.size(), 3u);
-  EXPECT_EQ(s[1], (json{{"id", "loiter2"}, {"do", "station_keep"}, {"at", {{"lat", 38.7008}, {"lon", -9.399}}},
+  // Each loiter is a goto to its point, then the station keeping: QGC's loiter time counts from
+  // arrival, a station_keep's from its start.
+  ASSERT_EQ(s.size(), 5u);
+  EXPECT_EQ(s[1]["do"], "goto");
+  EXPECT_EQ(s[1]["id"], "to_loiter2");
+  EXPECT_EQ(s[1]["to"], s[2]["at"]);
+  EXPECT_EQ(s[2], (json{{"id", "loiter2"}, {"do", "station_keep"}, {"at", {{"lat", 38.7008}, {"lon", -9.399}}},
                         {"duration_s", 60.0}, {"radius_m", 10.0}}));
-  EXPECT_EQ(s[2]["duration_s"], 600.0);
-  EXPECT_EQ(s[2]["radius_m"], 8.0);  // counter-clockwise (negative) radius
+  EXPECT_EQ(s[3]["do"], "goto");
+  EXPECT_EQ(s[3]["to"], s[4]["at"]);
+  EXPECT_EQ(s[4]["duration_s"], 600.0);
+  EXPECT_EQ(s[4]["radius_m"], 8.0);  // counter-clockwise (negative) radius
   EXPECT_EQ(codes(r.warnings), (std::set<std::pair<std::string, std::string>>{{"qgc.loiter_unlimited", "/mission/items/2/command"}}));
   EXPECT_TRUE(check(r.plan).verified());
 }
@@ -339,6 +346,43 @@ TEST(QgcExport, WhatDoesNotMapBackIsAWarningAtItsStep) {
   bool dock_warned = false;
   for (const auto& w : exported.warnings) dock_warned = dock_warned || (w.code == "qgc.not_exported" && w.message.find("dock") != std::string::npos);
   EXPECT_TRUE(dock_warned) << dump(exported.warnings);
+}
+
+// A goto ending at the station it is followed by is exported as one item (a loiter, or a
+// waypoint's hold when the goto has its own radius); anything else between them, including a
+// repeat's boundary, keeps them apart.
+TEST(QgcExport, AGotoToAStationIsOneLoiterOrHoldItem) {
+  const json at = {{"lat", 38.7}, {"lon", -9.399}};
+  const json other = {{"lat", 38.701}, {"lon", -9.399}};
+  auto go = [](const char* id, const json& to) { return json{{"id", id}, {"do", "goto"}, {"to", to}, {"speed_mps", 1}}; };
+  auto keep = [](const char* id, const json& p) { return json{{"id", id}, {"do", "station_keep"}, {"at", p}, {"duration_s", 30}}; };
+  json radius_goto = go("g2", at);
+  radius_goto["radius_m"] = 2.0;
+  json second_radius_goto = radius_goto;
+  second_radius_goto["id"] = "g5";
+  json radius_keep = keep("k5", at);
+  radius_keep["radius_m"] = 9.0;
+  const json plan = {{"gannet_plan", 1}, {"name", "stations"}, {"vehicle", "delfim"}, {"origin", {{"lat", 38.7}, {"lon", -9.4}}},
+                     {"steps", {go("g1", at), keep("k1", at),           // loiter
+                                radius_goto, keep("k2", at),            // waypoint with a hold
+                                go("g3", other), keep("k3x", at),       // elsewhere: two items
+                                second_radius_goto, radius_keep,        // both radii: two items
+                                go("g4", at), {{"id", "r"}, {"repeat", 2}, {"steps", {keep("k4", at)}}}}}};
+  const auto report = check(plan);
+  ASSERT_TRUE(report.valid()) << dump(report.errors);
+  const auto exported = export_qgc_plan(plan, *report.plan);
+  ASSERT_TRUE(exported.ok()) << dump(exported.errors);
+  std::vector<int> commands;
+  for (const auto& it : exported.plan["mission"]["items"]) commands.push_back(it["command"].get<int>());
+  EXPECT_EQ(commands, (std::vector<int>{19, 16, 16, 19, 16, 19, 16, 19, 177}));
+  const json& items = exported.plan["mission"]["items"];
+  EXPECT_EQ(items[0]["params"][0], 30);  // the loiter's time
+  EXPECT_EQ(items[1]["params"][0], 30);  // the waypoint's hold
+  EXPECT_EQ(items[1]["params"][1], 2.0);
+  EXPECT_EQ(items[5]["params"][2], 9.0);
+  EXPECT_EQ(items[8]["params"][0], items[7]["doJumpId"]);  // the jump repeats the loiter, not the goto
+  std::set<int> ids;
+  for (const auto& it : items) EXPECT_TRUE(ids.insert(it["doJumpId"].get<int>()).second) << it.dump();
 }
 
 TEST(QgcExport, APlanWithoutAnOriginCannotBeExported) {
