@@ -7,6 +7,7 @@
 
 #include "gannet/missions/checker.hpp"
 #include "gannet/missions/compiler.hpp"
+#include "gannet/missions/survey_grid.hpp"
 
 namespace gannet::missions {
 namespace {
@@ -186,5 +187,21 @@ BENCHMARK(BM_CheckParallel2x20Compositional)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace gannet::missions
+
+// A narrow area slanting across its lines (a vertex dragged far off on the map): every line is
+// a cell of its own, so the cell order is the cost. Arg: the area's length, km (0.9 km per 20
+// cells at this slant).
+void BM_SurveySlantedSliver(benchmark::State& state) {
+  const double length_m = 1000.0 * static_cast<double>(state.range(0));
+  const std::vector<gannet::missions::Point2> area = {{0, 0}, {0, 200}, {200, length_m}};
+  std::size_t cells = 0;
+  for (auto _ : state) {
+    const auto r = gannet::missions::plan_survey(area, {.spacing_m = 25, .heading_rad = 120.0 * 3.14159265358979 / 180.0});
+    cells = r.path ? r.path->cell_count : 0;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["cells"] = static_cast<double>(cells);
+}
+BENCHMARK(BM_SurveySlantedSliver)->Arg(30)->Arg(300)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

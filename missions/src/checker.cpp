@@ -194,9 +194,9 @@ struct Estimator {
 
 /// How copy_net() changes the net it copies.
 struct NetCopy {
-  std::vector<bool> drop;                      ///< per transition: leave it out (empty: keep all)
+  std::vector<bool> drop{};                    ///< per transition: leave it out (empty: keep all)
   const std::vector<Tokens>* initial = nullptr;  ///< another initial marking
-  std::optional<PlaceId> without_place;        ///< leave out every arc on this place
+  std::optional<PlaceId> without_place{};      ///< leave out every arc on this place
   bool flat_priority = false;                  ///< every transition at priority 0
 };
 
@@ -365,7 +365,7 @@ class Verifier {
     // "completed" or "aborted" (a step failure may still abort), and completing must be possible.
     std::vector<bool> drop(m_.net.transition_count(), false);
     for (TransitionId t : m_.control_transitions) drop[t] = true;
-    const engine::Net progress = copy_net(m_.net, {drop}).build();
+    const engine::Net progress = copy_net(m_.net, {.drop = drop}).build();
     engine::AnalysisOptions popt = compiled_net_options(exhaustive_budget());
     popt.is_final = final;
     popt.queries.push_back({"can_complete", [=](std::span<const Tokens> mk) { return mk[idle] > 0; },
@@ -595,7 +595,7 @@ class Verifier {
     std::vector<Tokens> start(np, 0);
     if (abort_entry) start[*abort_entry] = 1;
     start[g.actuators] = 1;
-    engine::NetBuilder ab = copy_net(net, {{}, &start}, ".abort");
+    engine::NetBuilder ab = copy_net(net, {.initial = &start}, ".abort");
     const engine::Net abort_net = ab.build();
     engine::AnalysisOptions ao = compiled_net_options(options_.max_states);
     const PlaceId aborted = g.aborted;

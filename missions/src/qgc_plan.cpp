@@ -356,17 +356,71 @@ class Importer {
            "complex item " + kind->dump() + " has no Gannet equivalent; dropped");
       return;
     }
+    // Survey items of version 4 and 5 (QGC 3.3 on) keep their settings in
+    // TransectStyleComplexItem; versions 2 and 3 in a "grid" object, which QGC still reads.
+    int version = 5;
+    if (auto v = it.find("version"); v != it.end()) {
+      const double d = v->is_number() ? v->get<double>() : 0.0;
+      if (!(d >= 2 && d <= 5 && d == std::floor(d))) {
+        error("qgc.range", ptr + "/version", "survey items of version 2 to 5 are read, found " + describe(*v));
+        return;
+      }
+      version = static_cast<int>(d);
+    }
     const json* polygon = array(it, ptr, "polygon", true);
-    const json* transect = object(it, ptr, "TransectStyleComplexItem", true);
-    if (polygon == nullptr || transect == nullptr) return;
-    const std::string tptr = ptr + "/TransectStyleComplexItem";
-    const json* camera = object(*transect, tptr, "CameraCalc", true);
-    if (camera == nullptr) return;
-    const std::string cptr = tptr + "/CameraCalc";
-    const json* spacing = member(*camera, cptr, "AdjustedFootprintSide", true);
+    if (polygon == nullptr) return;
+    const json* spacing = nullptr;
+    std::string spacing_ptr;
+    bool refly = false;
+    const char* angle_key = "angle";
+    const json* angle_holder = &it;
+    std::string angle_ptr = ptr + "/angle";
+    if (version >= 4) {
+      const json* transect = object(it, ptr, "TransectStyleComplexItem", true);
+      if (transect == nullptr) return;
+      const std::string tptr = ptr + "/TransectStyleComplexItem";
+      const json* camera = object(*transect, tptr, "CameraCalc", true);
+      if (camera == nullptr) return;
+      const std::string cptr = tptr + "/CameraCalc";
+      spacing = member(*camera, cptr, "AdjustedFootprintSide", true);
+      spacing_ptr = cptr + "/AdjustedFootprintSide";
+      if (auto t = transect->find("TurnAroundDistance"); t != transect->end() && t->is_number() && t->get<double>() > 0)
+        warn("qgc.turnaround_ignored", tptr + "/TurnAroundDistance",
+             "turnaround distance " + fmt(t->get<double>()) + " m is not used: Gannet turns at the vehicle's own turn radius");
+      if (auto c = camera->find("CameraName"); c != camera->end() && c->is_string() && *c != kManualCamera)
+        warn("qgc.camera_ignored", cptr + "/CameraName",
+             "camera " + c->dump() + " triggering has no equivalent; only the transect spacing is used");
+      if (auto d = camera->find("DistanceToSurface"); d != camera->end() && d->is_number() && d->get<double>() != 0)
+        warn("qgc.altitude_ignored", cptr + "/DistanceToSurface",
+             "altitude " + fmt(d->get<double>()) + " m has no equivalent on a surface vehicle; ignored");
+      if (auto f = transect->find("FollowTerrain"); f != transect->end() && *f == true)
+        warn("qgc.terrain_ignored", tptr + "/FollowTerrain", "terrain following has no equivalent; ignored");
+      if (auto h = transect->find("HoverAndCapture"); h != transect->end() && *h == true)
+        warn("qgc.camera_ignored", tptr + "/HoverAndCapture", "hover and capture has no equivalent; ignored");
+      if (auto r = transect->find("Refly90Degrees"); r != transect->end() && *r == true) refly = true;
+    } else {
+      const json* grid = object(it, ptr, "grid", true);
+      if (grid == nullptr) return;
+      const std::string gptr = ptr + "/grid";
+      spacing = member(*grid, gptr, "spacing", true);
+      spacing_ptr = gptr + "/spacing";
+      angle_holder = grid;
+      angle_ptr = gptr + "/angle";
+      if (auto t = grid->find("turnAroundDistance"); t != grid->end() && t->is_number() && t->get<double>() > 0)
+        warn("qgc.turnaround_ignored", gptr + "/turnAroundDistance",
+             "turnaround distance " + fmt(t->get<double>()) + " m is not used: Gannet turns at the vehicle's own turn radius");
+      if (auto d = grid->find("altitude"); d != grid->end() && d->is_number() && d->get<double>() != 0)
+        warn("qgc.altitude_ignored", gptr + "/altitude",
+             "altitude " + fmt(d->get<double>()) + " m has no equivalent on a surface vehicle; ignored");
+      if (auto m = it.find("manualGrid"); m != it.end() && *m == false)
+        warn("qgc.camera_ignored", ptr + "/manualGrid", "camera triggering has no equivalent; only the grid spacing is used");
+      if (auto h = it.find("hoverAndCapture"); h != it.end() && *h == true)
+        warn("qgc.camera_ignored", ptr + "/hoverAndCapture", "hover and capture has no equivalent; ignored");
+      if (auto r = it.find("refly90Degrees"); r != it.end() && *r == true) refly = true;
+    }
     if (spacing == nullptr) return;
     if (!spacing->is_number() || !(spacing->get<double>() > 0)) {
-      error("qgc.range", cptr + "/AdjustedFootprintSide", "the transect spacing must be a number > 0 m, found " + describe(*spacing));
+      error("qgc.range", spacing_ptr, "the transect spacing must be a number > 0 m, found " + describe(*spacing));
       return;
     }
     json area = json::array();
@@ -380,27 +434,14 @@ class Importer {
       return;
     }
     double angle = 0;
-    if (auto a = it.find("angle"); a != it.end()) {
+    if (auto a = angle_holder->find(angle_key); a != angle_holder->end()) {
       if (!a->is_number()) {
-        error("qgc.type", ptr + "/angle", "expected the grid angle in degrees, found " + describe(*a));
+        error("qgc.type", angle_ptr, "expected the grid angle in degrees, found " + describe(*a));
         return;
       }
       angle = std::fmod(a->get<double>(), 360.0);
       if (angle < 0) angle += 360.0;
     }
-    if (auto t = transect->find("TurnAroundDistance"); t != transect->end() && t->is_number() && t->get<double>() > 0)
-      warn("qgc.turnaround_ignored", tptr + "/TurnAroundDistance",
-           "turnaround distance " + fmt(t->get<double>()) + " m is not used: Gannet turns at the vehicle's own turn radius");
-    if (auto c = camera->find("CameraName"); c != camera->end() && c->is_string() && *c != kManualCamera)
-      warn("qgc.camera_ignored", cptr + "/CameraName",
-           "camera " + c->dump() + " triggering has no equivalent; only the transect spacing is used");
-    if (auto d = camera->find("DistanceToSurface"); d != camera->end() && d->is_number() && d->get<double>() != 0)
-      warn("qgc.altitude_ignored", cptr + "/DistanceToSurface",
-           "altitude " + fmt(d->get<double>()) + " m has no equivalent on a surface vehicle; ignored");
-    if (auto f = transect->find("FollowTerrain"); f != transect->end() && *f == true)
-      warn("qgc.terrain_ignored", tptr + "/FollowTerrain", "terrain following has no equivalent; ignored");
-    if (auto h = transect->find("HoverAndCapture"); h != transect->end() && *h == true)
-      warn("qgc.camera_ignored", tptr + "/HoverAndCapture", "hover and capture has no equivalent; ignored");
     const std::string n = std::to_string(seq);
     steps.push_back({seq,
                      {{"id", "survey" + n},
@@ -409,7 +450,7 @@ class Importer {
                       {"spacing_m", spacing->get<double>()},
                       {"speed_mps", speed_},
                       {"heading_deg", angle}}});
-    if (auto r = transect->find("Refly90Degrees"); r != transect->end() && *r == true)
+    if (refly)
       steps.push_back({seq,
                        {{"id", "survey" + n + "_cross"},
                         {"do", "survey_grid"},

@@ -7,6 +7,8 @@
 #include <limits>
 #include <numbers>
 
+#include "gannet/math/point_grid.hpp"
+
 namespace gannet::missions {
 namespace {
 
@@ -404,6 +406,8 @@ class Router {
   }
 
   static std::size_t node(std::size_t cell, unsigned corner) { return 4 * cell + corner; }
+  bool routed() const noexcept { return routed_; }
+  Point2 point(std::size_t node) const { return nodes_[node]; }
 
   double distance_m(std::size_t from, std::size_t to) const {
     if (routed_ && std::isfinite(dist_[from * nodes_.size() + to])) return dist_[from * nodes_.size() + to];
@@ -431,8 +435,42 @@ class Router {
 };
 
 // Greedy nearest-entry order from a given first visit; returns the order and its transit cost.
+// Above this many cells (transits then go straight: the router has no graph) the nearest next
+// cell is found through a grid of the corners instead of by scanning every cell: a narrow area
+// slanting across the lines is a cell per line, thousands of them.
+constexpr std::size_t kMinCellsForGridSearch = 256;
+
+// Nearest-neighbour order as greedy_order's, for straight transits, through a grid of the
+// corners (math::PointGrid).
+std::vector<CellVisit> greedy_order_grid(const std::vector<Cell>& cells, const Router& router, CellVisit first,
+                                         double& transit_m) {
+  std::vector<math::PointGrid::Point> corners(4 * cells.size());
+  for (std::size_t i = 0; i < corners.size(); ++i) corners[i] = {router.point(i).north_m, router.point(i).east_m};
+  math::PointGrid grid(corners);
+  auto visit = [&](std::size_t cell) {
+    for (unsigned k = 0; k < 4; ++k) grid.remove(Router::node(cell, k));
+  };
+  visit(first.cell);
+  std::vector<CellVisit> order{first};
+  transit_m = 0;
+  std::size_t at = Router::node(first.cell, exit_corner(cells[first.cell], first.option));
+  for (std::size_t n = 1; n < cells.size(); ++n) {
+    const Point2 from = router.point(at);
+    const std::size_t best = *grid.nearest({from.north_m, from.east_m});
+    const std::size_t cell = best / 4;
+    const auto corner = static_cast<unsigned>(best % 4);
+    const CellVisit next{cell, ((corner & 2U) != 0 ? 1U : 0U) + ((corner & 1U) != 0 ? 2U : 0U)};  // entry_corner⁻¹
+    visit(cell);
+    transit_m += distance(from, router.point(best));
+    at = Router::node(cell, exit_corner(cells[cell], next.option));
+    order.push_back(next);
+  }
+  return order;
+}
+
 std::vector<CellVisit> greedy_order(const std::vector<Cell>& cells, const Router& router, CellVisit first,
                                     double& transit_m) {
+  if (cells.size() >= kMinCellsForGridSearch && !router.routed()) return greedy_order_grid(cells, router, first, transit_m);
   std::vector<CellVisit> order{first};
   std::vector<bool> done(cells.size(), false);
   done[first.cell] = true;

@@ -7,6 +7,7 @@ gannet_add_test(math_test
     static_ring_test.cpp
     maneuvering_model_test.cpp
     energy_test.cpp
+    point_grid_test.cpp
   DEPS gannet::math
 )
 gannet_add_test(math_geodesy_test SOURCES geodesy_test.cpp DEPS gannet::math)

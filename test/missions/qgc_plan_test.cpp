@@ -110,6 +110,32 @@ TEST(QgcImport, SurveyWithFenceObstaclesAndRallyPoints) {
   EXPECT_GE(report.stats.survey_lines, 8u);  // ~220 m across at 25 m spacing
 }
 
+// QGC 3.2's survey items (version 3: angle and spacing in a "grid" object), which QGC still
+// opens, give the same survey as the current format; refly90Degrees adds the crossing survey.
+TEST(QgcImport, AVersion3SurveyReadsItsGridObject) {
+  const auto old = import_file("survey_v3.plan");
+  ASSERT_TRUE(old.ok()) << dump(old.errors);
+  const auto now = import_file("survey_fence.plan");
+  ASSERT_TRUE(now.ok());
+  const json& s = old.plan["steps"];
+  ASSERT_EQ(s.size(), 4u) << s.dump(1);
+  EXPECT_EQ(s[1], now.plan["steps"][1]);
+  EXPECT_EQ(s[2]["id"], "survey4_cross");
+  EXPECT_EQ(s[2]["heading_deg"], 120.0);
+  const auto w = codes(old.warnings);
+  EXPECT_TRUE(w.count({"qgc.turnaround_ignored", "/mission/items/3/grid/turnAroundDistance"})) << dump(old.warnings);
+  EXPECT_TRUE(check(old.plan).verified());
+  json bad = json::parse(read(kData / "survey_v3.plan"));
+  bad["mission"]["items"][3]["grid"].erase("spacing");
+  auto r = import_qgc_plan(bad.dump(), "bad.plan", {});
+  EXPECT_EQ(codes(r.errors), (std::set<std::pair<std::string, std::string>>{{"qgc.missing_field", "/mission/items/3/grid"}}))
+      << dump(r.errors);
+  bad["mission"]["items"][3]["version"] = 7;
+  r = import_qgc_plan(bad.dump(), "bad.plan", {});
+  EXPECT_EQ(codes(r.errors), (std::set<std::pair<std::string, std::string>>{{"qgc.range", "/mission/items/3/version"}}))
+      << dump(r.errors);
+}
+
 TEST(QgcImport, DoJumpBecomesARepeatOfTheItemsItJumpsBackOver) {
   const auto r = import_file("jump_loop.plan");
   ASSERT_TRUE(r.ok()) << dump(r.errors);
@@ -229,7 +255,7 @@ TEST(QgcImport, MutatedFilesAreConvertedOrRefusedNeverThrown) {
   std::mt19937 rng(20261218);
   const std::vector<json> replacements = {nullptr, "x", -1e9, 1e308, json::array(), json::object(), true, 0, -1};
   std::size_t refused = 0, converted = 0;
-  for (const char* name : {"rover_waypoints.plan", "survey_fence.plan", "jump_loop.plan", "loiter.plan"}) {
+  for (const char* name : {"rover_waypoints.plan", "survey_fence.plan", "survey_v3.plan", "jump_loop.plan", "loiter.plan"}) {
     const std::string text = read(kData / name);
     const json doc = json::parse(text);
     std::vector<json::json_pointer> nodes;
@@ -316,7 +342,8 @@ TEST_P(QgcRoundTrip, ImportExportImportKeepsThePlan) {
 }
 
 INSTANTIATE_TEST_SUITE_P(HandWrittenPlans, QgcRoundTrip,
-                         ::testing::Values("rover_waypoints.plan", "survey_fence.plan", "jump_loop.plan", "loiter.plan"),
+                         ::testing::Values("rover_waypoints.plan", "survey_fence.plan", "survey_v3.plan", "jump_loop.plan",
+                                           "loiter.plan"),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param.substr(0, p.param.find('.')); });
 
 TEST(QgcExport, SurveyCarriesTheLinesGannetFlies) {

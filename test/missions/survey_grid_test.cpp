@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <set>
 
@@ -161,6 +162,31 @@ TEST(SurveyGrid, AlignedRectangleHasCeilWidthOverSpacingTransectsOfFullLength) {
     EXPECT_NEAR(p.waypoints[p.transects[i].first].east_m, 5.0 + 10.0 * static_cast<double>(i), kTol_m);
   }
   EXPECT_NEAR(p.covered_area_m2, polygon_area_m2(poly), 1e-6);
+}
+
+double distance(Point2 a, Point2 b) { return std::hypot(a.north_m - b.north_m, a.east_m - b.east_m); }
+
+// A narrow area slanting across the lines: consecutive lines do not overlap, so each is a cell
+// of its own (thousands: the order is then searched through a grid of the corners). The order is
+// still greedy nearest-next: every transit ends at the nearest end of a line not yet flown.
+TEST(SurveyGrid, ASlantedSliverOfThousandsOfCellsIsOrderedNearestNext) {
+  const Polygon poly = {{0, 0}, {0, 200}, {200, 30000}};
+  const SurveyPath p = plan_ok(poly, {.spacing_m = 25, .heading_rad = 120.0 * std::numbers::pi / 180.0});
+  ASSERT_GE(p.cell_count, 256U);
+  ASSERT_EQ(p.cell_count, p.transects.size());  // a line per cell
+  ASSERT_EQ(p.transits.size(), p.transects.size() - 1);
+  std::vector<bool> flown(p.transects.size(), false);
+  for (std::size_t t = 0; t + 1 < p.transects.size(); ++t) {
+    flown[t] = true;
+    const Point2 from = p.waypoints[p.transects[t].second];
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t u = 0; u < p.transects.size(); ++u) {
+      if (flown[u]) continue;
+      nearest = std::min({nearest, distance(from, p.waypoints[p.transects[u].first]),
+                          distance(from, p.waypoints[p.transects[u].second])});
+    }
+    ASSERT_NEAR(distance(from, p.waypoints[p.transects[t + 1].first]), nearest, 1e-6) << "transit " << t;
+  }
 }
 
 TEST(SurveyGrid, TransectsAlternateDirection) {

@@ -78,7 +78,8 @@ struct SurveyPath {
   /// The transect direction used, radians from north in [-π, π]; the first transect flies along it
   /// or against it.
   double heading_rad = 0;
-  /// Number of boustrophedon cells the polygon was cut into (1 for a convex polygon).
+  /// Number of boustrophedon cells the polygon was cut into (1 for a convex polygon whose
+  /// consecutive lines overlap).
   std::size_t cell_count = 0;
   /// Largest distance of the path (turns and transits, sampled every turn_step_m) from the
   /// polygon, metres; 0 when the path never leaves it. Check it against the geofence.
@@ -114,10 +115,14 @@ struct SurveyResult {
 /// polygon; a concave polygon is cut into boustrophedon cells (intervals of consecutive lines
 /// that overlap, without a split or merge between them), each covered back and forth, and cells
 /// are joined by transits. The cell order is greedy nearest-next over routed distances, tried
-/// from every cell corner (up to 40 cells), keeping the one with the shortest transits. Vertex
-/// and edge indices in messages are 0-based positions in `polygon`; edge i runs from vertex i
-/// to the next one. Cost: O(lines × edges) for the sweep, plus O((edges + 4·cells)³) for
-/// routing when there are several cells; a 1 km square at 5 m spacing takes under 1 ms.
+/// from every cell corner (up to 40 cells), keeping the one with the shortest transits. A narrow
+/// area slanting across its lines, convex or not, is a cell per line wherever consecutive lines
+/// do not overlap. Vertex and edge indices in messages are 0-based positions in `polygon`; edge
+/// i runs from vertex i to the next one. Cost: O(lines × edges) for the sweep, plus
+/// O((edges + 4·cells)³) for routing when that is at most 240 nodes (else transits go
+/// straight, and from 256 cells the nearest next cell comes from a grid of the corners,
+/// math::PointGrid, instead of a scan of every cell); a 1 km square at 5 m spacing takes under
+/// 1 ms, a 300 km sliver of 6,000 cells 20 ms.
 SurveyResult plan_survey(std::span<const Point2> polygon, const SurveyOptions& options);
 
 /// Signed area, m² (shoelace in the (north, east) plane): positive when the vertices run
