@@ -101,9 +101,35 @@ math::Vec3 SimulatedVehicle::rotate_waves() noexcept {
   return phasor_disturbance();
 }
 
+namespace {
+
+/// cos and sin of (ψ + δ) from those of ψ: the angle sum with sin δ and cos δ as their Taylor
+/// series to δ⁷ and δ⁶, whose first omitted terms (δ⁹/9!, δ⁸/8!) are below a double's rounding
+/// for |δ| ≤ 0.02 rad (a sub-step's δ is h·r, 0.01 rad at 1 rad/s); a larger δ is evaluated
+/// directly.
+void rotated_by(double c0, double s0, double delta, double& c, double& s) noexcept {
+  if (std::abs(delta) > 0.02) {
+    const double a = std::atan2(s0, c0) + delta;
+    c = std::cos(a), s = std::sin(a);
+    return;
+  }
+  const double d2 = delta * delta;
+  const double sd = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+  const double cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+  c = c0 * cd - s0 * sd;
+  s = s0 * cd + c0 * sd;
+}
+
+}  // namespace
+
 SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, const math::Vec3& disturbance,
                                                      const math::Vec2& demand_n) const noexcept {
-  const double psi = x[2];
+  return derivative(x, disturbance, demand_n, std::cos(x[2]), std::sin(x[2]));
+}
+
+SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, const math::Vec3& disturbance,
+                                                     const math::Vec2& demand_n, double cos_psi,
+                                                     double sin_psi) const noexcept {
   const math::Vec3 nu = x.segment<3>(3);
   const math::Vec2 current = config_.current.mean_ned_mps + current_deviation_;
   const double tc = vehicle_.thrusters.time_constant_s;
@@ -113,7 +139,7 @@ SimulatedVehicle::State SimulatedVehicle::derivative(const State& x, const math:
                                                 vehicle_.hull.thruster_separation_m) +
                          disturbance;
   State dx;
-  dx.segment<2>(0) = math::body_to_ned(nu.head<2>(), psi) + current;
+  dx.segment<2>(0) = math::Vec2{cos_psi * nu.x() - sin_psi * nu.y(), sin_psi * nu.x() + cos_psi * nu.y()} + current;
   dx[2] = nu.z();
   dx.segment<3>(3) = math::body_acceleration(vehicle_.hull, nu, tau);
   if (tc > 0.0) {
@@ -138,10 +164,17 @@ void SimulatedVehicle::step(const math::ThrusterCommand& command, math::Duration
   for (int i = 0; i < n; ++i) {
     const math::Vec3 d_half = rotate_waves();
     const math::Vec3 d1 = rotate_waves();
-    const State k1 = derivative(x_, d0, demand);
-    const State k2 = derivative(x_ + 0.5 * h * k1, d_half, demand);
-    const State k3 = derivative(x_ + 0.5 * h * k2, d_half, demand);
-    const State k4 = derivative(x_ + h * k3, d1, demand);
+    // One sin/cos a sub-step: the stages' headings differ from the step's by at most h·r, and
+    // sin/cos of the stage heading follow by the angle sum (rotated_by).
+    const double c0 = std::cos(x_[2]), s0 = std::sin(x_[2]);
+    double c = c0, sn = s0;
+    const State k1 = derivative(x_, d0, demand, c, sn);
+    rotated_by(c0, s0, 0.5 * h * k1[2], c, sn);
+    const State k2 = derivative(x_ + 0.5 * h * k1, d_half, demand, c, sn);
+    rotated_by(c0, s0, 0.5 * h * k2[2], c, sn);
+    const State k3 = derivative(x_ + 0.5 * h * k2, d_half, demand, c, sn);
+    rotated_by(c0, s0, h * k3[2], c, sn);
+    const State k4 = derivative(x_ + h * k3, d1, demand, c, sn);
     x_ += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     d0 = d1;
   }

@@ -92,16 +92,22 @@ double HeadingController::steady_sway_mps(double surge_mps, double yaw_rate_rps)
   const double side_force = -hull_.m11_kg * surge_mps * yaw_rate_rps;
   double v = side_force / hull_.dv;
   for (int i = 0; i < 8; ++i) {
-    v -= (math::axis_damping(hull_.dv, hull_.dv2, hull_.dv3, v) - side_force) /
-         math::axis_damping_slope(hull_.dv, hull_.dv2, hull_.dv3, v);
+    const double step = (math::axis_damping(hull_.dv, hull_.dv2, hull_.dv3, v) - side_force) /
+                        math::axis_damping_slope(hull_.dv, hull_.dv2, hull_.dv3, v);
+    v -= step;
+    if (std::abs(step) <= 1e-15 * std::abs(v)) break;  // converged to rounding (Newton: quadratically)
   }
   return v;
 }
 
 double HeadingController::steady_turn_moment_nm(double surge_mps, double yaw_rate_rps) const noexcept {
+  return steady_turn_moment_nm(surge_mps, yaw_rate_rps, steady_sway_mps(surge_mps, yaw_rate_rps));
+}
+
+double HeadingController::steady_turn_moment_nm(double surge_mps, double yaw_rate_rps, double sway_mps) const noexcept {
   // REFERENCE.md §2.1 yaw equation at ṙ = 0: yaw damping less the Munk moment of the steady sway.
   return math::axis_damping(hull_.dr, hull_.dr2, hull_.dr3, yaw_rate_rps) -
-         (hull_.m11_kg - hull_.m22_kg) * surge_mps * steady_sway_mps(surge_mps, yaw_rate_rps);
+         (hull_.m11_kg - hull_.m22_kg) * surge_mps * sway_mps;
 }
 
 HeadingController::Point HeadingController::design_at(double u, double period_s) const noexcept {
@@ -223,7 +229,7 @@ void HeadingController::do_update(math::Time now, math::Duration dt) noexcept {
   ref_heading_ = math::wrap_pi(ref_heading_ + ref_rate * dt_s);
   // The steady turn at the reference rate: its sway and moment are the design's operating point.
   const double v_ref = steady_sway_mps(u, ref_rate);
-  const double n_ff = std::clamp(steady_turn_moment_nm(u, ref_rate), -max_yaw_nm_, max_yaw_nm_);
+  const double n_ff = std::clamp(steady_turn_moment_nm(u, ref_rate, v_ref), -max_yaw_nm_, max_yaw_nm_);
   const double e = math::angle_difference(nav_.heading_rad, ref_heading_);  // ψ − ψ_r
   const double v_err = nav_.vel_water_body_mps.y() - v_ref;
   const double r_err = nav_.yaw_rate_rps - ref_rate;

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
@@ -120,10 +120,14 @@ MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<
                                 const math::Mat<M, M>& r, double gate, double& nis_out) noexcept {
   const math::Mat<M, kStates> hp = h * p_;
   const math::Mat<M, M> s = hp * h.transpose() + r;
-  const Eigen::LDLT<math::Mat<M, M>> ldlt(s);
-  nis_out = innovation.dot(ldlt.solve(innovation));
+  // S is at most 3 × 3 and symmetric positive definite (R > 0): its closed-form inverse is
+  // cheaper than a factorisation, whose solve with an M × 8 right-hand side takes Eigen's
+  // general blocked path. A singular S gives a non-finite NIS, which the gate rejects.
+  static_assert(M <= 3);
+  const math::Mat<M, M> s_inv = s.inverse();
+  nis_out = innovation.dot(s_inv * innovation);
   if (!(nis_out <= gate)) return MeasurementResult::Rejected;
-  const math::Mat<kStates, M> k = ldlt.solve(hp).transpose();
+  const math::Mat<kStates, M> k = hp.transpose() * s_inv;
   x_ += k * innovation;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
   // Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, expanded so that every product is 8 × M × 8:

@@ -89,6 +89,9 @@ class SimulatedVehicle {
   using State = math::Vec<8>;  // n, e, ψ, u_r, v_r, r, T_port, T_stbd
 
   State derivative(const State& x, const math::Vec3& disturbance, const math::Vec2& demand_n) const noexcept;
+  /// The same with cos ψ and sin ψ of x's heading given.
+  State derivative(const State& x, const math::Vec3& disturbance, const math::Vec2& demand_n, double cos_psi,
+                   double sin_psi) const noexcept;
   math::Vec3 disturbance_at(double t_s) const noexcept;
   /// Sets the wave phasors to time t_s and their increments to half a sub-step.
   void anchor_waves(double t_s, double half_step_s) noexcept;

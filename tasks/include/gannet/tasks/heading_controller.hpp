@@ -97,6 +97,7 @@ class HeadingController final : public SystemTask {
   Point design_at(double surge_mps, double period_s) const noexcept;
   double steady_sway_mps(double surge_mps, double yaw_rate_rps) const noexcept;
   double steady_turn_moment_nm(double surge_mps, double yaw_rate_rps) const noexcept;
+  double steady_turn_moment_nm(double surge_mps, double yaw_rate_rps, double sway_mps) const noexcept;
   std::uint32_t do_state_version() const noexcept override { return 2; }
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
