@@ -39,6 +39,8 @@ const ParamSchema& EkfNavigationTask::static_schema() {
       {"max_position_sigma_m", ParamType::Real, "m", 10.0, 0.1, 1e4,
        "position 1-sigma above which health is Degraded"},
       {"max_predict_step_s", ParamType::Real, "s", d.max_predict_step_s, 1e-3, 0.5, "Euler prediction sub-step bound"},
+      {"output_smoothing_s", ParamType::Real, "s", 1.0, 0.0, 10.0,
+       "time constant over which the published position takes up the filter's corrections (0: as they come)"},
   };
   return schema;
 }
@@ -70,6 +72,7 @@ void EkfNavigationTask::do_configure(const ParamSet& p) {
   c.max_predict_step_s = param_real(p, "max_predict_step_s", c.max_predict_step_s);
   reacquire_after_ = param_integer(p, "gps_reacquire_after", reacquire_after_);
   max_position_sigma_m_ = param_real(p, "max_position_sigma_m", max_position_sigma_m_);
+  smoothing_s_ = param_real(p, "output_smoothing_s", smoothing_s_);
   ekf_.emplace(hull_, thrusters_, c);
 }
 
@@ -80,6 +83,7 @@ void EkfNavigationTask::on_start(math::Time now) noexcept {
   consecutive_rejections_ = 0;
   heading_rejections_ = 0;
   gps_rejections_ = gps_reacquisitions_ = 0;
+  out_valid_ = false;
 }
 
 void EkfNavigationTask::try_initialise() noexcept {
@@ -116,6 +120,7 @@ void EkfNavigationTask::on_gps(const math::GpsFix& s) noexcept {
     if (++consecutive_rejections_ >= reacquire_after_) {
       const double gs = std::isfinite(s.sigma_m) ? s.sigma_m : ekf_->config().gps_sigma_m;
       ekf_->reset_position(s.pos_ned_m, gs * gs);
+      out_valid_ = false;  // the jump was real: published as it is
       consecutive_rejections_ = 0;
       ++gps_reacquisitions_;
       raise(TaskEventKind::Degraded, s.stamp, "ekf.gps_reacquired");
@@ -164,13 +169,13 @@ void EkfNavigationTask::on_advance(math::Time now) noexcept {
   const auto& p = ekf_->covariance();
   nav_.stamp = ekf_->time();
   nav_.valid = true;
-  nav_.pos_ned_m = x.head<2>();
   nav_.heading_rad = x[NavEkf::kPsi];
   nav_.yaw_rate_rps = x[NavEkf::kR];
   nav_.vel_water_body_mps = x.segment<2>(NavEkf::kU);
   nav_.current_valid = ekf_->config().estimate_current;
   nav_.current_ned_mps = x.segment<2>(NavEkf::kCurN);
   nav_.vel_ned_mps = math::body_to_ned(nav_.vel_water_body_mps, nav_.heading_rad) + nav_.current_ned_mps;
+  publish_position(x.head<2>());
   nav_.pos_sigma_m = {std::sqrt(p(0, 0)), std::sqrt(p(1, 1))};
   nav_.heading_sigma_rad = std::sqrt(p(2, 2));
   if (consecutive_rejections_ > 0) return;  // stays Degraded "ekf.gps_rejected"
@@ -181,6 +186,25 @@ void EkfNavigationTask::on_advance(math::Time now) noexcept {
   }
 }
 
+void EkfNavigationTask::publish_position(const math::Vec2& filter_pos) noexcept {
+  // Output smoothing (after the output predictor of ArduPilot's EKF): the published position
+  // moves with the estimated velocity over ground and takes up the difference to the filter's
+  // position at 1/τ, so a fix's correction arrives over τ instead of in one period (the
+  // guidance would turn the step into heading demand through 1/Δ). A difference beyond
+  // kSnapDistance_m (a reset, a long outage's return) is published at once.
+  const double dt = out_valid_ ? math::to_seconds(nav_.stamp - out_stamp_) : 0.0;
+  if (smoothing_s_ <= 0.0 || !out_valid_ || dt < 0.0 || dt > smoothing_s_) {
+    out_pos_ = filter_pos;
+  } else {
+    out_pos_ += nav_.vel_ned_mps * dt;
+    out_pos_ += (filter_pos - out_pos_) * (dt / smoothing_s_);
+    if ((filter_pos - out_pos_).norm() > kSnapDistance_m) out_pos_ = filter_pos;
+  }
+  out_valid_ = true;
+  out_stamp_ = nav_.stamp;
+  nav_.pos_ned_m = out_pos_;
+}
+
 void EkfNavigationTask::do_snapshot(StateWriter& out) const {
   ekf_->save(out);
   out.put(have_fix_), out.put(have_heading_);
@@ -189,6 +213,7 @@ void EkfNavigationTask::do_snapshot(StateWriter& out) const {
   out.put(first_heading_.yaw_rate_valid);
   out.put(last_command_.stamp), out.put(last_command_.port_n), out.put(last_command_.stbd_n);
   out.put(consecutive_rejections_), out.put(heading_rejections_), out.put(gps_rejections_), out.put(gps_reacquisitions_);
+  out.put(out_valid_), out.put(out_stamp_), out.put_matrix(out_pos_);  // version 2
 }
 
 RestoreResult EkfNavigationTask::do_restore(StateReader& in) noexcept {
@@ -211,8 +236,13 @@ RestoreResult EkfNavigationTask::do_restore(StateReader& in) noexcept {
   constexpr std::int64_t kMax = std::int64_t{1} << 52;
   const std::int64_t rejections = in.integer(0, kMax), heading_rejections = in.integer(0, kHeadingReacquireAfter);
   const std::int64_t gps_rejections = in.integer(0, kMax), reacquisitions = in.integer(0, kMax);
+  const bool out_valid = in.flag();
+  const math::Time out_stamp = in.time();
+  math::Vec2 out_pos;
+  in.matrix(out_pos);
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   *ekf_ = ekf;
+  out_valid_ = out_valid, out_stamp_ = out_stamp, out_pos_ = out_pos;
   have_fix_ = have_fix, have_heading_ = have_heading;
   first_fix_ = fix, first_heading_ = heading, last_command_ = command;
   consecutive_rejections_ = rejections;

@@ -210,6 +210,69 @@ TEST(NavEkf, ReacquiresAfterPersistentJump) {
   EXPECT_TRUE(reacquired_event);
 }
 
+// The published position (output_smoothing_s, default 1 s) takes up each fix's correction over
+// a second instead of in one period: its cycle-to-cycle motion beyond the estimated velocity
+// falls several-fold, it stays within a few decimetres of the filter's own position and as close
+// to the truth, and a reacquisition's jump (over 5 m) is published at once.
+TEST(NavEkf, PublishedPositionTakesUpCorrectionsSmoothly) {
+  const auto def = vehicle("morvarid");
+  struct Figures {
+    double step_rms = 0, gap_max = 0, err_rms = 0;
+  };
+  auto run = [&](double smoothing_s) {
+    SimHarness h(def, waves(4), sensors(4));
+    auto ekf_owner = make_ekf(def, {{"output_smoothing_s", smoothing_s}});
+    auto& ekf = *ekf_owner;
+    h.add(ekf);
+    h.start();
+    Figures f;
+    double step2 = 0, err2 = 0;
+    int n = 0;
+    math::Vec2 last = math::Vec2::Zero();
+    double last_t = -1;
+    while (h.t_s() < 300.0) {
+      const auto [p, s] = thrust_at(h.t_s());
+      h.step(p, s);
+      const math::NavState& nav = ekf.nav_state();
+      if (!nav.valid) continue;
+      if (h.t_s() > 60.0 && last_t >= 0) {
+        const double dt = h.t_s() - last_t;
+        step2 += (nav.pos_ned_m - last - nav.vel_ned_mps * dt).squaredNorm() / (dt * dt);
+        err2 += (nav.pos_ned_m - h.sim.truth().pos_ned_m).squaredNorm();
+        f.gap_max = std::max(f.gap_max, (nav.pos_ned_m - ekf.filter().state().head<2>()).norm());
+        ++n;
+      }
+      last = nav.pos_ned_m, last_t = h.t_s();
+    }
+    f.step_rms = std::sqrt(step2 / n), f.err_rms = std::sqrt(err2 / n);
+    std::cout << "[ measured ] output_smoothing_s " << smoothing_s << ": motion beyond the velocity RMS "
+              << 1e3 * f.step_rms << " mm/s, farthest from the filter " << f.gap_max << " m, error RMS " << f.err_rms
+              << " m\n";
+    return f;
+  };
+  const Figures raw = run(0.0), smooth = run(1.0);
+  EXPECT_EQ(raw.gap_max, 0.0);
+  EXPECT_LT(smooth.step_rms, raw.step_rms / 4.0);
+  EXPECT_LT(smooth.gap_max, 0.5);
+  EXPECT_LT(smooth.err_rms, raw.err_rms * 1.1);
+
+  // A reacquisition (a persistent 50 m shift, as ReacquiresAfterPersistentJump) is published
+  // in the period it happens, not over a second.
+  SimHarness h(def, waves(3), sensors(3));
+  auto ekf_owner = make_ekf(def, {{"output_smoothing_s", 1.0}});
+  auto& ekf = *ekf_owner;
+  h.add(ekf);
+  h.gps_hook = [&](math::GpsFix& g) {
+    if (math::seconds_since_epoch(g.stamp) >= 60.0) g.pos_ned_m.x() += 50.0;
+    return true;
+  };
+  h.start();
+  while (h.t_s() < 80.0 && ekf.gps_reacquisitions() == 0) h.step(60.0, 60.0);
+  ASSERT_EQ(ekf.gps_reacquisitions(), 1u);
+  h.step(60.0, 60.0);
+  EXPECT_LT((ekf.nav_state().pos_ned_m - ekf.filter().state().head<2>()).norm(), 0.1);
+}
+
 TEST(NavEkf, GpsOutageDegradesHealth) {
   // Without GPS the position covariance grows; past max_position_sigma_m health is Degraded,
   // and it returns to Ok once fixes come back.
@@ -450,8 +513,8 @@ TEST(NavEkf, SnapshotRestoresStateAndCovarianceExactlyAndRefusesAMisfit) {
     h.step(p, s);
   }
   const TaskSnapshot snap = a.snapshot();
-  EXPECT_EQ(snap.version, 1u);
-  EXPECT_EQ(snap.values.size(), 2u + 8 + 64 + 4 + 4 + 2 + 4 + 4 + 3 + 4);
+  EXPECT_EQ(snap.version, 2u);
+  EXPECT_EQ(snap.values.size(), 2u + 8 + 64 + 4 + 4 + 2 + 4 + 4 + 3 + 4 + 4);  // + the smoothed output
 
   auto b_owner = make_ekf(def);
   auto& b = *b_owner;
@@ -461,7 +524,7 @@ TEST(NavEkf, SnapshotRestoresStateAndCovarianceExactlyAndRefusesAMisfit) {
   short_one.values.pop_back();
   EXPECT_EQ(b.restore(short_one), RestoreResult::WrongSize);
   TaskSnapshot other = snap;
-  other.version = 2;
+  other.version = 1;  // before the smoothed output
   EXPECT_EQ(b.restore(other), RestoreResult::WrongVersion);
   TaskSnapshot negative = snap;
   negative.values[2 + 8] = -1.0;  // P(0, 0)

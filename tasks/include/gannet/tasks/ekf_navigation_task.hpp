@@ -14,7 +14,9 @@ namespace gannet::tasks {
 /// zero, wide covariance). Health: Degraded "ekf.position_uncertain" while the position
 /// σ exceeds max_position_sigma_m (e.g. a GPS outage), Degraded "ekf.gps_rejected" while the
 /// gate keeps rejecting fixes; after gps_reacquire_after consecutive rejections the position is
-/// reset to the GPS (the jump was real) and the event code is "ekf.gps_reacquired".
+/// reset to the GPS (the jump was real) and the event code is "ekf.gps_reacquired". With
+/// output_smoothing_s > 0 the published position takes up the filter's corrections over that
+/// time constant (publish_position).
 class EkfNavigationTask final : public NavigationFilter {
  public:
   EkfNavigationTask(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters);
@@ -37,10 +39,12 @@ class EkfNavigationTask final : public NavigationFilter {
   void on_doppler(const math::DopplerSample& s) noexcept override;
   void on_thrust(const math::ThrusterCommand& s) noexcept override;
   void on_advance(math::Time now) noexcept override;
-  std::uint32_t do_state_version() const noexcept override { return 1; }
+  // Version 2: the smoothed output position.
+  std::uint32_t do_state_version() const noexcept override { return 2; }
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
   void try_initialise() noexcept;
+  void publish_position(const math::Vec2& filter_pos) noexcept;
 
   math::HullCoefficients hull_;
   math::ThrusterSpec thrusters_;
@@ -57,6 +61,11 @@ class EkfNavigationTask final : public NavigationFilter {
   static constexpr int kHeadingReacquireAfter = 10;  ///< consecutive rejected headings
   std::uint64_t gps_rejections_ = 0;
   std::uint64_t gps_reacquisitions_ = 0;
+  double smoothing_s_ = 0.0;  ///< output_smoothing_s
+  static constexpr double kSnapDistance_m = 5.0;
+  bool out_valid_ = false;
+  math::Time out_stamp_{};
+  math::Vec2 out_pos_ = math::Vec2::Zero();
 };
 
 }  // namespace gannet::tasks
