@@ -33,6 +33,7 @@ gannet_add_library(drivers
     src/actuator_task.cpp
     src/nmea_samples.cpp
     src/nav_source.cpp
+    src/nav_health.cpp
     src/driver_set.cpp
     # hardware in the loop (gannet hil)
     src/nmea_encoder.cpp

@@ -132,7 +132,17 @@ OpenDriversResult open_drivers(const DriverConfig& config, DriverIo::Clock clock
         r.diagnostics.push_back({"config.driver.uri", at + "/uri", "not a navigation source URI: " + s.uri, s.name});
         continue;
       }
-      set->nav().push_back({s.name, std::move(src)});
+      double stale_s = 0.0;
+      if (const auto it = s.params.find("stale_s"); it != s.params.end()) {
+        const double* real = std::get_if<double>(&it->second);
+        const std::int64_t* whole = std::get_if<std::int64_t>(&it->second);
+        stale_s = real ? *real : whole ? static_cast<double>(*whole) : -1.0;
+        if (!(stale_s > 0.0 && stale_s <= 3600.0)) {
+          r.diagnostics.push_back({"config.driver.params", at + "/params/stale_s", "must be a number of seconds > 0 and <= 3600", s.name});
+          stale_s = 0.0;
+        }
+      }
+      set->nav().push_back({s.name, std::move(src), stale_s});
     } else {
       DriverSet::Actuators a;
       a.name = s.name;

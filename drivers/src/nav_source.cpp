@@ -120,8 +120,16 @@ class NmeaCore : public SourceCore {
     Tally tally;
     std::size_t i = 0;
     while (i < n) {
-      const NmeaFeed f = decoder_.feed(data[i++]);
-      if (f == NmeaFeed::Rejected) ++tally.rejected;
+      const char c = data[i++];
+      const std::uint64_t garbage_before = decoder_.stats().garbage_bytes;
+      const NmeaFeed f = decoder_.feed(c);
+      // Line ends between sentences are how NMEA is framed, not garbage.
+      if (decoder_.stats().garbage_bytes != garbage_before && c != '\r' && c != '\n') ++tally.garbage_bytes;
+      if (f == NmeaFeed::Rejected) {
+        ++tally.rejected;
+        const NmeaReject why = decoder_.last_reject();
+        if (why == NmeaReject::BadChecksum || why == NmeaReject::NoChecksum) ++tally.checksum_failures;
+      }
       if (f != NmeaFeed::Accepted) continue;
       ++tally.accepted;
       if (decoder_.sentence().warning != NmeaReject::None) ++tally.warnings;
@@ -145,6 +153,7 @@ class NmeaCore : public SourceCore {
 
   struct Tally {
     std::uint64_t bytes = 0, accepted = 0, rejected = 0, warnings = 0, fixes = 0, headings = 0, dopplers = 0, imus = 0;
+    std::uint64_t checksum_failures = 0, garbage_bytes = 0;
     std::optional<double> lat_deg, lon_deg, heading_deg;
   };
 
@@ -177,11 +186,14 @@ class NmeaCore : public SourceCore {
       st.accepted += t.accepted;
       st.rejected += t.rejected;
       st.warnings += t.warnings;
+      st.checksum_failures += t.checksum_failures;
+      st.garbage_bytes += t.garbage_bytes;
       st.gps_fixes += t.fixes;
       st.headings += t.headings;
       st.dopplers += t.dopplers;
       st.imus += t.imus;
       if (t.fixes + t.headings + t.dopplers + t.imus > 0) st.last_sample = now;
+      if (t.fixes > 0) st.last_fix = now;
       if (t.lat_deg) {
         st.last_lat_deg = *t.lat_deg;
         st.last_lon_deg = *t.lon_deg;
@@ -436,6 +448,7 @@ class GpsdCore final : public SourceCore {
         s.last_lat_deg = math::rad_to_deg(r.lat_rad);
         s.last_lon_deg = math::rad_to_deg(r.lon_rad);
         s.last_sample = now;
+        s.last_fix = now;
       }
       if (ais) ++s.ais_reports;
       if (heading) {

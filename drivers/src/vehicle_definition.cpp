@@ -101,6 +101,11 @@ const std::vector<FieldSpec>& field_specs() {
       // "supervision" is optional as a whole, and so is each of its fields.
       {"supervision", "max_position_sigma", kLength, 0.0, 1000.0, false, &VD::max_position_sigma_m, nullptr, nullptr, true},
       {"supervision", "model_uncertainty", kFraction, 0.0, 0.5, false, &VD::model_uncertainty, nullptr, nullptr, true},
+      // The navigation drivers' health (drivers/nav_health.hpp): window, rates, staleness.
+      {"supervision", "driver_window", kTime, 1.0, 600.0, true, &VD::driver_window_s, nullptr, nullptr, true},
+      {"supervision", "max_checksum_failures", kFraction, 0.0, 1.0, false, &VD::max_checksum_failures, nullptr, nullptr, true},
+      {"supervision", "max_garbage", kFraction, 0.0, 1.0, false, &VD::max_garbage, nullptr, nullptr, true},
+      {"supervision", "driver_stale", kTime, 0.0, 3600.0, true, &VD::driver_stale_s, nullptr, nullptr, true},
   };
   return specs;
 }

@@ -1,5 +1,7 @@
 // VehicleIo over a vehicle config's drivers (drivers::DriverSet): navigation sources and CAN
 // actuators, as the onboard loop sees them.
+#include <algorithm>
+#include <cstring>
 #include <mutex>
 
 #include "gannet/runtime/vehicle_io.hpp"
@@ -15,6 +17,8 @@ class DriverVehicleIo final : public VehicleIo {
     const math::Time now = set_->io().now();
     for (auto& a : set_->actuators()) a.task->start(now);
     last_ = now;
+    monitors_.resize(set_->nav().size());
+    configure_health({});
   }
   ~DriverVehicleIo() override {
     // Leave the thrusters stopped: one last zero setpoint on every bus.
@@ -34,8 +38,26 @@ class DriverVehicleIo final : public VehicleIo {
 
   void set_mission_origin(const math::GeodeticPosition& origin) noexcept override { mission_plane_.emplace(origin); }
 
+  void configure_health(const drivers::NavHealthParams& params) noexcept override {
+    for (std::size_t i = 0; i < monitors_.size(); ++i) {
+      drivers::NavHealthParams p = params;
+      if (set_->nav()[i].stale_s > 0.0) p.stale_s = set_->nav()[i].stale_s;
+      monitors_[i].monitor.set_params(p);
+    }
+  }
+
+  bool position_source_ok() const noexcept override { return position_ok_; }
+
+  bool poll_health_change(DriverHealthChange& out) noexcept override {
+    if (changes_read_ == changes_written_) return false;
+    out = changes_[changes_read_++ % changes_.size()];
+    return true;
+  }
+
   void sense(math::Time loop_now, NavSink& sink) noexcept override {
-    const math::Duration shift = loop_now - set_->io().now();
+    const math::Time io_now = set_->io().now();
+    const math::Duration shift = loop_now - io_now;
+    judge_health(io_now);
     for (auto& n : set_->nav()) {
       auto& ch = n.source->channels();
       math::GpsFix g;
@@ -97,20 +119,75 @@ class DriverVehicleIo final : public VehicleIo {
 
   std::vector<DriverHealth> health() const override {
     std::vector<DriverHealth> out;
-    for (const auto& n : set_->nav()) {
+    for (std::size_t i = 0; i < set_->nav().size(); ++i) {
+      const auto& n = set_->nav()[i];
       const auto st = n.source->status();
-      const bool ok = st.state == drivers::LinkState::Connected;
-      out.push_back({n.name, "nav", std::string(drivers::link_state_name(st.state)), ok ? "ok" : "degraded", st.last_error});
+      const drivers::NavHealth& h = monitors_[i].monitor.health();
+      DriverHealth d;
+      d.name = n.name;
+      d.kind = "nav";
+      d.state = std::string(drivers::link_state_name(st.state));
+      d.health = std::string(tasks::health_level_name(h.level));
+      d.reason = h.reason == drivers::NavHealthReason::None ? std::string() : std::string(drivers::nav_health_reason_name(h.reason));
+      d.message = h.message[0] != '\0' ? std::string(h.message.data()) : st.last_error;
+      d.nav = h;
+      d.accepted = st.accepted, d.rejected = st.rejected, d.checksum_failures = st.checksum_failures;
+      d.garbage_bytes = st.garbage_bytes, d.bytes = st.bytes, d.fixes = st.gps_fixes;
+      out.push_back(std::move(d));
     }
     for (const auto& a : set_->actuators()) {
       const auto& h = a.task->health();
-      out.push_back({a.name, "can_actuators", std::string(drivers::can_bus_state_name(a.bus->status().state)),
-                     std::string(tasks::health_level_name(h.level)), std::string(h.reason)});
+      DriverHealth d;
+      d.name = a.name;
+      d.kind = "can_actuators";
+      d.state = std::string(drivers::can_bus_state_name(a.bus->status().state));
+      d.health = std::string(tasks::health_level_name(h.level));
+      d.reason = std::string(h.reason);
+      out.push_back(std::move(d));
     }
     return out;
   }
 
  private:
+  /// Every navigation driver's counters through its health monitor (on the loop, each sense());
+  /// a change of level or reason is queued for the run log.
+  void judge_health(math::Time io_now) noexcept {
+    bool any_position = false, any_ok = false;
+    for (std::size_t i = 0; i < monitors_.size(); ++i) {
+      Judged& j = monitors_[i];
+      (void)set_->nav()[i].source->channels().read_counters(j.counters);  // unchanged: the last ones
+      j.monitor.update(io_now, j.counters);
+      const drivers::NavHealth& h = j.monitor.health();
+      if (h.position) {
+        any_position = true;
+        any_ok = any_ok || h.position_ok;
+      }
+      // Logged: a judged fault (stale, garbage, checksums) appearing, changing or clearing. The
+      // link's own ups and downs show in status; staleness follows if one lasts.
+      const drivers::NavHealthReason judged =
+          h.reason == drivers::NavHealthReason::Link ? drivers::NavHealthReason::None : h.reason;
+      if (judged == j.reason) continue;
+      j.reason = judged;
+      DriverHealthChange& c = changes_[changes_written_++ % changes_.size()];
+      if (changes_written_ - changes_read_ > changes_.size()) ++changes_read_;  // full: the oldest goes
+      const std::string& name = set_->nav()[i].name;
+      const std::size_t len = std::min(name.size(), c.driver.size() - 1);
+      std::memcpy(c.driver.data(), name.data(), len);
+      c.driver[len] = '\0';
+      c.health = h;
+    }
+    position_ok_ = !any_position || any_ok;
+  }
+
+  struct Judged {
+    drivers::NavHealthMonitor monitor;
+    drivers::NavSensorCounters counters;
+    drivers::NavHealthReason reason = drivers::NavHealthReason::None;  ///< last logged
+  };
+  std::vector<Judged> monitors_;
+  bool position_ok_ = true;
+  std::array<DriverHealthChange, 16> changes_{};
+  std::uint64_t changes_written_ = 0, changes_read_ = 0;
   std::unique_ptr<drivers::DriverSet> set_;
   std::optional<math::LocalTangentPlane> mission_plane_;
   math::Time last_{};

@@ -131,6 +131,11 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     max_turn_rate_rps_ = lo;
   }
   live_ = options_.io && options_.io->live_navigation();
+  if (options_.io)
+    options_.io->configure_health({.window_s = vehicle_.driver_window_s,
+                                   .max_checksum_fraction = vehicle_.max_checksum_failures,
+                                   .max_garbage_fraction = vehicle_.max_garbage,
+                                   .stale_s = vehicle_.driver_stale_s});
   if (options_.io && plan_.origin_lat_deg && plan_.origin_lon_deg)
     options_.io->set_mission_origin({math::deg_to_rad(*plan_.origin_lat_deg), math::deg_to_rad(*plan_.origin_lon_deg), 0.0});
   drivers::VehicleInitialState init;
@@ -913,7 +918,10 @@ math::Vec2 MissionRunner::position() const noexcept {
 math::Vec2 MissionRunner::est_position() const noexcept { return nav_.valid ? nav_.pos_ned_m : position(); }
 
 void MissionRunner::supervise() {
-  if (options_.io) options_.io->poll_events(io_events_);
+  if (options_.io) {
+    options_.io->poll_events(io_events_);
+    log_driver_health();
+  }
   if (fence_.size() >= 3) {
     // Onboard the supervisor sees the estimate; the report counts true breaches.
     const math::Vec2 est = est_position();
@@ -940,11 +948,40 @@ void MissionRunner::supervise() {
   supervise_navigation();
 }
 
+void MissionRunner::log_driver_health() {
+  // Each change of a navigation driver's judged health, named with its figure; allocates only
+  // when there is one.
+  DriverHealthChange c;
+  while (options_.io->poll_health_change(c)) {
+    const drivers::NavHealth& h = c.health;
+    const bool ok = h.reason == drivers::NavHealthReason::None || h.reason == drivers::NavHealthReason::Link;
+    nlohmann::json d = {{"driver", c.driver.data()},
+                        {"checksum_failure_pct", std::round(h.checksum_fraction * 1000.0) / 10.0},
+                        {"garbage_pct", std::round(h.garbage_fraction * 1000.0) / 10.0},
+                        {"window_s", std::round(h.window_span_s * 10.0) / 10.0},
+                        {"sentences", h.window_sentences},
+                        {"checksum_failures", h.window_checksum_failures},
+                        {"age_s", std::round(h.age_s * 10.0) / 10.0},
+                        {"stale_after_s", std::round(h.stale_after_s * 10.0) / 10.0},
+                        {"position_source", h.position}};
+    if (ok) {
+      log_.push_back({++seq_, t_s_, "note", "driver.recovered", "", d.dump()});
+    } else {
+      d["reason"] = std::string(c.driver.data()) + ": " + h.message.data();
+      d["cause"] = std::string(drivers::nav_health_reason_name(h.reason));
+      log_.push_back({++seq_, t_s_, "alarm", "driver.degraded", "", d.dump()});
+    }
+  }
+}
+
 void MissionRunner::supervise_navigation() {
   const double sigma = nav_.valid ? std::max(nav_.pos_sigma_m.x(), nav_.pos_sigma_m.y()) : std::numeric_limits<double>::infinity();
   const double timeout = plan_.limits.nav_timeout_s.value_or(missions::kDefaultNavTimeout_s);
   const bool paused = executor_->tokens(mission_.places.paused) > 0;
-  if (!(sigma > vehicle_.max_position_sigma_m)) {
+  // Degraded position drivers count as a lost estimate: the filter would coast on fixes that
+  // cannot be trusted (or on none) while its σ still looks fine.
+  const bool source_ok = !options_.io || options_.io->position_source_ok();
+  if (!(sigma > vehicle_.max_position_sigma_m) && source_ok) {
     nav_bad_since_s_ = -1;
     if (nav_degraded_) {
       nav_degraded_ = false;
@@ -964,10 +1001,15 @@ void MissionRunner::supervise_navigation() {
   const bool hold = plan_.on_nav_degraded == missions::NavDegradedPolicy::Hold;
   char sigma_text[32] = "null";  // no valid estimate at all
   if (std::isfinite(sigma)) std::snprintf(sigma_text, sizeof sigma_text, "%.2f", sigma);
-  char detail[224];
+  char reason[96];
+  if (!source_ok && !(sigma > vehicle_.max_position_sigma_m))
+    std::snprintf(reason, sizeof reason, "position drivers degraded for %.0f s", timeout);
+  else
+    std::snprintf(reason, sizeof reason, "position 1 sigma above %.1f m for %.0f s", vehicle_.max_position_sigma_m, timeout);
+  char detail[288];
   std::snprintf(detail, sizeof detail,
-                "{\"reason\":\"position 1 sigma above %.1f m for %.0f s\",\"position_sigma_m\":%s,\"policy\":\"%s\"}",
-                vehicle_.max_position_sigma_m, timeout, sigma_text, hold ? "hold" : "abort");
+                "{\"reason\":\"%s\",\"position_sigma_m\":%s,\"position_source_ok\":%s,\"policy\":\"%s\"}", reason,
+                sigma_text, source_ok ? "true" : "false", hold ? "hold" : "abort");
   log_.push_back({++seq_, t_s_, "alarm", "navigation.degraded", "", detail});
   if (!hold) {
     if (ev_nav_degraded_) pending_.push_back(*ev_nav_degraded_);  // preempt to on_abort, on dead reckoning

@@ -396,6 +396,7 @@ struct Vehicle::Impl {
     const MissionRunner& r = *m.runner;
     // Built outside the lock: readers never wait on the loop's copying.
     std::vector<TaskHealth> tasks = r.task_health();
+    std::vector<DriverHealth> driver_health = m.sim.io ? m.sim.io->health() : std::vector<DriverHealth>{};
     std::vector<engine::Tokens> now_marking = r.executor().snapshot().marking;
     std::vector<StepRecord> steps = r.steps();
     std::lock_guard lock(mu);
@@ -409,6 +410,7 @@ struct Vehicle::Impl {
     status.loop = r.snapshot();
     status.steps = std::move(steps);
     status.tasks = std::move(tasks);
+    status.drivers = std::move(driver_health);
     status.simulated = !m.sim.io || !m.sim.io->live_navigation();
     status.link_lost = m.link_lost;
     ++status.generation;

@@ -1,6 +1,7 @@
 #include "gannet/tasks/fading_filter_task.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "gannet/math/angles.hpp"
@@ -259,6 +260,11 @@ void FadingFilterTask::do_snapshot(StateWriter& out) const {
   out.put_matrix(demand_n_), out.put_matrix(thrust_n_);
   out.put(quiet_updates_), out.put(reinits_);
   out.put_matrix(kf_.state()), out.put_matrix(kf_.covariance());
+  // The innovation window as stored (version 2): the detector's statistics go on over the
+  // same innovations instead of waiting `window` updates to refill.
+  out.put(kf_.window_count()), out.put(kf_.window_next());
+  for (int i = 0; i < kf_.window_count(); ++i)
+    out.put_matrix(kf_.window_innovation(i)), out.put_matrix(kf_.window_s0(i)), out.put(kf_.window_nis(i));
 }
 
 RestoreResult FadingFilterTask::do_restore(StateReader& in) noexcept {
@@ -276,7 +282,18 @@ RestoreResult FadingFilterTask::do_restore(StateReader& in) noexcept {
   Filter::State x;
   Filter::Covariance p;
   in.matrix(x), in.matrix(p);
+  const int count = static_cast<int>(in.integer(0, kf_.config().window));
+  const int next = static_cast<int>(in.integer(0, kf_.config().window - 1));
+  std::array<Filter::Meas, Filter::kMaxWindow> innovations{};
+  std::array<Filter::MeasCovariance, Filter::kMaxWindow> s0{};
+  std::array<double, Filter::kMaxWindow> nis{};
   bool fits = x.allFinite() && p.allFinite() && demand.allFinite() && thrust.allFinite();
+  for (int i = 0; i < count && i < Filter::kMaxWindow; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    in.matrix(innovations[k]), in.matrix(s0[k]);
+    nis[k] = in.real();
+    fits = fits && innovations[k].allFinite() && s0[k].allFinite() && std::isfinite(nis[k]) && nis[k] >= 0.0;
+  }
   for (int i = 0; i < 4; ++i) fits = fits && p(i, i) >= 0.0;
   if (!fits) in.reject();
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
@@ -285,6 +302,11 @@ RestoreResult FadingFilterTask::do_restore(StateReader& in) noexcept {
   demand_n_ = demand, thrust_n_ = thrust;
   quiet_updates_ = quiet, reinits_ = reinits;
   kf_.initialise(x, p);
+  if (!kf_.restore_window(count, next, [&](int i, Filter::Meas& v, Filter::MeasCovariance& s, double& n) {
+        const auto k = static_cast<std::size_t>(i);
+        v = innovations[k], s = s0[k], n = nis[k];
+      }))
+    return RestoreResult::BadValue;
   return RestoreResult::Ok;
 }
 

@@ -54,8 +54,8 @@ gannet_add_test(drivers_hil_test
   DEPS gannet::drivers
 )
 gannet_add_test(drivers_nav_test
-  SOURCES nmea_samples_test.cpp driver_set_test.cpp
-  DEPS gannet::drivers
+  SOURCES nmea_samples_test.cpp driver_set_test.cpp nav_health_test.cpp
+  DEPS gannet::drivers gannet_test_support
 )
 gannet_add_test(drivers_nav_integration_test
   SOURCES nav_integration_test.cpp

@@ -168,6 +168,23 @@ json status_json(const runtime::VehicleStatus& s) {
   }
   json alarms = json::array();
   for (const auto& a : s.alarms) alarms.push_back({{"t", a.t_s}, {"name", a.name}, {"message", a.message}});
+  json drivers = json::array();
+  for (const auto& d : s.drivers) {
+    json j = {{"name", d.name}, {"kind", d.kind}, {"state", d.state}, {"health", d.health},
+              {"reason", d.reason.empty() ? json(nullptr) : json(d.reason)},
+              {"message", d.message.empty() ? json(nullptr) : json(d.message)}};
+    if (d.nav) {
+      const auto& h = *d.nav;
+      j["counts"] = {{"bytes", d.bytes}, {"accepted", d.accepted}, {"rejected", d.rejected},
+                     {"checksum_failures", d.checksum_failures}, {"garbage_bytes", d.garbage_bytes}, {"fixes", d.fixes}};
+      j["window"] = {{"span_s", num(h.window_span_s)}, {"sentences", h.window_sentences},
+                     {"checksum_failure_pct", num(100.0 * h.checksum_fraction)}, {"garbage_pct", num(100.0 * h.garbage_fraction)}};
+      j["age_s"] = num(h.age_s);
+      j["stale_after_s"] = num(h.stale_after_s);
+      j["position_source"] = h.position;
+    }
+    drivers.push_back(std::move(j));
+  }
   const auto& l = s.loop;
   json out = {{"vehicle", s.vehicle},
               {"state", s.state},
@@ -192,6 +209,7 @@ json status_json(const runtime::VehicleStatus& s) {
               {"battery", battery_json(l)},
               {"steps", std::move(steps)},
               {"tasks", std::move(tasks)},
+              {"drivers", std::move(drivers)},
               {"alarms", std::move(alarms)},
               {"contacts", contacts_json(l)},
               {"safety_distance_m", num(l.safety_distance_m)}};

@@ -65,6 +65,9 @@ class DriverSet {
   struct Nav {
     std::string name;
     std::unique_ptr<NavSource> source;
+    /// `params.stale_s` of its config entry (seconds, (0, 3600]): overrides the vehicle's
+    /// driver_stale for this driver (NavHealthParams::stale_s); 0 when not set.
+    double stale_s = 0.0;
   };
   struct Actuators {
     std::string name;

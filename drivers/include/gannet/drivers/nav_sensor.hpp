@@ -24,6 +24,8 @@ struct NavSensorStatus {
   std::uint64_t accepted = 0;       ///< sentences / reports decoded
   std::uint64_t rejected = 0;       ///< checksum, malformed, unparseable
   std::uint64_t warnings = 0;       ///< accepted with a malformed time/date field (NmeaSentence::warning)
+  std::uint64_t checksum_failures = 0;  ///< of `rejected`: a bad or missing '*hh' checksum (NMEA)
+  std::uint64_t garbage_bytes = 0;  ///< bytes outside any sentence other than line ends (NMEA)
   std::uint64_t gps_fixes = 0;
   std::uint64_t headings = 0;
   std::uint64_t dopplers = 0;
@@ -35,7 +37,30 @@ struct NavSensorStatus {
   double last_lon_deg = 0.0;
   double last_heading_deg = 0.0;
   math::Time last_sample{};         ///< mission time of the last sample of any kind
+  math::Time last_fix{};            ///< mission time of the last position fix
   std::string last_error;
+};
+
+/// The figures of NavSensorStatus the loop's health monitor reads every cycle (drivers/
+/// nav_health.hpp), without the strings: handed over through a latest-value mailbox, so the
+/// loop reads them without waiting or allocating.
+struct NavSensorCounters {
+  LinkState state = LinkState::Connecting;
+  std::uint64_t bytes = 0;
+  std::uint64_t sentences = 0;          ///< accepted + rejected
+  std::uint64_t checksum_failures = 0;
+  std::uint64_t garbage_bytes = 0;
+  std::uint64_t samples = 0;            ///< fixes, headings, Doppler and IMU samples
+  std::uint64_t fixes = 0;
+  math::Time last_sample{};
+  math::Time last_fix{};
+
+  static NavSensorCounters of(const NavSensorStatus& s) noexcept {
+    return {.state = s.state, .bytes = s.bytes, .sentences = s.accepted + s.rejected,
+            .checksum_failures = s.checksum_failures, .garbage_bytes = s.garbage_bytes,
+            .samples = s.gps_fixes + s.headings + s.dopplers + s.imus, .fixes = s.gps_fixes,
+            .last_sample = s.last_sample, .last_fix = s.last_fix};
+  }
 };
 
 /// The outputs of a navigation-sensor driver. Producer: the driver's I/O thread. Consumer:
@@ -63,10 +88,14 @@ class NavSensorChannels {
   void push(const math::DopplerSample& s) noexcept { (void)doppler_.push(s); }
   void push(const math::ImuSample& s) noexcept { (void)imu_.push(s); }
   void push(const tasks::ContactReport& s) noexcept { (void)contacts_.push(s); }
+  /// The newest counters if they changed since the last call (consumer: the loop only).
+  bool read_counters(NavSensorCounters& out) noexcept { return counters_.read(out); }
+  /// Producer side, the driver's I/O thread only (the mailbox has one writer).
   template <class F>
   void update_status(F&& f) {
     std::lock_guard lock(mutex_);
     f(status_);
+    counters_.write(NavSensorCounters::of(status_));
   }
 
  private:
@@ -77,6 +106,7 @@ class NavSensorChannels {
   SpscQueue<tasks::ContactReport, kQueueSize> contacts_;
   mutable std::mutex mutex_;
   NavSensorStatus status_;
+  LatestValue<NavSensorCounters> counters_;
 };
 
 }  // namespace gannet::drivers

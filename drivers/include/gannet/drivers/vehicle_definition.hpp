@@ -54,6 +54,16 @@ struct VehicleDefinition {
   /// each axis (`"supervision": {"model_uncertainty"}`, optional): the actuator monitor's
   /// process noise (tasks::FadingFilterTask::process_noise_for).
   double model_uncertainty = 0.005;
+  /// The navigation drivers' health (drivers::NavHealthParams; `"supervision"`, each optional):
+  /// the sliding window of the rates (`driver_window`, 1..600 s), the fraction of its sentences
+  /// failing their checksum (`max_checksum_failures`, (0, 1]) and of its bytes forming no
+  /// sentence (`max_garbage`, (0, 1]) above which a driver is degraded, and how long without a
+  /// sample (a fix, for a position source) it may go (`driver_stale`; 0: five of its own
+  /// intervals, at least 1 s). A driver's own `params.stale_s` in the vehicle config wins.
+  double driver_window_s = 10.0;
+  double max_checksum_failures = 0.2;
+  double max_garbage = 0.5;
+  double driver_stale_s = 0.0;
 
   /// The model's own top speed: equilibrium surge speed at full forward thrust on both.
   double model_max_speed_mps() const noexcept;

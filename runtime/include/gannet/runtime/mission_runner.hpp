@@ -462,6 +462,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void supervise_navigation();
   std::optional<engine::LabelId> ev_nav_degraded_;
   double nav_bad_since_s_ = -1;  ///< mission time the position became bad; < 0: good
+  /// The drivers' health changes into the run log (alarm driver.degraded, note driver.recovered).
+  void log_driver_health();
   bool nav_degraded_ = false;
   bool nav_hold_ = false;  ///< the mission is paused because navigation is degraded
   std::size_t outage_next_ = 0;

@@ -20,6 +20,7 @@
 #include "gannet/drivers/vehicle_definition.hpp"
 #include "gannet/missions/checker.hpp"
 #include "gannet/runtime/mission_runner.hpp"
+#include "gannet/runtime/vehicle_io.hpp"
 #include "gannet/storage/records.hpp"
 
 namespace gannet::runtime {
@@ -89,6 +90,8 @@ struct VehicleStatus {
   std::uint64_t last_seq = 0;
   std::vector<StepRecord> steps;
   std::vector<TaskHealth> tasks;
+  /// The real drivers' health with its reason and counts (empty without drivers).
+  std::vector<DriverHealth> drivers;
   std::vector<Alarm> alarms;
   bool simulated = true;
   /// The plan's limits.link_timeout_s is running out: no operator traffic for that long.

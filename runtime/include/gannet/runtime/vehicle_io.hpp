@@ -8,12 +8,15 @@
 //   - CAN actuators carry the thruster commands; with only simulated thruster nodes on a
 //     loopback bus, the simulated vehicle still moves, driven by the thrust the nodes report.
 
+#include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "gannet/drivers/driver_set.hpp"
+#include "gannet/drivers/nav_health.hpp"
 #include "gannet/math/geodesy.hpp"
 #include "gannet/math/signals.hpp"
 
@@ -43,7 +46,19 @@ struct DriverHealth {
   std::string kind;   ///< "nav" | "can_actuators"
   std::string state;  ///< link state ("connected", "reconnecting", ...) or bus state
   std::string health; ///< "ok" | "degraded" | "fault" | "stopped"
-  std::string reason;
+  std::string reason; ///< nav: drivers::nav_health_reason_name ("" when ok); else the task's
+  std::string message;  ///< nav: the figure ("34 % checksum failures over the last 10 s"), or the link's last error
+  /// Navigation drivers: the judged figures (drivers::NavHealth) and the counters since start.
+  std::optional<drivers::NavHealth> nav;
+  std::uint64_t accepted = 0, rejected = 0, checksum_failures = 0, garbage_bytes = 0, bytes = 0, fixes = 0;
+};
+
+/// A navigation driver's health changed (drivers::NavHealthMonitor's verdict): an `alarm`
+/// "driver.degraded" or a `note` "driver.recovered" in the run log. Fixed size, made on the
+/// loop without allocating.
+struct DriverHealthChange {
+  std::array<char, 32> driver{};
+  drivers::NavHealth health;
 };
 
 class VehicleIo {
@@ -66,6 +81,15 @@ class VehicleIo {
   /// Net events raised since the last call ("actuators.fault", "navigation.lost", ...).
   virtual void poll_events(std::vector<std::string>& out) = 0;
   [[nodiscard]] virtual std::vector<DriverHealth> health() const = 0;
+  /// The navigation drivers' health thresholds (the vehicle file's); the loop calls it once,
+  /// before the first sense().
+  virtual void configure_health(const drivers::NavHealthParams& /*params*/) noexcept {}
+  /// False when the drivers that give positions are all degraded (stale, garbage, checksums),
+  /// judged at the last sense(); true when no driver has given a position yet (then the
+  /// estimate's own validity is what the navigation supervisor sees). noexcept, no allocation.
+  [[nodiscard]] virtual bool position_source_ok() const noexcept { return true; }
+  /// The next health change since the last call; false when there is none. noexcept, no allocation.
+  virtual bool poll_health_change(DriverHealthChange& /*out*/) noexcept { return false; }
 };
 
 /// VehicleIo over opened drivers (drivers::open_drivers). Owns them.

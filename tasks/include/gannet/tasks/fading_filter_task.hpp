@@ -65,9 +65,9 @@ class FadingFilterTask final : public NavigationFilter {
   void on_advance(math::Time now) noexcept override;
   void predict_to(math::Time t) noexcept;
   void judge(bool alarm, math::Time stamp) noexcept;
-  std::uint32_t do_state_version() const noexcept override { return 1; }
-  /// The filter's state and covariance and the detector's clocks; its innovation window
-  /// starts again (it refills within `window` updates).
+  std::uint32_t do_state_version() const noexcept override { return 2; }
+  /// The filter's state and covariance, the detector's clocks and its innovation window (the
+  /// window's statistics go on over the same innovations after a restore).
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
 

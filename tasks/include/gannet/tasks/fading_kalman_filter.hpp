@@ -54,6 +54,8 @@ class FadingKalmanFilter {
   using State = math::Vec<Nx>;
   using Covariance = math::Mat<Nx, Nx>;
   using Meas = math::Vec<Nz>;
+  using MeasCovariance = math::Mat<Nz, Nz>;
+  static constexpr int kMaxWindow = MaxWindow;
 
   explicit FadingKalmanFilter(const FadingConfig& config = {}) noexcept { configure(config); }
 
@@ -144,6 +146,29 @@ class FadingKalmanFilter {
   double threshold() const noexcept { return threshold_; }
   double bias_threshold() const noexcept { return bias_threshold_; }
   const FadingConfig& config() const noexcept { return config_; }
+
+  /// The innovation window, for a checkpoint: how many entries it holds, where the next one
+  /// goes, and entry i (0 ≤ i < window_count()) as it is stored.
+  int window_count() const noexcept { return count_; }
+  int window_next() const noexcept { return next_; }
+  const Meas& window_innovation(int i) const noexcept { return innovations_[static_cast<std::size_t>(i)]; }
+  const math::Mat<Nz, Nz>& window_s0(int i) const noexcept { return s0_[static_cast<std::size_t>(i)]; }
+  double window_nis(int i) const noexcept { return nis_[static_cast<std::size_t>(i)]; }
+  /// Refills the window from a checkpoint (after initialise(), which empties it). `entry(i, v,
+  /// s0, nis)` gives entry i. False (window left empty) if count/next do not fit the window.
+  template <class Entry>
+  bool restore_window(int count, int next, Entry&& entry) noexcept {
+    reset_window();
+    if (count < 0 || count > config_.window || next < 0 || next >= config_.window || (count < config_.window && next != count))
+      return false;
+    for (int i = 0; i < count; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      entry(i, innovations_[k], s0_[k], nis_[k]);
+    }
+    count_ = count;
+    next_ = next;
+    return true;
+  }
 
  private:
   void reset_window() noexcept {
