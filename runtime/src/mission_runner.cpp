@@ -404,7 +404,7 @@ bool MissionRunner::run_task(TaskSlot& slot, F&& update) {
 RunnerState MissionRunner::state(bool with_tasks) const {
   RunnerState st;
   if (with_tasks) {
-    for (const tasks::SystemTask* t : std::initializer_list<const tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &fkf_, &battery_, &hold_})
+    for (const tasks::SystemTask* t : std::initializer_list<const tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &fkf_, &battery_, &hold_, &avoid_, &contacts_, &colregs_})
       if (tasks::TaskSnapshot snap = t->snapshot(); snap.version != 0) st.tasks.emplace_back(std::string(t->name()), std::move(snap));
     for (std::size_t i = 0; i < behaviours_.size(); ++i) {
       if (!behaviours_[i]) continue;
@@ -488,23 +488,26 @@ void MissionRunner::restore(const RunnerState& st) {
       continue;
     }
     bool found = false;
-    for (tasks::SystemTask* t : std::initializer_list<tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &fkf_, &battery_, &hold_})
+    for (tasks::SystemTask* t : std::initializer_list<tasks::SystemTask*>{&ekf_, &cf_, &heading_, &speed_, &fkf_, &battery_, &hold_, &avoid_, &contacts_, &colregs_})
       if (t->name() == name) {
         found = true;
-        if (t->running()) restore_task(*t, name, snap);  // hold_ runs only while paused: it starts again
+        // hold_ runs only while paused: it starts again. The tracker, once restored, has
+        // every track already: the recent reports fed again for a restart would count twice.
+        if (t->running() && restore_task(*t, name, snap) && t == &contacts_) external_contacts_.clear();
       }
     if (!found) log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", "{\"task\":\"" + name + "\",\"reason\":\"task.unknown\"}"});
   }
 }
 
-void MissionRunner::restore_task(tasks::SystemTask& task, const std::string& name, const tasks::TaskSnapshot& snapshot) {
+bool MissionRunner::restore_task(tasks::SystemTask& task, const std::string& name, const tasks::TaskSnapshot& snapshot) {
   const tasks::RestoreResult r = task.restore(snapshot);
-  if (r == tasks::RestoreResult::Ok) return;
+  if (r == tasks::RestoreResult::Ok) return true;
   // Not fatal: this task goes on from its fresh start, as it did before tasks were restored.
   char detail[200];
   std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"reason\":\"%s\",\"values\":%zu}", name.c_str(),
                 std::string(tasks::restore_result_name(r)).c_str(), snapshot.values.size());
   log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", detail});
+  return false;
 }
 
 tasks::TaskSnapshot MissionRunner::own_snapshot() const {

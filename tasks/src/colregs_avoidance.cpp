@@ -223,4 +223,37 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
   }
 }
 
+void ColregsAvoidance::do_snapshot(StateWriter& out) const {
+  for (std::size_t i = 0; i < kMax; ++i) {
+    const EncounterRecord& e = records_[i];
+    out.put(e.id), out.put(static_cast<int>(e.situation)), out.put(e.active), out.put(e.acted);
+    out.put(e.first_action_rad), out.put(e.tcpa_at_action_s), out.put(e.range_at_action_m);
+    out.put(e.action_time), out.put(e.entry_time), out.put(acting_[i]);
+  }
+  out.put(maneuver_), out.put(ref_heading_), out.put(delta_);
+}
+
+RestoreResult ColregsAvoidance::do_restore(StateReader& in) noexcept {
+  std::array<EncounterRecord, kMax> records{};
+  std::array<bool, kMax> acting{};
+  bool fits = true;
+  for (std::size_t i = 0; i < kMax; ++i) {
+    EncounterRecord& e = records[i];
+    e.id = static_cast<std::uint32_t>(in.integer(0, 0xffffffffLL));
+    e.situation = static_cast<Encounter>(in.integer(0, static_cast<int>(Encounter::Overtaken)));
+    e.active = in.flag(), e.acted = in.flag();
+    e.first_action_rad = in.real(), e.tcpa_at_action_s = in.real(), e.range_at_action_m = in.real();
+    e.action_time = in.time(), e.entry_time = in.time();
+    acting[i] = in.flag();
+    fits = fits && std::isfinite(e.first_action_rad) && std::isfinite(e.tcpa_at_action_s) && !std::isnan(e.range_at_action_m);
+  }
+  const bool maneuver = in.flag();
+  const double ref_heading = in.real(), delta = in.real();
+  if (!fits || !std::isfinite(ref_heading) || !std::isfinite(delta)) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  records_ = records, acting_ = acting;
+  maneuver_ = maneuver, ref_heading_ = ref_heading, delta_ = delta;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

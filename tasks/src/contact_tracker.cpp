@@ -203,4 +203,47 @@ void ContactTracker::do_update(math::Time now, math::Duration /*dt*/) noexcept {
   set_health(HealthLevel::Ok, live > 0 ? "" : "contacts.none", now);
 }
 
+void ContactTracker::do_snapshot(StateWriter& out) const {
+  for (std::size_t i = 0; i < kMaxContacts; ++i) {
+    const ContactTrack& t = tracks_[i];
+    out.put(used_[i]), out.put(track_time_[i]);
+    out.put(t.id);
+    for (const char c : t.name) out.put(static_cast<int>(static_cast<unsigned char>(c)));
+    out.put(t.length_m), out.put(t.has_state), out.put_matrix(t.pos_ned_m), out.put_matrix(t.vel_ned_mps);
+    out.put_matrix(t.covariance), out.put(t.last_report), out.put(t.reports), out.put(t.cpa_m), out.put(t.tcpa_s), out.put(t.range_m);
+  }
+  out.put(dropped_), out.put(rejected_), out.put(time_);
+}
+
+RestoreResult ContactTracker::do_restore(StateReader& in) noexcept {
+  std::array<ContactTrack, kMaxContacts> tracks{};
+  std::array<bool, kMaxContacts> used{};
+  std::array<math::Time, kMaxContacts> track_time{};
+  bool fits = true;
+  constexpr std::int64_t kMax = std::int64_t{1} << 52;
+  for (std::size_t i = 0; i < kMaxContacts; ++i) {
+    ContactTrack& t = tracks[i];
+    used[i] = in.flag();
+    track_time[i] = in.time();
+    t.id = static_cast<std::uint32_t>(in.integer(0, 0xffffffffLL));
+    for (char& c : t.name) c = static_cast<char>(in.integer(0, 255));
+    t.length_m = in.real();
+    t.has_state = in.flag();
+    in.matrix(t.pos_ned_m), in.matrix(t.vel_ned_mps), in.matrix(t.covariance);
+    t.last_report = in.time();
+    t.reports = static_cast<std::uint32_t>(in.integer(0, 0xffffffffLL));
+    t.cpa_m = in.real(), t.tcpa_s = in.real(), t.range_m = in.real();
+    fits = fits && t.pos_ned_m.allFinite() && t.vel_ned_mps.allFinite() && t.covariance.allFinite();
+  }
+  const auto dropped = static_cast<std::uint64_t>(in.integer(0, kMax));
+  const auto rejected = static_cast<std::uint64_t>(in.integer(0, kMax));
+  const math::Time time = in.time();
+  if (!fits) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  tracks_ = tracks, used_ = used, track_time_ = track_time;
+  dropped_ = dropped, rejected_ = rejected, time_ = time;
+  queue_.clear();
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -158,4 +158,17 @@ void InterceptGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcep
   cmd_.pitch_rate_rps = -u.y();  // body z is down: a downward turn is a negative pitch rate
 }
 
+void InterceptGuidance::do_snapshot(StateWriter& out) const {
+  out.put(closed_in_), out.put(passed_), out.put(closest_m_);
+}
+
+RestoreResult InterceptGuidance::do_restore(StateReader& in) noexcept {
+  const bool closed_in = in.flag(), passed = in.flag();
+  const double closest = in.real();
+  if (!(closest >= 0.0)) in.reject();  // +inf before closing in
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  closed_in_ = closed_in, passed_ = passed, closest_m_ = closest;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

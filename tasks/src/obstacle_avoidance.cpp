@@ -257,4 +257,27 @@ void ObstacleAvoidance::moving(double dt_s) noexcept {
   }
 }
 
+void ObstacleAvoidance::do_snapshot(StateWriter& out) const {
+  for (const Memory& m : memory_) out.put(m.id), out.put(m.used), out.put(m.side), out.put(m.k1), out.put(m.last_distance);
+  out.put(active_), out.put(emergency_), out.put(min_clearance_), out.put(speed_scale_), out.put(step_timer_s_);
+}
+
+RestoreResult ObstacleAvoidance::do_restore(StateReader& in) noexcept {
+  std::array<Memory, kMaxObstacles> memory{};
+  bool fits = true;
+  for (Memory& m : memory) {
+    m.id = static_cast<std::uint32_t>(in.integer(0, 0xffffffffLL));
+    m.used = in.flag();
+    m.side = in.real(), m.k1 = in.real(), m.last_distance = in.real();
+    fits = fits && (m.side == -1.0 || m.side == 0.0 || m.side == 1.0) && std::isfinite(m.k1) && !std::isnan(m.last_distance);
+  }
+  const bool active = in.flag(), emergency = in.flag();
+  const double min_clearance = in.real(), speed_scale = in.real(), step_timer = in.real();
+  if (!fits || !(speed_scale >= 0.0 && speed_scale <= 1.0) || !std::isfinite(step_timer)) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  memory_ = memory;
+  active_ = active, emergency_ = emergency, min_clearance_ = min_clearance, speed_scale_ = speed_scale, step_timer_s_ = step_timer;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

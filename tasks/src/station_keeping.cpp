@@ -102,4 +102,18 @@ void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
   set_health(outside ? HealthLevel::Degraded : HealthLevel::Ok, outside ? "station.outside" : "", now);
 }
 
+void StationKeeping::do_snapshot(StateWriter& out) const {
+  out.put_matrix(point_), out.put(returning_);
+}
+
+RestoreResult StationKeeping::do_restore(StateReader& in) noexcept {
+  math::Vec2 point;
+  in.matrix(point);
+  const bool returning = in.flag();
+  if (!point.allFinite()) in.reject();
+  if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
+  point_ = point, returning_ = returning;
+  return RestoreResult::Ok;
+}
+
 }  // namespace gannet::tasks

@@ -14,6 +14,8 @@
 
 #include "../support/mission_fixture.hpp"
 #include "../support/temp_db.hpp"
+#include "gannet/math/angles.hpp"
+#include "gannet/math/frames.hpp"
 #include "gannet/storage/database.hpp"
 
 namespace gannet::runtime {
@@ -171,6 +173,71 @@ TEST(BatterySupervisor, ARestoredRunKeepsTheLowBatteryLatchAndItsEnergy) {
               *b.energy_used_wh, a.track_length_m, b.track_length_m);
   EXPECT_NEAR(*b.energy_used_wh, *a.energy_used_wh, 0.01 * *a.energy_used_wh);
   EXPECT_NEAR(b.track_length_m, a.track_length_m, 0.005 * a.track_length_m);
+}
+
+// A latched supervisor stays latched across a restore (a run with drivers resumed after a
+// crash): the vehicle is still outside the geofence, past its time limit, but neither is
+// raised or logged again. The counter-case, restored without the runner's own state (as a
+// checkpoint without task states would), raises both a second time.
+int entries(const std::vector<LogEntry>& log, const std::string& name, double after_s = -1) {
+  int n = 0;
+  for (const auto& e : log) n += e.name == name && e.t_s >= after_s && (e.kind == "event" || e.kind == "dropped" || e.kind == "ignored");
+  return n;
+}
+
+/// Runs `plan` on a current to `t_ckpt`, checkpoints, and restores the checkpoint into two new
+/// runners, with and without the runner's own state; checks that `entry` (raised once before
+/// the checkpoint, its condition still true after) is raised again only by the latter.
+void latched_across_restore(const std::string& plan, const math::Vec2& current, double t_ckpt, const std::string& entry) {
+  const Loaded l = load(plan);
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
+  SimOptions o = options_for(l);
+  o.current_ned_mps = current;
+  MissionRunner first(*l.check.mission, l.vehicle, o);
+  while (first.time_s() < t_ckpt) ASSERT_TRUE(first.cycle());
+  const double at = first.time_s();
+  ASSERT_EQ(entries(first.log(), entry), 1) << entry;
+  const RunnerState with_tasks = first.state(true), without = first.state(false);
+  while (first.cycle()) {
+  }
+  MissionRunner second(*l.check.mission, l.vehicle, o);
+  second.restore(with_tasks);
+  while (second.cycle()) {
+  }
+  // The restored run's log continues after the checkpoint: the entry is not there again, as
+  // it is not in the uninterrupted run's.
+  EXPECT_EQ(entries(first.log(), entry, at), 0) << entry;
+  EXPECT_EQ(entries(second.log(), entry, at), 0) << entry;
+  EXPECT_EQ(second.report().outcome, first.report().outcome);
+  EXPECT_EQ(second.report().geofence_breaches, first.report().geofence_breaches);
+  for (const auto& e : second.log()) EXPECT_NE(e.name, "restore.task_state") << e.detail;
+
+  MissionRunner forgetful(*l.check.mission, l.vehicle, o);
+  forgetful.restore(without);
+  while (forgetful.cycle()) {
+  }
+  EXPECT_GE(entries(forgetful.log(), entry, at), 1) << entry;  // raised again (posted, and dropped by the net)
+  std::printf("%s raised once before the checkpoint at %.1f s: after it, restored %d, uninterrupted %d, "
+              "restored without the runner's state %d\n", entry.c_str(), at, entries(second.log(), entry, at),
+              entries(first.log(), entry, at), entries(forgetful.log(), entry, at));
+}
+
+TEST(Supervisors, ALatchedGeofenceBreachStaysLatchedAfterARestore) {
+  // Drifting out of a tight fence on a current, and on out during on_abort.
+  latched_across_restore(R"({"gannet_plan": 1, "name": "fence", "vehicle": "morvarid",
+    "limits": {"geofence": [{"n": -40, "e": -40}, {"n": -40, "e": 40}, {"n": 40, "e": 40}, {"n": 40, "e": -40}]},
+    "steps": [{"id": "drift", "do": "wait", "duration_s": 600, "drift": true}],
+    "on_abort": [{"id": "drift_on", "do": "wait", "duration_s": 100, "drift": true}]})",
+                         math::current_velocity_ned(0.5, 0.0), 120.0, "geofence.breach");
+}
+
+TEST(Supervisors, AnExceededTimeLimitStaysLatchedAfterARestore) {
+  // A goto planned at 200 s against a current that leaves it 0.3 m/s: past 250 s at 250 s.
+  latched_across_restore(R"({"gannet_plan": 1, "name": "late", "vehicle": "morvarid",
+    "limits": {"max_duration_s": 250},
+    "steps": [{"id": "north", "do": "goto", "to": {"n": 200, "e": 0}, "speed_mps": 1.0, "timeout_s": 3000}],
+    "on_abort": [{"id": "wait", "do": "wait", "duration_s": 60}]})",
+                         math::current_velocity_ned(0.7, math::kPi), 270.0, "mission.time_exceeded");
 }
 
 TEST(NavigationSupervisor, AGpsOutageAbortsOnDeadReckoningAndAShortOneDoesNot) {

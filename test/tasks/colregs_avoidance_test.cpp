@@ -128,3 +128,65 @@ TEST(ColregsAvoidance, UpdateDoesNotAllocate) {
 
 }  // namespace
 }  // namespace gannet::tasks
+
+namespace gannet::tasks {
+namespace {
+
+/// Snapshots equal value for value, NaN (an unknown length, an empty slot's CPA) equal to NaN.
+::testing::AssertionResult same(const TaskSnapshot& x, const TaskSnapshot& y) {
+  if (x.version != y.version || x.values.size() != y.values.size()) return ::testing::AssertionFailure() << "version or size";
+  for (std::size_t i = 0; i < x.values.size(); ++i)
+    if (!(x.values[i] == y.values[i] || (std::isnan(x.values[i]) && std::isnan(y.values[i]))))
+      return ::testing::AssertionFailure() << "value " << i << ": " << x.values[i] << " vs " << y.values[i];
+  return ::testing::AssertionSuccess();
+}
+
+// Checkpoint and restore of the tracker and the COLREGs filter together (a run with drivers
+// resumed mid-encounter): restored at 60 s of a head-on encounter, the own ship steers exactly
+// as the uninterrupted one to the end, and the encounter keeps its entry and first action; a
+// fresh pair starts the encounter again at the restore.
+TEST(ColregsAvoidance, ARestoredEncounterContinuesExactlyAsTheUninterruptedOne) {
+  Rig a, b, fresh;
+  const Vec2 c0{0, 800};
+  const Vec2 cv = course(270, 2);
+  auto fly = [&](Rig& r, int t) {
+    r.report(t, c0 + t * cv, cv);
+    const GuidanceCommand& c = r.step(t);
+    r.nav.heading_rad = c.heading_rad;  // a kinematic own ship: turns at once, 1.2 m/s
+    r.nav.vel_ned_mps = 1.2 * Vec2(std::cos(c.heading_rad), std::sin(c.heading_rad));
+    r.nav.pos_ned_m += r.nav.vel_ned_mps;
+  };
+  int t = 0;
+  for (; t < 60; ++t) fly(a, t);
+  ASSERT_TRUE(a.colregs.active());
+  const TaskSnapshot tracker = a.tracker.snapshot(), colregs = a.colregs.snapshot();
+  EXPECT_EQ(tracker.version, 1u);
+  EXPECT_EQ(colregs.version, 1u);
+  for (Rig* r : {&b, &fresh}) {
+    r->tracker.start(at(t)), r->colregs.start(at(t));
+    r->nav = a.nav;
+  }
+  ASSERT_EQ(b.tracker.restore(tracker), RestoreResult::Ok);
+  ASSERT_EQ(b.colregs.restore(colregs), RestoreResult::Ok);
+  EXPECT_TRUE(same(b.tracker.snapshot(), tracker));
+  EXPECT_TRUE(same(b.colregs.snapshot(), colregs));
+  for (; t < 400; ++t) {
+    fly(a, t), fly(b, t), fly(fresh, t);
+    ASSERT_EQ(b.colregs.command().heading_rad, a.colregs.command().heading_rad) << t;
+    ASSERT_EQ(b.nav.pos_ned_m, a.nav.pos_ned_m) << t;
+  }
+  EXPECT_TRUE(same(b.tracker.snapshot(), a.tracker.snapshot()));
+  EXPECT_TRUE(same(b.colregs.snapshot(), a.colregs.snapshot()));
+  EXPECT_FALSE(same(fresh.tracker.snapshot(), a.tracker.snapshot()));
+  const EncounterRecord& ea = a.colregs.encounters()[0];
+  const EncounterRecord& eb = b.colregs.encounters()[0];
+  EXPECT_EQ(eb.entry_time, ea.entry_time);
+  EXPECT_EQ(eb.action_time, ea.action_time);
+  EXPECT_EQ(eb.first_action_rad, ea.first_action_rad);
+  EXPECT_EQ(ea.entry_time, at(0));
+  EXPECT_EQ(fresh.colregs.encounters()[0].entry_time, at(60));  // what a restart would report
+  EXPECT_EQ(b.colregs.restore(TaskSnapshot{.version = 1, .values = {1.0}}), RestoreResult::WrongSize);
+}
+
+}  // namespace
+}  // namespace gannet::tasks

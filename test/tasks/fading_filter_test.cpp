@@ -1,6 +1,7 @@
 #include "gannet/tasks/fading_kalman_filter.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -264,6 +265,57 @@ TEST(FadingFilter, ConfigureRejectsUnknownMode) {
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].code, "fkf.mode");
   EXPECT_EQ(d[0].pointer, "/mode");
+}
+
+}  // namespace
+}  // namespace gannet::tasks
+
+namespace gannet::tasks {
+namespace {
+
+// Checkpoint and restore: a monitor restored at 25 s (its innovation window full) and fed the
+// same samples continues exactly as the uninterrupted one — state, covariance, the fault's
+// detection time — through a half-thrust fault at 30 s.
+TEST(FadingFilter, ARestoredMonitorContinuesExactlyIncludingItsInnovationWindow) {
+  const auto def = vehicle("morvarid");
+  drivers::SimulationConfig sc;
+  sc.disturbance.max_wrench = {15.0, 15.0, 10.0};
+  SimHarness h(def, sc, drivers::SensorSuiteConfig{});
+  auto a_owner = make_fkf(def, "multiple");
+  auto b_owner = make_fkf(def, "multiple");
+  auto& a = *a_owner;
+  auto& b = *b_owner;
+  h.add(a);
+  drivers::VehicleInitialState init;
+  init.nu_water.x() = math::equilibrium_surge_speed(def.hull, 120.0);
+  init.thrust_n = {60.0, 60.0};
+  h.sim.reset(math::Time{}, init);
+  h.start();
+  auto fly = [&] {
+    const auto& tr = h.sim.truth();
+    const double diff = std::clamp(400.0 * math::angle_difference(0.0, tr.heading_rad) - 800.0 * tr.nu_water.z(), -60.0, 60.0);
+    h.step(60.0 + diff, 60.0 - diff);
+  };
+  while (h.t_s() < 25.0) fly();
+  ASSERT_TRUE(a.armed());
+  ASSERT_EQ(a.filter().window_count(), a.filter().config().window);
+  const TaskSnapshot s = a.snapshot();
+  EXPECT_EQ(s.version, 2u);
+  b.start(h.sim.truth().stamp);
+  ASSERT_EQ(b.restore(s), RestoreResult::Ok);
+  EXPECT_EQ(b.snapshot(), s);
+  EXPECT_EQ(b.filter().window_count(), a.filter().window_count());
+  h.add(b);
+  while (h.t_s() < 60.0) {
+    if (std::abs(h.t_s() - 30.0) < 1e-9) h.sim.set_thruster_effectiveness(0.5, 1.0);
+    fly();
+    ASSERT_EQ(b.filter().state(), a.filter().state()) << h.t_s();
+  }
+  EXPECT_EQ(b.filter().covariance(), a.filter().covariance());
+  ASSERT_NE(a.first_alarm(), math::Time::max());
+  EXPECT_EQ(b.first_alarm(), a.first_alarm());
+  EXPECT_EQ(b.snapshot(), a.snapshot());
+  std::printf("fault at 30 s: detected at %.2f s by both\n", math::seconds_since_epoch(a.first_alarm()));
 }
 
 }  // namespace

@@ -482,3 +482,82 @@ TEST(Guidance, EverySchemaIsCompleteAndItsDefaultsConfigure) {
 
 }  // namespace
 }  // namespace gannet::tasks
+
+namespace gannet::tasks {
+namespace {
+
+// Checkpoint and restore (a run with drivers resumed after a crash): a task restored from its
+// snapshot continues exactly as the uninterrupted one; a fresh one (what a restart without the
+// task's state gives) does not.
+
+TEST(ObstacleAvoidance, ARestoredTaskKeepsItsPassSide) {
+  ObstacleAvoidance a, b, fresh;
+  for (ObstacleAvoidance* t : {&a, &b, &fresh}) {
+    ASSERT_TRUE(t->configure({}).empty());
+    t->start(math::Time{});
+  }
+  const GuidanceCommand c = testing::setpoint(math::kPi / 2, 1.0);
+  // Centre 5 m to starboard of the course: a passes to port, and keeps that side.
+  const Obstacle o{1, {-5.0, 60.0}, 70.0, {0.0, 0.0}};
+  a.set_nav(moving_nav(0.0, 0.0, math::kPi / 2, 1.0));
+  a.set_command(c);
+  a.set_obstacles(&o, 1);
+  a.update(math::Time{}, std::chrono::milliseconds(100));
+  ASSERT_TRUE(a.active());
+  const TaskSnapshot s = a.snapshot();
+  EXPECT_EQ(s.version, 1u);
+  ASSERT_EQ(b.restore(s), RestoreResult::Ok);
+  EXPECT_EQ(b.snapshot(), s);
+  // Noise now puts the centre 1 m to port: the side must stick.
+  const Obstacle o2{1, {1.0, 60.0}, 70.0, {0.0, 0.0}};
+  for (int k = 1; k <= 20; ++k) {
+    const math::Time now = math::Time{} + k * std::chrono::milliseconds(100);
+    for (ObstacleAvoidance* t : {&a, &b, &fresh}) {
+      t->set_nav(moving_nav(0.0, 0.1 * k, math::kPi / 2, 1.0));
+      t->set_command(c);
+      t->set_obstacles(&o2, 1);
+      t->update(now, std::chrono::milliseconds(100));
+    }
+    EXPECT_EQ(b.command().heading_rad, a.command().heading_rad) << k;
+    EXPECT_EQ(b.command().speed_mps, a.command().speed_mps) << k;
+    EXPECT_LT(b.command().heading_rad, math::kPi / 2);
+    EXPECT_GT(fresh.command().heading_rad, math::kPi / 2);  // decided afresh: to starboard
+  }
+  EXPECT_EQ(b.snapshot(), a.snapshot());
+  EXPECT_EQ(b.restore(TaskSnapshot{.version = 1, .values = {1.0}}), RestoreResult::WrongSize);
+}
+
+TEST(StationKeeping, ARestoredTaskKeepsItsPointAndItsReturnLatch) {
+  StationKeeping a, b, fresh;
+  for (StationKeeping* t : {&a, &b, &fresh}) {
+    ASSERT_TRUE(t->configure({{"radius_m", 10.0}}).empty());
+    t->start(math::Time{});
+  }
+  a.set_point({100.0, 50.0});
+  fresh.set_point({100.0, 50.0});  // the point alone (the runtime knows where it holds)
+  // Back within 3 m of the point: a stops returning and lets the boat drift inside the circle.
+  a.set_nav(moving_nav(101.0, 50.0, 0.0, 0.0));
+  a.update(math::Time{}, std::chrono::milliseconds(20));
+  ASSERT_FALSE(a.returning());
+  const TaskSnapshot s = a.snapshot();
+  EXPECT_EQ(s.version, 1u);
+  ASSERT_EQ(b.restore(s), RestoreResult::Ok);
+  EXPECT_EQ(b.point_ned_m(), a.point_ned_m());
+  for (int k = 1; k <= 80; ++k) {  // drifted 5 m to 9 m out: still inside the 10 m circle
+    const math::Time now = math::Time{} + k * std::chrono::milliseconds(20);
+    for (StationKeeping* t : {&a, &b, &fresh}) {
+      t->set_nav(moving_nav(105.0 + 0.05 * k, 50.0, 0.0, 0.2));
+      t->update(now, std::chrono::milliseconds(20));
+    }
+    EXPECT_EQ(b.returning(), a.returning()) << k;
+    EXPECT_EQ(b.command().mode, a.command().mode) << k;
+    EXPECT_EQ(b.command().heading_rad, a.command().heading_rad) << k;
+    EXPECT_EQ(b.command().speed_mps, a.command().speed_mps) << k;
+  }
+  EXPECT_FALSE(a.returning());
+  EXPECT_TRUE(fresh.returning());  // a task started afresh returns first: it motors back in
+  EXPECT_NE(fresh.command().speed_mps, a.command().speed_mps);
+}
+
+}  // namespace
+}  // namespace gannet::tasks

@@ -115,6 +115,45 @@ TEST(InterceptGuidance, PitchesDownForATargetBelowAndAllocatesNothing) {
   EXPECT_EQ(counter.count(), 0u);
 }
 
+// A restored law keeps its latches: restored just after the closest approach, it declares the
+// pass at the same update as the uninterrupted one; a fresh one (never saw it close in) never does.
+TEST(InterceptGuidance, ARestoredLawDeclaresThePassWhereTheUninterruptedOneDoes) {
+  InterceptGuidance a, b, fresh;
+  for (InterceptGuidance* g : {&a, &b, &fresh}) ASSERT_TRUE(g->configure({{"law", std::string("pn")}}).empty());
+  a.start(math::Time{});
+  math::KinematicState3D own;
+  own.heading_rad = math::kPi / 2;
+  own.speed_mps = 5.0;
+  const Vec3 p0{5.0, 100.0, 0.0}, v{0.0, -10.0, 0.0};  // closest 5 m at t = 10 s
+  auto step = [&](InterceptGuidance& g, int k) {
+    g.set_own(own);
+    g.set_target(p0 + 0.1 * k * v, v);
+    g.update(math::time_at(0.1 * k), std::chrono::milliseconds(100));
+    TaskEvent e;
+    bool passed = false;
+    while (g.poll_event(e)) passed = passed || (e.kind == TaskEventKind::Done && e.code == "intercept.passed");
+    return passed;
+  };
+  int k = 0;
+  for (; k <= 101; ++k) ASSERT_FALSE(step(a, k));  // 0.1 m past the closest point: opening
+  const TaskSnapshot s = a.snapshot();
+  EXPECT_EQ(s.version, 1u);
+  b.start(math::time_at(0.1 * k));
+  fresh.start(math::time_at(0.1 * k));
+  ASSERT_EQ(b.restore(s), RestoreResult::Ok);
+  int passed_a = -1, passed_b = -1, passed_fresh = -1;
+  for (; k <= 200; ++k) {
+    if (step(a, k) && passed_a < 0) passed_a = k;
+    if (step(b, k) && passed_b < 0) passed_b = k;
+    if (step(fresh, k) && passed_fresh < 0) passed_fresh = k;
+    EXPECT_EQ(b.command().yaw_rate_rps, a.command().yaw_rate_rps);
+  }
+  EXPECT_GT(passed_a, 101);
+  EXPECT_EQ(passed_b, passed_a);
+  EXPECT_EQ(passed_fresh, -1);
+  EXPECT_EQ(b.snapshot(), a.snapshot());
+}
+
 TEST(TargetTracker, NoiseFreeObservationsConvergeToTheTrueTrack) {
   TargetTracker t;
   ASSERT_TRUE(t.configure({}).empty());

@@ -482,7 +482,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   [[nodiscard]] tasks::TaskSnapshot own_snapshot() const;
   tasks::RestoreResult restore_own(const tasks::TaskSnapshot& s) noexcept;
   /// Feeds `snapshot` to `task`, logging an alarm "restore.task_state" if it does not fit.
-  void restore_task(tasks::SystemTask& task, const std::string& name, const tasks::TaskSnapshot& snapshot);
+  /// False (and an alarm logged) when the snapshot does not fit: the task goes on from its start.
+  bool restore_task(tasks::SystemTask& task, const std::string& name, const tasks::TaskSnapshot& snapshot);
   /// After a restore: the snapshots of the running steps' tasks, for when their behaviours are
   /// re-created ("<step id>/<task name>").
   std::vector<std::pair<std::string, tasks::TaskSnapshot>> restart_tasks_;

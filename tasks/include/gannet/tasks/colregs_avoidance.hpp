@@ -92,6 +92,10 @@ class ColregsAvoidance final : public SystemTask {
   void do_update(math::Time now, math::Duration dt) noexcept override;
   EncounterRecord* record_for(std::uint32_t id) noexcept;
   double separation(const ContactTrack& t) const noexcept;
+  /// The encounters (latched situations, actions taken) and the manoeuvre (reference heading, Δ).
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   double clearance_m_ = 15.0;
   double hull_radius_m_ = 1.9;

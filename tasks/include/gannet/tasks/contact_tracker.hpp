@@ -103,6 +103,11 @@ class ContactTracker final : public SystemTask {
   void predict(ContactTrack& t, double dt_s) const noexcept;
   void apply(ContactTrack& t, const ContactReport& r) noexcept;
   void closest_approach(ContactTrack& t) const noexcept;
+  /// Every track (its filter's state and covariance, name, length, last report) and the
+  /// counters; the queue of reports not yet applied is not kept.
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   double sigma_pos_ = 10.0;
   double sigma_cog_ = 0.05;

@@ -80,6 +80,10 @@ class InterceptGuidance final : public SystemTask {
   void do_configure(const ParamSet& p) override;
   void do_start(math::Time now) noexcept override;
   void do_update(math::Time now, math::Duration dt) noexcept override;
+  /// The law's latches: closed in, passed, and the closest range so far.
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   Law law_ = Law::ProportionalNavigation;
   double kp_ = 3.0;

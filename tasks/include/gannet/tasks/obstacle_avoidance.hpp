@@ -85,6 +85,11 @@ class ObstacleAvoidance final : public SystemTask {
   void potential_field(double dt_s) noexcept;
   void detour() noexcept;
   void moving(double dt_s) noexcept;
+  /// Each obstacle's chosen pass side and gain, the emergency and active latches, the speed
+  /// step and its timer.
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   struct Memory {
     std::uint32_t id = 0;

@@ -37,6 +37,10 @@ class StationKeeping final : public SystemTask {
   void do_configure(const ParamSet& p) override;
   void do_start(math::Time now) noexcept override;
   void do_update(math::Time now, math::Duration dt) noexcept override;
+  /// The station (set_point moves it at run time) and the return latch.
+  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void do_snapshot(StateWriter& out) const override;
+  RestoreResult do_restore(StateReader& in) noexcept override;
 
   math::Vec2 point_ = math::Vec2::Zero();
   double radius_m_ = 10.0;
