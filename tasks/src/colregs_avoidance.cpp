@@ -224,8 +224,14 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
 }
 
 void ColregsAvoidance::do_snapshot(StateWriter& out) const {
+  // The records in use only (id 0: a free slot).
+  std::uint32_t n = 0;
+  for (const EncounterRecord& e : records_) n += e.id != 0 ? 1 : 0;
+  out.put(n);
   for (std::size_t i = 0; i < kMax; ++i) {
     const EncounterRecord& e = records_[i];
+    if (e.id == 0) continue;
+    out.put(static_cast<std::uint32_t>(i));
     out.put(e.id), out.put(static_cast<int>(e.situation)), out.put(e.active), out.put(e.acted);
     out.put(e.first_action_rad), out.put(e.tcpa_at_action_s), out.put(e.range_at_action_m);
     out.put(e.action_time), out.put(e.entry_time), out.put(acting_[i]);
@@ -237,9 +243,12 @@ RestoreResult ColregsAvoidance::do_restore(StateReader& in) noexcept {
   std::array<EncounterRecord, kMax> records{};
   std::array<bool, kMax> acting{};
   bool fits = true;
-  for (std::size_t i = 0; i < kMax; ++i) {
+  const auto n = static_cast<std::size_t>(in.integer(0, kMax));
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(in.integer(0, kMax - 1));
     EncounterRecord& e = records[i];
-    e.id = static_cast<std::uint32_t>(in.integer(0, 0xffffffffLL));
+    fits = fits && e.id == 0;
+    e.id = static_cast<std::uint32_t>(in.integer(1, 0xffffffffLL));
     e.situation = static_cast<Encounter>(in.integer(0, static_cast<int>(Encounter::Overtaken)));
     e.active = in.flag(), e.acted = in.flag();
     e.first_action_rad = in.real(), e.tcpa_at_action_s = in.real(), e.range_at_action_m = in.real();

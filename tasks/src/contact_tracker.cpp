@@ -204,9 +204,14 @@ void ContactTracker::do_update(math::Time now, math::Duration /*dt*/) noexcept {
 }
 
 void ContactTracker::do_snapshot(StateWriter& out) const {
+  // The slots in use only (a checkpoint every 0.5 s with drivers: an empty picture costs 4 values).
+  std::uint32_t n = 0;
+  for (const bool u : used_) n += u ? 1 : 0;
+  out.put(n);
   for (std::size_t i = 0; i < kMaxContacts; ++i) {
+    if (!used_[i]) continue;
     const ContactTrack& t = tracks_[i];
-    out.put(used_[i]), out.put(track_time_[i]);
+    out.put(static_cast<std::uint32_t>(i)), out.put(track_time_[i]);
     out.put(t.id);
     for (const char c : t.name) out.put(static_cast<int>(static_cast<unsigned char>(c)));
     out.put(t.length_m), out.put(t.has_state), out.put_matrix(t.pos_ned_m), out.put_matrix(t.vel_ned_mps);
@@ -221,11 +226,14 @@ RestoreResult ContactTracker::do_restore(StateReader& in) noexcept {
   std::array<math::Time, kMaxContacts> track_time{};
   bool fits = true;
   constexpr std::int64_t kMax = std::int64_t{1} << 52;
-  for (std::size_t i = 0; i < kMaxContacts; ++i) {
+  const auto n = static_cast<std::size_t>(in.integer(0, kMaxContacts));
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(in.integer(0, kMaxContacts - 1));
+    fits = fits && !used[i];
+    used[i] = true;
     ContactTrack& t = tracks[i];
-    used[i] = in.flag();
     track_time[i] = in.time();
-    t.id = static_cast<std::uint32_t>(in.integer(0, 0xffffffffLL));
+    t.id = static_cast<std::uint32_t>(in.integer(1, 0xffffffffLL));
     for (char& c : t.name) c = static_cast<char>(in.integer(0, 255));
     t.length_m = in.real();
     t.has_state = in.flag();

@@ -85,6 +85,25 @@ TEST(DriverConfig, ActuatorParamsAreValidatedByTheTaskSchema) {
   EXPECT_EQ(opened.diagnostics[0].pointer.rfind("/drivers/1/params", 0), 0u) << opened.diagnostics[0].to_string();
 }
 
+TEST(DriverConfig, ANavDriversStaleTimeoutIsSecondsAndValidated) {
+  const std::string gnss = R"({"name": "gnss", "kind": "nav", "uri": "file:///dev/null?speed=0"})";
+  auto r = parse_driver_config(with(gnss, R"({"name": "gnss", "kind": "nav", "uri": "file:///dev/null?speed=0", "params": {"stale_s": 2.5}})"), "v.json");
+  ASSERT_TRUE(r.config);
+  auto opened = open_drivers(*r.config);
+  ASSERT_TRUE(opened.drivers) << (opened.diagnostics.empty() ? "" : opened.diagnostics[0].to_string());
+  EXPECT_DOUBLE_EQ(opened.drivers->nav().at(0).stale_s, 2.5);
+  EXPECT_DOUBLE_EQ(open_drivers(*parse_driver_config(kGood, "v.json").config).drivers->nav().at(0).stale_s, 0.0);
+  for (const char* bad : {"0", "-1", "4000", "\"soon\""}) {
+    r = parse_driver_config(with(gnss, std::string(R"({"name": "gnss", "kind": "nav", "uri": "file:///dev/null?speed=0", "params": {"stale_s": )") + bad + "}}"), "v.json");
+    ASSERT_TRUE(r.config) << bad;
+    opened = open_drivers(*r.config);
+    EXPECT_FALSE(opened.drivers) << bad;
+    ASSERT_EQ(opened.diagnostics.size(), 1u) << bad;
+    EXPECT_EQ(opened.diagnostics[0].code, "config.driver.params");
+    EXPECT_EQ(opened.diagnostics[0].pointer, "/drivers/0/params/stale_s");
+  }
+}
+
 TEST(DriverConfig, OpensAndDrivesSimulatedNodes) {
   const auto r = parse_driver_config(kGood, "v.json");
   ASSERT_TRUE(r.config);

@@ -3,6 +3,9 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include <tuple>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 namespace gannet::drivers {
@@ -192,6 +195,35 @@ TEST(VehicleDefinition, NavigationLimitIsOptional) {
   const auto d = only(parse(j));
   EXPECT_EQ(d.code, "vehicle.unknown_field");
   EXPECT_EQ(d.pointer, "/supervision/max_heading_sigma");
+}
+
+TEST(VehicleDefinition, DriverHealthThresholdsAreOptionalWithUnitsAndRanges) {
+  json j = morvarid_json();
+  const auto d = parse(j).vehicle.value();
+  EXPECT_DOUBLE_EQ(d.driver_window_s, 10.0);
+  EXPECT_DOUBLE_EQ(d.max_checksum_failures, 0.2);
+  EXPECT_DOUBLE_EQ(d.max_garbage, 0.5);
+  EXPECT_DOUBLE_EQ(d.driver_stale_s, 0.0);
+  j["supervision"] = {{"driver_window", {{"value", 30}, {"unit", "s"}}},
+                      {"max_checksum_failures", {{"value", 5}, {"unit", "%"}}},
+                      {"max_garbage", {{"value", 0.25}, {"unit", "1"}}},
+                      {"driver_stale", {{"value", 2.5}, {"unit", "s"}}}};
+  const auto v = parse(j).vehicle.value();
+  EXPECT_DOUBLE_EQ(v.driver_window_s, 30.0);
+  EXPECT_DOUBLE_EQ(v.max_checksum_failures, 0.05);
+  EXPECT_DOUBLE_EQ(v.max_garbage, 0.25);
+  EXPECT_DOUBLE_EQ(v.driver_stale_s, 2.5);
+  for (const auto& [key, value, unit] : std::vector<std::tuple<std::string, double, std::string>>{
+           {"driver_window", 0.5, "s"}, {"max_checksum_failures", 0, "%"}, {"max_garbage", 120, "%"}, {"driver_stale", -1, "s"}}) {
+    json bad = morvarid_json();
+    bad["supervision"] = {{key, {{"value", value}, {"unit", unit}}}};
+    const auto e = only(parse(bad));
+    EXPECT_EQ(e.code, "vehicle.range") << key;
+    EXPECT_EQ(e.pointer, "/supervision/" + key + "/value") << key;
+  }
+  json unit = morvarid_json();
+  unit["supervision"] = {{"driver_stale", {{"value", 3}, {"unit", "ms"}}}};
+  EXPECT_EQ(only(parse(unit)).pointer, "/supervision/driver_stale/unit");
 }
 
 TEST(VehicleDefinition, ModelUncertaintyIsOptionalInPercentOrAFraction) {
