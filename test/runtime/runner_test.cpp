@@ -280,7 +280,8 @@ TEST(MissionRunner, RestoreContinuesEveryTaskFromItsCheckpointedState) {
   MissionRunner first(*l.check.mission, l.vehicle, options_for(l));
   while (first.time_s() < 600.0) ASSERT_TRUE(first.cycle());
   const RunnerState st = first.state(true);
-  for (const char* name : {"nav.ekf", "nav.complementary", "control.heading", "control.speed", "nav.fading_kf", "supervisor.battery", kRunnerStateName})
+  for (const char* name : {"nav.ekf", "nav.complementary", "control.heading", "control.speed", "nav.fading_kf", "supervisor.battery",
+                           "guidance.avoid", "track.contacts", "guidance.colregs", kRunnerStateName})
     EXPECT_NE(task_state(st, name), nullptr) << name;
   bool step_task = false;  // the running survey step's path follower
   for (const auto& [n, t] : st.tasks) step_task = step_task || (n.find('/') != std::string::npos && t.version != 0);
