@@ -328,6 +328,23 @@ void fly_survey(bool via_gpsd, bool kill_halfway = false) {
     EXPECT_TRUE(t["state"] == "connected" || t["state"] == "active") << t.dump();
   }
   EXPECT_EQ(drivers_seen, via_gpsd ? 3u : 2u) << status.dump();
+  // The navigation drivers' health (driver_vehicle_io.cpp): the boat's streams are healthy, and
+  // the GNSS is a position source. Opening the pty mid-stream can cut the first sentence (its
+  // tail is garbage, or a checksum failure): at most one.
+  std::size_t nav_seen = 0, position_sources = 0;
+  for (const auto& d : status["drivers"]) {
+    if (d.value("kind", "") != "nav") continue;
+    ++nav_seen;
+    EXPECT_EQ(d["health"], "ok") << d.dump();
+    EXPECT_TRUE(d["reason"].is_null()) << d.dump();
+    EXPECT_GT(d["counts"]["accepted"].get<std::uint64_t>(), 100u) << d.dump();
+    EXPECT_LE(d["counts"]["checksum_failures"].get<std::uint64_t>(), 1u) << d.dump();
+    EXPECT_LE(d["counts"]["garbage_bytes"].get<std::uint64_t>(), 100u) << d.dump();
+    position_sources += d.value("position_source", false) ? 1u : 0u;
+  }
+  EXPECT_EQ(nav_seen, via_gpsd ? 2u : 1u) << status["drivers"].dump();
+  EXPECT_EQ(position_sources, 1u) << status["drivers"].dump();
+  std::printf("drivers: %s\n", status["drivers"].dump().c_str());
 
   // The survey's legs (the plan's geometry as the vehicle serves it) and the mission's window.
   const json stored = body_of(http(port, "GET", "/api/plans/" + id));

@@ -138,6 +138,12 @@ TEST(GannetRun, ServesTheApiAndFliesAnUploadedPlanWithCanThrusters) {
   bool driver_seen = false;
   for (const auto& t : status["tasks"]) driver_seen |= t["name"] == "driver.thrusters";
   EXPECT_TRUE(driver_seen) << status.dump();
+  // Per-driver health with its reason: the actuator bus, healthy.
+  ASSERT_TRUE(status.contains("drivers")) << status.dump();
+  ASSERT_EQ(status["drivers"].size(), 1u) << status.dump();
+  EXPECT_EQ(status["drivers"][0]["name"], "thrusters");
+  EXPECT_EQ(status["drivers"][0]["kind"], "can_actuators");
+  EXPECT_EQ(status["drivers"][0]["health"], "ok") << status["drivers"].dump();
   EXPECT_NEAR(status["position"]["n"].get<double>(), 40.0, 6.0);
 
   ::kill(p.pid, SIGTERM);

@@ -305,17 +305,33 @@ TEST(FadingFilter, ARestoredMonitorContinuesExactlyIncludingItsInnovationWindow)
   ASSERT_EQ(b.restore(s), RestoreResult::Ok);
   EXPECT_EQ(b.snapshot(), s);
   EXPECT_EQ(b.filter().window_count(), a.filter().window_count());
+  // The counter-case: the same snapshot with its window emptied (count 0, next 0, no entries:
+  // what a restore without the window gave).
+  TaskSnapshot empty = s;
+  const std::size_t window_at = empty.values.size() - 2 - 21 * static_cast<std::size_t>(a.filter().window_count());
+  empty.values.resize(window_at + 2);
+  empty.values[window_at] = 0.0, empty.values[window_at + 1] = 0.0;
+  auto c_owner = make_fkf(def, "multiple");
+  auto& c = *c_owner;
+  c.start(h.sim.truth().stamp);
+  ASSERT_EQ(c.restore(empty), RestoreResult::Ok);
+  EXPECT_EQ(c.filter().window_count(), 0);
   h.add(b);
+  h.add(c);
+  double c_apart = 0.0;
   while (h.t_s() < 60.0) {
     if (std::abs(h.t_s() - 30.0) < 1e-9) h.sim.set_thruster_effectiveness(0.5, 1.0);
     fly();
     ASSERT_EQ(b.filter().state(), a.filter().state()) << h.t_s();
+    c_apart = std::max(c_apart, (c.filter().state() - a.filter().state()).cwiseAbs().maxCoeff());
   }
+  EXPECT_GT(c_apart, 0.0);  // without its window the monitor does not continue the same way
   EXPECT_EQ(b.filter().covariance(), a.filter().covariance());
   ASSERT_NE(a.first_alarm(), math::Time::max());
   EXPECT_EQ(b.first_alarm(), a.first_alarm());
   EXPECT_EQ(b.snapshot(), a.snapshot());
-  std::printf("fault at 30 s: detected at %.2f s by both\n", math::seconds_since_epoch(a.first_alarm()));
+  std::printf("fault at 30 s: detected at %.2f s by both (with an emptied window: %.2f s; states up to %.3g apart)\n",
+              math::seconds_since_epoch(a.first_alarm()), math::seconds_since_epoch(c.first_alarm()), c_apart);
 }
 
 }  // namespace
