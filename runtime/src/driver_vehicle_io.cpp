@@ -1,6 +1,7 @@
 // VehicleIo over a vehicle config's drivers (drivers::DriverSet): navigation sources and CAN
 // actuators, as the onboard loop sees them.
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <mutex>
 
@@ -18,7 +19,7 @@ class DriverVehicleIo final : public VehicleIo {
     for (auto& a : set_->actuators()) a.task->start(now);
     last_ = now;
     monitors_.resize(set_->nav().size());
-    configure_health({});
+    apply_params({});
   }
   ~DriverVehicleIo() override {
     // Leave the thrusters stopped: one last zero setpoint on every bus.
@@ -39,11 +40,11 @@ class DriverVehicleIo final : public VehicleIo {
   void set_mission_origin(const math::GeodeticPosition& origin) noexcept override { mission_plane_.emplace(origin); }
 
   void configure_health(const drivers::NavHealthParams& params) noexcept override {
-    for (std::size_t i = 0; i < monitors_.size(); ++i) {
-      drivers::NavHealthParams p = params;
-      if (set_->nav()[i].stale_s > 0.0) p.stale_s = set_->nav()[i].stale_s;
-      monitors_[i].monitor.set_params(p);
-    }
+    // A new mission's runner is built on the API's thread while the loop may still be holding
+    // station after the last one: handed over, applied by the loop at its next sense().
+    std::lock_guard lock(params_mu_);
+    pending_params_ = params;
+    params_pending_.store(true, std::memory_order_release);
   }
 
   bool position_source_ok() const noexcept override { return position_ok_; }
@@ -151,7 +152,20 @@ class DriverVehicleIo final : public VehicleIo {
  private:
   /// Every navigation driver's counters through its health monitor (on the loop, each sense());
   /// a change of level or reason is queued for the run log.
+  void apply_params(const drivers::NavHealthParams& params) noexcept {
+    for (std::size_t i = 0; i < monitors_.size(); ++i) {
+      drivers::NavHealthParams p = params;
+      if (set_->nav()[i].stale_s > 0.0) p.stale_s = set_->nav()[i].stale_s;
+      monitors_[i].monitor.set_params(p);
+    }
+  }
+
   void judge_health(math::Time io_now) noexcept {
+    if (params_pending_.load(std::memory_order_acquire)) {  // once per mission: the lock is not contended
+      std::lock_guard lock(params_mu_);
+      apply_params(pending_params_);
+      params_pending_.store(false, std::memory_order_relaxed);
+    }
     bool any_position = false, any_ok = false;
     for (std::size_t i = 0; i < monitors_.size(); ++i) {
       Judged& j = monitors_[i];
@@ -185,6 +199,9 @@ class DriverVehicleIo final : public VehicleIo {
     drivers::NavHealthReason reason = drivers::NavHealthReason::None;  ///< last logged
   };
   std::vector<Judged> monitors_;
+  std::mutex params_mu_;
+  drivers::NavHealthParams pending_params_;
+  std::atomic<bool> params_pending_{false};
   bool position_ok_ = true;
   std::array<DriverHealthChange, 16> changes_{};
   std::uint64_t changes_written_ = 0, changes_read_ = 0;

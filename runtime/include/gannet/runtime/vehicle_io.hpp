@@ -81,8 +81,8 @@ class VehicleIo {
   /// Net events raised since the last call ("actuators.fault", "navigation.lost", ...).
   virtual void poll_events(std::vector<std::string>& out) = 0;
   [[nodiscard]] virtual std::vector<DriverHealth> health() const = 0;
-  /// The navigation drivers' health thresholds (the vehicle file's); the loop calls it once,
-  /// before the first sense().
+  /// The navigation drivers' health thresholds (the vehicle file's): a mission's runner gives
+  /// them when it is built (any thread); they apply from the next sense().
   virtual void configure_health(const drivers::NavHealthParams& /*params*/) noexcept {}
   /// False when the drivers that give positions are all degraded (stale, garbage, checksums),
   /// judged at the last sense(); true when no driver has given a position yet (then the
