@@ -92,7 +92,9 @@ TEST(NavHealthMonitor, ChecksumRateOverTheWindowWithHysteresis) {
   for (int k = 0; k < 15; ++k, ++t) {
     r.second(t), m.update(math::time_at(t), r.c);
     if (m.health().reason == NavHealthReason::None && cleared < 0) cleared = k;
-    if (m.health().checksum_fraction > 0.1) EXPECT_EQ(m.health().reason, NavHealthReason::ChecksumRate);
+    if (m.health().checksum_fraction > 0.1) {
+      EXPECT_EQ(m.health().reason, NavHealthReason::ChecksumRate);
+    }
   }
   EXPECT_GE(cleared, 6);
   EXPECT_LE(cleared, 10);
