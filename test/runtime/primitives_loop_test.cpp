@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +88,41 @@ std::string dock_plan(const std::string& vehicle, const Encounter& e, bool as_co
   return plan.dump();
 }
 
+/// One encounter's dock step seen from the truth: seconds in each stage, stage changes, the
+/// closest approach to the platform and the relative speed there, the largest navigation error.
+struct StageTrace {
+  double in_stage_s[5] = {};
+  int changes = 0, retries = 0, last_stage = 0;
+  double last_t_s = 0, closest_m = 1e18, closest_rel_mps = 0, nav_err_max_m = 0, speed_max_mps = 0, final_d_m = 0, final_rel_mps = 0;
+  void add(const LoopSnapshot& s, const math::Vec2& ship_pos, const math::Vec2& ship_vel) {
+    const int st = std::clamp(s.dock_stage, 0, 4);
+    in_stage_s[st] += s.t_s - last_t_s;
+    last_t_s = s.t_s;
+    if (st != last_stage && last_stage != 0 && st != 0) {
+      ++changes;
+      if (st == 1) ++retries;
+    }
+    if (st != 0) last_stage = st;
+    const double d = (ship_pos - s.true_pos).norm();
+    // The relative velocity from the own true speed along the true heading is only a proxy
+    // (crab angle); the report's contact speed is the exact one.
+    const double rel = (ship_vel - s.speed_mps * math::Vec2(std::cos(s.true_heading_rad), std::sin(s.true_heading_rad))).norm();
+    if (d < closest_m) closest_m = d, closest_rel_mps = rel;
+    final_d_m = d, final_rel_mps = rel;
+    nav_err_max_m = std::max(nav_err_max_m, (s.est_pos - s.true_pos).norm());
+    speed_max_mps = std::max(speed_max_mps, s.speed_mps);
+  }
+  std::string summary() const {
+    char b[400];
+    std::snprintf(b, sizeof b,
+                  "last stage %d; s1 %.0f s2 %.0f s3 %.0f s4 %.0f s; %d stage changes, %d retries; closest %.2f m (rel ~%.2f m/s); "
+                  "end %.1f m (rel ~%.2f); nav err max %.2f m; speed max %.2f m/s",
+                  last_stage, in_stage_s[1], in_stage_s[2], in_stage_s[3], in_stage_s[4], changes, retries, closest_m, closest_rel_mps,
+                  final_d_m, final_rel_mps, nav_err_max_m, speed_max_mps);
+    return b;
+  }
+};
+
 struct SweepResult {
   int docked = 0, runs = 0;
   double worst_rel_speed = 0, worst_time_s = 0;
@@ -95,7 +131,9 @@ struct SweepResult {
 SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
   SweepResult out;
   const auto v = drivers::resolve_vehicle(vehicle);
+  const char* only = std::getenv("GANNET_DOCK_ONLY");  // "3,17": just these encounters (study)
   for (int k = 0; k < n; ++k) {
+    if (only != nullptr && ("," + std::string(only) + ",").find("," + std::to_string(k + 1) + ",") == std::string::npos) continue;
     const Encounter e = draw(static_cast<std::uint64_t>(k) + 1, v.vehicle->max_speed_mps());
     const Loaded l = load(dock_plan(vehicle, e, as_contact));
     EXPECT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
@@ -104,17 +142,21 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
     o.current_ned_mps = math::current_velocity_ned(e.current_mps, e.current_dir_rad);
     MissionRunner runner(*l.check.mission, l.vehicle, o);
     const char* dbg = std::getenv("DBG");
-    while (runner.cycle())
+    // What a failure is classified by (docs/validation.md): the time in each stage, the stage
+    // changes, the closest true approach to the platform and the true relative speed there.
+    const SimulatedTarget ship(l.check.plan->targets.begin()->second, 1);
+    StageTrace trace;
+    while (runner.cycle()) {
+      const auto& s = runner.snapshot();
+      math::Vec2 tp, tv;
+      ship.truth(s.t_s, tp, tv);
+      if (!as_contact) trace.add(s, tp, tv);
       if (dbg && !as_contact && std::atoi(dbg) == k + 1 && runner.cycles() % (std::getenv("DBG_EVERY") ? std::strtoull(std::getenv("DBG_EVERY"), nullptr, 10) : 500u) == 0) {
-        const auto& s = runner.snapshot();
-        const auto& t = *l.check.plan->targets.begin();
-        SimulatedTarget st(t.second, 1);
-        math::Vec2 tp, tv;
-        st.truth(s.t_s, tp, tv);
-        std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f\n", s.t_s, s.dock_stage,
+        std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f navErr %.2f\n", s.t_s, s.dock_stage,
                     s.true_pos.x(), s.true_pos.y(), math::rad_to_deg(s.true_heading_rad), s.speed_mps, s.cmd_port_n, s.cmd_stbd_n, tp.x(), tp.y(), tv.x(), tv.y(),
-                    (tp - s.true_pos).norm());
+                    (tp - s.true_pos).norm(), (s.est_pos - s.true_pos).norm());
       }
+    }
     const RunReport r = runner.report();
     ++out.runs;
     const bool ok = r.outcome == "completed" && r.docked.value_or(false) && r.dock_rel_speed_mps &&
@@ -123,11 +165,14 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
       ++out.docked;
       out.worst_rel_speed = std::max(out.worst_rel_speed, *r.dock_rel_speed_mps);
       out.worst_time_s = std::max(out.worst_time_s, r.sim_time_s);
-    } else {
-      std::printf("%s encounter %d: %s after %.0f s (range %.0f m, ship %.2f m/s turning %.2f deg/s, current %.2f m/s, %s)%s\n",
-                  vehicle.c_str(), k + 1, r.outcome.c_str(), r.sim_time_s, e.range_m, e.speed_mps, e.turn_dps,
-                  e.current_mps, e.side.c_str(),
-                  r.dock_rel_speed_mps ? (" rel speed " + std::to_string(*r.dock_rel_speed_mps)).c_str() : "");
+    }
+    if (!ok || std::getenv("GANNET_DOCK_ALL")) {
+      std::printf("%s encounter %d: %s %s after %.0f s (range %.0f m bearing %.0f deg, ship %.2f m/s heading %.0f deg turning %.2f deg/s, "
+                  "current %.2f m/s, %s)%s\n    %s\n",
+                  vehicle.c_str(), k + 1, ok ? "DOCKED" : "FAILED", r.outcome.c_str(), r.sim_time_s, e.range_m, math::rad_to_deg(e.bearing_rad),
+                  e.speed_mps, math::rad_to_deg(e.heading_rad), e.turn_dps, e.current_mps, e.side.c_str(),
+                  r.dock_rel_speed_mps ? (" contact speed " + std::to_string(*r.dock_rel_speed_mps)).c_str() : "",
+                  trace.summary().c_str());
     }
   }
   std::printf("%s%s: docked %d of %d encounters; worst contact speed %.3f m/s; slowest %.0f s\n", vehicle.c_str(),
