@@ -238,6 +238,10 @@ constexpr double kShipProcessIntensity = 0.05;
 /// bearing law matches must be steady. Measured over the 100-encounter envelope
 /// (docs/validation.md): q 0.001 docks the most on both vehicles; 0.01 loses DELFIM.
 constexpr double kMothershipProcessIntensity = 0.001;
+/// ... and tracked on a steady turn (track.target turn_rate_time_s): at that q a
+/// constant-velocity filter lags a mothership turning 1.5°/s at 1 m/s by ~4 m, so the vehicle
+/// held the estimated goal 1–2 m from her instead of 5 m off (docs/validation.md).
+constexpr double kMothershipTurnRateTime_s = 10.0;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -335,7 +339,7 @@ PrimitiveRegistry make_builtin() {
              {of_kind("target", ParamKind::TargetRef, "Target to dock with"),
               choice("side", {"port", "starboard"}, "", "Which side of the target to dock on"), target_timeout()},
              Lifecycle::Tasks, true,
-             {{"track.target", &tasks::TargetTracker::static_schema(), {}, {{"process_intensity", kMothershipProcessIntensity}}},
+             {{"track.target", &tasks::TargetTracker::static_schema(), {}, {{"process_intensity", kMothershipProcessIntensity}, {"turn_rate_time_s", kMothershipTurnRateTime_s}}},
               // The same stages as the thesis, with the constant-bearing velocity law: the
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "gannet/math/angles.hpp"
 #include "gannet/tasks/dlqr.hpp"
 
 namespace gannet::tasks {
@@ -18,6 +19,14 @@ const ParamSchema& DockingGuidance::static_schema() {
        "below this estimated platform speed its course (the goals' frame) is held: a slow vessel's estimated course is noise"},
       {"cb_bandwidth_per_s", ParamType::Real, "1/s", 0.1, 0.001, 10.0,
        "constant_bearing: rate the goal error decays at near the goal (U_a / Δ)"},
+      {"cb_integral_per_s2", ParamType::Real, "1/s^2", 0.0025, 0.0, 1.0,
+       "constant_bearing: integral gain on the goal error (bw^2/4, critically damped), so a steady error of the velocity flown "
+       "(the current estimate's, the speed loop's) is taken out instead of holding the vehicle off the goal; 0 = none"},
+      {"cb_integral_zone_m", ParamType::Real, "m", 10.0, 0.0, 1000.0,
+       "constant_bearing: the integral runs only while the goal error is below this (not on the way in)"},
+      {"cb_bias_limit_mps", ParamType::Real, "m/s", 0.5, 0.0, 10.0, "constant_bearing: bound on the integral's velocity"},
+      {"course_rate_time_s", ParamType::Real, "s", 10.0, 0.1, 1000.0,
+       "time constant of the platform's estimated turn rate, with which a goal off the platform is led (ω × offset)"},
       {"speed_law", ParamType::Text, "", std::string("lqr"), std::nullopt, std::nullopt,
        "lqr (surge acceleration from the LQR, stage speed as a limit) or thesis (stage speed held)"},
       {"astern_m", ParamType::Real, "m", 10.0, 0.0, 1000.0, "stage 1 goal: distance astern of the platform"},
@@ -70,6 +79,10 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   constant_bearing_ = param_text(p, "law", "lqr") == "constant_bearing";
   cb_bandwidth_ = param_real(p, "cb_bandwidth_per_s", cb_bandwidth_);
   course_min_speed_ = param_real(p, "course_min_speed_mps", course_min_speed_);
+  cb_integral_ = param_real(p, "cb_integral_per_s2", cb_integral_);
+  cb_zone_m_ = param_real(p, "cb_integral_zone_m", cb_zone_m_);
+  cb_bias_limit_ = param_real(p, "cb_bias_limit_mps", cb_bias_limit_);
+  course_rate_tau_s_ = param_real(p, "course_rate_time_s", course_rate_tau_s_);
   astern_m_ = param_real(p, "astern_m", astern_m_);
   lateral1_m_ = param_real(p, "approach_lateral_m", lateral1_m_);
   lateral2_m_ = param_real(p, "alongside_m", lateral2_m_);
@@ -106,6 +119,9 @@ void DockingGuidance::do_start(math::Time now) noexcept {
   done_raised_ = false;
   retries_ = 0;
   err_.setZero();
+  bias_.setZero();
+  course_rate_ = 0.0;
+  have_rate_course_ = false;
   cmd_ = {now};
 }
 
@@ -137,12 +153,33 @@ math::Vec3 DockingGuidance::docking_point(const math::Vec3& platform_pos, const 
   return p;
 }
 
-void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept {
+void DockingGuidance::update_course_rate(double dt_s) noexcept {
+  // The platform's turn rate from its estimated course, only while that course is measured
+  // (above course_min_speed_mps); it decays to 0 while the course is held.
+  if (dt_s <= 0.0) return;
+  const double a = 1.0 - std::exp(-dt_s / course_rate_tau_s_);
+  if (platform_vel_.head<2>().norm() > course_min_speed_) {
+    const double c = std::atan2(platform_vel_.y(), platform_vel_.x());
+    if (have_rate_course_) {
+      const double r = std::clamp(math::angle_difference(c, rate_course_) / dt_s, -kMaxCourseRate_rps, kMaxCourseRate_rps);
+      course_rate_ += a * (r - course_rate_);
+    }
+    rate_course_ = c;
+    have_rate_course_ = true;
+  } else {
+    course_rate_ -= a * course_rate_;
+    have_rate_course_ = false;
+  }
+}
+
+void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
   cmd_ = {now};
   if (!have_platform_) {
     set_health(HealthLevel::Degraded, "dock.no_platform", now);
     return;
   }
+  const double dt_s = std::chrono::duration<double>(dt).count();
+  update_course_rate(dt_s);
   const double course = course_of(platform_vel_);
   const math::Vec3 own_vel = own_.speed_mps * math::body_x_ned(own_.heading_rad, own_.pitch_rad);
   const math::Vec3 ev = platform_vel_ - own_vel;
@@ -184,7 +221,18 @@ void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept 
   if (constant_bearing_) {
     const double ua = std::max(margin_[si], 1e-3);
     const double delta = ua / cb_bandwidth_;
-    math::Vec3 vd = platform_vel_ + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
+    // The goal is a point of the platform's frame: it moves with the platform's velocity plus
+    // its turn carrying the goal's offset round (ω × r, ω positive clockwise from above).
+    const math::Vec3 offset = err_ + own_.pos_ned_m - platform_pos_;
+    const math::Vec3 goal_vel = platform_vel_ + course_rate_ * math::Vec3{-offset.y(), offset.x(), 0.0};
+    // Integral of the error near the goal: what the vehicle flies over the ground differs from
+    // what it is asked (the current estimate's error, the speed loop's), and the law's
+    // correction alone is capped at the stage's margin (0.1 m/s in the final approach).
+    if (cb_integral_ > 0.0 && dt_s > 0.0 && err_.norm() < cb_zone_m_) {
+      bias_ += cb_integral_ * dt_s * err_;
+      if (const double n = bias_.norm(); n > cb_bias_limit_) bias_ *= cb_bias_limit_ / n;
+    }
+    math::Vec3 vd = goal_vel + bias_ + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
     if (const double n = vd.norm(); n > max_speed_) vd *= max_speed_ / n;
     cmd_.valid = true;
     cmd_.has_velocity = true;
@@ -207,6 +255,7 @@ void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept 
 void DockingGuidance::do_snapshot(StateWriter& out) const {
   out.put(static_cast<int>(stage_)), out.put(retries_), out.put(done_raised_), out.put(last_course_);
   out.put(have_platform_), out.put_matrix(platform_pos_), out.put_matrix(platform_vel_), out.put_matrix(err_);
+  out.put_matrix(bias_), out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
 }
 
 RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
@@ -217,10 +266,17 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   const bool have_platform = in.flag();
   math::Vec3 pos, vel, err;
   in.matrix(pos), in.matrix(vel), in.matrix(err);
-  if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite()) in.reject();
+  math::Vec3 bias;
+  in.matrix(bias);
+  const double course_rate = in.real(), rate_course = in.real();
+  const bool have_rate_course = in.flag();
+  if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite() || !bias.allFinite() ||
+      !std::isfinite(course_rate) || !std::isfinite(rate_course))
+    in.reject();
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   stage_ = stage, retries_ = retries, done_raised_ = done_raised, last_course_ = last_course;
   have_platform_ = have_platform, platform_pos_ = pos, platform_vel_ = vel, err_ = err;
+  bias_ = bias, course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
   return RestoreResult::Ok;
 }
 

@@ -34,6 +34,10 @@ const ParamSchema& TargetTracker::static_schema() {
       {"range_sigma_fraction", ParamType::Real, "1", 0.0577, 0.0, 1.0,
        "range sigma is at most this fraction of the estimated range (0 = no bound)"},
       {"process_intensity", ParamType::Real, "m/s^1.5", 1.0, 1e-4, 1e3, "q of the constant-velocity model"},
+      {"turn_rate_time_s", ParamType::Real, "s", 0.0, 0.0, 1e4,
+       "range-angle: 0 = the constant-velocity model; > 0 the velocity turns in the prediction at the target's turn rate, "
+       "estimated from the filtered course with this time constant (a vessel on a steady turn is tracked without the "
+       "lag a constant-velocity filter has: a / omega_n^2, metres at a small q)"},
       {"initial_variance", ParamType::Real, "m^2", 1e5, 1.0, 1e10, "P0 = initial_variance * I"},
       {"rate_variance", ParamType::Real, "rad^2/s^2", 5.0, 1e-6, 1e4,
        "variance of the differentiated-angle pseudo-measurements (angle mode)"},
@@ -55,6 +59,7 @@ void TargetTracker::do_configure(const ParamSet& p) {
   sigma_a_ = param_real(p, "angle_sigma_rad", sigma_a_);
   range_fraction_ = param_real(p, "range_sigma_fraction", range_fraction_);
   q_ = param_real(p, "process_intensity", q_);
+  turn_tau_s_ = param_real(p, "turn_rate_time_s", turn_tau_s_);
   p0_ = param_real(p, "initial_variance", p0_);
   rate_var_ = param_real(p, "rate_variance", rate_var_);
 }
@@ -63,6 +68,8 @@ void TargetTracker::do_start(math::Time now) noexcept {
   queue_.clear();
   initialised_ = false;
   have_last_angles_ = false;
+  turn_rate_ = 0.0;
+  have_turn_course_ = false;
   t_ = now;
 }
 
@@ -77,6 +84,15 @@ void TargetTracker::predict_to(math::Time t) noexcept {
   if (mode_ == Mode::RangeAngle) {
     math::Mat<6, 6> f = math::Mat<6, 6>::Identity();
     f.topRightCorner<3, 3>() = dt * math::Mat3::Identity();
+    if (turn_rate_ != 0.0) {
+      // A steady turn: the horizontal velocity turns by ω dt, the position follows the mean of
+      // the two velocities (trapezoid; the arc's error is O((ω dt)²) of the step).
+      const double c = std::cos(turn_rate_ * dt), sn = std::sin(turn_rate_ * dt);
+      math::Mat3 rot = math::Mat3::Identity();
+      rot(0, 0) = c, rot(0, 1) = -sn, rot(1, 0) = sn, rot(1, 1) = c;
+      f.bottomRightCorner<3, 3>() = rot;
+      f.topRightCorner<3, 3>() = 0.5 * dt * (math::Mat3::Identity() + rot);
+    }
     x_ = f * x_;
     math::Mat<6, 6> q = math::Mat<6, 6>::Zero();
     for (int i = 0; i < 3; ++i) {
@@ -169,13 +185,33 @@ void TargetTracker::do_update(math::Time now, math::Duration /*dt*/) noexcept {
     else update_angles(o);
   }
   if (initialised_) predict_to(now);
+  if (initialised_ && mode_ == Mode::RangeAngle && turn_tau_s_ > 0.0) update_turn_rate(now);
   set_health(initialised_ ? HealthLevel::Ok : HealthLevel::Degraded, initialised_ ? "" : "tracker.no_contact", now);
+}
+
+void TargetTracker::update_turn_rate(math::Time now) noexcept {
+  // The course of the filtered velocity, differenced between updates and low-passed; below
+  // kTurnMinSpeed_mps the course is noise, and the rate decays to a straight line.
+  const double dt = have_turn_course_ ? math::to_seconds(now - turn_time_) : 0.0;
+  const double speed = x_.segment<2>(3).norm();
+  if (speed < kTurnMinSpeed_mps) {
+    if (dt > 0.0) turn_rate_ *= std::exp(-dt / turn_tau_s_);
+    have_turn_course_ = false;
+    return;
+  }
+  const double course = std::atan2(x_(4), x_(3));
+  if (have_turn_course_ && dt > 0.0) {
+    const double r = std::clamp(math::angle_difference(course, turn_course_) / dt, -kMaxTurnRate_rps, kMaxTurnRate_rps);
+    turn_rate_ += (1.0 - std::exp(-dt / turn_tau_s_)) * (r - turn_rate_);
+  }
+  if (!have_turn_course_ || dt > 0.0) turn_course_ = course, turn_time_ = now, have_turn_course_ = true;
 }
 
 void TargetTracker::do_snapshot(StateWriter& out) const {
   out.put(initialised_), out.put(t_), out.put_matrix(x_), out.put_matrix(p_), out.put_matrix(a_), out.put_matrix(pa_);
   out.put(have_last_angles_), out.put(last_obs_.stamp), out.put(last_obs_.range_m), out.put(last_obs_.bearing_rad);
   out.put(last_obs_.elevation_rad), out.put_matrix(last_obs_.own_pos_ned_m);
+  out.put(turn_rate_), out.put(have_turn_course_), out.put(turn_course_), out.put(turn_time_);
 }
 
 RestoreResult TargetTracker::do_restore(StateReader& in) noexcept {
@@ -193,13 +229,19 @@ RestoreResult TargetTracker::do_restore(StateReader& in) noexcept {
   last.bearing_rad = in.real();
   last.elevation_rad = in.real();
   in.matrix(last.own_pos_ned_m);
-  bool fits = x.allFinite() && p.allFinite() && a.allFinite() && pa.allFinite() && last.own_pos_ned_m.allFinite();
+  const double turn_rate = in.real();
+  const bool have_turn_course = in.flag();
+  const double turn_course = in.real();
+  const math::Time turn_time = in.time();
+  bool fits = std::isfinite(turn_rate) && std::isfinite(turn_course);
+  fits = fits = x.allFinite() && p.allFinite() && a.allFinite() && pa.allFinite() && last.own_pos_ned_m.allFinite();
   for (int i = 0; i < 6; ++i) fits = fits && p(i, i) >= 0.0;
   for (int i = 0; i < 4; ++i) fits = fits && pa(i, i) >= 0.0;
   if (!fits) in.reject();
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   initialised_ = initialised, t_ = t, x_ = x, p_ = p, a_ = a, pa_ = pa;
   have_last_angles_ = have_last, last_obs_ = last;
+  turn_rate_ = turn_rate, have_turn_course_ = have_turn_course, turn_course_ = turn_course, turn_time_ = turn_time;
   return RestoreResult::Ok;
 }
 

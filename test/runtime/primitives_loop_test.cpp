@@ -95,7 +95,8 @@ struct StageTrace {
   int changes = 0, retries = 0, last_stage = 0;
   double last_t_s = 0, closest_m = 1e18, closest_rel_mps = 0, nav_err_max_m = 0, speed_max_mps = 0, final_d_m = 0, final_rel_mps = 0;
   void add(const LoopSnapshot& s, const math::Vec2& ship_pos, const math::Vec2& ship_vel) {
-    const int st = std::clamp(s.dock_stage, 0, 4);
+    // The snapshot carries the stage only on the cycles the behaviour runs (its own period).
+    const int st = s.dock_stage == 0 ? last_stage : std::clamp(s.dock_stage, 1, 4);
     in_stage_s[st] += s.t_s - last_t_s;
     last_t_s = s.t_s;
     if (st != last_stage && last_stage != 0 && st != 0) {
@@ -135,7 +136,9 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
   for (int k = 0; k < n; ++k) {
     if (only != nullptr && ("," + std::string(only) + ",").find("," + std::to_string(k + 1) + ",") == std::string::npos) continue;
     const Encounter e = draw(static_cast<std::uint64_t>(k) + 1, v.vehicle->max_speed_mps());
-    const Loaded l = load(dock_plan(vehicle, e, as_contact));
+    Loaded l = load(dock_plan(vehicle, e, as_contact));
+    if (const char* nav = std::getenv("GANNET_DOCK_NAV"); nav && std::string(nav) == "ekf")  // experiments
+      l.vehicle.navigation = drivers::NavigationKind::CurrentEkf;
     EXPECT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
     if (!l.check.verified()) continue;
     SimOptions o = options_for(l, static_cast<std::uint64_t>(k) + 1);
@@ -152,9 +155,9 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
       ship.truth(s.t_s, tp, tv);
       if (!as_contact) trace.add(s, tp, tv);
       if (dbg && !as_contact && std::atoi(dbg) == k + 1 && runner.cycles() % (std::getenv("DBG_EVERY") ? std::strtoull(std::getenv("DBG_EVERY"), nullptr, 10) : 500u) == 0) {
-        std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f navErr %.2f\n", s.t_s, s.dock_stage,
+        std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f navErr %.2f est hdg %.0f cmd %.0f\n", s.t_s, s.dock_stage,
                     s.true_pos.x(), s.true_pos.y(), math::rad_to_deg(s.true_heading_rad), s.speed_mps, s.cmd_port_n, s.cmd_stbd_n, tp.x(), tp.y(), tv.x(), tv.y(),
-                    (tp - s.true_pos).norm(), (s.est_pos - s.true_pos).norm());
+                    (tp - s.true_pos).norm(), (s.est_pos - s.true_pos).norm(), math::rad_to_deg(s.est_heading_rad), math::rad_to_deg(s.heading_cmd_rad));
       }
     }
     const RunReport r = runner.report();

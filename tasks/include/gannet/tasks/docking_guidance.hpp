@@ -33,7 +33,11 @@ namespace gannet::tasks {
 /// control": the rendezvous law, as for underway replenishment): a velocity over the
 /// ground v_d = v_platform + U_a · e / √(|e|² + Δ²), U_a the stage's speed margin, Δ = U_a /
 /// cb_bandwidth_per_s (so near the goal the error decays at that rate at every stage), |v_d|
-/// capped at max_speed_mps. It asks for no more turn than the hull's course loop gives: the
+/// capped at max_speed_mps. Two terms make it hold a goal it is already near: the goal's own
+/// velocity includes the platform's turn (estimated course rate ω, v_goal = v_platform + ω × r
+/// with r the goal's offset from the platform), and an integral of the goal error inside
+/// cb_integral_zone_m (gain cb_integral_per_s2, bounded by cb_bias_limit_mps) takes out a steady
+/// difference between the velocity asked and the one flown over the ground. It asks for no more turn than the hull's course loop gives: the
 /// LQR's gains (designed for the thesis's 20 m/s vehicle turning at 0.5 rad/s) saturate a
 /// surface vehicle's turn rate far from the goal and drive its heading loop into a limit cycle
 /// (docs/validation.md, docking envelope).
@@ -74,11 +78,13 @@ class DockingGuidance final : public SystemTask {
   void do_configure(const ParamSet& p) override;
   void do_start(math::Time now) noexcept override;
   void do_update(math::Time now, math::Duration dt) noexcept override;
-  std::uint32_t do_state_version() const noexcept override { return 1; }
+  std::uint32_t do_state_version() const noexcept override { return 2; }
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
   math::Vec3 goal_for(Stage s, const math::Vec3& pos, double course) const noexcept;
   double course_of(const math::Vec3& vel) const noexcept;
+  void update_course_rate(double dt_s) noexcept;
+  static constexpr double kMaxCourseRate_rps = 0.2;
 
   double side_ = 1.0;  // +1 starboard of the platform, −1 port
   double astern_m_ = 10.0;
@@ -100,6 +106,14 @@ class DockingGuidance final : public SystemTask {
   bool constant_bearing_ = false;
   double cb_bandwidth_ = 0.1;
   double course_min_speed_ = 0.3;
+  double cb_integral_ = 0.0025;
+  double cb_zone_m_ = 10.0;
+  double cb_bias_limit_ = 0.5;
+  double course_rate_tau_s_ = 10.0;
+  math::Vec3 bias_ = math::Vec3::Zero();
+  double course_rate_ = 0.0;
+  double rate_course_ = 0.0;
+  bool have_rate_course_ = false;
   math::Mat<3, 6> k_[4];
   math::KinematicState3D own_{};
   math::Vec3 platform_pos_ = math::Vec3::Zero();

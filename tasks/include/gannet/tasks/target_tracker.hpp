@@ -37,6 +37,10 @@ TargetObservation observe(const math::Vec3& own_ned, const math::Vec3& target_ne
 /// mode "angle": the 4-state filter x = [α, β, α̇, β̇] with the angles and their numerical
 /// derivatives as measurements (seed 002 eq. 2.20 and appendix C, R = diag(σα², σβ², 5, 5)).
 ///
+/// With turn_rate_time_s > 0 the prediction turns the horizontal velocity at the estimated turn
+/// rate (the filtered course's rate, low-passed), a coordinated-turn model with the rate as a
+/// slow input: a constant-velocity filter with the small q that a steady velocity estimate
+/// needs lags a turning vessel by a / ω_n² (4 m for a mothership turning 1.5°/s at 1 m/s).
 /// Initialised from the first observation (velocity 0, P0 = p0·I). observe() queues an
 /// observation (up to 16 per period); update(now) processes them in order and predicts to now.
 /// noexcept and allocation-free after configure().
@@ -61,6 +65,9 @@ class TargetTracker final : public SystemTask {
   /// Angle-only mode: [α, β, α̇, β̇].
   const math::Vec4& angles() const noexcept { return a_; }
   math::Time time() const noexcept { return t_; }
+  /// Range-angle mode with turn_rate_time_s > 0: the estimated turn rate (rad/s, positive
+  /// clockwise from above, NED); 0 otherwise.
+  double turn_rate_rps() const noexcept { return turn_rate_; }
 
  private:
   math::Diagnostics do_validate(const ParamSet& p) const override;
@@ -70,7 +77,10 @@ class TargetTracker final : public SystemTask {
   void predict_to(math::Time t) noexcept;
   void update_cartesian(const TargetObservation& o) noexcept;
   void update_angles(const TargetObservation& o) noexcept;
-  std::uint32_t do_state_version() const noexcept override { return 1; }
+  void update_turn_rate(math::Time now) noexcept;
+  static constexpr double kTurnMinSpeed_mps = 0.3;
+  static constexpr double kMaxTurnRate_rps = 0.1;
+  std::uint32_t do_state_version() const noexcept override { return 2; }
   /// The filter's state and covariance (and the angles filter's), its time and the last
   /// observation; observations still queued are not kept (the next ones come from the sensor).
   void do_snapshot(StateWriter& out) const override;
@@ -83,6 +93,11 @@ class TargetTracker final : public SystemTask {
   double q_ = 1.0;
   double p0_ = 1e5;
   double rate_var_ = 5.0;
+  double turn_tau_s_ = 0.0;
+  double turn_rate_ = 0.0;
+  bool have_turn_course_ = false;
+  double turn_course_ = 0.0;
+  math::Time turn_time_{};
   math::StaticRing<TargetObservation, 16> queue_;
   bool initialised_ = false;
   math::Time t_{};
