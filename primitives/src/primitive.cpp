@@ -242,6 +242,10 @@ constexpr double kMothershipProcessIntensity = 0.001;
 /// constant-velocity filter lags a mothership turning 1.5°/s at 1 m/s by ~4 m, so the vehicle
 /// held the estimated goal 1–2 m from her instead of 5 m off (docs/validation.md).
 constexpr double kMothershipTurnRateTime_s = 10.0;
+/// Dock declares contact once inside 0.2 m and 0.2 m/s for this long: on the first sample
+/// inside, the vehicle was as often swinging through the point (true contact speeds
+/// 0.20–0.28 m/s, docs/validation.md).
+constexpr double kDockDwell_s = 3.0;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -343,7 +347,7 @@ PrimitiveRegistry make_builtin() {
               // The same stages as the thesis, with the constant-bearing velocity law: the
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
-              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}}}},
+              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
              {of_kind("target", ParamKind::TargetRef, "Target to intercept"),

@@ -76,6 +76,7 @@ class VelocityReference {
     g.stamp = now;
     g.mode = GuidanceCommand::Mode::Setpoint;
     g.heading_rad = heading_;
+    g.yaw_rate_ff_rps = c.yaw_rate_rps;  // the rate the demand turns at (a turning platform's)
     g.speed_mps = speed;
     return g;
   }
@@ -119,7 +120,9 @@ class TargetBehaviour : public Behaviour {
     } else {
       if (!tracker_.running()) tracker_.start(in.now);
       tasks::TargetObservation obs;
+      const math::Vec3 own = relative_own(in);
       while (source_->observe(in.now, *in.nav, obs)) {
+        obs.own_pos_ned_m = own;
         tracker_.push(obs);
         last_obs_ = in.step_time_s;
         seen_ = true;
@@ -135,6 +138,25 @@ class TargetBehaviour : public Behaviour {
       return false;
     }
     return true;
+  }
+
+  /// Where the own vehicle is for a target it measures itself (range and bearing): its
+  /// navigation's velocity integrated, pulled to the navigated position over kRelativeTime_s.
+  /// The target is placed from it and the laws steer from it, so the navigation's fast position
+  /// noise (GPS steps through a filter) cancels out of the relative geometry instead of moving
+  /// the goal error; its slow drift is common to both. A tracked target (a contact, absolute
+  /// positions) is steered from the navigated position.
+  math::Vec3 relative_own(const BehaviourInput& in) noexcept {
+    const math::Vec2 nav = in.nav->pos_ned_m;
+    if (!have_rel_own_) rel_own_ = nav, have_rel_own_ = true;
+    else rel_own_ += in.dt_s * in.nav->vel_ned_mps + std::min(1.0, in.dt_s / kRelativeTime_s) * (nav - rel_own_);
+    return {rel_own_.x(), rel_own_.y(), 0.0};
+  }
+  /// The own position the laws use (see relative_own).
+  math::NavState own_nav(const math::NavState& nav) const noexcept {
+    math::NavState n = nav;
+    if (!tracked_ && have_rel_own_) n.pos_ned_m = rel_own_;
+    return n;
   }
 
   bool ok_ = false;
@@ -153,7 +175,14 @@ class TargetBehaviour : public Behaviour {
  private:
   std::array<tasks::SystemTask*, 2> tasks_{};
   std::size_t task_count_ = 0;
+  static constexpr double kRelativeTime_s = 60.0;
+  math::Vec2 rel_own_ = math::Vec2::Zero();
+  bool have_rel_own_ = false;
+
+ protected:
   bool tracked_ = false;
+
+ private:
   double timeout_s_;
   double silence_from_s_ = 0;  ///< step time from which a never-reported target counts as silent
   double last_obs_ = 0.0;
@@ -219,7 +248,7 @@ class Dock final : public TargetBehaviour {
     tasks::TurnRateCommand c;
     double speed = 0.0;
     if (have_target_) {
-      law_.set_own(kinematic(*in.nav));
+      law_.set_own(kinematic(own_nav(*in.nav)));
       law_.set_platform(target_pos_, target_vel_);
       law_.update(in.now, seconds(in.dt_s));
       c = law_.command();

@@ -40,6 +40,8 @@ const ParamSchema& DockingGuidance::static_schema() {
       {"alongside_switch_m", ParamType::Real, "m", 1.0, 0.01, 100.0, "stage 2 → 3 when the goal error is below this"},
       {"dock_radius_m", ParamType::Real, "m", 0.2, 0.01, 10.0, "stage 3 → docked inside this distance of the docking point"},
       {"dock_relative_speed_mps", ParamType::Real, "m/s", 0.2, 0.01, 10.0, "... and below this relative speed"},
+      {"dock_dwell_s", ParamType::Real, "s", 0.0, 0.0, 600.0,
+       "stage 3 → docked only once both docking conditions have held this long (0 = at once, as seed 002)"},
       {"undock_distance_m", ParamType::Real, "m", 2.0, 0.05, 100.0, "docked → stage 3 beyond this distance"},
       {"retry_distance_m", ParamType::Real, "m", 40.0, 1.0, 1e4,
        "stage 2/3 → stage 1 beyond this goal error (above the 18 m jump of the goal at the stage 1 → 2 switch)"},
@@ -94,6 +96,7 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   switch2_m_ = param_real(p, "alongside_switch_m", switch2_m_);
   dock_radius_m_ = param_real(p, "dock_radius_m", dock_radius_m_);
   dock_speed_mps_ = param_real(p, "dock_relative_speed_mps", dock_speed_mps_);
+  dwell_s_ = param_real(p, "dock_dwell_s", dwell_s_);
   undock_m_ = param_real(p, "undock_distance_m", undock_m_);
   retry_m_ = param_real(p, "retry_distance_m", retry_m_);
   max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
@@ -120,6 +123,7 @@ void DockingGuidance::do_start(math::Time now) noexcept {
   retries_ = 0;
   err_.setZero();
   bias_.setZero();
+  held_s_ = 0.0;
   course_rate_ = 0.0;
   have_rate_course_ = false;
   cmd_ = {now};
@@ -196,7 +200,10 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
       else if (dist > retry_m_) stage_ = Stage::Approach;
       break;
     case Stage::Final:
-      if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_) stage_ = Stage::Docked;
+      // Held for dock_dwell_s: one sample inside both bounds is a swing through the point as
+      // often as a match of the platform's motion.
+      held_s_ = dist < dock_radius_m_ && ev.norm() < dock_speed_mps_ ? held_s_ + dt_s : 0.0;
+      if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_ && held_s_ >= dwell_s_) stage_ = Stage::Docked;
       else if (dist > retry_m_) stage_ = Stage::Approach;
       break;
     case Stage::Docked:
@@ -238,6 +245,8 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
     cmd_.has_velocity = true;
     cmd_.velocity_ned_mps = vd;
     cmd_.speed_mps = vd.norm();
+    // Alongside a turning platform the demand turns with her: the heading loop's feed-forward.
+    cmd_.yaw_rate_rps = course_rate_;
     return;
   }
   const math::Mat3 c = math::ned_to_body_3d(own_.heading_rad, own_.pitch_rad);
@@ -255,7 +264,7 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
 void DockingGuidance::do_snapshot(StateWriter& out) const {
   out.put(static_cast<int>(stage_)), out.put(retries_), out.put(done_raised_), out.put(last_course_);
   out.put(have_platform_), out.put_matrix(platform_pos_), out.put_matrix(platform_vel_), out.put_matrix(err_);
-  out.put_matrix(bias_), out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
+  out.put_matrix(bias_), out.put(held_s_), out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
 }
 
 RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
@@ -268,6 +277,7 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   in.matrix(pos), in.matrix(vel), in.matrix(err);
   math::Vec3 bias;
   in.matrix(bias);
+  const double held = in.real();
   const double course_rate = in.real(), rate_course = in.real();
   const bool have_rate_course = in.flag();
   if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite() || !bias.allFinite() ||
@@ -276,7 +286,7 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   stage_ = stage, retries_ = retries, done_raised_ = done_raised, last_course_ = last_course;
   have_platform_ = have_platform, platform_pos_ = pos, platform_vel_ = vel, err_ = err;
-  bias_ = bias, course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
+  bias_ = bias, held_s_ = std::isfinite(held) ? held : 0.0, course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
   return RestoreResult::Ok;
 }
 
