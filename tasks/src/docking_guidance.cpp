@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <cstdio>
+#include <cstdlib>
 
 #include "gannet/math/angles.hpp"
 #include "gannet/tasks/dlqr.hpp"
@@ -235,11 +237,17 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
     // Integral of the error near the goal: what the vehicle flies over the ground differs from
     // what it is asked (the current estimate's error, the speed loop's), and the law's
     // correction alone is capped at the stage's margin (0.1 m/s in the final approach).
+    // It is kept in the platform's frame (ahead, right): alongside, the vehicle heads as she
+    // does, and the steady errors of its heading and speed loops turn with her.
+    const double cc = std::cos(course), sc = std::sin(course);
     if (cb_integral_ > 0.0 && dt_s > 0.0 && err_.norm() < cb_zone_m_) {
-      bias_ += cb_integral_ * dt_s * err_;
+      bias_ += cb_integral_ * dt_s * math::Vec3{cc * err_.x() + sc * err_.y(), -sc * err_.x() + cc * err_.y(), 0.0};
       if (const double n = bias_.norm(); n > cb_bias_limit_) bias_ *= cb_bias_limit_ / n;
     }
-    math::Vec3 vd = goal_vel + bias_ + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
+    const math::Vec3 bias_ned{cc * bias_.x() - sc * bias_.y(), sc * bias_.x() + cc * bias_.y(), 0.0};
+    if (std::getenv("DOCKDBG") && (dbg_n_++ % 20) == 0)
+      std::fprintf(stderr, "G st %d e %.2f %.2f |e| %.2f ev %.2f bias %.2f %.2f w %.4f pv %.2f %.2f own v %.2f\n", static_cast<int>(stage_), err_.x(), err_.y(), err_.norm(), ev.norm(), bias_.x(), bias_.y(), course_rate_, platform_vel_.x(), platform_vel_.y(), own_.speed_mps);
+    math::Vec3 vd = goal_vel + bias_ned + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
     if (const double n = vd.norm(); n > max_speed_) vd *= max_speed_ / n;
     cmd_.valid = true;
     cmd_.has_velocity = true;

@@ -98,6 +98,7 @@ class DockingGuidance final : public SystemTask {
   double dock_radius_m_ = 0.2;
   double dock_speed_mps_ = 0.2;
   double dwell_s_ = 0.0;
+  mutable long dbg_n_ = 0;
   double held_s_ = 0.0;
   double undock_m_ = 2.0;
   double retry_m_ = 40.0;
