@@ -241,7 +241,7 @@ constexpr double kMothershipProcessIntensity = 0.001;
 /// ... and tracked on a steady turn (track.target turn_rate_time_s): at that q a
 /// constant-velocity filter lags a mothership turning 1.5°/s at 1 m/s by ~4 m, so the vehicle
 /// held the estimated goal 1–2 m from her instead of 5 m off (docs/validation.md).
-constexpr double kMothershipTurnRateTime_s = 10.0;
+constexpr double kMothershipTurnRateTime_s = 60.0;
 /// Dock declares contact once inside 0.2 m and 0.2 m/s for this long: on the first sample
 /// inside, the vehicle was as often swinging through the point (true contact speeds
 /// 0.20–0.28 m/s, docs/validation.md).

@@ -243,6 +243,10 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
     if (cb_integral_ > 0.0 && dt_s > 0.0 && err_.norm() < cb_zone_m_) {
       bias_ += cb_integral_ * dt_s * math::Vec3{cc * err_.x() + sc * err_.y(), -sc * err_.x() + cc * err_.y(), 0.0};
       if (const double n = bias_.norm(); n > cb_bias_limit_) bias_ *= cb_bias_limit_ / n;
+    } else if (dt_s > 0.0) {
+      // Out of the zone the integral is no longer the error it learnt: held, it would push the
+      // vehicle away at more than the final stage's margin. It fades instead.
+      bias_ *= std::exp(-dt_s * cb_bandwidth_);
     }
     const math::Vec3 bias_ned{cc * bias_.x() - sc * bias_.y(), sc * bias_.x() + cc * bias_.y(), 0.0};
     if (std::getenv("DOCKDBG") && (dbg_n_++ % 20) == 0)
