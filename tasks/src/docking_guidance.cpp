@@ -126,6 +126,7 @@ void DockingGuidance::do_start(math::Time now) noexcept {
   err_.setZero();
   bias_.setZero();
   held_s_ = 0.0;
+  held_err_.setZero();
   course_rate_ = 0.0;
   have_rate_course_ = false;
   cmd_ = {now};
@@ -204,9 +205,21 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
     case Stage::Final:
       // Held for dock_dwell_s: one sample inside both bounds is a swing through the point as
       // often as a match of the platform's motion.
-      held_s_ = dist < dock_radius_m_ && ev.norm() < dock_speed_mps_ ? held_s_ + dt_s : 0.0;
-      if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_ && held_s_ >= dwell_s_) stage_ = Stage::Docked;
-      else if (dist > retry_m_) stage_ = Stage::Approach;
+      if (dwell_s_ <= 0.0) {
+        if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_) stage_ = Stage::Docked;
+      } else {
+        // The relative speed over the dwell from the goal error's change, not the own
+        // velocity estimate: the error is the measured relative geometry, while a velocity
+        // estimate can carry a bias of the docking tolerance's size (DELFIM's complementary
+        // filter reads 0.1–0.3 m/s fast alongside, docs/validation.md).
+        if (dist >= dock_radius_m_) held_s_ = 0.0, held_err_ = err_;
+        else if (held_s_ <= 0.0) held_s_ = 1e-9, held_err_ = err_;
+        else held_s_ += dt_s;
+        const bool slow = (err_ - held_err_).norm() < dock_speed_mps_ * held_s_;
+        if (dist < dock_radius_m_ && held_s_ >= dwell_s_ && slow) stage_ = Stage::Docked;
+        else if (held_s_ >= dwell_s_ && !slow) held_s_ = 0.0;  // swinging through: start again
+      }
+      if (stage_ == Stage::Final && dist > retry_m_) stage_ = Stage::Approach;
       break;
     case Stage::Docked:
       if (dist > undock_m_) stage_ = Stage::Final;
@@ -276,7 +289,7 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
 void DockingGuidance::do_snapshot(StateWriter& out) const {
   out.put(static_cast<int>(stage_)), out.put(retries_), out.put(done_raised_), out.put(last_course_);
   out.put(have_platform_), out.put_matrix(platform_pos_), out.put_matrix(platform_vel_), out.put_matrix(err_);
-  out.put_matrix(bias_), out.put(held_s_), out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
+  out.put_matrix(bias_), out.put(held_s_), out.put_matrix(held_err_), out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
 }
 
 RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
@@ -290,6 +303,8 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   math::Vec3 bias;
   in.matrix(bias);
   const double held = in.real();
+  math::Vec3 held_err;
+  in.matrix(held_err);
   const double course_rate = in.real(), rate_course = in.real();
   const bool have_rate_course = in.flag();
   if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite() || !bias.allFinite() ||
@@ -298,7 +313,7 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   stage_ = stage, retries_ = retries, done_raised_ = done_raised, last_course_ = last_course;
   have_platform_ = have_platform, platform_pos_ = pos, platform_vel_ = vel, err_ = err;
-  bias_ = bias, held_s_ = std::isfinite(held) ? held : 0.0, course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
+  bias_ = bias, held_s_ = std::isfinite(held) && held_err.allFinite() ? held : 0.0, held_err_ = held_err, course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
   return RestoreResult::Ok;
 }
 

@@ -20,8 +20,9 @@ namespace gannet::tasks {
 ///   2 Alongside: goal abeam, `alongside_m` to the side; same weights; speed ≤ platform + 1 m/s.
 ///                → 3 when |e| < alongside_switch_m (1 m).
 ///   3 Final:     goal = the docking point; Q = diag(10·I, 500·I) (1 : 50); speed ≤ platform + 0.1.
-///                → 4 when |e| < dock_radius_m (0.2 m) and |ė| < dock_relative_speed_mps, both
-///                held for dock_dwell_s (default 0: at once).
+///                → 4 when |e| < dock_radius_m (0.2 m) and |ė| < dock_relative_speed_mps; with
+///                dock_dwell_s > 0, when |e| has stayed below the radius that long and e moved
+///                by less than dock_relative_speed_mps × the time (ė from the measured geometry).
 ///   4 Docked:    Q = diag(1·I, 500·I) (1 : 500); event Done "dock.docked" (once);
 ///                back to 3 (health Degraded "dock.lost") if |e| > undock_distance_m.
 ///   From 2 or 3 back to 1 (Degraded "dock.retry") if |e| > retry_distance_m: the platform
@@ -100,6 +101,7 @@ class DockingGuidance final : public SystemTask {
   double dwell_s_ = 0.0;
   mutable long dbg_n_ = 0;
   double held_s_ = 0.0;
+  math::Vec3 held_err_ = math::Vec3::Zero();
   double undock_m_ = 2.0;
   double retry_m_ = 40.0;
   double max_rate_ = 0.5;
