@@ -246,6 +246,11 @@ constexpr double kMothershipTurnRateTime_s = 60.0;
 /// inside, the vehicle was as often swinging through the point (true contact speeds
 /// 0.20–0.28 m/s, docs/validation.md).
 constexpr double kDockDwell_s = 3.0;
+/// ... and goes back to the alongside stage when set more than this off the docking point
+/// (twice the 5 m the goal moves at the alongside → final switch, so the switch itself never
+/// undoes it): the final stage's 0.1 m/s margin cannot bring back a vehicle that a current
+/// estimate's error carried away (DELFIM with its complementary filter, docs/validation.md).
+constexpr double kDockFallback_m = 10.0;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -347,7 +352,7 @@ PrimitiveRegistry make_builtin() {
               // The same stages as the thesis, with the constant-bearing velocity law: the
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
-              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}}}},
+              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
              {of_kind("target", ParamKind::TargetRef, "Target to intercept"),

@@ -45,6 +45,9 @@ const ParamSchema& DockingGuidance::static_schema() {
       {"dock_dwell_s", ParamType::Real, "s", 0.0, 0.0, 600.0,
        "stage 3 → docked only once both docking conditions have held this long (0 = at once, as seed 002)"},
       {"undock_distance_m", ParamType::Real, "m", 2.0, 0.05, 100.0, "docked → stage 3 beyond this distance"},
+      {"final_fallback_m", ParamType::Real, "m", 0.0, 0.0, 1000.0,
+       "stage 3 → stage 2 beyond this goal error (0 = never): the final approach's 0.1 m/s margin cannot bring back a "
+       "vehicle set off by more than it"},
       {"retry_distance_m", ParamType::Real, "m", 40.0, 1.0, 1e4,
        "stage 2/3 → stage 1 beyond this goal error (above the 18 m jump of the goal at the stage 1 → 2 switch)"},
       {"max_turn_rate_rps", ParamType::Real, "rad/s", 0.5, 0.01, 10.0, "bound on |(q, r)|"},
@@ -99,6 +102,7 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   dock_radius_m_ = param_real(p, "dock_radius_m", dock_radius_m_);
   dock_speed_mps_ = param_real(p, "dock_relative_speed_mps", dock_speed_mps_);
   dwell_s_ = param_real(p, "dock_dwell_s", dwell_s_);
+  fallback_m_ = param_real(p, "final_fallback_m", fallback_m_);
   undock_m_ = param_real(p, "undock_distance_m", undock_m_);
   retry_m_ = param_real(p, "retry_distance_m", retry_m_);
   max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
@@ -220,6 +224,7 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
         else if (held_s_ >= dwell_s_ && !slow) held_s_ = 0.0;  // swinging through: start again
       }
       if (stage_ == Stage::Final && dist > retry_m_) stage_ = Stage::Approach;
+      else if (stage_ == Stage::Final && fallback_m_ > 0.0 && dist > fallback_m_) stage_ = Stage::Alongside;
       break;
     case Stage::Docked:
       if (dist > undock_m_) stage_ = Stage::Final;

@@ -25,6 +25,7 @@ namespace gannet::tasks {
 ///                by less than dock_relative_speed_mps × the time (ė from the measured geometry).
 ///   4 Docked:    Q = diag(1·I, 500·I) (1 : 500); event Done "dock.docked" (once);
 ///                back to 3 (health Degraded "dock.lost") if |e| > undock_distance_m.
+///   From 3 back to 2 if |e| > final_fallback_m (default 0: never).
 ///   From 2 or 3 back to 1 (Degraded "dock.retry") if |e| > retry_distance_m: the platform
 ///   turned away or the estimate jumped.
 /// R = control_weight·I, discrete design period lqr_period_s (seed 002: Ts = 1 s, R = 0.1 I).
@@ -99,6 +100,7 @@ class DockingGuidance final : public SystemTask {
   double dock_radius_m_ = 0.2;
   double dock_speed_mps_ = 0.2;
   double dwell_s_ = 0.0;
+  double fallback_m_ = 0.0;
   mutable long dbg_n_ = 0;
   double held_s_ = 0.0;
   math::Vec3 held_err_ = math::Vec3::Zero();
