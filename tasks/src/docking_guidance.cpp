@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <cstdio>
-#include <cstdlib>
 
 #include "gannet/math/angles.hpp"
 #include "gannet/tasks/dlqr.hpp"
@@ -267,8 +265,6 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
       bias_ *= std::exp(-dt_s * cb_bandwidth_);
     }
     const math::Vec3 bias_ned{cc * bias_.x() - sc * bias_.y(), sc * bias_.x() + cc * bias_.y(), 0.0};
-    if (std::getenv("DOCKDBG") && (dbg_n_++ % 20) == 0)
-      std::fprintf(stderr, "G st %d e %.2f %.2f |e| %.2f ev %.2f bias %.2f %.2f w %.4f pv %.2f %.2f own v %.2f\n", static_cast<int>(stage_), err_.x(), err_.y(), err_.norm(), ev.norm(), bias_.x(), bias_.y(), course_rate_, platform_vel_.x(), platform_vel_.y(), own_.speed_mps);
     math::Vec3 vd = goal_vel + bias_ned + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
     if (const double n = vd.norm(); n > max_speed_) vd *= max_speed_ / n;
     cmd_.valid = true;
@@ -294,7 +290,8 @@ void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
 void DockingGuidance::do_snapshot(StateWriter& out) const {
   out.put(static_cast<int>(stage_)), out.put(retries_), out.put(done_raised_), out.put(last_course_);
   out.put(have_platform_), out.put_matrix(platform_pos_), out.put_matrix(platform_vel_), out.put_matrix(err_);
-  out.put_matrix(bias_), out.put(held_s_), out.put_matrix(held_err_), out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
+  out.put_matrix(bias_), out.put(held_s_), out.put_matrix(held_err_);
+  out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
 }
 
 RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
@@ -318,7 +315,8 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   stage_ = stage, retries_ = retries, done_raised_ = done_raised, last_course_ = last_course;
   have_platform_ = have_platform, platform_pos_ = pos, platform_vel_ = vel, err_ = err;
-  bias_ = bias, held_s_ = std::isfinite(held) && held_err.allFinite() ? held : 0.0, held_err_ = held_err, course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
+  bias_ = bias, held_s_ = std::isfinite(held) && held_err.allFinite() ? held : 0.0, held_err_ = held_err;
+  course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
   return RestoreResult::Ok;
 }
 

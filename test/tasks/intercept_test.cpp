@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "alloc_counter.hpp"
@@ -165,6 +166,38 @@ TEST(TargetTracker, RangeAngleFilterIsConsistent) {
   EXPECT_LT(nees, 7.0);
 }
 
+// A mothership on a steady 1.5°/s turn at 1 m/s, seen from 5 m with dock's small process
+// noise (q = 0.001) and the range error the sensor has there (±0.5 m, 10 % of the range): the
+// constant-velocity filter lags her by a / ω_n² (metres); with the turn model (turn_rate_time_s)
+// the velocity turns in the prediction and the lag goes. Largest error after 400 s, measured:
+// 1.68 m and 0.16 m.
+TEST(TargetTracker, TurnModelTracksASteadyTurnWithoutTheConstantVelocityLag) {
+  const double w = math::deg_to_rad(1.5), u = 1.0, radius = u / w;
+  auto truth = [&](double t) { return Vec3{radius * std::sin(w * t), radius * (1.0 - std::cos(w * t)), 0.0}; };
+  double err[2] = {0, 0};
+  for (int model = 0; model < 2; ++model) {
+    math::Rng rng(5, 1);
+    TargetTracker t;
+    ASSERT_TRUE(t.configure({{"process_intensity", 1e-3}, {"turn_rate_time_s", model == 0 ? 0.0 : 60.0}}).empty());
+    t.start(math::Time{});
+    for (int k = 0; k <= 6000; ++k) {
+      const double ts = 0.1 * k;
+      const math::Time now = math::time_at(ts);
+      const Vec3 target = truth(ts);
+      const Vec3 own = target + Vec3{5.0 * std::sin(w * ts), -5.0 * std::cos(w * ts), 0.0};  // 5 m abeam
+      TargetObservation o = observe(own, target, now);
+      o.range_m += std::clamp(10.0 * rng.normal(), -0.5, 0.5);
+      o.bearing_rad += math::deg_to_rad(1.0) * rng.normal();
+      t.push(o);
+      t.update(now, std::chrono::milliseconds(100));
+      if (ts >= 400.0) err[model] = std::max(err[model], (t.position_ned_m() - target).norm());
+    }
+    if (model == 1) EXPECT_NEAR(t.turn_rate_rps(), w, 0.1 * w);
+  }
+  EXPECT_GT(err[0], 1.0);  // the constant-velocity lag this model is for
+  EXPECT_LT(err[1], 0.3);  // the docking tolerance's scale
+}
+
 TEST(TargetTracker, AngleOnlyFilterEstimatesTheLineOfSightRate) {
   TargetTracker t;
   ASSERT_TRUE(t.configure({{"mode", std::string("angle")}}).empty());
@@ -254,6 +287,39 @@ TEST(DockingGuidance, ConstantBearingAsksForThePlatformsVelocityPlusTheMarginTow
   const Vec3 e = Vec3{100.0, -5.0, 0.0} - own.pos_ned_m;
   const Vec3 expected = pv + 1.0 / std::sqrt(e.squaredNorm() + 10.0 * 10.0) * e;  // stage 2: margin 1, Δ 10 m
   EXPECT_NEAR((c.velocity_ned_mps - expected).norm(), 0.0, 1e-9);
+}
+
+// With dock_dwell_s the contact is declared only once the vehicle has stayed inside the
+// radius for the dwell and the goal error moved by less than the relative-speed bound times
+// that time; swinging through the point at 0.3 m/s does not dock, holding it does.
+TEST(DockingGuidance, DwellDocksOnAHeldPointNotOnASwingThroughIt) {
+  DockingGuidance d;
+  ASSERT_TRUE(d.configure({{"law", std::string("constant_bearing")}, {"dock_dwell_s", 3.0}}).empty());
+  d.start(math::Time{});
+  const Vec3 pv{1.0, 0.0, 0.0};
+  math::KinematicState3D own;
+  own.speed_mps = 1.0;
+  auto step = [&](double t_s, const Vec3& rel) {  // rel: own position minus the platform's
+    const Vec3 pp = pv * t_s;
+    own.pos_ned_m = pp + rel;
+    d.set_own(own);
+    d.set_platform(pp, pv);
+    d.update(math::time_at(t_s), std::chrono::milliseconds(100));
+  };
+  // Stage 1 goal (10 m astern, 20 m to starboard), then stage 2's (5 m abeam), then final.
+  step(0.0, {-10.0, 20.0, 0.0});
+  step(0.1, {0.0, 5.0, 0.0});
+  step(0.2, {0.0, 0.5, 0.0});
+  ASSERT_EQ(d.stage(), DockingGuidance::Stage::Final);
+  // Through the point at 0.3 m/s across: inside 0.2 m for 1.3 s, never docked.
+  double t = 0.3;
+  for (double y = 0.5; y > -0.5; y -= 0.03, t += 0.1) step(t, {0.0, y, 0.0});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Final);
+  // Held 0.1 m off, creeping at 0.02 m/s: docked after 3 s, not before.
+  for (int k = 0; k < 29; ++k, t += 0.1) step(t, {0.0, 0.1 - 0.002 * k, 0.0});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Final);
+  for (int k = 0; k < 3; ++k, t += 0.1) step(t, {0.0, 0.04, 0.0});
+  EXPECT_EQ(d.stage(), DockingGuidance::Stage::Docked);
 }
 
 TEST(DockingGuidance, ValidatesSideAndSpeedLaw) {

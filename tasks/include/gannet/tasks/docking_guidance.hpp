@@ -101,7 +101,6 @@ class DockingGuidance final : public SystemTask {
   double dock_speed_mps_ = 0.2;
   double dwell_s_ = 0.0;
   double fallback_m_ = 0.0;
-  mutable long dbg_n_ = 0;
   double held_s_ = 0.0;
   math::Vec3 held_err_ = math::Vec3::Zero();
   double undock_m_ = 2.0;
