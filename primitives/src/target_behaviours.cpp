@@ -237,6 +237,10 @@ class Dock final : public TargetBehaviour {
     p["speed_lag_per_s"] = s.speed_lag_per_s;
     p["min_speed_mps"] = std::min(tasks::param_real(p, "min_speed_mps", 0.3), s.max_speed_mps);
     p["max_turn_rate_rps"] = std::min(tasks::param_real(p, "max_turn_rate_rps", 0.5), 0.5 * s.max_turn_rate_rps);
+    // A contact's position comes from its own reports (AIS: metres of GNSS noise, a step at
+    // each report), so the goal error cannot stay inside 0.2 m for a dwell: the contact is
+    // declared on the first sample inside, as seed 002 does (docs/validation.md).
+    if (tracked_) p["dock_dwell_s"] = 0.0;
     if (ok_ && !law_.configure(p).empty()) {
       ok_ = false;
       failure_ = "task.config";

@@ -153,7 +153,7 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
       const auto& s = runner.snapshot();
       math::Vec2 tp, tv;
       ship.truth(s.t_s, tp, tv);
-      if (!as_contact) trace.add(s, tp, tv);
+      trace.add(s, tp, tv);  // for a contact only the stages mean anything
       if (dbg && !as_contact && std::atoi(dbg) == k + 1 && runner.cycles() % (std::getenv("DBG_EVERY") ? std::strtoull(std::getenv("DBG_EVERY"), nullptr, 10) : 500u) == 0) {
         std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f navErr %.2f est hdg %.0f cmd %.0f\n", s.t_s, s.dock_stage,
                     s.true_pos.x(), s.true_pos.y(), math::rad_to_deg(s.true_heading_rad), s.speed_mps, s.cmd_port_n, s.cmd_stbd_n, tp.x(), tp.y(), tv.x(), tv.y(),
