@@ -238,9 +238,11 @@ class Dock final : public TargetBehaviour {
     p["min_speed_mps"] = std::min(tasks::param_real(p, "min_speed_mps", 0.3), s.max_speed_mps);
     p["max_turn_rate_rps"] = std::min(tasks::param_real(p, "max_turn_rate_rps", 0.5), 0.5 * s.max_turn_rate_rps);
     // A contact's position comes from its own reports (AIS: metres of GNSS noise, a step at
-    // each report), so the goal error cannot stay inside 0.2 m for a dwell: the contact is
-    // declared on the first sample inside, as seed 002 does (docs/validation.md).
-    if (tracked_) p["dock_dwell_s"] = 0.0;
+    // each report), so the goal error cannot stay inside 0.2 m for a dwell, and its integral
+    // learns that noise rather than a bias of the velocity flown: the contact is declared on
+    // the first sample inside, as seed 002 does, and the law has no integral (measured over
+    // the envelope, DELFIM: 0 of 100 with both, 72 with neither; docs/validation.md).
+    if (tracked_) p["dock_dwell_s"] = 0.0, p["cb_integral_per_s2"] = 0.0;
     if (ok_ && !law_.configure(p).empty()) {
       ok_ = false;
       failure_ = "task.config";
