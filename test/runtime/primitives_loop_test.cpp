@@ -3,8 +3,10 @@
 // sweep of the primitives issue, intercept's law ordering, and station keeping after the end.
 // The full docking sweep: GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test
 //   --gtest_also_run_disabled_tests --gtest_filter='DockInTheLoop.DISABLED_*'; to study one encounter, DBG=K
-//   (DBG_EVERY=N cycles) prints its truth, and DOCK_TASKS='{"guidance.dock": {...}}' overrides the
-//   dock step's task parameters.
+//   (DBG_EVERY=N cycles) prints its truth, DOCK_TASKS='{"guidance.dock": {...}}' overrides the
+//   dock step's task parameters, GANNET_DOCK_ONLY=3,17 runs only those encounters,
+//   GANNET_DOCK_ALL=1 prints every encounter's stage trace (failures always print theirs) and
+//   GANNET_DOCK_NAV=ekf flies the current-estimating EKF whatever the vehicle file selects.
 #include "gannet/runtime/mission_runner.hpp"
 
 #include <gtest/gtest.h>
@@ -185,8 +187,9 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
 
 // The issue's target: at least 99 of 100 encounters dock within the step's timeout with
 // relative speed at contact <= 0.2 m/s; the bound is that rate (rounded down), so a single
-// failure in a 12-encounter sweep fails. NOT MET: measured 6 of 12 (Morvarid) and 3 of 12
-// (DELFIM) (docs/validation.md), so the sweep is disabled in CI rather than weakened; run it:
+// failure in a 12-encounter sweep fails. NOT MET: measured over 100 encounters Morvarid 97,
+// DELFIM 71 (98 with GANNET_DOCK_NAV=ekf), the AIS variants 77 and 72 (docs/validation.md,
+// "Docking envelope, cause by cause"), so the sweep is disabled in CI rather than weakened; run it:
 //   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests
 //     --gtest_filter='DockInTheLoop.DISABLED_*'
 TEST(DockInTheLoop, DISABLED_MorvaridDocksAcrossTheEnvelope) {
