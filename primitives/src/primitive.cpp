@@ -251,6 +251,10 @@ constexpr double kDockDwell_s = 3.0;
 /// undoes it): the final stage's 0.1 m/s margin cannot bring back a vehicle that a current
 /// estimate's error carried away (DELFIM with its complementary filter, docs/validation.md).
 constexpr double kDockFallback_m = 10.0;
+/// ... and turns the goals' frame with a mothership's course down to 0.15 m/s (the task's
+/// default holds it below 0.3 m/s): with the tracker's steady velocity estimate, a 0.2 m/s
+/// mothership on an 8 m circle was otherwise followed with a frozen frame, 0.3–0.9 m off.
+constexpr double kDockCourseMinSpeed_mps = 0.15;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -352,7 +356,8 @@ PrimitiveRegistry make_builtin() {
               // The same stages as the thesis, with the constant-bearing velocity law: the
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
-              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m}}}},
+              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m},
+                {"course_min_speed_mps", kDockCourseMinSpeed_mps}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
              {of_kind("target", ParamKind::TargetRef, "Target to intercept"),
