@@ -187,8 +187,8 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
 
 // The target: at least 99 of 100 encounters dock within the step's timeout with
 // relative speed at contact <= 0.2 m/s; the bound is that rate (rounded down), so a single
-// failure in a 12-encounter sweep fails. NOT MET: measured over 100 encounters Morvarid 97,
-// DELFIM 71 (98 with GANNET_DOCK_NAV=ekf), the AIS variants 77 and 72 (docs/validation.md,
+// failure in a 12-encounter sweep fails. NOT MET: measured over 100 encounters Morvarid 98,
+// DELFIM 70 (99 with GANNET_DOCK_NAV=ekf), the AIS variants 76 and 74 (docs/validation.md,
 // "Docking envelope, cause by cause"), so the sweep is disabled in CI rather than weakened; run it:
 //   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests
 //     --gtest_filter='DockInTheLoop.DISABLED_*'
