@@ -238,6 +238,23 @@ constexpr double kShipProcessIntensity = 0.05;
 /// bearing law matches must be steady. Measured over the 100-encounter envelope
 /// (docs/validation.md): q 0.001 docks the most on both vehicles; 0.01 loses DELFIM.
 constexpr double kMothershipProcessIntensity = 0.001;
+/// ... and tracked on a steady turn (track.target turn_rate_time_s): at that q a
+/// constant-velocity filter lags a mothership turning 1.5°/s at 1 m/s by ~4 m, so the vehicle
+/// held the estimated goal 1–2 m from her instead of 5 m off (docs/validation.md).
+constexpr double kMothershipTurnRateTime_s = 60.0;
+/// Dock declares contact once inside 0.2 m and 0.2 m/s for this long: on the first sample
+/// inside, the vehicle was as often swinging through the point (true contact speeds
+/// 0.20–0.28 m/s, docs/validation.md).
+constexpr double kDockDwell_s = 3.0;
+/// ... and goes back to the alongside stage when set more than this off the docking point
+/// (twice the 5 m the goal moves at the alongside → final switch, so the switch itself never
+/// undoes it): the final stage's 0.1 m/s margin cannot bring back a vehicle that a current
+/// estimate's error carried away (DELFIM with its complementary filter, docs/validation.md).
+constexpr double kDockFallback_m = 10.0;
+/// ... and turns the goals' frame with a mothership's course down to 0.15 m/s (the task's
+/// default holds it below 0.3 m/s): with the tracker's steady velocity estimate, a 0.2 m/s
+/// mothership on an 8 m circle was otherwise followed with a frozen frame, 0.3–0.9 m off.
+constexpr double kDockCourseMinSpeed_mps = 0.15;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -335,11 +352,12 @@ PrimitiveRegistry make_builtin() {
              {of_kind("target", ParamKind::TargetRef, "Target to dock with"),
               choice("side", {"port", "starboard"}, "", "Which side of the target to dock on"), target_timeout()},
              Lifecycle::Tasks, true,
-             {{"track.target", &tasks::TargetTracker::static_schema(), {}, {{"process_intensity", kMothershipProcessIntensity}}},
+             {{"track.target", &tasks::TargetTracker::static_schema(), {}, {{"process_intensity", kMothershipProcessIntensity}, {"turn_rate_time_s", kMothershipTurnRateTime_s}}},
               // The same stages as the thesis, with the constant-bearing velocity law: the
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
-              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}}}},
+              {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m},
+                {"course_min_speed_mps", kDockCourseMinSpeed_mps}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
              {of_kind("target", ParamKind::TargetRef, "Target to intercept"),

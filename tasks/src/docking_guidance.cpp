@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "gannet/math/angles.hpp"
 #include "gannet/tasks/dlqr.hpp"
 
 namespace gannet::tasks {
@@ -18,6 +19,14 @@ const ParamSchema& DockingGuidance::static_schema() {
        "below this estimated platform speed its course (the goals' frame) is held: a slow vessel's estimated course is noise"},
       {"cb_bandwidth_per_s", ParamType::Real, "1/s", 0.1, 0.001, 10.0,
        "constant_bearing: rate the goal error decays at near the goal (U_a / Δ)"},
+      {"cb_integral_per_s2", ParamType::Real, "1/s^2", 0.0025, 0.0, 1.0,
+       "constant_bearing: integral gain on the goal error (bw^2/4, critically damped), so a steady error of the velocity flown "
+       "(the current estimate's, the speed loop's) is taken out instead of holding the vehicle off the goal; 0 = none"},
+      {"cb_integral_zone_m", ParamType::Real, "m", 10.0, 0.0, 1000.0,
+       "constant_bearing: the integral runs only while the goal error is below this (not on the way in)"},
+      {"cb_bias_limit_mps", ParamType::Real, "m/s", 0.5, 0.0, 10.0, "constant_bearing: bound on the integral's velocity"},
+      {"course_rate_time_s", ParamType::Real, "s", 10.0, 0.1, 1000.0,
+       "time constant of the platform's estimated turn rate, with which a goal off the platform is led (ω × offset)"},
       {"speed_law", ParamType::Text, "", std::string("lqr"), std::nullopt, std::nullopt,
        "lqr (surge acceleration from the LQR, stage speed as a limit) or thesis (stage speed held)"},
       {"astern_m", ParamType::Real, "m", 10.0, 0.0, 1000.0, "stage 1 goal: distance astern of the platform"},
@@ -31,7 +40,12 @@ const ParamSchema& DockingGuidance::static_schema() {
       {"alongside_switch_m", ParamType::Real, "m", 1.0, 0.01, 100.0, "stage 2 → 3 when the goal error is below this"},
       {"dock_radius_m", ParamType::Real, "m", 0.2, 0.01, 10.0, "stage 3 → docked inside this distance of the docking point"},
       {"dock_relative_speed_mps", ParamType::Real, "m/s", 0.2, 0.01, 10.0, "... and below this relative speed"},
+      {"dock_dwell_s", ParamType::Real, "s", 0.0, 0.0, 600.0,
+       "stage 3 → docked only once both docking conditions have held this long (0 = at once, as seed 002)"},
       {"undock_distance_m", ParamType::Real, "m", 2.0, 0.05, 100.0, "docked → stage 3 beyond this distance"},
+      {"final_fallback_m", ParamType::Real, "m", 0.0, 0.0, 1000.0,
+       "stage 3 → stage 2 beyond this goal error (0 = never): the final approach's 0.1 m/s margin cannot bring back a "
+       "vehicle set off by more than it"},
       {"retry_distance_m", ParamType::Real, "m", 40.0, 1.0, 1e4,
        "stage 2/3 → stage 1 beyond this goal error (above the 18 m jump of the goal at the stage 1 → 2 switch)"},
       {"max_turn_rate_rps", ParamType::Real, "rad/s", 0.5, 0.01, 10.0, "bound on |(q, r)|"},
@@ -70,6 +84,10 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   constant_bearing_ = param_text(p, "law", "lqr") == "constant_bearing";
   cb_bandwidth_ = param_real(p, "cb_bandwidth_per_s", cb_bandwidth_);
   course_min_speed_ = param_real(p, "course_min_speed_mps", course_min_speed_);
+  cb_integral_ = param_real(p, "cb_integral_per_s2", cb_integral_);
+  cb_zone_m_ = param_real(p, "cb_integral_zone_m", cb_zone_m_);
+  cb_bias_limit_ = param_real(p, "cb_bias_limit_mps", cb_bias_limit_);
+  course_rate_tau_s_ = param_real(p, "course_rate_time_s", course_rate_tau_s_);
   astern_m_ = param_real(p, "astern_m", astern_m_);
   lateral1_m_ = param_real(p, "approach_lateral_m", lateral1_m_);
   lateral2_m_ = param_real(p, "alongside_m", lateral2_m_);
@@ -81,6 +99,8 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   switch2_m_ = param_real(p, "alongside_switch_m", switch2_m_);
   dock_radius_m_ = param_real(p, "dock_radius_m", dock_radius_m_);
   dock_speed_mps_ = param_real(p, "dock_relative_speed_mps", dock_speed_mps_);
+  dwell_s_ = param_real(p, "dock_dwell_s", dwell_s_);
+  fallback_m_ = param_real(p, "final_fallback_m", fallback_m_);
   undock_m_ = param_real(p, "undock_distance_m", undock_m_);
   retry_m_ = param_real(p, "retry_distance_m", retry_m_);
   max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
@@ -106,6 +126,11 @@ void DockingGuidance::do_start(math::Time now) noexcept {
   done_raised_ = false;
   retries_ = 0;
   err_.setZero();
+  bias_.setZero();
+  held_s_ = 0.0;
+  held_err_.setZero();
+  course_rate_ = 0.0;
+  have_rate_course_ = false;
   cmd_ = {now};
 }
 
@@ -137,12 +162,33 @@ math::Vec3 DockingGuidance::docking_point(const math::Vec3& platform_pos, const 
   return p;
 }
 
-void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept {
+void DockingGuidance::update_course_rate(double dt_s) noexcept {
+  // The platform's turn rate from its estimated course, only while that course is measured
+  // (above course_min_speed_mps); it decays to 0 while the course is held.
+  if (dt_s <= 0.0) return;
+  const double a = 1.0 - std::exp(-dt_s / course_rate_tau_s_);
+  if (platform_vel_.head<2>().norm() > course_min_speed_) {
+    const double c = std::atan2(platform_vel_.y(), platform_vel_.x());
+    if (have_rate_course_) {
+      const double r = std::clamp(math::angle_difference(c, rate_course_) / dt_s, -kMaxCourseRate_rps, kMaxCourseRate_rps);
+      course_rate_ += a * (r - course_rate_);
+    }
+    rate_course_ = c;
+    have_rate_course_ = true;
+  } else {
+    course_rate_ -= a * course_rate_;
+    have_rate_course_ = false;
+  }
+}
+
+void DockingGuidance::do_update(math::Time now, math::Duration dt) noexcept {
   cmd_ = {now};
   if (!have_platform_) {
     set_health(HealthLevel::Degraded, "dock.no_platform", now);
     return;
   }
+  const double dt_s = std::chrono::duration<double>(dt).count();
+  update_course_rate(dt_s);
   const double course = course_of(platform_vel_);
   const math::Vec3 own_vel = own_.speed_mps * math::body_x_ned(own_.heading_rad, own_.pitch_rad);
   const math::Vec3 ev = platform_vel_ - own_vel;
@@ -159,8 +205,24 @@ void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept 
       else if (dist > retry_m_) stage_ = Stage::Approach;
       break;
     case Stage::Final:
-      if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_) stage_ = Stage::Docked;
-      else if (dist > retry_m_) stage_ = Stage::Approach;
+      // Held for dock_dwell_s: one sample inside both bounds is a swing through the point as
+      // often as a match of the platform's motion.
+      if (dwell_s_ <= 0.0) {
+        if (dist < dock_radius_m_ && ev.norm() < dock_speed_mps_) stage_ = Stage::Docked;
+      } else {
+        // The relative speed over the dwell from the goal error's change, not the own
+        // velocity estimate: the error is the measured relative geometry, while a velocity
+        // estimate can carry a bias of the docking tolerance's size (DELFIM's complementary
+        // filter reads 0.1–0.3 m/s fast alongside, docs/validation.md).
+        if (dist >= dock_radius_m_) held_s_ = 0.0, held_err_ = err_;
+        else if (held_s_ <= 0.0) held_s_ = 1e-9, held_err_ = err_;
+        else held_s_ += dt_s;
+        const bool slow = (err_ - held_err_).norm() < dock_speed_mps_ * held_s_;
+        if (dist < dock_radius_m_ && held_s_ >= dwell_s_ && slow) stage_ = Stage::Docked;
+        else if (held_s_ >= dwell_s_ && !slow) held_s_ = 0.0;  // swinging through: start again
+      }
+      if (stage_ == Stage::Final && dist > retry_m_) stage_ = Stage::Approach;
+      else if (stage_ == Stage::Final && fallback_m_ > 0.0 && dist > fallback_m_) stage_ = Stage::Alongside;
       break;
     case Stage::Docked:
       if (dist > undock_m_) stage_ = Stage::Final;
@@ -184,12 +246,33 @@ void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept 
   if (constant_bearing_) {
     const double ua = std::max(margin_[si], 1e-3);
     const double delta = ua / cb_bandwidth_;
-    math::Vec3 vd = platform_vel_ + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
+    // The goal is a point of the platform's frame: it moves with the platform's velocity plus
+    // its turn carrying the goal's offset round (ω × r, ω positive clockwise from above).
+    const math::Vec3 offset = err_ + own_.pos_ned_m - platform_pos_;
+    const math::Vec3 goal_vel = platform_vel_ + course_rate_ * math::Vec3{-offset.y(), offset.x(), 0.0};
+    // Integral of the error near the goal: what the vehicle flies over the ground differs from
+    // what it is asked (the current estimate's error, the speed loop's), and the law's
+    // correction alone is capped at the stage's margin (0.1 m/s in the final approach).
+    // It is kept in the platform's frame (ahead, right): alongside, the vehicle heads as she
+    // does, and the steady errors of its heading and speed loops turn with her.
+    const double cc = std::cos(course), sc = std::sin(course);
+    if (cb_integral_ > 0.0 && dt_s > 0.0 && err_.norm() < cb_zone_m_) {
+      bias_ += cb_integral_ * dt_s * math::Vec3{cc * err_.x() + sc * err_.y(), -sc * err_.x() + cc * err_.y(), 0.0};
+      if (const double n = bias_.norm(); n > cb_bias_limit_) bias_ *= cb_bias_limit_ / n;
+    } else if (dt_s > 0.0) {
+      // Out of the zone the integral is no longer the error it learnt: held, it would push the
+      // vehicle away at more than the final stage's margin. It fades instead.
+      bias_ *= std::exp(-dt_s * cb_bandwidth_);
+    }
+    const math::Vec3 bias_ned{cc * bias_.x() - sc * bias_.y(), sc * bias_.x() + cc * bias_.y(), 0.0};
+    math::Vec3 vd = goal_vel + bias_ned + ua / std::sqrt(err_.squaredNorm() + delta * delta) * err_;
     if (const double n = vd.norm(); n > max_speed_) vd *= max_speed_ / n;
     cmd_.valid = true;
     cmd_.has_velocity = true;
     cmd_.velocity_ned_mps = vd;
     cmd_.speed_mps = vd.norm();
+    // Alongside a turning platform the demand turns with her: the heading loop's feed-forward.
+    cmd_.yaw_rate_rps = course_rate_;
     return;
   }
   const math::Mat3 c = math::ned_to_body_3d(own_.heading_rad, own_.pitch_rad);
@@ -207,6 +290,8 @@ void DockingGuidance::do_update(math::Time now, math::Duration /*dt*/) noexcept 
 void DockingGuidance::do_snapshot(StateWriter& out) const {
   out.put(static_cast<int>(stage_)), out.put(retries_), out.put(done_raised_), out.put(last_course_);
   out.put(have_platform_), out.put_matrix(platform_pos_), out.put_matrix(platform_vel_), out.put_matrix(err_);
+  out.put_matrix(bias_), out.put(held_s_), out.put_matrix(held_err_);
+  out.put(course_rate_), out.put(rate_course_), out.put(have_rate_course_);
 }
 
 RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
@@ -217,10 +302,21 @@ RestoreResult DockingGuidance::do_restore(StateReader& in) noexcept {
   const bool have_platform = in.flag();
   math::Vec3 pos, vel, err;
   in.matrix(pos), in.matrix(vel), in.matrix(err);
-  if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite()) in.reject();
+  math::Vec3 bias;
+  in.matrix(bias);
+  const double held = in.real();
+  math::Vec3 held_err;
+  in.matrix(held_err);
+  const double course_rate = in.real(), rate_course = in.real();
+  const bool have_rate_course = in.flag();
+  if (!std::isfinite(last_course) || !pos.allFinite() || !vel.allFinite() || !err.allFinite() || !bias.allFinite() ||
+      !std::isfinite(course_rate) || !std::isfinite(rate_course))
+    in.reject();
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   stage_ = stage, retries_ = retries, done_raised_ = done_raised, last_course_ = last_course;
   have_platform_ = have_platform, platform_pos_ = pos, platform_vel_ = vel, err_ = err;
+  bias_ = bias, held_s_ = std::isfinite(held) && held_err.allFinite() ? held : 0.0, held_err_ = held_err;
+  course_rate_ = course_rate, rate_course_ = rate_course, have_rate_course_ = have_rate_course;
   return RestoreResult::Ok;
 }
 

@@ -3,13 +3,16 @@
 // sweep of the primitives issue, intercept's law ordering, and station keeping after the end.
 // The full docking sweep: GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test
 //   --gtest_also_run_disabled_tests --gtest_filter='DockInTheLoop.DISABLED_*'; to study one encounter, DBG=K
-//   (DBG_EVERY=N cycles) prints its truth, and DOCK_TASKS='{"guidance.dock": {...}}' overrides the
-//   dock step's task parameters.
+//   (DBG_EVERY=N cycles) prints its truth, DOCK_TASKS='{"guidance.dock": {...}}' overrides the
+//   dock step's task parameters, GANNET_DOCK_ONLY=3,17 runs only those encounters,
+//   GANNET_DOCK_ALL=1 prints every encounter's stage trace (failures always print theirs) and
+//   GANNET_DOCK_NAV=ekf flies the current-estimating EKF whatever the vehicle file selects.
 #include "gannet/runtime/mission_runner.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +90,42 @@ std::string dock_plan(const std::string& vehicle, const Encounter& e, bool as_co
   return plan.dump();
 }
 
+/// One encounter's dock step seen from the truth: seconds in each stage, stage changes, the
+/// closest approach to the platform and the relative speed there, the largest navigation error.
+struct StageTrace {
+  double in_stage_s[5] = {};
+  int changes = 0, retries = 0, last_stage = 0;
+  double last_t_s = 0, closest_m = 1e18, closest_rel_mps = 0, nav_err_max_m = 0, speed_max_mps = 0, final_d_m = 0, final_rel_mps = 0;
+  void add(const LoopSnapshot& s, const math::Vec2& ship_pos, const math::Vec2& ship_vel) {
+    // The snapshot carries the stage only on the cycles the behaviour runs (its own period).
+    const int st = s.dock_stage == 0 ? last_stage : std::clamp(s.dock_stage, 1, 4);
+    in_stage_s[st] += s.t_s - last_t_s;
+    last_t_s = s.t_s;
+    if (st != last_stage && last_stage != 0 && st != 0) {
+      ++changes;
+      if (st == 1) ++retries;
+    }
+    if (st != 0) last_stage = st;
+    const double d = (ship_pos - s.true_pos).norm();
+    // The relative velocity from the own true speed along the true heading is only a proxy
+    // (crab angle); the report's contact speed is the exact one.
+    const double rel = (ship_vel - s.speed_mps * math::Vec2(std::cos(s.true_heading_rad), std::sin(s.true_heading_rad))).norm();
+    if (d < closest_m) closest_m = d, closest_rel_mps = rel;
+    final_d_m = d, final_rel_mps = rel;
+    nav_err_max_m = std::max(nav_err_max_m, (s.est_pos - s.true_pos).norm());
+    speed_max_mps = std::max(speed_max_mps, s.speed_mps);
+  }
+  std::string summary() const {
+    char b[400];
+    std::snprintf(b, sizeof b,
+                  "last stage %d; s1 %.0f s2 %.0f s3 %.0f s4 %.0f s; %d stage changes, %d retries; closest %.2f m (rel ~%.2f m/s); "
+                  "end %.1f m (rel ~%.2f); nav err max %.2f m; speed max %.2f m/s",
+                  last_stage, in_stage_s[1], in_stage_s[2], in_stage_s[3], in_stage_s[4], changes, retries, closest_m, closest_rel_mps,
+                  final_d_m, final_rel_mps, nav_err_max_m, speed_max_mps);
+    return b;
+  }
+};
+
 struct SweepResult {
   int docked = 0, runs = 0;
   double worst_rel_speed = 0, worst_time_s = 0;
@@ -95,26 +134,34 @@ struct SweepResult {
 SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
   SweepResult out;
   const auto v = drivers::resolve_vehicle(vehicle);
+  const char* only = std::getenv("GANNET_DOCK_ONLY");  // "3,17": just these encounters (study)
   for (int k = 0; k < n; ++k) {
+    if (only != nullptr && ("," + std::string(only) + ",").find("," + std::to_string(k + 1) + ",") == std::string::npos) continue;
     const Encounter e = draw(static_cast<std::uint64_t>(k) + 1, v.vehicle->max_speed_mps());
-    const Loaded l = load(dock_plan(vehicle, e, as_contact));
+    Loaded l = load(dock_plan(vehicle, e, as_contact));
+    if (const char* nav = std::getenv("GANNET_DOCK_NAV"); nav && std::string(nav) == "ekf")  // experiments
+      l.vehicle.navigation = drivers::NavigationKind::CurrentEkf;
     EXPECT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
     if (!l.check.verified()) continue;
     SimOptions o = options_for(l, static_cast<std::uint64_t>(k) + 1);
     o.current_ned_mps = math::current_velocity_ned(e.current_mps, e.current_dir_rad);
     MissionRunner runner(*l.check.mission, l.vehicle, o);
     const char* dbg = std::getenv("DBG");
-    while (runner.cycle())
+    // What a failure is classified by (docs/validation.md): the time in each stage, the stage
+    // changes, the closest true approach to the platform and the true relative speed there.
+    const SimulatedTarget ship(l.check.plan->targets.begin()->second, 1);
+    StageTrace trace;
+    while (runner.cycle()) {
+      const auto& s = runner.snapshot();
+      math::Vec2 tp, tv;
+      ship.truth(s.t_s, tp, tv);
+      trace.add(s, tp, tv);  // for a contact only the stages mean anything
       if (dbg && !as_contact && std::atoi(dbg) == k + 1 && runner.cycles() % (std::getenv("DBG_EVERY") ? std::strtoull(std::getenv("DBG_EVERY"), nullptr, 10) : 500u) == 0) {
-        const auto& s = runner.snapshot();
-        const auto& t = *l.check.plan->targets.begin();
-        SimulatedTarget st(t.second, 1);
-        math::Vec2 tp, tv;
-        st.truth(s.t_s, tp, tv);
-        std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f\n", s.t_s, s.dock_stage,
+        std::printf("t %.0f stage %d own %.1f %.1f hdg %.0f spd %.2f thr %.0f %.0f | ship %.1f %.1f v %.2f %.2f | d %.1f navErr %.2f est hdg %.0f cmd %.0f\n", s.t_s, s.dock_stage,
                     s.true_pos.x(), s.true_pos.y(), math::rad_to_deg(s.true_heading_rad), s.speed_mps, s.cmd_port_n, s.cmd_stbd_n, tp.x(), tp.y(), tv.x(), tv.y(),
-                    (tp - s.true_pos).norm());
+                    (tp - s.true_pos).norm(), (s.est_pos - s.true_pos).norm(), math::rad_to_deg(s.est_heading_rad), math::rad_to_deg(s.heading_cmd_rad));
       }
+    }
     const RunReport r = runner.report();
     ++out.runs;
     const bool ok = r.outcome == "completed" && r.docked.value_or(false) && r.dock_rel_speed_mps &&
@@ -123,11 +170,14 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
       ++out.docked;
       out.worst_rel_speed = std::max(out.worst_rel_speed, *r.dock_rel_speed_mps);
       out.worst_time_s = std::max(out.worst_time_s, r.sim_time_s);
-    } else {
-      std::printf("%s encounter %d: %s after %.0f s (range %.0f m, ship %.2f m/s turning %.2f deg/s, current %.2f m/s, %s)%s\n",
-                  vehicle.c_str(), k + 1, r.outcome.c_str(), r.sim_time_s, e.range_m, e.speed_mps, e.turn_dps,
-                  e.current_mps, e.side.c_str(),
-                  r.dock_rel_speed_mps ? (" rel speed " + std::to_string(*r.dock_rel_speed_mps)).c_str() : "");
+    }
+    if (!ok || std::getenv("GANNET_DOCK_ALL")) {
+      std::printf("%s encounter %d: %s %s after %.0f s (range %.0f m bearing %.0f deg, ship %.2f m/s heading %.0f deg turning %.2f deg/s, "
+                  "current %.2f m/s, %s)%s\n    %s\n",
+                  vehicle.c_str(), k + 1, ok ? "DOCKED" : "FAILED", r.outcome.c_str(), r.sim_time_s, e.range_m, math::rad_to_deg(e.bearing_rad),
+                  e.speed_mps, math::rad_to_deg(e.heading_rad), e.turn_dps, e.current_mps, e.side.c_str(),
+                  r.dock_rel_speed_mps ? (" contact speed " + std::to_string(*r.dock_rel_speed_mps)).c_str() : "",
+                  trace.summary().c_str());
     }
   }
   std::printf("%s%s: docked %d of %d encounters; worst contact speed %.3f m/s; slowest %.0f s\n", vehicle.c_str(),
@@ -137,8 +187,9 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
 
 // The issue's target: at least 99 of 100 encounters dock within the step's timeout with
 // relative speed at contact <= 0.2 m/s; the bound is that rate (rounded down), so a single
-// failure in a 12-encounter sweep fails. NOT MET: measured 6 of 12 (Morvarid) and 3 of 12
-// (DELFIM) (docs/validation.md), so the sweep is disabled in CI rather than weakened; run it:
+// failure in a 12-encounter sweep fails. NOT MET: measured over 100 encounters Morvarid 98,
+// DELFIM 70 (99 with GANNET_DOCK_NAV=ekf), the AIS variants 76 and 74 (docs/validation.md,
+// "Docking envelope, cause by cause"), so the sweep is disabled in CI rather than weakened; run it:
 //   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests
 //     --gtest_filter='DockInTheLoop.DISABLED_*'
 TEST(DockInTheLoop, DISABLED_MorvaridDocksAcrossTheEnvelope) {
