@@ -234,7 +234,7 @@ RestoreResult TargetTracker::do_restore(StateReader& in) noexcept {
   const double turn_course = in.real();
   const math::Time turn_time = in.time();
   bool fits = std::isfinite(turn_rate) && std::isfinite(turn_course);
-  fits = fits = x.allFinite() && p.allFinite() && a.allFinite() && pa.allFinite() && last.own_pos_ned_m.allFinite();
+  fits = fits && x.allFinite() && p.allFinite() && a.allFinite() && pa.allFinite() && last.own_pos_ned_m.allFinite();
   for (int i = 0; i < 6; ++i) fits = fits && p(i, i) >= 0.0;
   for (int i = 0; i < 4; ++i) fits = fits && pa(i, i) >= 0.0;
   if (!fits) in.reject();

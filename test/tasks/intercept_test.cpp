@@ -231,7 +231,9 @@ TEST(TargetTracker, TurnModelTracksASteadyTurnWithoutTheConstantVelocityLag) {
       t.update(now, std::chrono::milliseconds(100));
       if (ts >= 400.0) err[model] = std::max(err[model], (t.position_ned_m() - target).norm());
     }
-    if (model == 1) EXPECT_NEAR(t.turn_rate_rps(), w, 0.1 * w);
+    if (model == 1) {
+      EXPECT_NEAR(t.turn_rate_rps(), w, 0.1 * w);
+    }
   }
   EXPECT_GT(err[0], 1.0);  // the constant-velocity lag this model is for
   EXPECT_LT(err[1], 0.3);  // the docking tolerance's scale
