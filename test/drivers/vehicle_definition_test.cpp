@@ -126,7 +126,9 @@ TEST(VehicleDefinition, NavigationDefaultsToTheEkfAndAcceptsComplementary) {
   EXPECT_EQ(parse(j).vehicle.value().navigation, NavigationKind::CurrentEkf);
   j["navigation"] = "complementary";
   EXPECT_EQ(parse(j).vehicle.value().navigation, NavigationKind::Complementary);
-  EXPECT_EQ(load_builtin_vehicle("delfim").vehicle.value().navigation, NavigationKind::Complementary);
+  // Every shipped vehicle flies the EKF (DELFIM's complementary filter is a selectable reference).
+  for (const char* name : {"morvarid", "delfim", "otter"})
+    EXPECT_EQ(load_builtin_vehicle(name).vehicle.value().navigation, NavigationKind::CurrentEkf) << name;
 }
 
 TEST(VehicleDefinition, RejectsUnknownNavigation) {
