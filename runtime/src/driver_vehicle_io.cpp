@@ -37,7 +37,14 @@ class DriverVehicleIo final : public VehicleIo {
     return set_->plane().origin();
   }
 
-  void set_mission_origin(const math::GeodeticPosition& origin) noexcept override { mission_plane_.emplace(origin); }
+  void set_mission_origin(const math::GeodeticPosition& origin) noexcept override {
+    // Called where a mission's runner is built (the API's thread) while the loop may be
+    // projecting the last mission's fixes: handed over like the health thresholds below, and
+    // taken up at the loop's next sense().
+    std::lock_guard lock(params_mu_);
+    pending_origin_ = origin;
+    origin_pending_.store(true, std::memory_order_release);
+  }
 
   void configure_health(const drivers::NavHealthParams& params) noexcept override {
     // A new mission's runner is built on the API's thread while the loop may still be holding
@@ -56,6 +63,11 @@ class DriverVehicleIo final : public VehicleIo {
   }
 
   void sense(math::Time loop_now, NavSink& sink) noexcept override {
+    if (origin_pending_.load(std::memory_order_acquire)) {  // once per mission: the lock is not contended
+      std::lock_guard lock(params_mu_);
+      mission_plane_.emplace(pending_origin_);
+      origin_pending_.store(false, std::memory_order_relaxed);
+    }
     const math::Time io_now = set_->io().now();
     const math::Duration shift = loop_now - io_now;
     judge_health(io_now);
@@ -202,6 +214,8 @@ class DriverVehicleIo final : public VehicleIo {
   std::mutex params_mu_;
   drivers::NavHealthParams pending_params_;
   std::atomic<bool> params_pending_{false};
+  math::GeodeticPosition pending_origin_{};
+  std::atomic<bool> origin_pending_{false};
   bool position_ok_ = true;
   std::array<DriverHealthChange, 16> changes_{};
   std::uint64_t changes_written_ = 0, changes_read_ = 0;
