@@ -476,7 +476,12 @@ int run_sim(const SimArgs& a) {
                      : "");
     if (broker) broker->stop();
     if (api) api->stop();
-    if (!done) done = car->last_report();
+    if (!done) {
+      // Stopped mid-mission: as without --serve, stop the run cleanly (checkpointed) and still
+      // write its report, track and log so far.
+      car->stop();
+      done = car->last_report();
+    }
     if (!done) return kExitOk;
   }
   const runtime::RunReport report = *done;
