@@ -200,6 +200,11 @@ TEST(NavEkf, ReacquiresAfterPersistentJump) {
     return true;
   };
   h.start();
+  while (h.t_s() < 80.0 && ekf.gps_reacquisitions() == 0) h.step(60.0, 60.0);
+  // The published position (smoothed by default, output_smoothing_s 1 s) takes the jump in the
+  // period it happens, not over a second.
+  h.step(60.0, 60.0);
+  EXPECT_LT((ekf.nav_state().pos_ned_m - ekf.filter().state().head<2>()).norm(), 0.1);
   while (h.t_s() < 80.0) h.step(60.0, 60.0);
   EXPECT_EQ(ekf.gps_reacquisitions(), 1u);
   const double offset = ekf.filter().state()[0] - h.sim.truth().pos_ned_m.x();
@@ -213,7 +218,7 @@ TEST(NavEkf, ReacquiresAfterPersistentJump) {
 // The published position (output_smoothing_s, default 1 s) takes up each fix's correction over
 // a second instead of in one period: its cycle-to-cycle motion beyond the estimated velocity
 // falls several-fold, it stays within a few decimetres of the filter's own position and as close
-// to the truth, and a reacquisition's jump (over 5 m) is published at once.
+// to the truth (a reacquisition's jump is published at once: ReacquiresAfterPersistentJump).
 TEST(NavEkf, PublishedPositionTakesUpCorrectionsSmoothly) {
   const auto def = vehicle("morvarid");
   struct Figures {
@@ -255,22 +260,6 @@ TEST(NavEkf, PublishedPositionTakesUpCorrectionsSmoothly) {
   EXPECT_LT(smooth.step_rms, raw.step_rms / 4.0);
   EXPECT_LT(smooth.gap_max, 0.5);
   EXPECT_LT(smooth.err_rms, raw.err_rms * 1.1);
-
-  // A reacquisition (a persistent 50 m shift, as ReacquiresAfterPersistentJump) is published
-  // in the period it happens, not over a second.
-  SimHarness h(def, waves(3), sensors(3));
-  auto ekf_owner = make_ekf(def, {{"output_smoothing_s", 1.0}});
-  auto& ekf = *ekf_owner;
-  h.add(ekf);
-  h.gps_hook = [&](math::GpsFix& g) {
-    if (math::seconds_since_epoch(g.stamp) >= 60.0) g.pos_ned_m.x() += 50.0;
-    return true;
-  };
-  h.start();
-  while (h.t_s() < 80.0 && ekf.gps_reacquisitions() == 0) h.step(60.0, 60.0);
-  ASSERT_EQ(ekf.gps_reacquisitions(), 1u);
-  h.step(60.0, 60.0);
-  EXPECT_LT((ekf.nav_state().pos_ned_m - ekf.filter().state().head<2>()).norm(), 0.1);
 }
 
 TEST(NavEkf, GpsOutageDegradesHealth) {
