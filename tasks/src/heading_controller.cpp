@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Eigenvalues>
 
@@ -191,6 +192,7 @@ void HeadingController::reset_loop() noexcept {
   command_nm_ = 0.0;
   moment_nm_ = 0.0;
   ref_valid_ = false;
+  turn_dir_ = 0;
 }
 
 void HeadingController::do_start(math::Time now) noexcept {
@@ -219,7 +221,16 @@ void HeadingController::do_update(math::Time now, math::Duration dt) noexcept {
     ref_valid_ = true;
   }
   const double rate_limit = std::min(max_rate_, max_turn_rate_at(u));
-  const double ref_err = math::angle_difference(cmd_.heading_rad, ref_heading_);
+  double ref_err = math::angle_difference(cmd_.heading_rad, ref_heading_);
+  // A setpoint near the opposite heading is as near one way round as the other: a noisy one
+  // (bow into an estimated current, say) flips the shortest way from cycle to cycle and the
+  // hull, thrown from full port to full starboard, never turns. A turn once begun goes on the
+  // way it began while the setpoint stays within kFlipBand_rad of dead astern of the reference.
+  constexpr double kFlipBand_rad = 0.5, kSettled_rad = 0.35;
+  if (turn_dir_ != 0 && std::abs(ref_err) > std::numbers::pi - kFlipBand_rad && (ref_err > 0.0) != (turn_dir_ > 0)) {
+    ref_err += 2.0 * std::numbers::pi * turn_dir_;
+  }
+  turn_dir_ = std::abs(ref_err) > kSettled_rad ? (ref_err > 0.0 ? 1 : -1) : 0;
   double ref_rate = std::clamp(cmd_.yaw_rate_ff_rps + ref_bw_ * ref_err, -rate_limit, rate_limit);
   // A long period must not step the reference past the setpoint.
   const double approach = (ref_rate - cmd_.yaw_rate_ff_rps) * dt_s;
@@ -260,11 +271,12 @@ void HeadingController::do_update(math::Time now, math::Duration dt) noexcept {
   out_.yaw_nm = command_nm_;
 }
 
-// Version 2: the LQR loop's output integrator and its model of the thrusters' lagged moment
-// (the commanded moment is continuous, so a restore must not step it).
+// Version 3: the LQR loop's output integrator and its model of the thrusters' lagged moment
+// (the commanded moment is continuous, so a restore must not step it), and the way a large
+// turn has begun.
 void HeadingController::do_snapshot(StateWriter& out) const {
   out.put(ref_heading_), out.put(ref_valid_), out.put(integral_), out.put(saturated_);
-  out.put(command_nm_), out.put(moment_nm_);
+  out.put(command_nm_), out.put(moment_nm_), out.put(static_cast<double>(turn_dir_));
 }
 
 RestoreResult HeadingController::do_restore(StateReader& in) noexcept {
@@ -274,10 +286,12 @@ RestoreResult HeadingController::do_restore(StateReader& in) noexcept {
   const bool saturated = in.flag();
   const double command = in.real();
   const double moment = in.real();
+  const double turn_dir = in.real();
+  if (turn_dir != -1.0 && turn_dir != 0.0 && turn_dir != 1.0) in.reject();
   if (!std::isfinite(ref) || !std::isfinite(integral) || !std::isfinite(command) || !std::isfinite(moment)) in.reject();
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   ref_heading_ = ref, ref_valid_ = ref_valid, integral_ = integral, saturated_ = saturated;
-  command_nm_ = command, moment_nm_ = moment;
+  command_nm_ = command, moment_nm_ = moment, turn_dir_ = static_cast<int>(turn_dir);
   return RestoreResult::Ok;
 }
 

@@ -246,11 +246,11 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
 TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
   // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
   // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
-  // current directions. Over the whole 10 minutes NOT MET: 90–92 % (the first minute, while
-  // the filter's current estimate converges from rest, sets the vehicle up to 12 m off);
-  // bounded at the measured worst with a margin. From the second minute on the target holds
-  // (98.7–100 %) and is asserted.
-  constexpr double kMinInside = 0.85;
+  // current directions; the vehicle starts at the station facing north, carried by the
+  // current. Measured worst 97.4 % (DELFIM), every sample inside from the second minute on.
+  // (Before the station keeper stemmed the current while turning to face it: 90–92 %, up to
+  // 12 m off in the first minute, when the current came from astern.)
+  constexpr double kMinInside = 0.95;
   const std::string plan = R"({"gannet_plan": 1, "name": "hold", "vehicle": "morvarid",
     "steps": [{"id": "hold", "do": "station_keep", "at": {"n": 0, "e": 0}, "radius_m": 3, "duration_s": 600}]})";
   for (const char* vehicle : {"morvarid", "delfim", "otter"}) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "alloc_counter.hpp"
 #include "gannet/math/angles.hpp"
@@ -163,6 +164,34 @@ TEST(HeadingController, ReferenceTurnsAtTheRateLimit) {
   h.set_command(setpoint(2.0, 1.0));
   for (int i = 0; i < 50; ++i) h.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
   EXPECT_NEAR(h.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s
+}
+
+TEST(HeadingController, ATurnToTheOppositeHeadingGoesOnTheWayItBegan) {
+  // A setpoint dithering either side of dead astern (bow into a freshly estimated current):
+  // the shortest way flips every cycle. The reference must still turn, one way, at the limit.
+  const auto def = testing::morvarid();
+  HeadingController h(def.hull, def.thrusters);
+  ASSERT_TRUE(h.configure({}).empty());
+  h.start(math::Time{});
+  math::NavState n;
+  n.valid = true;
+  h.set_nav(n);
+  double previous = 0.0, way = 0.0;
+  for (int i = 0; i < 100; ++i) {  // 2 s: the reference reaches 17°, still far from the setpoint
+    const double dither = (i % 2 == 0 ? 1.0 : -1.0) * math::deg_to_rad(3.0);
+    h.set_command(setpoint(math::wrap_pi(std::numbers::pi + dither), 0.0));
+    h.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
+    const double moved = math::angle_difference(h.reference_heading_rad(), previous);
+    if (i == 1) way = moved > 0.0 ? 1.0 : -1.0;
+    if (i >= 1) EXPECT_GT(moved * way, 0.0) << i;
+    previous = h.reference_heading_rad();
+  }
+  EXPECT_NEAR(std::abs(h.reference_heading_rad()), 0.15 * 1.98, 1e-9);  // 99 periods at 0.15 rad/s, one way
+  // Once the setpoint leaves the band about the opposite heading, the short way applies again.
+  const double ref = h.reference_heading_rad();
+  h.set_command(setpoint(-ref, 0.0));
+  h.update(math::time_at(2.0), std::chrono::milliseconds(20));
+  EXPECT_LT(std::abs(h.reference_heading_rad()), std::abs(ref));
 }
 
 TEST(HeadingController, GainsAreScheduledOnSpeedAndEveryDesignIsStable) {

@@ -540,7 +540,7 @@ TEST(StationKeeping, ARestoredTaskKeepsItsPointAndItsReturnLatch) {
   a.update(math::Time{}, std::chrono::milliseconds(20));
   ASSERT_FALSE(a.returning());
   const TaskSnapshot s = a.snapshot();
-  EXPECT_EQ(s.version, 1u);
+  EXPECT_EQ(s.version, 2u);
   ASSERT_EQ(b.restore(s), RestoreResult::Ok);
   EXPECT_EQ(b.point_ned_m(), a.point_ned_m());
   for (int k = 1; k <= 80; ++k) {  // drifted 5 m to 9 m out: still inside the 10 m circle
@@ -555,8 +555,9 @@ TEST(StationKeeping, ARestoredTaskKeepsItsPointAndItsReturnLatch) {
     EXPECT_EQ(b.command().speed_mps, a.command().speed_mps) << k;
   }
   EXPECT_FALSE(a.returning());
-  EXPECT_TRUE(fresh.returning());  // a task started afresh returns first: it motors back in
-  EXPECT_NE(fresh.command().speed_mps, a.command().speed_mps);
+  EXPECT_TRUE(fresh.returning());  // a task started afresh returns first: it steers back in
+  EXPECT_EQ(fresh.command().mode, GuidanceCommand::Mode::Setpoint);
+  EXPECT_EQ(a.command().mode, GuidanceCommand::Mode::Stop);
 }
 
 }  // namespace

@@ -98,7 +98,7 @@ class HeadingController final : public SystemTask {
   double steady_sway_mps(double surge_mps, double yaw_rate_rps) const noexcept;
   double steady_turn_moment_nm(double surge_mps, double yaw_rate_rps) const noexcept;
   double steady_turn_moment_nm(double surge_mps, double yaw_rate_rps, double sway_mps) const noexcept;
-  std::uint32_t do_state_version() const noexcept override { return 2; }
+  std::uint32_t do_state_version() const noexcept override { return 3; }
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
 
@@ -124,6 +124,7 @@ class HeadingController final : public SystemTask {
   WrenchCommand out_{};
   double ref_heading_ = 0.0;
   bool ref_valid_ = false;
+  int turn_dir_ = 0;  // the way a large reference turn has begun (+1 starboard, −1 port, 0 none)
   double integral_ = 0.0;   // ∫(ψ − ψ_r) dt, rad·s
   double command_nm_ = 0.0;  // N_c, the output
   double moment_nm_ = 0.0;   // N, the thrusters' lagged response to N_c (the design's model)

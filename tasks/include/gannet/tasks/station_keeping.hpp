@@ -11,13 +11,14 @@ namespace gannet::tasks {
 /// drifting with the thrusters off and, whenever the drift reaches the radius, motoring back.
 /// Two states with hysteresis: Drifting (command Stop) until the distance exceeds radius_m;
 /// Returning (Setpoint: heading to the aim point, speed min(approach_speed, gain·distance),
-/// at least min_speed) until it is within return_fraction·radius_m. With a valid current
+/// at least min_speed, times the cosine of the heading error: it turns before it makes way) until it is within return_fraction·radius_m. With a valid current
 /// estimate the aim point is moved up-current by the drift expected while slowing down, so the
 /// drift carries the vehicle back across the centre. When the estimated current would carry
 /// the vehicle across the radius in less than min_drift_time_s, the duty cycle cannot keep up
 /// (turning back takes about that long), so it holds actively instead: it asks for the ground velocity hold_gain·(station − position), flown
 /// through the water as that minus the current (at the station: bow into the current at the
-/// current's speed). Health Degraded "station.outside" beyond 1.5·radius_m. noexcept,
+/// current's speed; the speed is that water velocity's component along the hull's heading, so
+/// while it turns to face the current it stems it, astern when it faces down-current). Health Degraded "station.outside" beyond 1.5·radius_m. noexcept,
 /// allocation-free.
 class StationKeeping final : public SystemTask {
  public:
