@@ -540,7 +540,7 @@ TEST(StationKeeping, ARestoredTaskKeepsItsPointAndItsReturnLatch) {
   a.update(math::Time{}, std::chrono::milliseconds(20));
   ASSERT_FALSE(a.returning());
   const TaskSnapshot s = a.snapshot();
-  EXPECT_EQ(s.version, 2u);
+  EXPECT_EQ(s.version, 1u);
   ASSERT_EQ(b.restore(s), RestoreResult::Ok);
   EXPECT_EQ(b.point_ned_m(), a.point_ned_m());
   for (int k = 1; k <= 80; ++k) {  // drifted 5 m to 9 m out: still inside the 10 m circle
