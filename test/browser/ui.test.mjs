@@ -596,6 +596,16 @@ test("on a shore station: pick a vehicle, upload and start through the shore, fo
   await p3.waitForTimeout(2500);
   const trail = await p3.evaluate(() => window.stateTrail);
   assert.ok(!trail.slice(trail.indexOf("aborted")).includes("running"), `badge went back: ${trail}`);
+  // The race made certain: a relayed sample and a status poll taken before the abort reached
+  // their sender, but timed later than anything the page has seen, still say "running".
+  const late = await p3.evaluate(() => {
+    const g = window.gannet, t = g.lastSeenT + 1;
+    g.onTelemetry({ type: "telemetry", run: g.run, t, state: "running", paused: false });
+    const afterTelemetry = document.querySelector('[data-testid="mission-state"]').dataset.state;
+    g.renderStatus({ ...g.status, run: g.run, t: t + 1, state: "running", paused: false });
+    return [afterTelemetry, document.querySelector('[data-testid="mission-state"]').dataset.state];
+  });
+  assert.deepEqual(late, ["aborted", "aborted"]);
   // The log the UI shows is the shore's mirror of alpha's run, seq by seq.
   await $t("tab-events").click();
   const run = (await shoreApi("/api/vehicles/alpha/status")).body.run;

@@ -262,12 +262,14 @@ TEST_F(ApiTest, ContactReportsAreCheckedWithPointersAndReachTheContactTask) {
   EXPECT_EQ(geo.status, 400u);
   EXPECT_NE(body(geo)["error"]["message"].get<std::string>().find("origin"), std::string::npos);
   ASSERT_EQ(sc.post("/api/contacts", good).status, 202u);
+  // The CPA needs the vehicle's own estimate too, which a loaded machine may not have yet when
+  // the contact first shows (cpa_m null until then): wait for both.
   json seen = nullptr;
-  for (int i = 0; i < 100 && seen.is_null(); ++i) {
+  for (int i = 0; i < 100 && (seen.is_null() || !seen["cpa_m"].is_number()); ++i) {
     const json status = body(sc.get("/api/status"));
     for (const auto& k : status["contacts"])
       if (k["id"] == 235000001) seen = k;
-    if (seen.is_null()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (seen.is_null() || !seen["cpa_m"].is_number()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ASSERT_FALSE(seen.is_null()) << "the contact never appeared in the status: " << sc.get("/api/status").body;
   EXPECT_EQ(seen["name"], "MOTHER");

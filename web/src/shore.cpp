@@ -385,12 +385,14 @@ class Link final : public LiveSource {
     std::lock_guard lock(mu_);
     status_ = std::move(s);
     // A poll answered before a state change the stream has already reported must not undo it:
-    // its state is taken only when it is of another run or newer in mission time.
+    // its state is taken only when it is of another run or newer in mission time, and never
+    // takes an ended run back to running.
     std::optional<std::int64_t> srun;
     if (status_["run"].is_number_integer()) srun = status_["run"].get<std::int64_t>();
     const double t = status_["t"].is_number() ? status_["t"].get<double>() : -std::numeric_limits<double>::infinity();
-    if (srun != run_ || t > state_t_) {
-      state_ = status_.value("state", state_);
+    const std::string polled = status_.value("state", state_);
+    if (srun != run_ || (t > state_t_ && !(ended(state_) && !ended(polled)))) {
+      state_ = polled;
       paused_ = status_.value("paused", false);
       if (srun == run_) state_t_ = t;
     }
@@ -594,8 +596,11 @@ class Link final : public LiveSource {
       // Telemetry and state messages come in order on the stream; a sample is as new as its t.
       const double t = msg.contains("t") && msg["t"].is_number() ? msg["t"].get<double>()
                                                                   : -std::numeric_limits<double>::infinity();
-      if (run_ != vrun || t > state_t_) {
-        if (msg.contains("state") && msg["state"].is_string()) state_ = msg["state"].get<std::string>();
+      // A run that has ended does not run again: only a state message (or another run) moves
+      // the state off completed or aborted.
+      const std::string sampled = msg.contains("state") && msg["state"].is_string() ? msg["state"].get<std::string>() : state_;
+      if (run_ != vrun || (t > state_t_ && !(ended(state_) && !ended(sampled)))) {
+        state_ = sampled;
         paused_ = msg.value("paused", paused_);
         if (run_ == vrun) state_t_ = std::max(state_t_, t);
       }

@@ -17,6 +17,7 @@ const $ = (id) => document.getElementById(id);
 const STATUS_POLL_MS = 2000;
 const VEHICLES_POLL_MS = 2000; // the shore's vehicle list also feeds the fleet map
 const MAX_LOG_ROWS = 2000;
+const ENDED_STATES = new Set(["completed", "aborted", "failed"]); // a run in one of these never runs again
 const TELEMETRY_PAGES = 20; // at most 20 × 10000 samples of history
 
 class App {
@@ -71,18 +72,24 @@ class App {
   /// messages (no time, always newest), telemetry and /api/status (both with mission time t;
   /// a shore resends its latest sample, from before a state change, for a while). A state
   /// with a time is taken only if it is newer than whatever set the current one.
+  ///
+  /// A run that has ended does not run again: once this run is shown completed or aborted, a
+  /// timed sample saying otherwise was taken before the end reached whoever sent it (a shore
+  /// polls and relays on its own clock), however new its time looks. Only a `state` message
+  /// (or another run) changes it.
   resetTelemetryClock() {
     this.lastSeenT = -Infinity; // newest mission time seen in telemetry or status
     this.stateT = -Infinity; // mission time the shown state is known at
   }
 
-  acceptState(state, paused, t) {
+  acceptState(state, paused, t, run) {
     if (Number.isFinite(t)) {
       this.lastSeenT = Math.max(this.lastSeenT, t);
       if (!(t > this.stateT)) return;
+      if (run != null && run === this.endedRun && !ENDED_STATES.has(state)) return;
       this.stateT = t;
     }
-    this.setState(state, paused);
+    this.setState(state, paused, run);
   }
 
   bindUi() {
@@ -422,7 +429,7 @@ class App {
   }
 
   renderStatus(s) {
-    this.acceptState(s.state, s.paused, s.t);
+    this.acceptState(s.state, s.paused, s.t, s.run ?? null);
     if (this.vehicle !== null && "link" in s) {
       const me = this.vehicles?.find((x) => x.name === this.vehicle);
       this.setVehicleLink(s.link, s.link === "down" ? me?.error : null);
@@ -484,12 +491,14 @@ class App {
     $("step-progress").dataset.how = est?.how ?? "";
   }
 
-  setState(state, paused) {
+  /// `run`: the run the state is of (null when unknown).
+  setState(state, paused, run = null) {
     const b = $("mission-state");
     const shown = paused && state === "running" ? "paused" : state ?? "unknown";
     b.textContent = shown;
     b.dataset.state = shown;
     document.body.dataset.missionState = shown;
+    this.endedRun = ENDED_STATES.has(shown) && run != null ? run : null; // the run shown ended
   }
 
   renderSteps(steps) {
@@ -536,13 +545,13 @@ class App {
 
   onHello(m) {
     if (m.vehicle) this.showVehicleName(m.vehicle);
-    if (m.state) this.setState(m.state, m.state === "paused");
+    if (m.state) this.setState(m.state, m.state === "paused", m.run ?? null);
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, null).then(() => this.refreshStatusSoon());
   }
 
   onState(m) {
     if (m.run != null && m.run !== this.run) this.loadRun(m.run, m.plan_id ?? null);
-    this.setState(m.state, m.paused || m.state === "paused");
+    this.setState(m.state, m.paused || m.state === "paused", m.run ?? null);
     // Nothing timed at or before now, or before the state's own time, may undo it.
     if (Number.isFinite(m.t)) this.lastSeenT = Math.max(this.lastSeenT, m.t);
     this.stateT = this.lastSeenT;
@@ -589,7 +598,7 @@ class App {
     this.map.setVehicle(m.est ? { ...m.est } : null, m.true ?? null);
     if ("contacts" in m) this.map.setContacts(m.contacts);
     this.plots.add(m);
-    if (m.state) this.acceptState(m.state, m.paused, m.t);
+    if (m.state) this.acceptState(m.state, m.paused, m.t, m.run ?? this.run);
     if ("progress_pct" in m || "eta_s" in m) this.renderProgress(m.progress_pct, m.eta_s);
     this.renderKinematics({
       t: m.t, position: m.est, heading_deg: m.est?.heading_deg, speed_mps: m.est?.speed_mps, cross_track_m: m.cross_track_m,
