@@ -302,6 +302,13 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   for (const auto& p : plan_.limits.geofence) fence_.push_back(p.ned);
   pending_.reserve(64);
   io_events_.reserve(16);
+  // The loop's records grow without allocating in a cycle: the tracks up to their bound, the
+  // log and the inputs far beyond what a mission logs between two hand-overs.
+  true_track_.reserve(kTrackCapacity);
+  est_track_.reserve(kTrackCapacity);
+  trace_.reserve(kTrackCapacity);
+  log_.reserve(4096);
+  inputs_.reserve(1024);
   std::sort(options_.scripted_events.begin(), options_.scripted_events.end());
   std::sort(options_.gps_outages.begin(), options_.gps_outages.end());
   std::sort(options_.thruster_faults.begin(), options_.thruster_faults.end(),
@@ -623,8 +630,9 @@ std::vector<TaskHealth> MissionRunner::task_health() const {
     const std::size_t n = std::min(slot.samples, slot.exec_us.size());
     if (n > 0) {
       std::array<float, 128> v = slot.exec_us;
-      std::sort(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
-      h.exec_us_p99 = v[std::min(n - 1, static_cast<std::size_t>(0.99 * static_cast<double>(n)))];
+      const std::size_t k = std::min(n - 1, static_cast<std::size_t>(0.99 * static_cast<double>(n)));
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.begin() + static_cast<std::ptrdiff_t>(n));
+      h.exec_us_p99 = v[k];
     }
     h.overruns = slot.overruns;
     h.faults = slot.faults;
@@ -1375,7 +1383,15 @@ void MissionRunner::account() {
     if (d < contact_min_[k].first) contact_min_[k] = {d, t_s_};
     min_contact_ = std::min(min_contact_.value_or(1e18), d);
   }
-  if (last_track_t_ < 0 || t_s_ - last_track_t_ >= 1.0) {
+  if (last_track_t_ < 0 || t_s_ - last_track_t_ >= track_period_s_) {
+    if (true_track_.size() == kTrackCapacity) {  // keep every other point, sample at half the rate
+      const auto halve = [](auto& v) {
+        for (std::size_t i = 0; 2 * i < v.size(); ++i) v[i] = v[2 * i];
+        v.resize((v.size() + 1) / 2);
+      };
+      halve(true_track_), halve(est_track_), halve(trace_);
+      track_period_s_ *= 2.0;
+    }
     last_track_t_ = t_s_;
     true_track_.push_back(pos);
     est_track_.push_back(nav_.valid ? nav_.pos_ned_m : pos);

@@ -154,6 +154,7 @@ struct Mission {
   double next_telemetry = 0;   ///< mission time of the next telemetry row
   double next_checkpoint = 0;  ///< mission time of the next checkpoint (the first after cycle 0)
   Clock::time_point wall_start;
+  Clock::time_point last_health{};  ///< when publish() last rebuilt the tasks' and drivers' health
   std::vector<double> late_ms, compute_us;  ///< paced runs: wake-up lateness and per-cycle compute
   std::vector<double> checkpoint_us;  ///< building and pushing each checkpoint (control thread)
   std::size_t checkpoint_bytes = 0;   ///< the last one's JSON
@@ -392,29 +393,48 @@ struct Vehicle::Impl {
     return st;
   }
 
-  void publish(Mission& m) {
+  /// Publishes the loop's state to the status readers. Built outside the lock: readers never
+  /// wait on the loop's copying; with `unless_busy` the loop does not wait on theirs either
+  /// (false: a reader held the lock, nothing was published, try again next cycle). The tasks'
+  /// and drivers' health (a p99 over each task's last 128 runs) is rebuilt at most 4 times a
+  /// second: it is read at the UI's 2 s poll and costs more than the rest of a publication.
+  bool publish(Mission& m, bool unless_busy = false) {
     const MissionRunner& r = *m.runner;
-    // Built outside the lock: readers never wait on the loop's copying.
-    std::vector<TaskHealth> tasks = r.task_health();
-    std::vector<DriverHealth> driver_health = m.sim.io ? m.sim.io->health() : std::vector<DriverHealth>{};
+    const auto now = Clock::now();
+    const bool health_due = !unless_busy || now - m.last_health >= std::chrono::milliseconds(250);
+    std::vector<TaskHealth> tasks;
+    std::vector<DriverHealth> driver_health;
+    if (health_due) {
+      tasks = r.task_health();
+      if (m.sim.io) driver_health = m.sim.io->health();
+    }
     std::vector<engine::Tokens> now_marking = r.executor().snapshot().marking;
     std::vector<StepRecord> steps = r.steps();
-    std::lock_guard lock(mu);
+    std::unique_lock lock(mu, std::defer_lock);
+    if (unless_busy) {
+      if (!lock.try_lock()) return false;
+    } else {
+      lock.lock();
+    }
+    if (health_due) m.last_health = now;
     // Only the latest mission publishes: a held one that a new start superseded must not
     // write its run back over the new run's status.
-    if (publisher != &m) return;
+    if (publisher != &m) return true;
     status.state = state_of(r, *m.check->mission);
     status.run = m.run;
     status.plan_id = m.plan_id;
     status.plan_name = m.check->plan->name;
     status.loop = r.snapshot();
     status.steps = std::move(steps);
-    status.tasks = std::move(tasks);
-    status.drivers = std::move(driver_health);
+    if (health_due) {
+      status.tasks = std::move(tasks);
+      status.drivers = std::move(driver_health);
+    }
     status.simulated = !m.sim.io || !m.sim.io->live_navigation();
     status.link_lost = m.link_lost;
     ++status.generation;
     marking = std::move(now_marking);
+    return true;
   }
 
   void finish(Mission& m) {
@@ -471,8 +491,10 @@ struct Vehicle::Impl {
     bool more = true;
     while (more) {
       // Commands and stop requests: under the lock, once a cycle when paced, every 64 cycles when not.
-      if (pace > 0 || (r.cycles() & 63u) == 0) {
-        std::unique_lock lock(mu);
+      // Paced, the loop never waits for a reader holding the lock (an API thread copying the
+      // status or a page of events): it takes the commands at the next cycle instead.
+      std::unique_lock lock(mu, std::defer_lock);
+      if (pace > 0 ? lock.try_lock() : ((r.cycles() & 63u) == 0 && (lock.lock(), true))) {
         if (stopping) break;
         // The link supervisor (limits.link_timeout_s), in mission time: its verdicts are
         // posted like commands, so a resumed run replays them at their cycles.
@@ -496,6 +518,7 @@ struct Vehicle::Impl {
         }
         for (const auto& c : contact_reports) r.push_contact(c);
         contact_reports.clear();
+        lock.unlock();
       }
       const auto woke = Clock::now();
       if (pace > 0 && r.cycles() > c0) m.late_ms.push_back(std::chrono::duration<double, std::milli>(woke - deadline).count());
@@ -506,10 +529,7 @@ struct Vehicle::Impl {
         const auto now = Clock::now();
         // At most every 10 ms of wall time (every cycle of a 50 Hz real-time loop; not every
         // cycle of a sped-up one): readers poll at 5 ms, and a publication copies the status.
-        if (now - last_publish >= std::chrono::milliseconds(10)) {
-          last_publish = now;
-          publish(m);
-        }
+        if (now - last_publish >= std::chrono::milliseconds(10) && publish(m, pace > 0)) last_publish = now;
       }
       if (pace > 0 && more) {
         deadline = start + std::chrono::duration_cast<Clock::duration>(

@@ -19,6 +19,7 @@
 #include "gannet/tasks/heading_controller.hpp"
 #include "../support/mission_fixture.hpp"
 #include "gannet/math/angles.hpp"
+#include "alloc_counter.hpp"
 
 namespace gannet::runtime {
 namespace {
@@ -204,6 +205,59 @@ TEST(MissionRunner, PausedRunHoldsPositionAndResumes) {
   MissionRunner plain(*l.check.mission, l.vehicle, options_for(l));
   const RunReport p = plain.run();
   EXPECT_NEAR(r.sim_time_s - p.sim_time_s, 600.0, 60.0);
+}
+
+// The real-time path's allocations (issue 12, item 4), counted with operator new over a whole
+// harbour survey with a pause, a resume, a step change (survey to home) and an abort (about
+// 175,000 cycles):
+// a cycle that logs nothing allocates nothing — the tracks are reserved and bounded
+// (kTrackCapacity), the inputs and the log reserved. A cycle that logs an entry may still
+// allocate for its strings (a JSON detail, a step's behaviour at its start): that is what
+// is left of the issue's "a cycle allocates nothing", and the figure is printed.
+TEST(MissionRunner, OnlyACycleThatLogsAnEntryAllocates) {
+  const Loaded l = load(read(kExamples / "harbour_survey.json"));
+  SimOptions o = options_for(l);
+  o.scripted_events = {{600.0, "pause"}, {700.0, "resume"}, {3500.0, "abort"}};
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  for (int i = 0; i < 50; ++i) ASSERT_TRUE(runner.cycle());  // the first fixes and the first step
+  std::uint64_t cycles = 0, quiet = 0, logging = 0, logging_allocations = 0;
+  bool more = true;
+  while (more) {
+    const std::size_t log_before = runner.log().size();
+    const gannet::test::AllocationCounter counter;
+    more = runner.cycle();
+    const std::uint64_t n = counter.count();
+    ++cycles;
+    if (runner.log().size() == log_before) {
+      ++quiet;
+      ASSERT_EQ(n, 0u) << "a cycle that logged nothing allocated, at t = " << runner.time_s() << " s";
+    } else {
+      ++logging, logging_allocations += n;
+    }
+  }
+  EXPECT_EQ(runner.report().outcome, "aborted");
+  EXPECT_GT(cycles, 170000u);
+  EXPECT_GE(logging, 4u);  // pause, resume, survey to home, abort
+  std::cout << "[ measured ] " << cycles << " cycles: " << quiet << " logged nothing and allocated nothing; " << logging
+            << " logged entries and allocated " << logging_allocations << " times in all\n";
+}
+
+TEST(MissionRunner, TracksStayBoundedAndCoverALongRun) {
+  // A hold of 6 hours samples more points than the tracks keep: they thin to every other
+  // point (twice the period) and still span the run.
+  const Loaded l = load(R"({"gannet_plan": 1, "name": "long", "vehicle": "morvarid",
+    "steps": [{"id": "hold", "do": "station_keep", "at": {"n": 0, "e": 0}, "radius_m": 5, "duration_s": 21600}]})");
+  ASSERT_TRUE(l.check.verified());
+  MissionRunner runner(*l.check.mission, l.vehicle, options_for(l));
+  const RunReport r = runner.run();
+  EXPECT_EQ(r.outcome, "completed");
+  const auto& trace = runner.trace();
+  ASSERT_LE(trace.size(), MissionRunner::kTrackCapacity);
+  EXPECT_EQ(runner.true_track().size(), trace.size());
+  EXPECT_GT(trace.size(), MissionRunner::kTrackCapacity / 2);
+  EXPECT_LT(trace.front().t_s, 1.0);
+  EXPECT_GT(trace.back().t_s, 21600.0 - 3.0);
+  for (std::size_t i = 1; i < trace.size(); ++i) ASSERT_NEAR(trace[i].t_s - trace[i - 1].t_s, 2.0, 0.05) << i;  // 20 ms cycles
 }
 
 TEST(MissionRunner, SameSeedGivesTheSameEventLog) {

@@ -361,7 +361,11 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   [[nodiscard]] const math::NavState& nav() const noexcept { return nav_; }
   [[nodiscard]] RunReport report() const;
   [[nodiscard]] const std::vector<LogEntry>& log() const noexcept { return log_; }
-  /// True track and estimated track, one point a second.
+  /// At most this many track points are kept (reserved up front: sampling never allocates).
+  /// Past it the tracks keep every other point and go on at half the rate, so a run of any
+  /// length is covered: one point a second for the first 4.5 hours.
+  static constexpr std::size_t kTrackCapacity = 16384;
+  /// True track and estimated track, one point a second (see kTrackCapacity).
   [[nodiscard]] const std::vector<math::Vec2>& true_track() const noexcept { return true_track_; }
   [[nodiscard]] const std::vector<math::Vec2>& est_track() const noexcept { return est_track_; }
   /// Thrust, cross-track and heading, one sample a second (with the tracks).
@@ -604,6 +608,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<math::Vec2> true_track_, est_track_;
   std::vector<TraceSample> trace_;
   double last_track_t_ = -1;
+  double track_period_s_ = 1.0;  ///< doubles each time the tracks reach kTrackCapacity
   math::Vec2 last_pos_ = math::Vec2::Zero();
 };
 
