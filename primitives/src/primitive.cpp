@@ -255,6 +255,11 @@ constexpr double kDockFallback_m = 10.0;
 /// default holds it below 0.3 m/s): with the tracker's steady velocity estimate, a 0.2 m/s
 /// mothership on an 8 m circle was otherwise followed with a frozen frame, 0.3–0.9 m off.
 constexpr double kDockCourseMinSpeed_mps = 0.15;
+/// ... and asks for no more speed than the hull can turn at, at this gain on the heading error:
+/// the heading loop's reference bandwidth (control.heading's 0.25 /s), the turn it will ask of
+/// the hull (Morvarid, unstable at speed, asked for 2.9–3.4 m/s while turning, lost the heading
+/// into a ±70° limit cycle for the rest of the step, docs/validation.md).
+constexpr double kDockTurnGain_per_s = 0.25;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -357,7 +362,7 @@ PrimitiveRegistry make_builtin() {
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
               {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m},
-                {"course_min_speed_mps", kDockCourseMinSpeed_mps}}}},
+                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", kDockTurnGain_per_s}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
              {of_kind("target", ParamKind::TargetRef, "Target to intercept"),

@@ -247,6 +247,7 @@ class Dock final : public TargetBehaviour {
       ok_ = false;
       failure_ = "task.config";
     }
+    law_.set_turn_rate_curve(s.turn_rate_rps, s.turn_rate_speed_step_mps);
   }
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (!ok_ || !track(in)) return Status::Failed;
@@ -261,6 +262,9 @@ class Dock final : public TargetBehaviour {
       speed = c.speed_mps;
     }
     g = c.has_velocity ? velocity_.setpoint(c, *in.nav, in.now) : course_.setpoint(c, *in.nav, in.dt_s, in.now, speed);
+    // Slow for a turn the hull cannot make at the speed asked; make way once on course.
+    if (c.has_velocity && in.nav->valid)
+      g.speed_mps = std::min(g.speed_mps, law_.turn_limited_speed_mps(math::angle_difference(g.heading_rad, in.nav->heading_rad)));
     tasks::TaskEvent e;
     while (law_.poll_event(e))
       if (e.kind == tasks::TaskEventKind::Done) return Status::Done;

@@ -730,6 +730,9 @@ primitives::BehaviourSetup MissionRunner::setup(std::optional<std::size_t> resum
   s.fallback_pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   s.max_speed_mps = max_speed_mps_;
   s.max_turn_rate_rps = max_turn_rate_rps_;
+  s.turn_rate_speed_step_mps = max_speed_mps_ / static_cast<double>(s.turn_rate_rps.size() - 1);
+  for (std::size_t i = 0; i < s.turn_rate_rps.size(); ++i)
+    s.turn_rate_rps[i] = heading_.max_turn_rate_at(static_cast<double>(i) * s.turn_rate_speed_step_mps);
   s.resume_segment = resume_segment;
   return s;
 }

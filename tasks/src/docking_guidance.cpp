@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "gannet/math/angles.hpp"
@@ -27,6 +28,9 @@ const ParamSchema& DockingGuidance::static_schema() {
       {"cb_bias_limit_mps", ParamType::Real, "m/s", 0.5, 0.0, 10.0, "constant_bearing: bound on the integral's velocity"},
       {"course_rate_time_s", ParamType::Real, "s", 10.0, 0.1, 1000.0,
        "time constant of the platform's estimated turn rate, with which a goal off the platform is led (ω × offset)"},
+      {"turn_gain_per_s", ParamType::Real, "1/s", 0.0, 0.0, 10.0,
+       "with a turn-rate curve (a vehicle's heading loop): the speed asked is at most the fastest at which the hull can "
+       "turn at this x the heading error (a hull unstable at speed loses the heading in a turn near full speed); 0 = no limit"},
       {"speed_law", ParamType::Text, "", std::string("lqr"), std::nullopt, std::nullopt,
        "lqr (surge acceleration from the LQR, stage speed as a limit) or thesis (stage speed held)"},
       {"astern_m", ParamType::Real, "m", 10.0, 0.0, 1000.0, "stage 1 goal: distance astern of the platform"},
@@ -88,6 +92,7 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   cb_zone_m_ = param_real(p, "cb_integral_zone_m", cb_zone_m_);
   cb_bias_limit_ = param_real(p, "cb_bias_limit_mps", cb_bias_limit_);
   course_rate_tau_s_ = param_real(p, "course_rate_time_s", course_rate_tau_s_);
+  turn_gain_ = param_real(p, "turn_gain_per_s", turn_gain_);
   astern_m_ = param_real(p, "astern_m", astern_m_);
   lateral1_m_ = param_real(p, "approach_lateral_m", lateral1_m_);
   lateral2_m_ = param_real(p, "alongside_m", lateral2_m_);
@@ -118,6 +123,28 @@ void DockingGuidance::do_configure(const ParamSet& p) {
     q << pos_w[s], pos_w[s], pos_w[s], 500.0, 500.0, 500.0;
     k_[s] = solve_dlqr<6, 3>(f, h, q.asDiagonal(), r).gain;
   }
+}
+
+void DockingGuidance::set_turn_rate_curve(std::span<const double> rate_rps, double speed_step_mps) noexcept {
+  turn_rate_count_ = speed_step_mps > 0.0 ? std::min(rate_rps.size(), turn_rate_.size()) : 0;
+  std::copy_n(rate_rps.begin(), turn_rate_count_, turn_rate_.begin());
+  turn_rate_step_mps_ = speed_step_mps;
+}
+
+double DockingGuidance::turn_limited_speed_mps(double heading_error_rad) const noexcept {
+  constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+  if (turn_gain_ <= 0.0 || turn_rate_count_ < 2) return kNoLimit;
+  const auto rates = std::span(turn_rate_).first(turn_rate_count_);
+  // A turn faster than the hull can hold at any speed is asked at the speed of its fastest turn.
+  const double need = std::min(turn_gain_ * std::abs(heading_error_rad), *std::max_element(rates.begin(), rates.end()));
+  // The fastest sample that still turns at `need` (the curve need not be monotone), then the
+  // crossing between it and the next one up.
+  std::size_t i = rates.size() - 1;
+  while (i > 0 && rates[i] < need) --i;
+  if (i + 1 == rates.size()) return kNoLimit;
+  const double drop = rates[i] - rates[i + 1];
+  const double f = drop > 0.0 ? std::clamp((rates[i] - need) / drop, 0.0, 1.0) : 0.0;
+  return std::max(min_speed_, (static_cast<double>(i) + f) * turn_rate_step_mps_);
 }
 
 void DockingGuidance::do_start(math::Time now) noexcept {

@@ -6,6 +6,7 @@
 // runtime creates a behaviour when the step's Start transition fires, calls update() at the
 // guidance period while the step runs, and drops it when Finish/Fail/Timeout/Preempt fires.
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -88,6 +89,11 @@ struct BehaviourSetup {
   /// The turn rate the vehicle can sustain (its yaw damping against the full differential
   /// moment); the turn-rate laws of REFERENCE.md §3 are limited to half of it.
   double max_turn_rate_rps = 0.5;
+  static constexpr std::size_t kTurnRateSamples = 41;
+  /// The heading loop's sustainable turn rate (control.heading's max_turn_rate_at), rad/s, at
+  /// surge speeds through the water i × turn_rate_speed_step_mps; a step of 0: not known.
+  std::array<double, kTurnRateSamples> turn_rate_rps{};
+  double turn_rate_speed_step_mps = 0.0;
   /// After a restart: the path segment that was being flown (path_segment() of the earlier
   /// instance); a path behaviour then flies straight to that segment's end and on.
   std::optional<std::size_t> resume_segment;

@@ -1,6 +1,9 @@
 #pragma once
 // Three-stage LQR docking to a moving platform (REFERENCE.md §3, seed 002 ch. V).
 
+#include <array>
+#include <span>
+
 #include "gannet/math/kinematic_vehicle_3d.hpp"
 #include "gannet/tasks/intercept_guidance.hpp"
 #include "gannet/tasks/system_task.hpp"
@@ -50,6 +53,17 @@ namespace gannet::tasks {
 /// (default) also uses the LQR's surge acceleration, u_d = u + a_x / k (k the vehicle's speed
 /// lag), clamped to [min_speed, platform + margin]: the stage speed becomes the approach
 /// speed limit, and the vehicle can wait for the platform instead of overrunning the goal.
+/// Turning at speed: a hull that is directionally unstable at speed (REFERENCE.md §2.1 with
+/// m22 > m11, Morvarid) can hold only a slow steady turn there, and its heading loop, asked for
+/// a turn near full speed, loses the heading into a limit cycle it does not leave while the
+/// speed asked stays high (docs/validation.md, docking envelope). Given the hull's sustainable
+/// turn rate against speed (set_turn_rate_curve: the heading loop's), turn_limited_speed_mps()
+/// is the fastest speed through the water at which the hull can still turn at turn_gain_per_s ×
+/// |heading error|; the vehicle's behaviour caps the law's speed at it, so the vehicle slows for
+/// a turn and makes way once on course. The platform's steady turn is not added: the curve is
+/// the heading loop's conservative one (half the moment), and a goal circling outside a turning
+/// platform needs more speed than it allows at her rate; a turn the loop cannot follow shows
+/// as heading error, which is limited.
 /// noexcept and allocation-free after configure().
 class DockingGuidance final : public SystemTask {
  public:
@@ -69,6 +83,16 @@ class DockingGuidance final : public SystemTask {
     have_platform_ = true;
   }
   const TurnRateCommand& command() const noexcept { return cmd_; }
+  static constexpr std::size_t kTurnRateSamples = 41;
+  /// The hull's sustainable turn rate, rad/s, at surge speeds i × speed_step_mps through the
+  /// water (the first kTurnRateSamples values are kept); configure time, after configure().
+  /// Without it (or with turn_gain_per_s 0) turn_limited_speed_mps() sets no limit.
+  void set_turn_rate_curve(std::span<const double> rate_rps, double speed_step_mps) noexcept;
+  /// The fastest speed through the water, m/s, at which the sustainable turn rate is at least
+  /// turn_gain_per_s × |heading_error_rad| (the speed of the curve's fastest turn if no speed
+  /// gives that, never below min_speed_mps); +infinity when there is no limit. noexcept, no
+  /// allocation (the real-time path).
+  double turn_limited_speed_mps(double heading_error_rad) const noexcept;
   Stage stage() const noexcept { return stage_; }
   /// The docking point for a platform state (for scoring against truth).
   math::Vec3 docking_point(const math::Vec3& platform_pos, const math::Vec3& platform_vel) const noexcept;
@@ -117,6 +141,10 @@ class DockingGuidance final : public SystemTask {
   double cb_zone_m_ = 10.0;
   double cb_bias_limit_ = 0.5;
   double course_rate_tau_s_ = 10.0;
+  double turn_gain_ = 0.0;
+  std::array<double, kTurnRateSamples> turn_rate_{};
+  std::size_t turn_rate_count_ = 0;
+  double turn_rate_step_mps_ = 0.0;
   math::Vec3 bias_ = math::Vec3::Zero();
   double course_rate_ = 0.0;
   double rate_course_ = 0.0;
