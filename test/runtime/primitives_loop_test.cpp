@@ -131,6 +131,10 @@ struct SweepResult {
   double worst_rel_speed = 0, worst_time_s = 0;
 };
 
+/// The issue's rate, at least 99 in 100: at most one failure per whole hundred encounters (so
+/// none in a sweep of fewer than 100).
+int required(int runs) { return runs - runs / 100; }
+
 SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
   SweepResult out;
   const auto v = drivers::resolve_vehicle(vehicle);
@@ -186,32 +190,49 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
 }
 
 // The issue's target: at least 99 of 100 encounters dock within the step's timeout with
-// relative speed at contact <= 0.2 m/s; the bound is that rate (rounded down), so a single
-// failure in a 12-encounter sweep fails. NOT MET: measured over 100 encounters Morvarid 98,
-// DELFIM 70 (99 with GANNET_DOCK_NAV=ekf), the AIS variants 76 and 74 (docs/validation.md,
-// "Docking envelope, cause by cause"), so the sweep is disabled in CI rather than weakened; run it:
+// relative speed at contact <= 0.2 m/s, asserted as at most one failure per whole hundred
+// (required(): none in the default 12). Measured over seeds 1-100 (docs/validation.md, "Docking
+// envelope, cause by cause"): Morvarid 100, DELFIM 99 (83: a 2 deg/s mothership docked on the
+// outside of her turn), met; seeds 1-300: Morvarid 300, DELFIM 298, Otter 300. The mothership as
+// an AIS contact: Morvarid 75, DELFIM 78 of 100, NOT met. The 100-encounter sweeps stay disabled
+// (about 5 s each; the scenario label runs the 12-encounter sample below); run them:
 //   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests
 //     --gtest_filter='DockInTheLoop.DISABLED_*'
 TEST(DockInTheLoop, DISABLED_MorvaridDocksAcrossTheEnvelope) {
   const int n = encounters();
   const SweepResult r = sweep("morvarid", n);
-  EXPECT_GE(r.docked, static_cast<int>(std::floor(0.99 * r.runs)));
+  EXPECT_GE(r.docked, required(r.runs));
 }
 
 TEST(DockInTheLoop, DISABLED_MorvaridDocksWithAnAisMothershipAcrossTheEnvelope) {
   const SweepResult r = sweep("morvarid", encounters(), true);
-  EXPECT_GE(r.docked, static_cast<int>(std::floor(0.99 * r.runs)));
+  EXPECT_GE(r.docked, required(r.runs));
 }
 
 TEST(DockInTheLoop, DISABLED_DelfimDocksWithAnAisMothershipAcrossTheEnvelope) {
   const SweepResult r = sweep("delfim", encounters(), true);
-  EXPECT_GE(r.docked, static_cast<int>(std::floor(0.99 * r.runs)));
+  EXPECT_GE(r.docked, required(r.runs));
 }
 
 TEST(DockInTheLoop, DISABLED_DelfimDocksAcrossTheEnvelope) {
   const int n = encounters();
   const SweepResult r = sweep("delfim", n);
-  EXPECT_GE(r.docked, static_cast<int>(std::floor(0.99 * r.runs)));
+  EXPECT_GE(r.docked, required(r.runs));
+}
+
+TEST(DockInTheLoop, DISABLED_OtterDocksAcrossTheEnvelope) {
+  const SweepResult r = sweep("otter", encounters());
+  EXPECT_GE(r.docked, required(r.runs));
+}
+
+// A sample of the envelope in CI: the first 12 encounters, every one docks on both vehicles.
+TEST(DockInTheLoop, MorvaridAndDelfimDockInASampleOfTheEnvelope) {
+  constexpr int kSample = 12;
+  for (const char* vehicle : {"morvarid", "delfim"}) {
+    const SweepResult r = sweep(vehicle, kSample);
+    EXPECT_EQ(r.docked, r.runs) << vehicle;
+    EXPECT_LE(r.worst_rel_speed, 0.2) << vehicle;
+  }
 }
 
 TEST(DockInTheLoop, ExamplePlanDocksOnTheTrackedTarget) {
