@@ -260,6 +260,10 @@ constexpr double kDockCourseMinSpeed_mps = 0.15;
 /// the hull (Morvarid, unstable at speed, asked for 2.9–3.4 m/s while turning, lost the heading
 /// into a ±70° limit cycle for the rest of the step, docs/validation.md).
 constexpr double kDockTurnGain_per_s = 0.25;
+/// ... and places the approach goal round a turning mothership where the hull can follow it
+/// (approach_turn_limit: DELFIM, sustaining 0.033 rad/s at 1.64 m/s, never caught a goal 20 m
+/// outside a 2 °/s turn that circles at about 1.9 m/s, docs/validation.md).
+constexpr bool kDockApproachTurnLimit = true;
 
 PrimitiveParam speed() {
   return number("speed_mps", "m/s", 0.0, 20.0, "Speed through the water", std::nullopt, true);
@@ -362,7 +366,8 @@ PrimitiveRegistry make_builtin() {
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
               {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m},
-                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", kDockTurnGain_per_s}}}},
+                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", kDockTurnGain_per_s},
+                {"approach_turn_limit", kDockApproachTurnLimit}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
              {of_kind("target", ParamKind::TargetRef, "Target to intercept"),

@@ -31,6 +31,13 @@ const ParamSchema& DockingGuidance::static_schema() {
       {"turn_gain_per_s", ParamType::Real, "1/s", 0.0, 0.0, 10.0,
        "with a turn-rate curve (a vehicle's heading loop): the speed asked is at most the fastest at which the hull can "
        "turn at this x the heading error (a hull unstable at speed loses the heading in a turn near full speed); 0 = no limit"},
+      {"approach_turn_limit", ParamType::Boolean, "", false, std::nullopt, std::nullopt,
+       "with a turn-rate curve: the approach goal's offset from a turning platform is shortened (to the alongside "
+       "distance at most) so that it moves no faster than the speed at which the hull sustains her turn rate "
+       "(times approach_turn_margin)"},
+      {"approach_turn_margin", ParamType::Real, "1", 1.25, 1.0, 10.0,
+       "approach_turn_limit: the hull's sustained rate at the goal's speed is at least this times her turn rate (the "
+       "rest for the heading loop's corrections)"},
       {"speed_law", ParamType::Text, "", std::string("lqr"), std::nullopt, std::nullopt,
        "lqr (surge acceleration from the LQR, stage speed as a limit) or thesis (stage speed held)"},
       {"astern_m", ParamType::Real, "m", 10.0, 0.0, 1000.0, "stage 1 goal: distance astern of the platform"},
@@ -93,6 +100,8 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   cb_bias_limit_ = param_real(p, "cb_bias_limit_mps", cb_bias_limit_);
   course_rate_tau_s_ = param_real(p, "course_rate_time_s", course_rate_tau_s_);
   turn_gain_ = param_real(p, "turn_gain_per_s", turn_gain_);
+  approach_turn_limit_ = param_bool(p, "approach_turn_limit", approach_turn_limit_);
+  approach_turn_margin_ = param_real(p, "approach_turn_margin", approach_turn_margin_);
   astern_m_ = param_real(p, "astern_m", astern_m_);
   lateral1_m_ = param_real(p, "approach_lateral_m", lateral1_m_);
   lateral2_m_ = param_real(p, "alongside_m", lateral2_m_);
@@ -131,12 +140,12 @@ void DockingGuidance::set_turn_rate_curve(std::span<const double> rate_rps, doub
   turn_rate_step_mps_ = speed_step_mps;
 }
 
-double DockingGuidance::turn_limited_speed_mps(double heading_error_rad) const noexcept {
+double DockingGuidance::sustained_speed_mps(double rate_rps) const noexcept {
   constexpr double kNoLimit = std::numeric_limits<double>::infinity();
-  if (turn_gain_ <= 0.0 || turn_rate_count_ < 2) return kNoLimit;
+  if (turn_rate_count_ < 2) return kNoLimit;
   const auto rates = std::span(turn_rate_).first(turn_rate_count_);
-  // A turn faster than the hull can hold at any speed is asked at the speed of its fastest turn.
-  const double need = std::min(turn_gain_ * std::abs(heading_error_rad), *std::max_element(rates.begin(), rates.end()));
+  // A turn faster than the hull can hold at any speed gets the speed of its fastest turn.
+  const double need = std::min(std::abs(rate_rps), *std::max_element(rates.begin(), rates.end()));
   // The fastest sample that still turns at `need` (the curve need not be monotone), then the
   // crossing between it and the next one up.
   std::size_t i = rates.size() - 1;
@@ -144,7 +153,12 @@ double DockingGuidance::turn_limited_speed_mps(double heading_error_rad) const n
   if (i + 1 == rates.size()) return kNoLimit;
   const double drop = rates[i] - rates[i + 1];
   const double f = drop > 0.0 ? std::clamp((rates[i] - need) / drop, 0.0, 1.0) : 0.0;
-  return std::max(min_speed_, (static_cast<double>(i) + f) * turn_rate_step_mps_);
+  return (static_cast<double>(i) + f) * turn_rate_step_mps_;
+}
+
+double DockingGuidance::turn_limited_speed_mps(double heading_error_rad) const noexcept {
+  if (turn_gain_ <= 0.0 || turn_rate_count_ < 2) return std::numeric_limits<double>::infinity();
+  return std::max(min_speed_, sustained_speed_mps(turn_gain_ * heading_error_rad));
 }
 
 void DockingGuidance::do_start(math::Time now) noexcept {
@@ -171,8 +185,23 @@ math::Vec3 DockingGuidance::goal_for(Stage s, const math::Vec3& pos, double cour
   const math::Vec3 ahead{std::cos(course), std::sin(course), 0.0};
   const math::Vec3 right{-std::sin(course), std::cos(course), 0.0};
   switch (s) {
-    case Stage::Approach:
-      return pos - astern_m_ * ahead + side_ * lateral1_m_ * right;
+    case Stage::Approach: {
+      const math::Vec3 r = -astern_m_ * ahead + side_ * lateral1_m_ * right;
+      if (!approach_turn_limit_ || course_rate_ == 0.0) return pos + r;
+      // The goal moves at v_p + k ω × r: the largest k ≤ 1 with that speed within what the hull
+      // sustains at her rate, |v_p + k w| = u (the larger root of a k² + b k + c = 0), not
+      // nearer her than the alongside goal.
+      const double u = sustained_speed_mps(approach_turn_margin_ * course_rate_);
+      const math::Vec3 w = course_rate_ * math::Vec3{-r.y(), r.x(), 0.0};
+      const double a = w.squaredNorm(), b = 2.0 * platform_vel_.dot(w), c = platform_vel_.squaredNorm() - u * u;
+      const double k_min = lateral1_m_ > 0.0 ? std::min(1.0, lateral2_m_ / lateral1_m_) : 1.0;
+      double k = 1.0;
+      if (std::isfinite(u) && a > 0.0 && a + b + c > 0.0) {
+        const double disc = b * b - 4.0 * a * c;
+        k = disc >= 0.0 ? (-b + std::sqrt(disc)) / (2.0 * a) : k_min;
+      }
+      return pos + std::clamp(k, k_min, 1.0) * r;
+    }
     case Stage::Alongside:
       return pos + side_ * lateral2_m_ * right;
     case Stage::Final:

@@ -397,6 +397,48 @@ TEST(DockingGuidance, TurnLimitedSpeedIsTheFastestAtWhichTheHullMakesTheTurnAske
   EXPECT_GT(sum, 0.0);
 }
 
+// approach_turn_limit: on the outside of a turn the approach goal (10 m astern, 20 m to port of a
+// 1.5 m/s platform turning 0.08 rad/s to starboard) would move at |(1.5 + 1.6, −0.8)| = 3.2 m/s,
+// while the hull sustains 1.25 × 0.08 = 0.1 rad/s only up to 2 m/s (the curve of the test above):
+// the offset is scaled by k with |(1.5 + 1.6 k, −0.8 k)| = 2, 3.2 k² + 4.8 k − 1.75 = 0,
+// k = 0.3033. Inside the turn (starboard) the goal is slower than that and keeps its place.
+TEST(DockingGuidance, ApproachGoalOutsideATurnMovesNoFasterThanTheHullSustainsHerTurn) {
+  std::array<double, DockingGuidance::kTurnRateSamples> rate{};
+  for (std::size_t i = 0; i < rate.size(); ++i) rate[i] = std::max(0.01, 0.15 - 0.05 * std::max(0.0, 0.1 * static_cast<double>(i) - 1.0));
+  constexpr double kOmega = 0.08, kSpeed = 1.5, kDt = 0.1;
+  auto goal_offset = [&](const std::string& side, bool limit) {
+    DockingGuidance d;
+    EXPECT_TRUE(d.configure({{"law", std::string("constant_bearing")}, {"side", side}, {"approach_turn_limit", limit},
+                             {"course_rate_time_s", 0.1}})
+                    .empty());
+    d.set_turn_rate_curve(rate, 0.1);
+    d.start(math::Time{});
+    math::KinematicState3D own;
+    own.pos_ned_m = {1000.0, 1000.0, 0.0};
+    double course = 0.0;
+    for (int k = 0; k < 60; ++k, course += kOmega * kDt) {
+      d.set_own(own);
+      d.set_platform(Vec3::Zero(), kSpeed * Vec3{std::cos(course), std::sin(course), 0.0});
+      d.update(math::time_at(kDt * k), std::chrono::milliseconds(100));
+    }
+    EXPECT_EQ(d.stage(), DockingGuidance::Stage::Approach);
+    const double c = course - kOmega * kDt;  // the platform's course at the last update
+    const Vec3 r = d.goal_error() + own.pos_ned_m;  // the goal's offset from the platform (at the origin)
+    return Vec3{std::cos(c) * r.x() + std::sin(c) * r.y(), -std::sin(c) * r.x() + std::cos(c) * r.y(), 0.0};  // ahead, right
+  };
+  const double k = (-4.8 + std::sqrt(4.8 * 4.8 + 4.0 * 3.2 * 1.75)) / (2.0 * 3.2);
+  EXPECT_NEAR(k, 0.3033, 1e-4);
+  const Vec3 port = goal_offset("port", true);
+  EXPECT_NEAR(port.x(), -10.0 * k, 1e-6);
+  EXPECT_NEAR(port.y(), -20.0 * k, 1e-6);
+  const Vec3 port_fixed = goal_offset("port", false);
+  EXPECT_NEAR(port_fixed.x(), -10.0, 1e-9);
+  EXPECT_NEAR(port_fixed.y(), -20.0, 1e-9);
+  const Vec3 starboard = goal_offset("starboard", true);  // inside: |(1.5 − 1.6, −0.8)| = 0.81 m/s
+  EXPECT_NEAR(starboard.x(), -10.0, 1e-9);
+  EXPECT_NEAR(starboard.y(), 20.0, 1e-9);
+}
+
 TEST(DockingGuidance, ValidatesSideAndSpeedLaw) {
   DockingGuidance d;
   const auto diags =

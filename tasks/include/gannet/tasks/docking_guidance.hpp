@@ -63,7 +63,10 @@ namespace gannet::tasks {
 /// a turn and makes way once on course. The platform's steady turn is not added: the curve is
 /// the heading loop's conservative one (half the moment), and a goal circling outside a turning
 /// platform needs more speed than it allows at her rate; a turn the loop cannot follow shows
-/// as heading error, which is limited.
+/// as heading error, which is limited. With approach_turn_limit, the approach goal's offset
+/// from a turning platform is shortened (towards the alongside distance at most) so that the goal
+/// moves, round her turn, no faster than the speed at which the hull sustains her turn rate: the
+/// approach goal 20 m outside a tight turn otherwise circles faster than the hull can follow.
 /// noexcept and allocation-free after configure().
 class DockingGuidance final : public SystemTask {
  public:
@@ -109,6 +112,7 @@ class DockingGuidance final : public SystemTask {
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
   math::Vec3 goal_for(Stage s, const math::Vec3& pos, double course) const noexcept;
+  double sustained_speed_mps(double rate_rps) const noexcept;
   double course_of(const math::Vec3& vel) const noexcept;
   void update_course_rate(double dt_s) noexcept;
   static constexpr double kMaxCourseRate_rps = 0.2;
@@ -142,6 +146,8 @@ class DockingGuidance final : public SystemTask {
   double cb_bias_limit_ = 0.5;
   double course_rate_tau_s_ = 10.0;
   double turn_gain_ = 0.0;
+  bool approach_turn_limit_ = false;
+  double approach_turn_margin_ = 1.25;
   std::array<double, kTurnRateSamples> turn_rate_{};
   std::size_t turn_rate_count_ = 0;
   double turn_rate_step_mps_ = 0.0;
