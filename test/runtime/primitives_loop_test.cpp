@@ -192,9 +192,8 @@ SweepResult sweep(const std::string& vehicle, int n, bool as_contact = false) {
 // The issue's target: at least 99 of 100 encounters dock within the step's timeout with
 // relative speed at contact <= 0.2 m/s, asserted as at most one failure per whole hundred
 // (required(): none in the default 12). Measured over seeds 1-100 (docs/validation.md, "Docking
-// envelope, cause by cause"): Morvarid 100, DELFIM 99 (83: a 2 deg/s mothership docked on the
-// outside of her turn), met; seeds 1-300: Morvarid 300, DELFIM 298, Otter 300. The mothership as
-// an AIS contact: Morvarid 75, DELFIM 78 of 100, NOT met. The 100-encounter sweeps stay disabled
+// envelope, cause by cause"): Morvarid 100, DELFIM 100, Otter 100, met; seeds 1-300: 300 of 300
+// on each. The mothership as an AIS contact: Morvarid 75, DELFIM 78 of 100, NOT met. The 100-encounter sweeps stay disabled
 // (about 5 s each; the scenario label runs the 12-encounter sample below); run them:
 //   GANNET_DOCK_ENCOUNTERS=100 build/tests/primitives_loop_test --gtest_also_run_disabled_tests
 //     --gtest_filter='DockInTheLoop.DISABLED_*'
