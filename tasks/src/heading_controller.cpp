@@ -47,6 +47,11 @@ const ParamSchema& HeadingController::static_schema() {
        "share of the full yaw moment a steady reference turn may need; the rest is for regulation"},
       {"max_turn_rate_rps", ParamType::Real, "rad/s", 0.15, 0.01, 5.0,
        "rate limit of the heading reference (large steps become constant-rate turns)"},
+      {"low_speed_turn_rate_rps", ParamType::Real, "rad/s", 0.3, 0.01, 5.0,
+       "rate limit of the heading reference at rest, falling linearly to max_turn_rate_rps at low_speed_mps "
+       "(turning in place costs no lateral acceleration; the sustainable rate still bounds it)"},
+      {"low_speed_mps", ParamType::Real, "m/s", 0.5, 0.01, 20.0,
+       "surge speed from which the reference's rate limit is max_turn_rate_rps"},
       {"reference_bandwidth_rps", ParamType::Real, "rad/s", 0.25, 0.01, 10.0,
        "the heading reference approaches the setpoint at this rate inside the rate limit"},
       {"integral_time_s", ParamType::Real, "s", 30.0, 1.0, 1e4,
@@ -71,6 +76,8 @@ void HeadingController::do_configure(const ParamSet& p) {
   turn_fraction_ = param_real(p, "turn_moment_fraction", turn_fraction_);
   ti_s_ = param_real(p, "integral_time_s", ti_s_);
   max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
+  low_rate_ = param_real(p, "low_speed_turn_rate_rps", low_rate_);
+  low_speed_ = param_real(p, "low_speed_mps", low_speed_);
   ref_bw_ = param_real(p, "reference_bandwidth_rps", ref_bw_);
   int_limit_nm_ = param_real(p, "integral_limit_nm", int_limit_nm_);
   zone_rad_ = param_real(p, "integral_zone_rad", zone_rad_);
@@ -118,7 +125,8 @@ HeadingController::Point HeadingController::design_at(double u, double period_s)
   const double budget = turn_fraction_ * max_yaw_nm_;
   constexpr double kRateStep = 0.0005;
   double r = 0.0;
-  while (r < max_rate_ && std::abs(steady_turn_moment_nm(u, r + kRateStep)) <= budget) r += kRateStep;
+  const double cap = nominal_turn_rate(u);
+  while (r < cap && std::abs(steady_turn_moment_nm(u, r + kRateStep)) <= budget) r += kRateStep;
   pt.max_turn_rate_rps = std::max(r, kRateStep);
 
   const auto& h = hull_;
@@ -180,6 +188,16 @@ HeadingController::Gains HeadingController::gains_at(double surge_mps) const noe
   return g;
 }
 
+double HeadingController::nominal_turn_rate(double surge_mps) const noexcept {
+  // At cruise the limit keeps the turn's lateral acceleration U r and the counter-moment of its
+  // sway small; near rest neither exists, and a turn in place at the cruise rate only gives a
+  // current longer to set the vehicle off its track (docs/validation.md, "Navigation and
+  // control quality": 130° at 0.15 rad/s, 15 s, 3 m in 0.2 m/s).
+  const double f = std::clamp(std::abs(surge_mps) / low_speed_, 0.0, 1.0);
+  const double at_rest = std::max(low_rate_, max_rate_);
+  return at_rest + f * (max_rate_ - at_rest);
+}
+
 double HeadingController::max_turn_rate_at(double surge_mps) const noexcept {
   const double x = std::clamp(std::abs(surge_mps) / speed_step_, 0.0, static_cast<double>(kScheduleSize - 1));
   const auto i = std::min(static_cast<std::size_t>(x), kScheduleSize - 2);
@@ -220,7 +238,7 @@ void HeadingController::do_update(math::Time now, math::Duration dt) noexcept {
     ref_heading_ = nav_.heading_rad;  // bumpless start
     ref_valid_ = true;
   }
-  const double rate_limit = std::min(max_rate_, max_turn_rate_at(u));
+  const double rate_limit = std::min(nominal_turn_rate(u), max_turn_rate_at(u));
   double ref_err = math::angle_difference(cmd_.heading_rad, ref_heading_);
   // A setpoint near the opposite heading is as near one way round as the other: a noisy one
   // (bow into an estimated current, say) flips the shortest way from cycle to cycle and the

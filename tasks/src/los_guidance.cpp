@@ -26,6 +26,11 @@ const ParamSchema& LosGuidance::static_schema() {
       {"freeze_cross_track_m", ParamType::Real, "m", 15.0, 0.1, 1e4, "the integral holds beyond this cross-track error"},
       {"curvature_feedforward", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
        "feed the path curvature times speed forward as a yaw rate"},
+      {"current_feedforward", ParamType::Boolean, "1", false, std::nullopt, std::nullopt,
+       "crab into the navigation's estimated current (when it has one) so that the course over the ground, "
+       "not the heading, is the line of sight; the integral keeps only what is left"},
+      {"current_crab_limit_rad", ParamType::Real, "rad", 0.6, 0.0, 1.5,
+       "largest crab angle the current feedforward asks for"},
   };
   return schema;
 }
@@ -38,6 +43,8 @@ void LosGuidance::configure_law(const ParamSet& p) {
   limit_m_ = param_real(p, "integral_limit_m", limit_m_);
   freeze_m_ = param_real(p, "freeze_cross_track_m", freeze_m_);
   curvature_ff_ = param_bool(p, "curvature_feedforward", curvature_ff_);
+  current_ff_ = param_bool(p, "current_feedforward", current_ff_);
+  crab_limit_rad_ = param_real(p, "current_crab_limit_rad", crab_limit_rad_);
 }
 
 void LosGuidance::start_law(math::Time) noexcept {
@@ -81,7 +88,19 @@ GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress
   integral_offset_ = sigma_ * y_int;
   GuidanceCommand c;
   c.mode = GuidanceCommand::Mode::Setpoint;
-  c.heading_rad = math::wrap_pi(p.path_angle_rad - std::atan(e_eff / delta));
+  // The line of sight is the course to make good over the ground. Through a current c the
+  // heading that makes it is χ − asin(c⊥ / U), U the speed through the water (the one
+  // commanded: no sensor noise in it) and c⊥ the current across the course, positive to
+  // starboard (math/frames.hpp). Without it the integral has to learn the crab angle on every
+  // new leg and in every capture (it starts from zero each step), and while it does the
+  // current sets the vehicle across the leg.
+  const double course = p.path_angle_rad - std::atan(e_eff / delta);
+  double crab = 0.0;
+  if (current_ff_ && nav.current_valid && speed_ref(p) > 0.05) {
+    const double across = nav.current_ned_mps.dot(math::Vec2{-std::sin(course), std::cos(course)});
+    crab = std::clamp(std::asin(std::clamp(across / speed_ref(p), -1.0, 1.0)), -crab_limit_rad_, crab_limit_rad_);
+  }
+  c.heading_rad = math::wrap_pi(course - crab);
   c.speed_mps = speed_ref(p);
   const double ground_speed = nav.vel_ned_mps.norm() > 0.05 ? nav.vel_ned_mps.norm() : c.speed_mps;
   c.yaw_rate_ff_rps = curvature_ff_ ? p.curvature_1pm * ground_speed : 0.0;

@@ -28,8 +28,9 @@ namespace gannet::tasks {
 /// the integral of a bounded rate: it never steps, and it is within the vehicle file's rate.
 ///
 /// A reference model turns the setpoint into ψ_r: it moves at the command's yaw-rate
-/// feedforward plus reference_bandwidth × wrap(ψ_d − ψ_r), limited to ±min(max_turn_rate_rps,
-/// the sustainable turn rate at u), and starts from the measured heading (bumpless). The
+/// feedforward plus reference_bandwidth × wrap(ψ_d − ψ_r), limited to ±min(the nominal limit
+/// (`low_speed_turn_rate_rps` at rest, down to `max_turn_rate_rps` at `low_speed_mps`), the
+/// sustainable turn rate at u), and starts from the measured heading (bumpless). The
 /// sustainable rate is the fastest steady turn whose moment (yaw damping less the Munk moment
 /// of the turn's steady sway) is at most `turn_moment_fraction` of the full yaw moment: a hull
 /// with m22 > m11 is directionally unstable at speed and needs a counter-moment to hold a turn,
@@ -70,8 +71,12 @@ class HeadingController final : public SystemTask {
   };
   /// Gains at surge speed u (interpolated in the schedule; exposed for tests).
   Gains gains_at(double surge_mps) const noexcept;
-  /// The reference's turn-rate limit at surge speed u, rad/s.
+  /// The reference's turn-rate limit at surge speed u, rad/s (the nominal limit bounded by the
+  /// sustainable rate).
   double max_turn_rate_at(double surge_mps) const noexcept;
+  /// The nominal limit at surge speed u: `low_speed_turn_rate_rps` at rest, linearly to
+  /// `max_turn_rate_rps` at `low_speed_mps` and above.
+  double nominal_turn_rate(double surge_mps) const noexcept;
   /// Closed-loop spectral radius of the design at schedule point i (< 1: stable; for tests).
   double design_spectral_radius(std::size_t i) const noexcept { return schedule_[i].spectral_radius; }
   /// Speed of schedule point i, m/s.
@@ -110,6 +115,8 @@ class HeadingController final : public SystemTask {
   double turn_fraction_ = 0.5;
   double ti_s_ = 30.0;
   double max_rate_ = 0.15;
+  double low_rate_ = 0.3;
+  double low_speed_ = 0.5;
   double ref_bw_ = 0.25;
   double int_limit_nm_ = 100.0;
   double zone_rad_ = 0.1;

@@ -17,6 +17,10 @@ namespace gannet::tasks {
 /// with it instead of having to be learnt again. It holds while |e| > freeze_cross_track_m
 /// (obstacle detours, path capture) and is bounded by |σ y_int| ≤ integral_limit_m.
 /// Curves: yaw-rate feedforward κ·U from the path's sampled curvature.
+/// Current (`current_feedforward`, with a NavState whose current is valid): the LOS angle is
+/// taken as the course over the ground, and the heading commanded is that course less the
+/// crab angle asin(c⊥ / U) the estimated current needs at the commanded speed U (bounded by
+/// `current_crab_limit_rad`); the integral then removes only what that leaves.
 ///
 /// Δ = max(lookahead_m, U · lookahead_time_s), U the commanded speed: the path loop's time
 /// constant Δ / U stays the same at every speed (8 s: damped behind the heading loop's
@@ -51,6 +55,8 @@ class LosGuidance final : public PathFollower {
   double limit_m_ = 20.0;
   double freeze_m_ = 15.0;
   bool curvature_ff_ = true;
+  bool current_ff_ = false;
+  double crab_limit_rad_ = 0.6;
   math::Vec2 integral_ned_ = math::Vec2::Zero();
   double integral_offset_ = 0.0;
 };
