@@ -95,8 +95,9 @@ Quality run_survey(const std::string& vehicle, std::uint64_t seed, double curren
 /// demand through 1/Δ).
 struct DemandStats {
   std::uint64_t n = 0;
-  double diff = 0, diff2 = 0, rate_sum = 0, rate2 = 0, err2 = 0, nav2 = 0, nav_rate2 = 0, diff_rate = 0;
-  void add(double d, double rate, double err, double nav, double nav_rate) {
+  double diff = 0, diff2 = 0, rate_sum = 0, rate2 = 0, err2 = 0, nav2 = 0, nav_rate2 = 0, diff_rate = 0, xt2 = 0, est2 = 0;
+  void add(double d, double rate, double err, double nav, double nav_rate, double xt) {
+    xt2 += xt * xt, est2 += (xt + nav) * (xt + nav);  // nav: the estimate less the truth, across
     ++n, diff += d, diff2 += d * d, rate_sum += rate, rate2 += rate * rate, err2 += err * err, nav2 += nav * nav;
     nav_rate2 += nav_rate * nav_rate, diff_rate += d * rate;
   }
@@ -108,7 +109,9 @@ struct DemandStats {
     std::cout << "[ measured ]   " << what << ": " << n << " cycles, diff std " << sd << " N, demand rate RMS "
               << 1e3 * sr << " mrad/s, corr(diff, demand rate) " << corr
               << ", heading error RMS " << 1e3 * std::sqrt(err2 / k) << " mrad, nav error across RMS "
-              << std::sqrt(nav2 / k) << " m, its rate RMS " << 1e3 * std::sqrt(nav_rate2 / k) << " mm/s\n";
+              << std::sqrt(nav2 / k) << " m, its rate RMS " << 1e3 * std::sqrt(nav_rate2 / k)
+              << " mm/s, true cross-track RMS " << std::sqrt(xt2 / k) << " m, estimated cross-track RMS "
+              << std::sqrt(est2 / k) << " m\n";
   }
 };
 
@@ -130,14 +133,11 @@ TEST(NavQuality, HarbourSurveyMorvaridSeedOne) {
 
 TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // 3 vehicles × 20 seeds of the harbour survey in a 0.2 m/s cross current. Asserted on every
-  // run: completion and the issue's navigation target (error RMS ≤ 0.5 m). The track and
-  // thrust targets of the issue (transects ≤ 0.3 m, mission ≤ 0.5 m, max ≤ 3 m; differential
-  // std ≤ 15 N and no reversal cruising) are met only in part (docs/validation.md, "Navigation
-  // and control quality"): the bounds below are the measured figures with a margin, so that a
-  // regression fails, and they are not the issue's targets. Morvarid's cruising differential
-  // thrust (17.0 N worst: the leg captures at 1.5 m/s) is bounded at 18 N, not at the 15 N
-  // target (met with ILOS's cross_track_filter_time_s 4 s, off by default: docs/validation.md,
-  // "Guidance at speed"). No reversal while cruising (the issue's target, met) is asserted.
+  // run: completion and the issue's navigation target (error RMS ≤ 0.5 m). Thrust: the issue's
+  // targets (report differential std ≤ 15 N, no reversal while cruising) are met and asserted.
+  // Track: the issue's targets (transects ≤ 0.3 m, mission ≤ 0.5 m, max ≤ 3 m) are NOT MET
+  // (docs/validation.md, "Navigation and control quality"): the bounds below are the measured
+  // worst with a small margin, so that a regression fails; they are not the issue's targets.
   struct Worst {
     double survey = 0, mission = 0, max = 0, nav = 0, diff = 0, report_diff = 0, rate = 0;
     int reversals = 0, report_reversals = 0, incomplete = 0;
@@ -171,10 +171,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.7) << vehicle;   // measured ≤ 0.59 m (issue 6's start: 0.88 m)
-    EXPECT_LE(w.mission, 0.8) << vehicle;  // measured ≤ 0.66 m (issue 6's start: 1.87 m)
-    EXPECT_LE(w.max, 7.0) << vehicle;      // measured ≤ 5.9 m (issue 6's start: 21.8 m)
-    EXPECT_LE(w.report_diff, std::string(vehicle) == "morvarid" ? 18.0 : 15.0) << vehicle;  // 17.0 / 6.0 / 0.7 N
+    EXPECT_LE(w.survey, 0.62) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.54 / 0.59 / 0.47 m
+    EXPECT_LE(w.mission, 0.68) << vehicle;  // NOT MET (≤ 0.5 m): measured worst 0.56 / 0.64 / 0.53 m
+    EXPECT_LE(w.max, 6.0) << vehicle;       // NOT MET (≤ 3 m): measured worst 4.6 / 5.6 / 4.8 m (the home corner)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the issue's target: measured worst 14.2 / 5.6 / 0.55 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }
@@ -224,7 +224,7 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
           const double rate = math::wrap_pi(s.heading_cmd_rad - last_cmd) / dt;
           const double d = s.cmd_port_n - s.cmd_stbd_n;
           const double err = math::wrap_pi(s.heading_cmd_rad - s.est_heading_rad);
-          (s.step == "home" ? home : survey).add(d, rate, err, nav, (nav - last_nav) / dt);
+          (s.step == "home" ? home : survey).add(d, rate, err, nav, (nav - last_nav) / dt, s.cross_track_m);
         }
         last_t = s.t_s, last_cmd = s.heading_cmd_rad, last_nav = nav;
       },

@@ -163,7 +163,24 @@ TEST(HeadingController, ReferenceTurnsAtTheRateLimit) {
   h.set_nav(n);
   h.set_command(setpoint(2.0, 1.0));
   for (int i = 0; i < 50; ++i) h.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
-  EXPECT_NEAR(h.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s
+  EXPECT_NEAR(h.reference_heading_rad(), 0.3 * 0.98, 1e-9);  // 49 periods at rest: low_speed_turn_rate_rps 0.3
+  // At speed the limit is max_turn_rate_rps (0.15), from low_speed_mps (0.5 m/s) on; halfway
+  // there it is halfway between.
+  EXPECT_NEAR(h.nominal_turn_rate(0.0), 0.3, 1e-12);
+  EXPECT_NEAR(h.nominal_turn_rate(0.25), 0.225, 1e-12);
+  EXPECT_NEAR(h.nominal_turn_rate(0.5), 0.15, 1e-12);
+  EXPECT_NEAR(h.nominal_turn_rate(1.5), 0.15, 1e-12);
+  EXPECT_NEAR(h.max_turn_rate_at(0.0), 0.3, 1e-3);  // Morvarid's hull holds 0.3 rad/s at rest on half its moment
+  EXPECT_NEAR(h.max_turn_rate_at(1.0), 0.15, 1e-3);
+  HeadingController at_speed(def.hull, def.thrusters);
+  ASSERT_TRUE(at_speed.configure({}).empty());
+  at_speed.start(math::Time{});
+  n.vel_water_body_mps = {1.0, 0.0};
+  at_speed.set_nav(n);
+  at_speed.set_command(setpoint(2.0, 1.0));
+  for (int i = 0; i < 50; ++i)
+    at_speed.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
+  EXPECT_NEAR(at_speed.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s at 1 m/s
 }
 
 TEST(HeadingController, ATurnToTheOppositeHeadingGoesOnTheWayItBegan) {
@@ -186,7 +203,7 @@ TEST(HeadingController, ATurnToTheOppositeHeadingGoesOnTheWayItBegan) {
     if (i >= 1) EXPECT_GT(moved * way, 0.0) << i;
     previous = h.reference_heading_rad();
   }
-  EXPECT_NEAR(std::abs(h.reference_heading_rad()), 0.15 * 1.98, 1e-9);  // 99 periods at 0.15 rad/s, one way
+  EXPECT_NEAR(std::abs(h.reference_heading_rad()), 0.3 * 1.98, 1e-9);  // 99 periods at 0.3 rad/s (at rest), one way
   // Once the setpoint leaves the band about the opposite heading, the short way applies again.
   const double ref = h.reference_heading_rad();
   h.set_command(setpoint(-ref, 0.0));

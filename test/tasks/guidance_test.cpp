@@ -93,6 +93,23 @@ TEST(LosGuidance, SteersToPortWhenToStarboardOfThePath) {
   EXPECT_GT(g.command().heading_rad, math::kPi / 2);
 }
 
+TEST(LosGuidance, CurrentFeedforwardCrabsIntoTheEstimatedCurrent) {
+  // On the path, heading east at 1 m/s, a 0.2 m/s current towards north (to port): the course
+  // over the ground is east when the bow is asin(0.2) to starboard of it (off: on the path).
+  for (const bool on : {false, true}) {
+    LosGuidance g;
+    ASSERT_TRUE(g.configure({{"integral_gain", 0.0}, {"current_feedforward", on}}).empty());
+    ASSERT_TRUE(g.set_path(straight_east(500.0)));
+    g.start(math::Time{});
+    math::NavState s = nav_at(0.0, 10.0, math::kPi / 2);
+    s.current_valid = true;
+    s.current_ned_mps = {0.2, 0.0};
+    g.set_nav(s);
+    g.update(math::Time{}, {});
+    EXPECT_NEAR(g.command().heading_rad, math::kPi / 2 + (on ? std::asin(0.2) : 0.0), 1e-12) << on;
+  }
+}
+
 TEST(LosGuidance, RefusesPathWhileRunningAndFailsWithoutPath) {
   LosGuidance g;
   ASSERT_TRUE(g.configure({}).empty());
