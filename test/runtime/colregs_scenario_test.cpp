@@ -192,8 +192,17 @@ TEST(ColregsInTheLoop, HeadOnAndCrossingAtOnceKeepTheSafetyDistanceFromBoth) {
     ASSERT_TRUE(f.report.min_contact_distance_m.has_value());
     EXPECT_GE(*f.report.min_contact_distance_m, f.safety_m);
     for (const auto& e : f.report.encounters) EXPECT_TRUE(e.rule_ok) << e.contact << " " << e.situation;
-    ASSERT_NE(encounter(f, "tug"), nullptr);
     ASSERT_NE(encounter(f, "ferry"), nullptr);
+    // The tug is an encounter unless the action for the ferry (both to starboard) has already
+    // opened its CPA: then it must have passed well clear. Which comes first depends on how
+    // soon own ship is on its line (it starts at rest facing north).
+    double tug_closest = 1e18;
+    for (std::size_t k = 0; k < f.track.size(); ++k) {
+      const math::Vec2 tug{-2.0 * t + 2.0 * static_cast<double>(k), meet_e};  // 1 Hz track, tug north at 2 m/s
+      tug_closest = std::min(tug_closest, (f.track[k] - tug).norm());
+    }
+    std::cout << "[multi] tug closest " << tug_closest << " m (safety " << f.safety_m << " m)\n";
+    if (encounter(f, "tug") == nullptr) EXPECT_GE(tug_closest, 3.0 * f.safety_m) << "seed " << seed;
   }
 }
 
