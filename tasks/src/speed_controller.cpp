@@ -13,6 +13,9 @@ const ParamSchema& SpeedController::static_schema() {
       {"integral_time_s", ParamType::Real, "s", 20.0, 0.5, 1e4, "integral time Ti (ki = kp / Ti)"},
       {"max_accel_mps2", ParamType::Real, "m/s^2", 0.2, 0.001, 10.0, "slew limit of the speed reference"},
       {"integral_limit_n", ParamType::Real, "N", 100.0, 0.0, 1e5, "bound on the integral term's force"},
+      {"stem_current_in_turns", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
+       "turn first: the speed the heading error's cosine holds back is replaced by the surge that stems the "
+       "estimated current along the bow, so a turn in place does not drift with the current"},
   };
   return schema;
 }
@@ -25,6 +28,7 @@ void SpeedController::do_configure(const ParamSet& p) {
   ti_s_ = param_real(p, "integral_time_s", ti_s_);
   max_accel_ = param_real(p, "max_accel_mps2", max_accel_);
   int_limit_n_ = param_real(p, "integral_limit_n", int_limit_n_);
+  stem_ = param_bool(p, "stem_current_in_turns", stem_);
 }
 
 void SpeedController::do_start(math::Time now) noexcept {
@@ -52,9 +56,19 @@ void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
     u_ref_ = u;  // bumpless start from the present speed
     ref_init_ = true;
   }
-  const double demand =
-      cmd_.turn_first ? cmd_.speed_mps * std::clamp(std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad)), 0.0, 1.0)
-                      : cmd_.speed_mps;
+  double demand = cmd_.speed_mps;
+  if (cmd_.turn_first) {
+    const double f = std::clamp(std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad)), 0.0, 1.0);
+    demand = cmd_.speed_mps * f;
+    // A turn in place drifts with the current for as long as it lasts (c Δ / r whatever the
+    // speed): where the factor holds the speed back, the surge through the water that cancels
+    // the current's component along the bow takes its place, so the vehicle turns over the
+    // ground, not the water (docs/validation.md, "Track: turning at low speed").
+    if (stem_ && nav_.current_valid && cmd_.speed_mps > 0.0) {
+      const double along = nav_.current_ned_mps.dot(math::Vec2{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)});
+      demand += (1.0 - f) * std::clamp(-along, -cmd_.speed_mps, cmd_.speed_mps);
+    }
+  }
   const double step = std::clamp(demand - u_ref_, -max_accel_ * dt_s, max_accel_ * dt_s);
   u_ref_ += step;
   const double accel_ref = dt_s > 0.0 ? step / dt_s : 0.0;

@@ -171,10 +171,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.62) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.54 / 0.59 / 0.47 m
-    EXPECT_LE(w.mission, 0.68) << vehicle;  // NOT MET (≤ 0.5 m): measured worst 0.56 / 0.64 / 0.53 m
-    EXPECT_LE(w.max, 6.0) << vehicle;       // NOT MET (≤ 3 m): measured worst 4.6 / 5.6 / 4.8 m (the home corner)
-    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 14.2 / 5.6 / 0.55 N
+    EXPECT_LE(w.survey, 0.61) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.52 / 0.58 / 0.48 m
+    EXPECT_LE(w.mission, 0.66) << vehicle;  // NOT MET (≤ 0.5 m): measured worst 0.53 / 0.62 / 0.52 m
+    EXPECT_LE(w.max, 5.8) << vehicle;       // NOT MET (≤ 3 m): measured worst 4.1 / 5.4 / 4.3 m (the home corner)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 13.9 / 5.4 / 0.55 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }

@@ -338,6 +338,29 @@ TEST(SpeedController, IntegralRemovesErrorFromWeakThrusters) {
   EXPECT_NEAR(loop.sim.truth().nu_water.x(), 1.0, 0.01);
 }
 
+TEST(SpeedController, TurningInPlaceStemsTheCurrentAlongTheBow) {
+  // Turn first with the setpoint dead astern: the cosine factor holds the speed at zero, and the
+  // surge that stems the estimated current along the bow takes its place. Bow north, a 0.2 m/s
+  // current towards north (from astern): 0.2 m/s astern through the water; without the current
+  // estimate (or with the option off), zero.
+  const auto def = testing::morvarid();
+  for (const int mode : {0, 1, 2}) {  // stemming; no current estimate; option off
+    SpeedController s(def.hull, def.thrusters);
+    ASSERT_TRUE(s.configure({{"stem_current_in_turns", mode != 2}}).empty());
+    s.start(math::Time{});
+    math::NavState n;
+    n.valid = true;
+    n.current_valid = mode != 1;
+    n.current_ned_mps = {0.2, 0.0};
+    s.set_nav(n);
+    GuidanceCommand c = setpoint(math::kPi, 1.0);
+    c.turn_first = true;
+    s.set_command(c);
+    for (int i = 0; i < 100; ++i) s.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
+    EXPECT_NEAR(s.reference_mps(), mode == 0 ? -0.2 : 0.0, 1e-9) << mode;  // 2 s at 0.2 m/s² reaches it
+  }
+}
+
 TEST(Controllers, StopAndInvalidNavigationGiveZeroOutput) {
   const auto def = testing::morvarid();
   HeadingController h(def.hull, def.thrusters);

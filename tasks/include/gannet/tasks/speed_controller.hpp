@@ -17,6 +17,10 @@ namespace gannet::tasks {
 /// ki = kp / Ti. |X| is limited to what the two thrusters can give; the integrator holds
 /// while saturated in the error's direction (anti-windup).
 ///
+/// Turn first (GuidanceCommand::turn_first): the commanded speed is scaled by f = max(0,
+/// cos e), e the heading error; with `stem_current_in_turns` and a valid estimated current c,
+/// (1 − f) times the surge −c·ĥ that stems the current along the bow (ĥ the heading's unit
+/// vector, bounded by the commanded speed) is added, so that a turn in place holds its ground.
 /// u is the NavState's surge through the water. Inputs set_nav(), set_command(); output
 /// wrench().surge_n. Non-Setpoint commands or invalid navigation give X = 0 and reset.
 /// update() is noexcept and allocation-free.
@@ -49,6 +53,7 @@ class SpeedController final : public SystemTask {
   double ti_s_ = 20.0;
   double max_accel_ = 0.2;
   double int_limit_n_ = 100.0;
+  bool stem_ = true;
   math::NavState nav_{};
   GuidanceCommand cmd_{};
   WrenchCommand out_{};
