@@ -163,7 +163,24 @@ TEST(HeadingController, ReferenceTurnsAtTheRateLimit) {
   h.set_nav(n);
   h.set_command(setpoint(2.0, 1.0));
   for (int i = 0; i < 50; ++i) h.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
-  EXPECT_NEAR(h.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s
+  EXPECT_NEAR(h.reference_heading_rad(), 0.3 * 0.98, 1e-9);  // 49 periods at rest: low_speed_turn_rate_rps 0.3
+  // At speed the limit is max_turn_rate_rps (0.15), from low_speed_mps (0.5 m/s) on; halfway
+  // there it is halfway between.
+  EXPECT_NEAR(h.nominal_turn_rate(0.0), 0.3, 1e-12);
+  EXPECT_NEAR(h.nominal_turn_rate(0.25), 0.225, 1e-12);
+  EXPECT_NEAR(h.nominal_turn_rate(0.5), 0.15, 1e-12);
+  EXPECT_NEAR(h.nominal_turn_rate(1.5), 0.15, 1e-12);
+  EXPECT_NEAR(h.max_turn_rate_at(0.0), 0.3, 1e-3);  // Morvarid's hull holds 0.3 rad/s at rest on half its moment
+  EXPECT_NEAR(h.max_turn_rate_at(1.0), 0.15, 1e-3);
+  HeadingController at_speed(def.hull, def.thrusters);
+  ASSERT_TRUE(at_speed.configure({}).empty());
+  at_speed.start(math::Time{});
+  n.vel_water_body_mps = {1.0, 0.0};
+  at_speed.set_nav(n);
+  at_speed.set_command(setpoint(2.0, 1.0));
+  for (int i = 0; i < 50; ++i)
+    at_speed.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
+  EXPECT_NEAR(at_speed.reference_heading_rad(), 0.15 * 0.98, 1e-9);  // 49 periods at 0.15 rad/s at 1 m/s
 }
 
 TEST(HeadingController, ATurnToTheOppositeHeadingGoesOnTheWayItBegan) {
@@ -186,7 +203,7 @@ TEST(HeadingController, ATurnToTheOppositeHeadingGoesOnTheWayItBegan) {
     if (i >= 1) EXPECT_GT(moved * way, 0.0) << i;
     previous = h.reference_heading_rad();
   }
-  EXPECT_NEAR(std::abs(h.reference_heading_rad()), 0.15 * 1.98, 1e-9);  // 99 periods at 0.15 rad/s, one way
+  EXPECT_NEAR(std::abs(h.reference_heading_rad()), 0.3 * 1.98, 1e-9);  // 99 periods at 0.3 rad/s (at rest), one way
   // Once the setpoint leaves the band about the opposite heading, the short way applies again.
   const double ref = h.reference_heading_rad();
   h.set_command(setpoint(-ref, 0.0));
@@ -319,6 +336,29 @@ TEST(SpeedController, IntegralRemovesErrorFromWeakThrusters) {
   for (int i = 0; i < 6000; ++i) loop.step(setpoint(0.0, 1.0));
   // Pure feedforward + P would settle ≈ 0.05 m/s low; the integral (Ti = 20 s) removes it.
   EXPECT_NEAR(loop.sim.truth().nu_water.x(), 1.0, 0.01);
+}
+
+TEST(SpeedController, TurningInPlaceStemsTheCurrentAlongTheBow) {
+  // Turn first with the setpoint dead astern: the cosine factor holds the speed at zero, and the
+  // surge that stems the estimated current along the bow takes its place. Bow north, a 0.2 m/s
+  // current towards north (from astern): 0.2 m/s astern through the water; without the current
+  // estimate (or with the option off), zero.
+  const auto def = testing::morvarid();
+  for (const int mode : {0, 1, 2}) {  // stemming; no current estimate; option off
+    SpeedController s(def.hull, def.thrusters);
+    ASSERT_TRUE(s.configure({{"stem_current_in_turns", mode != 2}}).empty());
+    s.start(math::Time{});
+    math::NavState n;
+    n.valid = true;
+    n.current_valid = mode != 1;
+    n.current_ned_mps = {0.2, 0.0};
+    s.set_nav(n);
+    GuidanceCommand c = setpoint(math::kPi, 1.0);
+    c.turn_first = true;
+    s.set_command(c);
+    for (int i = 0; i < 100; ++i) s.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
+    EXPECT_NEAR(s.reference_mps(), mode == 0 ? -0.2 : 0.0, 1e-9) << mode;  // 2 s at 0.2 m/s² reaches it
+  }
 }
 
 TEST(Controllers, StopAndInvalidNavigationGiveZeroOutput) {
