@@ -247,7 +247,7 @@ TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
   // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
   // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
   // current directions; the vehicle starts at the station facing north, carried by the
-  // current. Measured worst 97.4 % (DELFIM), every sample inside from the second minute on.
+  // current. Measured worst 97.9 % (DELFIM), every sample inside from the second minute on.
   // (Before the station keeper stemmed the current while turning to face it: 90–92 %, up to
   // 12 m off in the first minute, when the current came from astern.)
   constexpr double kMinInside = 0.95;
