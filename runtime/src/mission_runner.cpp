@@ -153,6 +153,12 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     if (!diags.empty()) throw std::runtime_error("cannot configure " + std::string(t->name()) + ": " + diags[0].to_string());
     t->start(math::Time{});
   }
+  {  // turn first: the speed controller holds the speed to what the hull can turn at
+    std::array<double, tasks::SpeedController::kTurnRateSamples> rates{};
+    const double step = max_speed_mps_ / static_cast<double>(rates.size() - 1);
+    for (std::size_t i = 0; i < rates.size(); ++i) rates[i] = heading_.max_turn_rate_at(static_cast<double>(i) * step);
+    speed_.set_turn_rate_curve(rates, step);
+  }
   if (const auto diags = hold_.configure({{"radius_m", options_.hold_radius_m}}); !diags.empty())
     throw std::invalid_argument("hold radius: " + diags[0].to_string());
   auto label = [&](std::string_view name) { return mission_.net.find_label(name); };

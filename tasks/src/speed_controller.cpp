@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gannet/math/angles.hpp"
 
@@ -16,6 +17,9 @@ const ParamSchema& SpeedController::static_schema() {
       {"stem_current_in_turns", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
        "turn first: the speed the heading error's cosine holds back is replaced by the surge that stems the "
        "estimated current along the bow, so a turn in place does not drift with the current"},
+      {"turn_limit_gain_per_s", ParamType::Real, "1/s", 0.25, 0.0, 10.0,
+       "turn first: no faster than the speed at which the hull sustains this gain × the heading error (the heading "
+       "loop's turn-rate curve; 0: no such limit)"},
   };
   return schema;
 }
@@ -29,6 +33,29 @@ void SpeedController::do_configure(const ParamSet& p) {
   max_accel_ = param_real(p, "max_accel_mps2", max_accel_);
   int_limit_n_ = param_real(p, "integral_limit_n", int_limit_n_);
   stem_ = param_bool(p, "stem_current_in_turns", stem_);
+  turn_gain_ = param_real(p, "turn_limit_gain_per_s", turn_gain_);
+}
+
+void SpeedController::set_turn_rate_curve(std::span<const double> rates_rps, double speed_step_mps) noexcept {
+  turn_rate_count_ = std::min(rates_rps.size(), kTurnRateSamples);
+  for (std::size_t i = 0; i < turn_rate_count_; ++i) turn_rate_[i] = rates_rps[i];
+  turn_rate_step_mps_ = speed_step_mps;
+  if (!(speed_step_mps > 0.0)) turn_rate_count_ = 0;
+}
+
+double SpeedController::turn_limited_speed_mps(double heading_error_rad) const noexcept {
+  constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+  if (turn_gain_ <= 0.0 || turn_rate_count_ < 2) return kNoLimit;
+  const double need = turn_gain_ * std::abs(heading_error_rad);
+  // The curve falls with speed once the hull is directionally unstable: the fastest sample that
+  // still sustains `need`, interpolated to the crossing with the next one up.
+  std::size_t i = turn_rate_count_ - 1;
+  if (turn_rate_[i] >= need) return kNoLimit;
+  while (i > 0 && turn_rate_[i] < need) --i;
+  if (turn_rate_[i] < need) return 0.0;  // no speed turns that fast: turn in place
+  const double drop = turn_rate_[i] - turn_rate_[i + 1];
+  const double f = drop > 0.0 ? std::clamp((turn_rate_[i] - need) / drop, 0.0, 1.0) : 0.0;
+  return (static_cast<double>(i) + f) * turn_rate_step_mps_;
 }
 
 void SpeedController::do_start(math::Time now) noexcept {
@@ -58,8 +85,13 @@ void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
   }
   double demand = cmd_.speed_mps;
   if (cmd_.turn_first) {
-    const double f = std::clamp(std::cos(math::angle_difference(cmd_.heading_rad, nav_.heading_rad)), 0.0, 1.0);
-    demand = cmd_.speed_mps * f;
+    const double e = math::angle_difference(cmd_.heading_rad, nav_.heading_rad);
+    const double f = std::clamp(std::cos(e), 0.0, 1.0);
+    // No faster than the hull can make the turn still asked: on a hull that is directionally
+    // unstable at speed the sustainable turn rate falls with speed (Morvarid 0.15 rad/s up to
+    // 1.2 m/s, 0.082 at 1.5), and a leg captured at speed with the turn unfinished drifts off
+    // while it finishes it.
+    demand = std::min(cmd_.speed_mps * f, turn_limited_speed_mps(e));
     // A turn in place drifts with the current for as long as it lasts (c Δ / r whatever the
     // speed): where the factor holds the speed back, the surge through the water that cancels
     // the current's component along the bow takes its place, so the vehicle turns over the

@@ -202,7 +202,9 @@ TEST(ColregsInTheLoop, HeadOnAndCrossingAtOnceKeepTheSafetyDistanceFromBoth) {
       tug_closest = std::min(tug_closest, (f.track[k] - tug).norm());
     }
     std::cout << "[multi] tug closest " << tug_closest << " m (safety " << f.safety_m << " m)\n";
-    if (encounter(f, "tug") == nullptr) EXPECT_GE(tug_closest, 3.0 * f.safety_m) << "seed " << seed;
+    if (encounter(f, "tug") == nullptr) {
+      EXPECT_GE(tug_closest, 3.0 * f.safety_m) << "seed " << seed;
+    }
   }
 }
 

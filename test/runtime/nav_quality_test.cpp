@@ -171,10 +171,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.61) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.52 / 0.58 / 0.48 m
-    EXPECT_LE(w.mission, 0.66) << vehicle;  // NOT MET (≤ 0.5 m): measured worst 0.53 / 0.62 / 0.52 m
-    EXPECT_LE(w.max, 5.8) << vehicle;       // NOT MET (≤ 3 m): measured worst 4.1 / 5.4 / 4.3 m (the home corner)
-    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 13.9 / 5.4 / 0.55 N
+    EXPECT_LE(w.survey, 0.58) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.50 / 0.55 / 0.46 m
+    EXPECT_LE(w.mission, 0.60) << vehicle;  // NOT MET (≤ 0.5 m; Otter's 0.48 meets it): measured worst 0.51 / 0.57 / 0.48 m
+    EXPECT_LE(w.max, 5.0) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.7 / 4.6 / 3.8 m (the home corner)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 13.5 / 5.1 / 0.55 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "alloc_counter.hpp"
@@ -125,6 +127,49 @@ TEST(ThrustAllocation, SlewsAtTheVehicleRateLimitKeepingTheSplit) {
   EXPECT_NEAR(a.command().port_n, 300.0 - 4.4, 1e-9);
 }
 
+TEST(SpeedController, TurnFirstAsksForNoMoreSpeedThanTheHullCanMakeTheTurnAt) {
+  // The heading loop's own curve for Morvarid: 0.15 rad/s up to about 1.2 m/s, falling beyond
+  // (the hull is directionally unstable at speed). With the default gain 0.25 /s, a heading
+  // error e needs 0.25 |e| rad/s: the limit is where the curve crosses that.
+  const auto def = testing::morvarid();
+  HeadingController h(def.hull, def.thrusters);
+  ASSERT_TRUE(h.configure({}).empty());
+  SpeedController s(def.hull, def.thrusters);
+  ASSERT_TRUE(s.configure({}).empty());
+  std::array<double, SpeedController::kTurnRateSamples> rates{};
+  const double step = 3.8 / static_cast<double>(rates.size() - 1);
+  for (std::size_t i = 0; i < rates.size(); ++i) rates[i] = h.max_turn_rate_at(static_cast<double>(i) * step);
+  EXPECT_EQ(s.turn_limited_speed_mps(0.3), std::numeric_limits<double>::infinity());  // no curve yet: no limit
+  s.set_turn_rate_curve(rates, step);
+  for (double e_deg : {5.0, 10.0, 20.0, 30.0, 45.0}) {
+    const double e = math::deg_to_rad(e_deg), u = s.turn_limited_speed_mps(e);
+    ASSERT_TRUE(std::isfinite(u)) << e_deg;
+    // At the limit the hull sustains the turn asked, a little faster it does not.
+    EXPECT_NEAR(h.max_turn_rate_at(u), 0.25 * e, 0.01) << e_deg;
+    EXPECT_LT(h.max_turn_rate_at(u + 0.2), 0.25 * e) << e_deg;
+  }
+  EXPECT_LT(s.turn_limited_speed_mps(math::deg_to_rad(30.0)), s.turn_limited_speed_mps(math::deg_to_rad(10.0)));
+  EXPECT_EQ(s.turn_limited_speed_mps(math::deg_to_rad(0.1)), std::numeric_limits<double>::infinity());
+  // In the loop: 30° off at 1.5 m/s asked, turn first, the reference settles at the limit.
+  math::NavState n;
+  n.valid = true;
+  n.vel_water_body_mps = {1.0, 0.0};
+  s.set_nav(n);
+  GuidanceCommand g = setpoint(math::deg_to_rad(30.0), 1.5);
+  g.turn_first = true;
+  s.set_command(g);
+  s.start(math::Time{});
+  for (int i = 0; i < 500; ++i) s.update(math::time_at(0.02 * i), std::chrono::milliseconds(20));
+  EXPECT_NEAR(s.reference_mps(), s.turn_limited_speed_mps(math::deg_to_rad(30.0)), 1e-9);
+  EXPECT_LT(s.reference_mps(), 1.5 * std::cos(math::deg_to_rad(30.0)));
+  // The limit off: the cosine alone.
+  s.stop(math::Time{});
+  ASSERT_TRUE(s.configure({{"turn_limit_gain_per_s", 0.0}}).empty());
+  s.start(math::Time{});
+  for (int i = 0; i < 500; ++i) s.update(math::time_at(0.02 * i), std::chrono::milliseconds(20));
+  EXPECT_NEAR(s.reference_mps(), 1.5 * std::cos(math::deg_to_rad(30.0)), 1e-9);
+}
+
 TEST(HeadingController, ErrorToStarboardGivesPositiveMomentAndSaturates) {
   const auto def = testing::morvarid();
   HeadingController h(def.hull, def.thrusters);
@@ -200,7 +245,9 @@ TEST(HeadingController, ATurnToTheOppositeHeadingGoesOnTheWayItBegan) {
     h.update(math::time_at(0.02 * i), i == 0 ? math::Duration{} : std::chrono::milliseconds(20));
     const double moved = math::angle_difference(h.reference_heading_rad(), previous);
     if (i == 1) way = moved > 0.0 ? 1.0 : -1.0;
-    if (i >= 1) EXPECT_GT(moved * way, 0.0) << i;
+    if (i >= 1) {
+      EXPECT_GT(moved * way, 0.0) << i;
+    }
     previous = h.reference_heading_rad();
   }
   EXPECT_NEAR(std::abs(h.reference_heading_rad()), 0.3 * 1.98, 1e-9);  // 99 periods at 0.3 rad/s (at rest), one way

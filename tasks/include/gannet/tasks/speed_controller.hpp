@@ -1,6 +1,9 @@
 #pragma once
 // Surge-speed controller of a differential-thrust craft (issue 4, "Controllers and allocation").
 
+#include <array>
+#include <span>
+
 #include "gannet/math/maneuvering_model.hpp"
 #include "gannet/math/signals.hpp"
 #include "gannet/tasks/guidance_signals.hpp"
@@ -20,7 +23,9 @@ namespace gannet::tasks {
 /// Turn first (GuidanceCommand::turn_first): the commanded speed is scaled by f = max(0,
 /// cos e), e the heading error; with `stem_current_in_turns` and a valid estimated current c,
 /// (1 − f) times the surge −c·ĥ that stems the current along the bow (ĥ the heading's unit
-/// vector, bounded by the commanded speed) is added, so that a turn in place holds its ground.
+/// vector, bounded by the commanded speed) is added, so that a turn in place holds its ground;
+/// and the speed is at most the fastest at which the hull sustains turn_limit_gain_per_s × |e|
+/// (set_turn_rate_curve: the heading loop's sustainable turn rate against speed).
 /// u is the NavState's surge through the water. Inputs set_nav(), set_command(); output
 /// wrench().surge_n. Non-Setpoint commands or invalid navigation give X = 0 and reset.
 /// update() is noexcept and allocation-free.
@@ -38,6 +43,14 @@ class SpeedController final : public SystemTask {
   bool saturated() const noexcept { return saturated_; }
   /// The slew-limited reference speed of the last update.
   double reference_mps() const noexcept { return u_ref_; }
+  static constexpr std::size_t kTurnRateSamples = 41;
+  /// The hull's sustainable turn rate (rad/s) at surge speeds i × speed_step_mps through the
+  /// water (the first kTurnRateSamples are kept): HeadingController::max_turn_rate_at. Configure
+  /// time. Without it, turn first sets no turn limit.
+  void set_turn_rate_curve(std::span<const double> rates_rps, double speed_step_mps) noexcept;
+  /// The fastest speed through the water at which the curve sustains turn_limit_gain_per_s ×
+  /// |heading_error_rad| (infinity: no limit; 0: not even at rest).
+  double turn_limited_speed_mps(double heading_error_rad) const noexcept;
 
  private:
   void do_configure(const ParamSet& p) override;
@@ -54,6 +67,10 @@ class SpeedController final : public SystemTask {
   double max_accel_ = 0.2;
   double int_limit_n_ = 100.0;
   bool stem_ = true;
+  double turn_gain_ = 0.25;
+  std::array<double, kTurnRateSamples> turn_rate_{};
+  std::size_t turn_rate_count_ = 0;
+  double turn_rate_step_mps_ = 0.0;
   math::NavState nav_{};
   GuidanceCommand cmd_{};
   WrenchCommand out_{};
