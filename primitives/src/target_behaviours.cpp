@@ -247,7 +247,7 @@ class Dock final : public TargetBehaviour {
       ok_ = false;
       failure_ = "task.config";
     }
-    law_.set_turn_rate_curve(s.turn_rate_rps, s.turn_rate_speed_step_mps);
+    law_.set_turn_rate_curve(s.turn_rate);
   }
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (!ok_ || !track(in)) return Status::Failed;

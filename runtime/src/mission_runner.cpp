@@ -153,11 +153,12 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     if (!diags.empty()) throw std::runtime_error("cannot configure " + std::string(t->name()) + ": " + diags[0].to_string());
     t->start(math::Time{});
   }
-  {  // turn first: the speed controller holds the speed to what the hull can turn at
-    std::array<double, tasks::SpeedController::kTurnRateSamples> rates{};
+  {  // what the hull can turn at, for the laws that hold their speed to it (turn first, dock)
+    std::array<double, tasks::TurnRateCurve::kSamples> rates{};
     const double step = max_speed_mps_ / static_cast<double>(rates.size() - 1);
     for (std::size_t i = 0; i < rates.size(); ++i) rates[i] = heading_.max_turn_rate_at(static_cast<double>(i) * step);
-    speed_.set_turn_rate_curve(rates, step);
+    turn_curve_.set(rates, step);
+    speed_.set_turn_rate_curve(turn_curve_);
   }
   if (const auto diags = hold_.configure({{"radius_m", options_.hold_radius_m}}); !diags.empty())
     throw std::invalid_argument("hold radius: " + diags[0].to_string());
@@ -744,9 +745,7 @@ primitives::BehaviourSetup MissionRunner::setup(std::optional<std::size_t> resum
   s.fallback_pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   s.max_speed_mps = max_speed_mps_;
   s.max_turn_rate_rps = max_turn_rate_rps_;
-  s.turn_rate_speed_step_mps = max_speed_mps_ / static_cast<double>(s.turn_rate_rps.size() - 1);
-  for (std::size_t i = 0; i < s.turn_rate_rps.size(); ++i)
-    s.turn_rate_rps[i] = heading_.max_turn_rate_at(static_cast<double>(i) * s.turn_rate_speed_step_mps);
+  s.turn_rate = turn_curve_;
   s.resume_segment = resume_segment;
   return s;
 }

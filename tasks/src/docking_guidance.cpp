@@ -134,31 +134,9 @@ void DockingGuidance::do_configure(const ParamSet& p) {
   }
 }
 
-void DockingGuidance::set_turn_rate_curve(std::span<const double> rate_rps, double speed_step_mps) noexcept {
-  turn_rate_count_ = speed_step_mps > 0.0 ? std::min(rate_rps.size(), turn_rate_.size()) : 0;
-  std::copy_n(rate_rps.begin(), turn_rate_count_, turn_rate_.begin());
-  turn_rate_step_mps_ = speed_step_mps;
-}
-
-double DockingGuidance::sustained_speed_mps(double rate_rps) const noexcept {
-  constexpr double kNoLimit = std::numeric_limits<double>::infinity();
-  if (turn_rate_count_ < 2) return kNoLimit;
-  const auto rates = std::span(turn_rate_).first(turn_rate_count_);
-  // A turn faster than the hull can hold at any speed gets the speed of its fastest turn.
-  const double need = std::min(std::abs(rate_rps), *std::max_element(rates.begin(), rates.end()));
-  // The fastest sample that still turns at `need` (the curve need not be monotone), then the
-  // crossing between it and the next one up.
-  std::size_t i = rates.size() - 1;
-  while (i > 0 && rates[i] < need) --i;
-  if (i + 1 == rates.size()) return kNoLimit;
-  const double drop = rates[i] - rates[i + 1];
-  const double f = drop > 0.0 ? std::clamp((rates[i] - need) / drop, 0.0, 1.0) : 0.0;
-  return (static_cast<double>(i) + f) * turn_rate_step_mps_;
-}
-
 double DockingGuidance::turn_limited_speed_mps(double heading_error_rad) const noexcept {
-  if (turn_gain_ <= 0.0 || turn_rate_count_ < 2) return std::numeric_limits<double>::infinity();
-  return std::max(min_speed_, sustained_speed_mps(turn_gain_ * heading_error_rad));
+  if (turn_gain_ <= 0.0 || !turn_curve_.known()) return std::numeric_limits<double>::infinity();
+  return std::max(min_speed_, turn_curve_.fastest_speed_sustaining(turn_gain_ * heading_error_rad));
 }
 
 void DockingGuidance::do_start(math::Time now) noexcept {
@@ -191,7 +169,7 @@ math::Vec3 DockingGuidance::goal_for(Stage s, const math::Vec3& pos, double cour
       // The goal moves at v_p + k ω × r: the largest k ≤ 1 with that speed within what the hull
       // sustains at her rate, |v_p + k w| = u (the larger root of a k² + b k + c = 0), not
       // nearer her than the alongside goal.
-      const double u = sustained_speed_mps(approach_turn_margin_ * course_rate_);
+      const double u = turn_curve_.fastest_speed_sustaining(approach_turn_margin_ * course_rate_);
       const math::Vec3 w = course_rate_ * math::Vec3{-r.y(), r.x(), 0.0};
       const double a = w.squaredNorm(), b = 2.0 * platform_vel_.dot(w), c = platform_vel_.squaredNorm() - u * u;
       const double k_min = lateral1_m_ > 0.0 ? std::min(1.0, lateral2_m_ / lateral1_m_) : 1.0;

@@ -36,26 +36,11 @@ void SpeedController::do_configure(const ParamSet& p) {
   turn_gain_ = param_real(p, "turn_limit_gain_per_s", turn_gain_);
 }
 
-void SpeedController::set_turn_rate_curve(std::span<const double> rates_rps, double speed_step_mps) noexcept {
-  turn_rate_count_ = std::min(rates_rps.size(), kTurnRateSamples);
-  for (std::size_t i = 0; i < turn_rate_count_; ++i) turn_rate_[i] = rates_rps[i];
-  turn_rate_step_mps_ = speed_step_mps;
-  if (!(speed_step_mps > 0.0)) turn_rate_count_ = 0;
-}
-
 double SpeedController::turn_limited_speed_mps(double heading_error_rad) const noexcept {
-  constexpr double kNoLimit = std::numeric_limits<double>::infinity();
-  if (turn_gain_ <= 0.0 || turn_rate_count_ < 2) return kNoLimit;
-  const double need = turn_gain_ * std::abs(heading_error_rad);
-  // The curve falls with speed once the hull is directionally unstable: the fastest sample that
-  // still sustains `need`, interpolated to the crossing with the next one up.
-  std::size_t i = turn_rate_count_ - 1;
-  if (turn_rate_[i] >= need) return kNoLimit;
-  while (i > 0 && turn_rate_[i] < need) --i;
-  if (turn_rate_[i] < need) return 0.0;  // no speed turns that fast: turn in place
-  const double drop = turn_rate_[i] - turn_rate_[i + 1];
-  const double f = drop > 0.0 ? std::clamp((turn_rate_[i] - need) / drop, 0.0, 1.0) : 0.0;
-  return (static_cast<double>(i) + f) * turn_rate_step_mps_;
+  if (turn_gain_ <= 0.0) return std::numeric_limits<double>::infinity();
+  // A turn sharper than the hull makes at any speed is made in place: a capture wants the least
+  // ground covered while it turns, not the fastest turn.
+  return turn_curve_.fastest_speed_sustaining(turn_gain_ * heading_error_rad, TurnRateCurve::Beyond::InPlace);
 }
 
 void SpeedController::do_start(math::Time now) noexcept {

@@ -136,11 +136,13 @@ TEST(SpeedController, TurnFirstAsksForNoMoreSpeedThanTheHullCanMakeTheTurnAt) {
   ASSERT_TRUE(h.configure({}).empty());
   SpeedController s(def.hull, def.thrusters);
   ASSERT_TRUE(s.configure({}).empty());
-  std::array<double, SpeedController::kTurnRateSamples> rates{};
+  std::array<double, TurnRateCurve::kSamples> rates{};
   const double step = 3.8 / static_cast<double>(rates.size() - 1);
   for (std::size_t i = 0; i < rates.size(); ++i) rates[i] = h.max_turn_rate_at(static_cast<double>(i) * step);
   EXPECT_EQ(s.turn_limited_speed_mps(0.3), std::numeric_limits<double>::infinity());  // no curve yet: no limit
-  s.set_turn_rate_curve(rates, step);
+  TurnRateCurve curve;
+  curve.set(rates, step);
+  s.set_turn_rate_curve(curve);
   for (double e_deg : {5.0, 10.0, 20.0, 30.0, 45.0}) {
     const double e = math::deg_to_rad(e_deg), u = s.turn_limited_speed_mps(e);
     ASSERT_TRUE(std::isfinite(u)) << e_deg;
@@ -150,6 +152,10 @@ TEST(SpeedController, TurnFirstAsksForNoMoreSpeedThanTheHullCanMakeTheTurnAt) {
   }
   EXPECT_LT(s.turn_limited_speed_mps(math::deg_to_rad(30.0)), s.turn_limited_speed_mps(math::deg_to_rad(10.0)));
   EXPECT_EQ(s.turn_limited_speed_mps(math::deg_to_rad(0.1)), std::numeric_limits<double>::infinity());
+  // Sharper than the hull turns at any speed (0.25 × π > 0.3 rad/s): in place, not at the speed
+  // of its fastest turn (that is the dock's choice, TurnRateCurve::Beyond).
+  EXPECT_EQ(s.turn_limited_speed_mps(std::numbers::pi), 0.0);
+  EXPECT_GE(curve.fastest_speed_sustaining(0.25 * std::numbers::pi), 0.0);
   // In the loop: 30° off at 1.5 m/s asked, turn first, the reference settles at the limit.
   math::NavState n;
   n.valid = true;

@@ -364,22 +364,28 @@ TEST(DockingGuidance, DwellDocksOnAHeldPointNotOnASwingThroughIt) {
   EXPECT_EQ(d.stage(), DockingGuidance::Stage::Docked);
 }
 
+TurnRateCurve curve_of(std::span<const double> rates, double step) {
+  TurnRateCurve c;
+  c.set(rates, step);
+  return c;
+}
+
 // The speed limit for a turn: the fastest speed at which the hull's sustainable turn rate is
 // turn_gain_per_s × |heading error|, read off the curve with the crossing interpolated; no limit
 // without a gain, without a curve, or when even the top speed's rate suffices; the speed of the
 // fastest turn for a turn faster than any; never below min_speed_mps. A synthetic curve, exact in
 // binary steps of 0.05 rad/s per m/s: 0.15 rad/s up to 1 m/s, then 0.05 rad/s less per m/s.
 TEST(DockingGuidance, TurnLimitedSpeedIsTheFastestAtWhichTheHullMakesTheTurnAsked) {
-  std::array<double, DockingGuidance::kTurnRateSamples> rate{};
+  std::array<double, TurnRateCurve::kSamples> rate{};
   for (std::size_t i = 0; i < rate.size(); ++i) rate[i] = std::max(0.01, 0.15 - 0.05 * std::max(0.0, 0.1 * static_cast<double>(i) - 1.0));
   DockingGuidance off;
   ASSERT_TRUE(off.configure({{"law", std::string("constant_bearing")}}).empty());  // turn_gain_per_s 0
-  off.set_turn_rate_curve(rate, 0.1);
+  off.set_turn_rate_curve(curve_of(rate, 0.1));
   EXPECT_TRUE(std::isinf(off.turn_limited_speed_mps(1.0)));
   DockingGuidance d;
   ASSERT_TRUE(d.configure({{"law", std::string("constant_bearing")}, {"turn_gain_per_s", 0.25}, {"min_speed_mps", 0.3}}).empty());
   EXPECT_TRUE(std::isinf(d.turn_limited_speed_mps(1.0)));  // no curve yet
-  d.set_turn_rate_curve(rate, 0.1);
+  d.set_turn_rate_curve(curve_of(rate, 0.1));
   EXPECT_TRUE(std::isinf(d.turn_limited_speed_mps(0.0)));   // on course: the top speed turns enough
   EXPECT_TRUE(std::isinf(d.turn_limited_speed_mps(0.02)));  // 0.005 rad/s: 4 m/s still gives 0.01
   EXPECT_NEAR(d.turn_limited_speed_mps(0.2), 3.0, 1e-9);    // 0.05 rad/s at 3 m/s
@@ -388,7 +394,7 @@ TEST(DockingGuidance, TurnLimitedSpeedIsTheFastestAtWhichTheHullMakesTheTurnAske
   EXPECT_NEAR(d.turn_limited_speed_mps(math::kPi), 1.0, 1e-9);  // beyond 0.15: the fastest turn's speed
   DockingGuidance floor;
   ASSERT_TRUE(floor.configure({{"law", std::string("constant_bearing")}, {"turn_gain_per_s", 0.25}, {"min_speed_mps", 1.2}}).empty());
-  floor.set_turn_rate_curve(rate, 0.1);
+  floor.set_turn_rate_curve(curve_of(rate, 0.1));
   EXPECT_NEAR(floor.turn_limited_speed_mps(math::kPi), 1.2, 1e-12);
   test::AllocationCounter counter;
   double sum = 0.0;
@@ -403,7 +409,7 @@ TEST(DockingGuidance, TurnLimitedSpeedIsTheFastestAtWhichTheHullMakesTheTurnAske
 // the offset is scaled by k with |(1.5 + 1.6 k, −0.8 k)| = 2, 3.2 k² + 4.8 k − 1.75 = 0,
 // k = 0.3033. Inside the turn (starboard) the goal is slower than that and keeps its place.
 TEST(DockingGuidance, ApproachGoalOutsideATurnMovesNoFasterThanTheHullSustainsHerTurn) {
-  std::array<double, DockingGuidance::kTurnRateSamples> rate{};
+  std::array<double, TurnRateCurve::kSamples> rate{};
   for (std::size_t i = 0; i < rate.size(); ++i) rate[i] = std::max(0.01, 0.15 - 0.05 * std::max(0.0, 0.1 * static_cast<double>(i) - 1.0));
   constexpr double kOmega = 0.08, kSpeed = 1.5, kDt = 0.1;
   auto goal_offset = [&](const std::string& side, bool limit) {
@@ -411,7 +417,7 @@ TEST(DockingGuidance, ApproachGoalOutsideATurnMovesNoFasterThanTheHullSustainsHe
     EXPECT_TRUE(d.configure({{"law", std::string("constant_bearing")}, {"side", side}, {"approach_turn_limit", limit},
                              {"course_rate_time_s", 0.1}})
                     .empty());
-    d.set_turn_rate_curve(rate, 0.1);
+    d.set_turn_rate_curve(curve_of(rate, 0.1));
     d.start(math::Time{});
     math::KinematicState3D own;
     own.pos_ned_m = {1000.0, 1000.0, 0.0};

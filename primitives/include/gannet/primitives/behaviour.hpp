@@ -20,6 +20,7 @@
 #include "gannet/tasks/param_schema.hpp"
 #include "gannet/tasks/system_task.hpp"
 #include "gannet/tasks/target_tracker.hpp"
+#include "gannet/tasks/turn_rate_curve.hpp"
 
 namespace gannet::primitives {
 
@@ -89,11 +90,9 @@ struct BehaviourSetup {
   /// The turn rate the vehicle can sustain (its yaw damping against the full differential
   /// moment); the turn-rate laws of REFERENCE.md §3 are limited to half of it.
   double max_turn_rate_rps = 0.5;
-  static constexpr std::size_t kTurnRateSamples = 41;
-  /// The heading loop's sustainable turn rate (control.heading's max_turn_rate_at), rad/s, at
-  /// surge speeds through the water i × turn_rate_speed_step_mps; a step of 0: not known.
-  std::array<double, kTurnRateSamples> turn_rate_rps{};
-  double turn_rate_speed_step_mps = 0.0;
+  /// The heading loop's sustainable turn rate against speed (control.heading's
+  /// max_turn_rate_at); unknown when not set.
+  tasks::TurnRateCurve turn_rate;
   /// After a restart: the path segment that was being flown (path_segment() of the earlier
   /// instance); a path behaviour then flies straight to that segment's end and on.
   std::optional<std::size_t> resume_segment;

@@ -433,6 +433,7 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   double planned_duration_s_ = 1;
   double max_speed_mps_ = 1;  ///< the model's top speed (computed once: it solves the surge balance)
   double max_turn_rate_rps_ = 0.5;  ///< the model's sustainable turn rate
+  tasks::TurnRateCurve turn_curve_;  ///< the heading loop's sustainable turn rate against speed
   bool live_ = false;     ///< navigation from real sensors: no simulated plant
   math::Time now_{};      ///< the loop's clock (mission time)
 

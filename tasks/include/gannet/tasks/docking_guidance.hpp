@@ -7,6 +7,7 @@
 #include "gannet/math/kinematic_vehicle_3d.hpp"
 #include "gannet/tasks/intercept_guidance.hpp"
 #include "gannet/tasks/system_task.hpp"
+#include "gannet/tasks/turn_rate_curve.hpp"
 
 namespace gannet::tasks {
 
@@ -86,11 +87,9 @@ class DockingGuidance final : public SystemTask {
     have_platform_ = true;
   }
   const TurnRateCommand& command() const noexcept { return cmd_; }
-  static constexpr std::size_t kTurnRateSamples = 41;
-  /// The hull's sustainable turn rate, rad/s, at surge speeds i × speed_step_mps through the
-  /// water (the first kTurnRateSamples values are kept); configure time, after configure().
-  /// Without it (or with turn_gain_per_s 0) turn_limited_speed_mps() sets no limit.
-  void set_turn_rate_curve(std::span<const double> rate_rps, double speed_step_mps) noexcept;
+  /// The hull's sustainable turn rate against speed (the heading loop's); configure time, after
+  /// configure(). Without it (or with turn_gain_per_s 0) turn_limited_speed_mps() sets no limit.
+  void set_turn_rate_curve(const TurnRateCurve& curve) noexcept { turn_curve_ = curve; }
   /// The fastest speed through the water, m/s, at which the sustainable turn rate is at least
   /// turn_gain_per_s × |heading_error_rad| (the speed of the curve's fastest turn if no speed
   /// gives that, never below min_speed_mps); +infinity when there is no limit. noexcept, no
@@ -112,7 +111,6 @@ class DockingGuidance final : public SystemTask {
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
   math::Vec3 goal_for(Stage s, const math::Vec3& pos, double course) const noexcept;
-  double sustained_speed_mps(double rate_rps) const noexcept;
   double course_of(const math::Vec3& vel) const noexcept;
   void update_course_rate(double dt_s) noexcept;
   static constexpr double kMaxCourseRate_rps = 0.2;
@@ -148,9 +146,7 @@ class DockingGuidance final : public SystemTask {
   double turn_gain_ = 0.0;
   bool approach_turn_limit_ = false;
   double approach_turn_margin_ = 1.25;
-  std::array<double, kTurnRateSamples> turn_rate_{};
-  std::size_t turn_rate_count_ = 0;
-  double turn_rate_step_mps_ = 0.0;
+  TurnRateCurve turn_curve_;
   math::Vec3 bias_ = math::Vec3::Zero();
   double course_rate_ = 0.0;
   double rate_course_ = 0.0;

@@ -1,13 +1,11 @@
 #pragma once
 // Surge-speed controller of a differential-thrust craft (issue 4, "Controllers and allocation").
 
-#include <array>
-#include <span>
-
 #include "gannet/math/maneuvering_model.hpp"
 #include "gannet/math/signals.hpp"
 #include "gannet/tasks/guidance_signals.hpp"
 #include "gannet/tasks/system_task.hpp"
+#include "gannet/tasks/turn_rate_curve.hpp"
 
 namespace gannet::tasks {
 
@@ -43,13 +41,12 @@ class SpeedController final : public SystemTask {
   bool saturated() const noexcept { return saturated_; }
   /// The slew-limited reference speed of the last update.
   double reference_mps() const noexcept { return u_ref_; }
-  static constexpr std::size_t kTurnRateSamples = 41;
-  /// The hull's sustainable turn rate (rad/s) at surge speeds i × speed_step_mps through the
-  /// water (the first kTurnRateSamples are kept): HeadingController::max_turn_rate_at. Configure
-  /// time. Without it, turn first sets no turn limit.
-  void set_turn_rate_curve(std::span<const double> rates_rps, double speed_step_mps) noexcept;
+  /// The hull's sustainable turn rate against speed (HeadingController::max_turn_rate_at);
+  /// configure time. Without it, turn first sets no turn limit.
+  void set_turn_rate_curve(const TurnRateCurve& curve) noexcept { turn_curve_ = curve; }
   /// The fastest speed through the water at which the curve sustains turn_limit_gain_per_s ×
-  /// |heading_error_rad| (infinity: no limit; 0: not even at rest).
+  /// |heading_error_rad| (TurnRateCurve::fastest_speed_sustaining; infinity: no limit; 0 for a
+  /// turn sharper than the hull makes at any speed: it turns in place).
   double turn_limited_speed_mps(double heading_error_rad) const noexcept;
 
  private:
@@ -68,9 +65,7 @@ class SpeedController final : public SystemTask {
   double int_limit_n_ = 100.0;
   bool stem_ = true;
   double turn_gain_ = 0.25;
-  std::array<double, kTurnRateSamples> turn_rate_{};
-  std::size_t turn_rate_count_ = 0;
-  double turn_rate_step_mps_ = 0.0;
+  TurnRateCurve turn_curve_;
   math::NavState nav_{};
   GuidanceCommand cmd_{};
   WrenchCommand out_{};
