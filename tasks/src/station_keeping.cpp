@@ -80,7 +80,7 @@ void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
     // has: while it turns to the demanded heading it holds that component (astern when it
     // faces down-current) instead of driving on the way it faces.
     const double along_bow = nav_.current_ned_mps.norm() + hold_gain_ * along;
-    out_.speed_mps = std::clamp(along_bow * std::cos(math::wrap_pi(out_.heading_rad - nav_.heading_rad)),
+    out_.speed_mps = std::clamp(along_bow * std::cos(math::angle_difference(out_.heading_rad, nav_.heading_rad)),
                                 -0.5 * approach_speed_, approach_speed_);
     returning_ = true;
     const bool outside = d_station > 1.5 * radius_m_;
@@ -94,7 +94,7 @@ void StationKeeping::do_update(math::Time now, math::Duration) noexcept {
     out_.mode = GuidanceCommand::Mode::Setpoint;
     out_.heading_rad = math::bearing_of(aim - nav_.pos_ned_m);
     // Turn first: no more way than the heading already points at the aim.
-    const double facing = std::max(0.0, std::cos(math::wrap_pi(out_.heading_rad - nav_.heading_rad)));
+    const double facing = std::max(0.0, std::cos(math::angle_difference(out_.heading_rad, nav_.heading_rad)));
     out_.speed_mps = std::clamp(gain_ * d_aim, min_speed_, approach_speed_) * facing;
   } else if (nav_.vel_water_body_mps.x() > min_speed_) {
     // Still under way (a pause or the end of a step at speed): brake to rest on the heading

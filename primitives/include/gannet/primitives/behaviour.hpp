@@ -6,7 +6,6 @@
 // runtime creates a behaviour when the step's Start transition fires, calls update() at the
 // guidance period while the step runs, and drops it when Finish/Fail/Timeout/Preempt fires.
 
-#include <array>
 #include <map>
 #include <memory>
 #include <optional>
