@@ -23,7 +23,7 @@ void NavEkf::initialise(math::Time t, const State& x0, const Covariance& p0) noe
   t_ = t;
   x_ = x0;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
-  p_ = p0;
+  p_ = 0.5 * (p0 + p0.transpose());  // the updates keep it exactly symmetric from here
   if (!config_.estimate_current) {
     x_.tail<2>().setZero();
     p_.bottomRows<2>().setZero();
@@ -79,21 +79,28 @@ void NavEkf::propagate(double dt_s) noexcept {
   // P ← F P Fᵀ with F = I + dt J, as P + dt (A + Aᵀ) + dt² A Jᵀ with A = J P, using the
   // fixed sparsity of J (kinematics rows: heading, surge, sway and one current; heading row:
   // yaw rate; the 3 × 3 dynamics block; nothing for the current's random walk): about a
-  // quarter of the multiplications of the dense product, the same result to rounding.
+  // quarter of the multiplications of the dense product, the same result to rounding. P is
+  // kept exactly symmetric: Aᵀ = P Jᵀ is built from P's (contiguous) columns, and only the
+  // lower triangle of the sum is evaluated and mirrored.
   static constexpr int kNone = -1;
   static constexpr int kCols[kStates][4] = {{kPsi, kU, kV, kCurN}, {kPsi, kU, kV, kCurE},
                                             {kR, kNone, kNone, kNone},  {kU, kV, kR, kNone},
                                             {kU, kV, kR, kNone},        {kU, kV, kR, kNone},
                                             {kNone, kNone, kNone, kNone}, {kNone, kNone, kNone, kNone}};
-  Covariance a = Covariance::Zero();  // J P
+  Covariance at = Covariance::Zero();  // Aᵀ = P Jᵀ: column i is Σ_c J(i, c) P(:, c)
   for (int i = 0; i < kStates; ++i)
     for (int c : kCols[i])
-      if (c != kNone) a.row(i) += j(i, c) * p_.row(c);
-  Covariance ajt = Covariance::Zero();  // A Jᵀ = J P Jᵀ
+      if (c != kNone) at.col(i) += j(i, c) * p_.col(c);
+  const double dt2 = dt_s * dt_s;
   for (int col = 0; col < kStates; ++col)
-    for (int c : kCols[col])
-      if (c != kNone) ajt.col(col) += j(col, c) * a.col(c);
-  p_ += dt_s * (a + a.transpose()) + (dt_s * dt_s) * ajt;
+    for (int row = col; row < kStates; ++row) {
+      double jpj = 0.0;  // (J P Jᵀ)(row, col) = Σ_c A(row, c) J(col, c)
+      for (int c : kCols[col])
+        if (c != kNone) jpj += at(c, row) * j(col, c);
+      const double v = p_(row, col) + dt_s * (at(col, row) + at(row, col)) + dt2 * jpj;
+      p_(row, col) = v;
+      p_(col, row) = v;
+    }
   const double qc = config_.estimate_current ? config_.q_current_m2_per_s3 : 0.0;
   const double q[kStates] = {config_.q_position_m2_per_s, config_.q_position_m2_per_s, config_.q_heading_rad2_per_s,
                              config_.q_surge_m2_per_s3,   config_.q_sway_m2_per_s3,    config_.q_yaw_rad2_per_s3,
@@ -115,11 +122,19 @@ void NavEkf::predict_to(math::Time t) noexcept {
 
 double NavEkf::age_s(math::Time stamp) const noexcept { return math::to_seconds(t_ - stamp); }
 
-template <int M>
-MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<M, kStates>& h,
+template <int M, int NZ>
+MeasurementResult NavEkf::apply(const std::type_identity_t<math::Vec<M>>& innovation, const math::Mat<M, NZ>& h, const int* cols,
                                 const math::Mat<M, M>& r, double gate, double& nis_out) noexcept {
-  const math::Mat<M, kStates> hp = h * p_;
-  const math::Mat<M, M> s = hp * h.transpose() + r;
+  // H has non-zeros only in the columns `cols` (h holds those): P Hᵀ (8 × M) from P's
+  // columns, S = H P Hᵀ + R, the gain and the Joseph update all over those columns.
+  math::Mat<kStates, M> pht = math::Mat<kStates, M>::Zero();
+  for (int m = 0; m < M; ++m)
+    for (int k = 0; k < NZ; ++k) pht.col(m) += h(m, k) * p_.col(cols[k]);
+  math::Mat<M, M> s = r;
+  for (int a = 0; a < M; ++a)
+    for (int b = 0; b < M; ++b)
+      for (int k = 0; k < NZ; ++k) s(a, b) += h(a, k) * pht(cols[k], b);
+  s = 0.5 * (s + s.transpose());
   // S is at most 3 × 3 and symmetric positive definite (R > 0): its closed-form inverse is
   // cheaper than a factorisation, whose solve with an M × 8 right-hand side takes Eigen's
   // general blocked path. A singular S gives a non-finite NIS, which the gate rejects.
@@ -127,15 +142,20 @@ MeasurementResult NavEkf::apply(const math::Vec<M>& innovation, const math::Mat<
   const math::Mat<M, M> s_inv = s.inverse();
   nis_out = innovation.dot(s_inv * innovation);
   if (!(nis_out <= gate)) return MeasurementResult::Rejected;
-  const math::Mat<kStates, M> k = hp.transpose() * s_inv;
+  const math::Mat<kStates, M> k = pht * s_inv;
   x_ += k * innovation;
   x_[kPsi] = math::wrap_pi(x_[kPsi]);
   // Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, expanded so that every product is 8 × M × 8:
-  // P − K HP − (K HP)ᵀ + K (HPHᵀ + R) Kᵀ = P − K HP − (K HP)ᵀ + K S Kᵀ (the same expression,
-  // still valid for a suboptimal gain, at an eighth of the two dense 8 × 8 × 8 products).
-  const Covariance khp = k * hp;
-  p_ += k * s * k.transpose() - khp - khp.transpose();
-  p_ = 0.5 * (p_ + p_.transpose());
+  // P − K HP − (K HP)ᵀ + K S Kᵀ (the same expression, still valid for a suboptimal gain).
+  // With E = K S − P Hᵀ its (i, j) entry is Σ_m E(i, m) K(j, m) − K(i, m) (P Hᵀ)(j, m):
+  // evaluated on the lower triangle and mirrored, so P stays exactly symmetric.
+  const math::Mat<kStates, M> e = k * s - pht;
+  for (int col = 0; col < kStates; ++col)
+    for (int row = col; row < kStates; ++row) {
+      const double v = p_(row, col) + e.row(row).dot(k.row(col)) - k.row(row).dot(pht.row(col));
+      p_(row, col) = v;
+      p_(col, row) = v;
+    }
   return MeasurementResult::Accepted;
 }
 
@@ -151,20 +171,14 @@ MeasurementResult NavEkf::update_gps(const math::GpsFix& fix) noexcept {
   // Velocity over ground: through the water plus the current (REFERENCE.md §1.1's model).
   const math::Vec2 vel_ned = math::Vec2{c * u - s * v, s * u + c * v} + x_.segment<2>(kCurN);
   const math::Vec2 predicted = x_.head<2>() - age * vel_ned;
-  math::Mat<2, kStates> h = math::Mat<2, kStates>::Zero();
-  h(0, kPosN) = 1.0;
-  h(1, kPosE) = 1.0;
-  h(0, kPsi) = -age * (-s * u - c * v);
-  h(1, kPsi) = -age * (c * u - s * v);
-  h(0, kU) = -age * c;
-  h(1, kU) = -age * s;
-  h(0, kV) = age * s;
-  h(1, kV) = -age * c;
-  h(0, kCurN) = -age;
-  h(1, kCurE) = -age;
+  // H over its non-zero columns: the position, and the back-dating along the ground velocity.
+  static constexpr int kCols[] = {kPosN, kPosE, kPsi, kU, kV, kCurN, kCurE};
+  math::Mat<2, 7> h;
+  h << 1.0, 0.0, -age * (-s * u - c * v), -age * c, age * s, -age, 0.0,  //
+      0.0, 1.0, -age * (c * u - s * v), -age * s, -age * c, 0.0, -age;
   const double sigma = std::isfinite(fix.sigma_m) && fix.sigma_m > 0.0 ? fix.sigma_m : config_.gps_sigma_m;
   const math::Mat2 r = math::Mat2::Identity() * (sigma * sigma);
-  return apply<2>(fix.pos_ned_m - predicted, h, r, gate2_, last_gps_nis_);
+  return apply(fix.pos_ned_m - predicted, h, kCols, r, gate2_, last_gps_nis_);
 }
 
 MeasurementResult NavEkf::update_heading(const math::HeadingSample& sample) noexcept {
@@ -174,23 +188,20 @@ MeasurementResult NavEkf::update_heading(const math::HeadingSample& sample) noex
   if (age > config_.max_measurement_age_s) return MeasurementResult::Stale;
   if (!sample.yaw_rate_valid) {  // a compass without a rate of turn (HDT alone): heading only
     math::Vec<1> innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR])};
-    math::Mat<1, kStates> h = math::Mat<1, kStates>::Zero();
-    h(0, kPsi) = 1.0;
-    h(0, kR) = -age;
+    static constexpr int kCols[] = {kPsi, kR};
+    const math::Mat<1, 2> h{{1.0, -age}};
     math::Mat<1, 1> r;
     r(0, 0) = config_.heading_sigma_rad * config_.heading_sigma_rad;
-    return apply<1>(innovation, h, r, gate1_, last_heading_nis_);
+    return apply(innovation, h, kCols, r, gate1_, last_heading_nis_);
   }
   math::Vec2 innovation{math::angle_difference(sample.heading_rad, x_[kPsi] - age * x_[kR]),
                         sample.yaw_rate_rps - x_[kR]};
-  math::Mat<2, kStates> h = math::Mat<2, kStates>::Zero();
-  h(0, kPsi) = 1.0;
-  h(0, kR) = -age;
-  h(1, kR) = 1.0;
+  static constexpr int kCols[] = {kPsi, kR};
+  const math::Mat2 h{{1.0, -age}, {0.0, 1.0}};
   math::Mat2 r = math::Mat2::Zero();
   r(0, 0) = config_.heading_sigma_rad * config_.heading_sigma_rad;
   r(1, 1) = config_.compass_rate_sigma_rps * config_.compass_rate_sigma_rps;
-  return apply<2>(innovation, h, r, gate2_, last_heading_nis_);
+  return apply(innovation, h, kCols, r, gate2_, last_heading_nis_);
 }
 
 MeasurementResult NavEkf::update_imu(const math::ImuSample& sample) noexcept {
@@ -203,28 +214,29 @@ MeasurementResult NavEkf::update_imu(const math::ImuSample& sample) noexcept {
   const double r = x_[kR];
   if (!config_.use_accelerometers) {
     math::Vec<1> innovation{sample.yaw_rate_rps - r};
-    math::Mat<1, kStates> h = math::Mat<1, kStates>::Zero();
-    h(0, kR) = 1.0;
+    static constexpr int kCols[] = {kR};
+    const math::Mat<1, 1> h{1.0};
     math::Mat<1, 1> rr{config_.gyro_sigma_rps * config_.gyro_sigma_rps};
-    return apply<1>(innovation, h, rr, gate1_, last_imu_nis_);
+    return apply(innovation, h, kCols, rr, gate1_, last_imu_nis_);
   }
   // Earth-relative acceleration in body axes: (u̇ − r v, v̇ + r u) with ν̇ from the model.
   const math::Vec3 nu_dot = math::body_acceleration(hull_, x_.segment<3>(kU), wrench());
   const math::Mat3 jn = math::body_acceleration_jacobian(hull_, x_.segment<3>(kU));
   math::Vec3 innovation{sample.yaw_rate_rps - r, sample.accel_body_mps2.x() - (nu_dot.x() - r * v),
                         sample.accel_body_mps2.y() - (nu_dot.y() + r * u)};
-  math::Mat<3, kStates> h = math::Mat<3, kStates>::Zero();
-  h(0, kR) = 1.0;
-  h.block<1, 3>(1, kU) = jn.row(0);
-  h(1, kV) -= r;
-  h(1, kR) -= v;
-  h.block<1, 3>(2, kU) = jn.row(1);
-  h(2, kU) += r;
-  h(2, kR) += u;
+  static constexpr int kCols[] = {kU, kV, kR};
+  math::Mat3 h = math::Mat3::Zero();  // H over (u, v, r), its only non-zero columns
+  h(0, 2) = 1.0;
+  h.row(1) = jn.row(0);
+  h(1, 1) -= r;
+  h(1, 2) -= v;
+  h.row(2) = jn.row(1);
+  h(2, 0) += r;
+  h(2, 2) += u;
   math::Mat3 rr = math::Mat3::Zero();
   rr(0, 0) = config_.gyro_sigma_rps * config_.gyro_sigma_rps;
   rr(1, 1) = rr(2, 2) = config_.accel_sigma_mps2 * config_.accel_sigma_mps2;
-  return apply<3>(innovation, h, rr, gate3_, last_imu_nis_);
+  return apply(innovation, h, kCols, rr, gate3_, last_imu_nis_);
 }
 
 MeasurementResult NavEkf::update_doppler(const math::DopplerSample& sample) noexcept {
@@ -235,11 +247,10 @@ MeasurementResult NavEkf::update_doppler(const math::DopplerSample& sample) noex
   // The log measures (u, v) through the water; back-dated along the model's acceleration.
   const math::Vec3 nu_dot = math::body_acceleration(hull_, x_.segment<3>(kU), wrench());
   const math::Vec2 predicted = x_.segment<2>(kU) - age * nu_dot.head<2>();
-  math::Mat<2, kStates> h = math::Mat<2, kStates>::Zero();
-  h(0, kU) = 1.0;
-  h(1, kV) = 1.0;
+  static constexpr int kCols[] = {kU, kV};
+  const math::Mat2 h = math::Mat2::Identity();
   const math::Mat2 r = math::Mat2::Identity() * (config_.doppler_sigma_mps * config_.doppler_sigma_mps);
-  return apply<2>(sample.vel_water_body_mps - predicted, h, r, gate2_, last_doppler_nis_);
+  return apply(sample.vel_water_body_mps - predicted, h, kCols, r, gate2_, last_doppler_nis_);
 }
 
 void NavEkf::reset_heading(double heading_rad, double var_rad2, double yaw_rate_var) noexcept {
@@ -279,6 +290,7 @@ bool NavEkf::load(StateReader& in) noexcept {
   for (int i = 0; i < kStates; ++i) fits = fits && p_(i, i) >= 0.0;
   fits = fits && (p_ - p_.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + p_.cwiseAbs().maxCoeff());
   if (!fits) in.reject();
+  else p_ = 0.5 * (p_ + p_.transpose());  // exactly symmetric, as the updates keep it
   return fits;
 }
 

@@ -14,6 +14,7 @@
 // Every member after construction is noexcept and allocation-free.
 
 #include <cstdint>
+#include <type_traits>
 
 #include "gannet/tasks/task_state.hpp"
 #include "gannet/math/maneuvering_model.hpp"
@@ -106,8 +107,9 @@ class NavEkf {
   Covariance jacobian(const State& x) const noexcept;
 
  private:
-  template <int M>
-  MeasurementResult apply(const math::Vec<M>& innovation, const math::Mat<M, kStates>& h,
+  /// The update with H given over its non-zero columns `cols` (NZ of them; h is M × NZ).
+  template <int M, int NZ>
+  MeasurementResult apply(const std::type_identity_t<math::Vec<M>>& innovation, const math::Mat<M, NZ>& h, const int* cols,
                           const math::Mat<M, M>& r, double gate, double& nis_out) noexcept;
   double age_s(math::Time stamp) const noexcept;
   void propagate(double dt_s) noexcept;
