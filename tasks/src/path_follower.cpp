@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gannet/math/angles.hpp"
 
@@ -45,10 +46,22 @@ double PathFollower::capture_speed(double speed_mps) const noexcept {
   // counted on in reserve for the heading loop's corrections.
   auto curve_limit = [&](std::size_t k) {
     const double kappa = std::abs(path_.curvature(k));
-    return kappa > 1e-9 ? 0.5 * corner_turn_rate_rps_ / kappa : speed_mps;
+    return kappa > 1e-9 ? 0.5 * corner_turn_rate_rps_ / kappa : std::numeric_limits<double>::infinity();
   };
   const std::size_t i = progress_.segment;
-  u = std::min(u, curve_limit(i));
+  // A current against the leg is added to the limits below: they are meant over the ground
+  // (the overshoot, the braking distance and a curve's turn rate are the ground track's) and
+  // the command is through the water, so a head current stronger than a corner's speed would
+  // otherwise hold the vehicle short of the corner for ever (0.3 m/s against a 123° corner's
+  // 0.15 m/s: the harbour survey's return route, PathInTheLoop in primitives_loop_test). A
+  // current along the leg is not taken off: the limits stay through the water, as they were
+  // tuned (taking it off too, so that the vehicle coasts into a corner with the current,
+  // measured a worse overshoot: harbour survey max 4.06 against 3.66 m, Morvarid, 20 seeds).
+  // Without a current estimate the limits are through the water.
+  const double a = path_.segment_angle(i);
+  const double along_current = nav_.current_valid ? nav_.current_ned_mps.dot(math::Vec2{std::cos(a), std::sin(a)}) : 0.0;
+  auto through_water = [&](double ground) { return ground - std::min(0.0, along_current); };
+  u = std::min(u, through_water(curve_limit(i)));
   if (i + 1 < path_.segments()) {
     // Turning onto a leg at speed U and rate r overshoots it by about R (1 − cos Δ), R = U / r:
     // the corner speed keeps that within corner_radius_m; before the corner (or a tighter
@@ -58,7 +71,7 @@ double PathFollower::capture_speed(double speed_mps) const noexcept {
     double next = curve_limit(i + 1);
     if (overshoot_per_m > 1e-6) next = std::min(next, corner_turn_rate_rps_ * corner_radius_m_ / overshoot_per_m);
     const double to_go = std::max(0.0, path_.segment_length(i) - progress_.along_segment_m);
-    u = std::min(u, std::sqrt(next * next + 2.0 * corner_decel_mps2_ * to_go));
+    u = std::min(u, through_water(std::sqrt(next * next + 2.0 * corner_decel_mps2_ * to_go)));
   }
   return u;
 }

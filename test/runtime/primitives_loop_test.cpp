@@ -297,6 +297,29 @@ TEST(InterceptInTheLoop, PlanCheckerRejectsATaskTheStepDoesNotRun) {
   EXPECT_EQ(l.check.errors[0].pointer, "/steps/0/tasks/guidance.dock");
 }
 
+// A corner approached against a current stronger than the corner's speed is still reached:
+// the capture law's limits are on the speed over the ground (tasks/path_follower.cpp). Before,
+// the harbour survey in 0.3 m/s towards 200° held every vehicle 0.7 m short of the return
+// route's first corner (123°, corner speed 0.15 m/s through the water) until the step timed
+// out and the mission aborted. Every vehicle, the current from eight directions: every step
+// done.
+TEST(PathInTheLoop, EveryCornerIsReachedInAThirdOfAMetrePerSecondCurrentFromAnyDirection) {
+  const Loaded survey = load(read(kExamples / "harbour_survey.json"));
+  ASSERT_TRUE(survey.check.verified());
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    const drivers::VehicleDefinition v = drivers::resolve_vehicle(vehicle).vehicle.value();
+    for (int towards_deg = 20; towards_deg < 360; towards_deg += 45) {
+      SimOptions o = options_for(survey);
+      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
+      MissionRunner runner(*survey.check.mission, v, o);
+      const RunReport r = runner.run();
+      EXPECT_EQ(r.outcome, "completed") << vehicle << ", current towards " << towards_deg << "°";
+      for (const auto& s : r.steps)
+        EXPECT_EQ(s.state, StepState::Done) << vehicle << ", current towards " << towards_deg << "°, step " << s.id;
+    }
+  }
+}
+
 // After completed the vehicle keeps station where it ended, in a 0.3 m/s current, for the
 // --after time; it stays inside the hold's watch circle.
 TEST(HoldAfterEnd, KeepsStationInCurrentAfterCompletion) {
