@@ -320,6 +320,34 @@ TEST(PathInTheLoop, EveryCornerIsReachedInAThirdOfAMetrePerSecondCurrentFromAnyD
   }
 }
 
+// Serret–Frenet (REFERENCE.md §1.2) on a tight survey (10 m lines, U-turns of 5 m radius) in a
+// 0.3 m/s current from eight directions, on each vehicle: the crab angle comes from the
+// current triangle of the course asked (tasks/serret_frenet_guidance.cpp). Before, measured as
+// χ − ψ while the hull turned slowly in the current, it moved the heading setpoint with the
+// heading: DELFIM towards 250° spun and drifted 1.2 km off; the Otter towards 190° held a
+// heading away from the path until the run's time limit. Measured now: every run completed,
+// the survey's cross-track RMS at most 1.26 m and its max 5.7 m (DELFIM towards 200°).
+TEST(PathInTheLoop, SerretFrenetSurveyHoldsItsLinesInAThirdOfAMetrePerSecondCurrentFromAnyDirection) {
+  const Loaded plan = load(R"({"gannet_plan": 1, "name": "sf-survey", "vehicle": "delfim", "steps": [
+    {"id": "transit", "do": "goto", "to": {"n": -90, "e": -60}, "speed_mps": 1.0},
+    {"id": "survey", "do": "survey_grid", "speed_mps": 1.0, "spacing_m": 10, "guidance": "serret_frenet",
+     "area": [{"n": -100, "e": -100}, {"n": -100, "e": 0}, {"n": -50, "e": -20}, {"n": -20, "e": -110}]}]})");
+  ASSERT_TRUE(plan.check.verified());
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    const drivers::VehicleDefinition v = drivers::resolve_vehicle(vehicle).vehicle.value();
+    for (int towards_deg = 20; towards_deg < 360; towards_deg += 45) {
+      SimOptions o = options_for(plan);
+      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
+      MissionRunner runner(*plan.check.mission, v, o);
+      const RunReport r = runner.run();
+      EXPECT_EQ(r.outcome, "completed") << vehicle << ", current towards " << towards_deg << "°";
+      ASSERT_EQ(r.steps.size(), 2u);
+      EXPECT_LE(r.steps[1].cross_track_rms_m, 1.5) << vehicle << ", current towards " << towards_deg << "°";
+      EXPECT_LE(r.steps[1].cross_track_max_m, 7.0) << vehicle << ", current towards " << towards_deg << "°";
+    }
+  }
+}
+
 // After completed the vehicle keeps station where it ended, in a 0.3 m/s current, for the
 // --after time; it stays inside the hold's watch circle.
 TEST(HoldAfterEnd, KeepsStationInCurrentAfterCompletion) {

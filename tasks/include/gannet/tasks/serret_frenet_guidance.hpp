@@ -18,7 +18,10 @@ namespace gannet::tasks {
 /// The measured crab angle replaces ILOS's integral: current and sideslip are compensated as
 /// soon as the velocity over ground shows them (a complementary filter estimates it, REFERENCE
 /// §1.1), at the price of feeding its noise into the heading (hence the filter, course_filter_s).
-/// U = speed over ground; below 0.2 m/s the crab estimate holds.
+/// U = speed over ground. With a current estimate (the default EKF) β̂ comes from the current
+/// triangle for the course asked, plus the hull's sideslip (`crab_from_current`); without one
+/// it is measured, and holds below 0.2 m/s over the ground, below crab_min_surge_mps through
+/// the water and above crab_max_yaw_rate_rps (turning). Either is bounded by crab_max_rad.
 class SerretFrenetGuidance final : public PathFollower {
  public:
   std::string_view name() const noexcept override { return "guidance.serret_frenet"; }
@@ -35,7 +38,11 @@ class SerretFrenetGuidance final : public PathFollower {
   double approach_rad_ = 1.0;
   double gain_ = 0.1;
   double filter_s_ = 5.0;
+  double crab_max_rad_ = 0.7;
+  double crab_min_surge_mps_ = 0.3;
+  double crab_max_yaw_rate_rps_ = 0.05;
   bool curvature_ff_ = true;
+  bool crab_from_current_ = true;
   double crab_ = 0.0;
 };
 
