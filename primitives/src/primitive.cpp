@@ -255,11 +255,13 @@ constexpr double kDockFallback_m = 10.0;
 /// default holds it below 0.3 m/s): with the tracker's steady velocity estimate, a 0.2 m/s
 /// mothership on an 8 m circle was otherwise followed with a frozen frame, 0.3–0.9 m off.
 constexpr double kDockCourseMinSpeed_mps = 0.15;
-/// ... and asks for no more speed than the hull can turn at, at this gain on the heading error:
-/// the heading loop's reference bandwidth (control.heading's 0.25 /s), the turn it will ask of
-/// the hull (Morvarid, unstable at speed, asked for 2.9–3.4 m/s while turning, lost the heading
-/// into a ±70° limit cycle for the rest of the step, docs/validation.md).
-constexpr double kDockTurnGain_per_s = 0.25;
+/// ... and, like an intercept, asks for no more speed than the hull can turn at, at this gain on
+/// the heading error: the heading loop's reference bandwidth (control.heading's 0.25 /s), the
+/// turn it will ask of the hull (Morvarid, unstable at speed, asked for 2.9–3.4 m/s while
+/// turning, lost the heading into a ±70° limit cycle for the rest of the step; intercepting at
+/// its default 3.0 m/s with pursuit or LQR the same, ±100° at full moment until the timeout,
+/// docs/validation.md).
+constexpr double kTurnGain_per_s = 0.25;
 /// ... and places the approach goal round a turning mothership where the hull can follow it
 /// (approach_turn_limit: DELFIM, sustaining 0.033 rad/s at 1.64 m/s, never caught a goal 20 m
 /// outside a 2 °/s turn that circles at about 1.9 m/s, docs/validation.md).
@@ -366,7 +368,7 @@ PrimitiveRegistry make_builtin() {
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
               {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m},
-                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", kDockTurnGain_per_s},
+                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", kTurnGain_per_s},
                 {"approach_turn_limit", kDockApproachTurnLimit}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
@@ -381,7 +383,8 @@ PrimitiveRegistry make_builtin() {
              {ship_tracker(),
               {"guidance.intercept",
                &tasks::InterceptGuidance::static_schema(),
-               {{"guidance", "law"}, {"capture_radius_m", "capture_radius_m"}}}},
+               {{"guidance", "law"}, {"capture_radius_m", "capture_radius_m"}},
+               {{"turn_gain_per_s", kTurnGain_per_s}}}},
              detail::make_intercept);
   intercept.params[2].required = false;
   r.add(std::move(intercept));

@@ -35,30 +35,41 @@ math::KinematicState3D kinematic(const math::NavState& nav) noexcept {
   return k;
 }
 
-/// Turns the laws' turn-rate demand into a heading setpoint for the heading controller: the
-/// course flown plus the turn the demand asks for over lead_s (so a saturated demand asks
-/// for at most max_lead_rad off the course, and the controller's own bandwidth does the
-/// rest, without a reference that winds up), plus the crab angle the vehicle flies at
-/// (heading − course), with the rate as the controller's feed-forward.
+/// Turns the laws' turn-rate demand into a heading setpoint for the heading controller. The
+/// laws of REFERENCE.md §3 are kinematic: the turn rate is their vehicle's input. Here it drives
+/// a reference course (the demand integrated, which the laws steer as their own course, so the
+/// law and its reference form the thesis's kinematic loop), held within max_lead_rad of the
+/// course flown (no wind-up when the hull lags), plus the crab angle the vehicle flies at
+/// (heading − course), with the rate as the controller's feed-forward. The hull follows a
+/// reference that turns no faster than the laws' rate bound (half the hull's), instead of
+/// closing the laws' loop through its own heading lag: pursuit's 3 /s gain through Morvarid's
+/// heading loop chattered ±25–100° at full moment and never caught a 0.3 m/s drifter
+/// (docs/validation.md).
 class CourseReference {
  public:
-  GuidanceCommand setpoint(const tasks::TurnRateCommand& c, const math::NavState& nav, double /*dt_s*/, math::Time now,
+  /// The course the laws steer: the reference once set, else the course flown.
+  double course(const math::NavState& nav) const noexcept { return have_ ? ref_ : kinematic(nav).heading_rad; }
+
+  GuidanceCommand setpoint(const tasks::TurnRateCommand& c, const math::NavState& nav, double dt_s, math::Time now,
                            double speed_mps) noexcept {
     const math::KinematicState3D k = kinematic(nav);
-    const double lead = std::clamp(c.yaw_rate_rps * kLead_s, -kMaxLead_rad, kMaxLead_rad);
+    if (!have_) ref_ = k.heading_rad, have_ = true;
+    const double ahead = math::angle_difference(math::wrap_pi(ref_ + c.yaw_rate_rps * dt_s), k.heading_rad);
+    ref_ = math::wrap_pi(k.heading_rad + std::clamp(ahead, -kMaxLead_rad, kMaxLead_rad));
     const double crab = nav.vel_ned_mps.norm() > kCourseMinSpeed_mps ? math::angle_difference(nav.heading_rad, k.heading_rad) : 0.0;
     GuidanceCommand g;
     g.stamp = now;
     g.mode = GuidanceCommand::Mode::Setpoint;
-    g.heading_rad = math::wrap_pi(k.heading_rad + lead + crab);
+    g.heading_rad = math::wrap_pi(ref_ + crab);
     g.yaw_rate_ff_rps = c.yaw_rate_rps;
     g.speed_mps = speed_mps;
     return g;
   }
 
  private:
-  static constexpr double kLead_s = 2.0;
   static constexpr double kMaxLead_rad = 0.8;
+  double ref_ = 0.0;
+  bool have_ = false;
 };
 
 /// Turns a velocity demand over the ground into the heading and speed through the water that
@@ -198,11 +209,13 @@ class Intercept final : public TargetBehaviour {
       ok_ = false;
       failure_ = "task.config";
     }
+    law_.set_turn_rate_curve(s.turn_rate);
   }
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (!ok_ || !track(in)) return Status::Failed;
     if (!law_.running()) law_.start(in.now);
-    const math::KinematicState3D own = kinematic(*in.nav);
+    math::KinematicState3D own = kinematic(*in.nav);
+    own.heading_rad = course_.course(*in.nav);  // the law's own course is its reference's
     tasks::TurnRateCommand c;
     if (have_target_) {
       law_.set_own(own);
@@ -212,6 +225,9 @@ class Intercept final : public TargetBehaviour {
       c = law_.command();
     }
     g = course_.setpoint(c, *in.nav, in.dt_s, in.now, speed_);
+    // Slow for a turn the hull cannot make at the speed asked, as the dock does.
+    if (in.nav->valid)
+      g.speed_mps = std::min(g.speed_mps, law_.turn_limited_speed_mps(math::angle_difference(g.heading_rad, in.nav->heading_rad)));
     tasks::TaskEvent e;
     while (law_.poll_event(e)) {
       if (e.kind == tasks::TaskEventKind::Done) return Status::Done;

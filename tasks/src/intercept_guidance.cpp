@@ -65,6 +65,8 @@ const ParamSchema& InterceptGuidance::static_schema() {
       {"lqr_control_weight", ParamType::Real, "1", 1.0, 1e-9, 1e9, "R = weight * I"},
       {"capture_radius_m", ParamType::Real, "m", 20.0, 0.0, 1e5, "Done is raised when the range opens after closing inside this"},
       {"pass_margin_m", ParamType::Real, "m", 1.0, 0.0, 1e4, "... and has opened by this much beyond the closest approach"},
+      {"turn_gain_per_s", ParamType::Real, "1/s", 0.0, 0.0, 10.0,
+       "no faster than the hull sustains this gain times the heading error at (with a turn-rate curve); 0: no limit"},
   };
   return schema;
 }
@@ -85,6 +87,7 @@ void InterceptGuidance::do_configure(const ParamSet& p) {
   max_rate_ = param_real(p, "max_turn_rate_rps", max_rate_);
   capture_m_ = param_real(p, "capture_radius_m", capture_m_);
   pass_margin_m_ = param_real(p, "pass_margin_m", pass_margin_m_);
+  turn_gain_ = param_real(p, "turn_gain_per_s", turn_gain_);
   math::Mat<6, 6> f;
   math::Mat<6, 3> h;
   double_integrator_3d(param_real(p, "lqr_period_s", 1.0), f, h);

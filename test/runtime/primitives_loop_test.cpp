@@ -278,6 +278,36 @@ TEST(InterceptInTheLoop, ProportionalNavigationMissesLessThanPursuit) {
   EXPECT_LT(miss["pn"], 5.0);  // inside a boat length of the drifter
 }
 
+// Every law catches a drifter and a 1 m/s vessel on every vehicle, in a 0.3 m/s current. The
+// laws are kinematic (their vehicle's input is a turn rate): they steer a reference course
+// the hull follows (target_behaviours.cpp, CourseReference). Before, closing pursuit's 3 /s
+// and the LQR's loop through Morvarid's heading lag chattered its heading ±25–100° at full
+// moment: both timed out on both targets (miss 20–470 m). Measured now: every run completed,
+// miss at most 3.9 m (DELFIM, pursuit, the 1 m/s vessel). Not here: a 1.5 m/s vessel heading
+// 300°, which the LQR still loses on Morvarid and DELFIM (docs/validation.md).
+TEST(InterceptInTheLoop, EveryLawCatchesOnEveryVehicleInACurrent) {
+  for (const char* law : {"pn", "pursuit", "lqr"})
+    for (const auto& [speed, heading] : {std::pair{0.3, 45.0}, std::pair{1.0, 200.0}})
+      for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+        json plan = json::parse(read(kExamples / "intercept.json"));
+        plan["vehicle"] = vehicle;
+        plan["steps"][0]["guidance"] = law;
+        plan["targets"]["drifter"]["speed_mps"] = speed;
+        plan["targets"]["drifter"]["heading_deg"] = heading;
+        plan["steps"][1]["at"] = {{"n", 0}, {"e", 0}};
+        const Loaded l = load(plan.dump());
+        ASSERT_TRUE(l.check.verified()) << law << " " << vehicle;
+        SimOptions o = options_for(l);
+        o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(120));
+        MissionRunner runner(*l.check.mission, l.vehicle, o);
+        const RunReport r = runner.run();
+        const std::string what = std::string(law) + ", " + vehicle + ", target " + std::to_string(speed) + " m/s";
+        EXPECT_EQ(r.outcome, "completed") << what;
+        ASSERT_TRUE(r.miss_distance_m) << what;
+        EXPECT_LE(*r.miss_distance_m, 5.0) << what;
+      }
+}
+
 TEST(InterceptInTheLoop, PlanCheckerRejectsAnOutOfRangeTaskParameter) {
   json plan = json::parse(read(kExamples / "intercept.json"));
   plan["steps"][0]["tasks"] = {{"guidance.intercept", {{"pn_gain", 1000.0}}}};

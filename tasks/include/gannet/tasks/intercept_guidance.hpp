@@ -3,6 +3,7 @@
 
 #include "gannet/math/kinematic_vehicle_3d.hpp"
 #include "gannet/tasks/system_task.hpp"
+#include "gannet/tasks/turn_rate_curve.hpp"
 
 namespace gannet::tasks {
 
@@ -72,6 +73,16 @@ class InterceptGuidance final : public SystemTask {
     have_target_ = true;
   }
   const TurnRateCommand& command() const noexcept { return cmd_; }
+  /// The hull's sustainable turn rate against speed (the heading loop's); configure time, after
+  /// configure(). Without it (or with turn_gain_per_s 0) turn_limited_speed_mps() sets no limit.
+  void set_turn_rate_curve(const TurnRateCurve& curve) noexcept { turn_curve_ = curve; }
+  /// The fastest speed through the water, m/s, at which the hull sustains turn_gain_per_s ×
+  /// |heading_error_rad| (the speed of its fastest turn when no speed does: a chase turns as
+  /// fast as it can); +infinity when there is no limit. noexcept, no allocation.
+  double turn_limited_speed_mps(double heading_error_rad) const noexcept {
+    if (turn_gain_ <= 0.0) return std::numeric_limits<double>::infinity();
+    return turn_curve_.fastest_speed_sustaining(turn_gain_ * heading_error_rad, TurnRateCurve::Beyond::FastestTurn);
+  }
   Law law() const noexcept { return law_; }
   const math::Mat<3, 6>& lqr_gain() const noexcept { return k_; }
 
@@ -91,6 +102,8 @@ class InterceptGuidance final : public SystemTask {
   double max_rate_ = 0.5;
   double capture_m_ = 20.0;
   double pass_margin_m_ = 1.0;
+  double turn_gain_ = 0.0;
+  TurnRateCurve turn_curve_;
   double closest_m_ = 0.0;
   math::Mat<3, 6> k_ = math::Mat<3, 6>::Zero();
   math::KinematicState3D own_{};
