@@ -1259,19 +1259,35 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
       hold_.start(now_);
       slots_[6].next = now_;
     }
-    // The station is where the vehicle comes to rest (it brakes from cruise speed first), not
-    // where the pause or the end found it: holding the latter would turn it back to a point
-    // it coasted past.
+    // The vehicle brakes from its speed first (below); the station is where the pause or the
+    // end found it, unless braking carried it out of the watch circle: then where it came to
+    // rest, rather than turn back to a point it ran past.
     if (!hold_anchored_) {
-      hold_point_ = est_position();
-      hold_.set_point(*hold_point_);
-      hold_anchored_ = nav_.valid && nav_.vel_water_body_mps.x() <= kRestSpeed_mps;
+      // At rest over the ground along the bow (across it a current may set it: station keeping
+      // deals with that once anchored).
+      const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
+      hold_anchored_ = nav_.valid && nav_.vel_ned_mps.dot(bow) <= kRestSpeed_mps;
+      if (hold_anchored_ && (est_position() - *hold_point_).norm() > options_.hold_radius_m) {
+        hold_point_ = est_position();
+        hold_.set_point(*hold_point_);
+      }
     }
     run_task(slots_[6], [&] {
       hold_.set_nav(nav_);
       hold_.update(now_, slots_[6].period);
     });
     g = hold_.command();
+    if (!hold_anchored_ && nav_.valid) {
+      // Coming to rest: brake on the present heading, to the speed through the water that
+      // stems the current along the bow (station keeping's drift inside its circle would coast:
+      // Morvarid 7 m from 1.5 m/s, beyond the 5 m watch circle, docs/validation.md).
+      const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
+      g = {};
+      g.mode = tasks::GuidanceCommand::Mode::Setpoint;
+      g.heading_rad = nav_.heading_rad;
+      g.speed_mps = nav_.current_valid ? -nav_.current_ned_mps.dot(bow) : 0.0;
+      g.brake = true;
+    }
   } else {
     if (hold_point_) {
       hold_point_.reset();

@@ -13,6 +13,8 @@ const ParamSchema& SpeedController::static_schema() {
       {"bandwidth_rps", ParamType::Real, "rad/s", 0.3, 0.01, 10.0, "closed-loop bandwidth of the speed loop"},
       {"integral_time_s", ParamType::Real, "s", 20.0, 0.5, 1e4, "integral time Ti (ki = kp / Ti)"},
       {"max_accel_mps2", ParamType::Real, "m/s^2", 0.2, 0.001, 10.0, "slew limit of the speed reference"},
+      {"brake_decel_mps2", ParamType::Real, "m/s^2", 0.5, 0.001, 10.0,
+       "how fast the speed reference falls when the guidance brakes (a hold coming to rest)"},
       {"integral_limit_n", ParamType::Real, "N", 100.0, 0.0, 1e5, "bound on the integral term's force"},
       {"stem_current_in_turns", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
        "turn first: the speed the heading error's cosine holds back is replaced by the surge that stems the "
@@ -31,6 +33,7 @@ void SpeedController::do_configure(const ParamSet& p) {
   w_ = param_real(p, "bandwidth_rps", w_);
   ti_s_ = param_real(p, "integral_time_s", ti_s_);
   max_accel_ = param_real(p, "max_accel_mps2", max_accel_);
+  brake_decel_ = param_real(p, "brake_decel_mps2", brake_decel_);
   int_limit_n_ = param_real(p, "integral_limit_n", int_limit_n_);
   stem_ = param_bool(p, "stem_current_in_turns", stem_);
   turn_gain_ = param_real(p, "turn_limit_gain_per_s", turn_gain_);
@@ -86,7 +89,8 @@ void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
       demand += (1.0 - f) * std::clamp(-along, -cmd_.speed_mps, cmd_.speed_mps);
     }
   }
-  const double step = std::clamp(demand - u_ref_, -max_accel_ * dt_s, max_accel_ * dt_s);
+  const double decel = cmd_.brake ? std::max(brake_decel_, max_accel_) : max_accel_;
+  const double step = std::clamp(demand - u_ref_, -decel * dt_s, max_accel_ * dt_s);
   u_ref_ += step;
   const double accel_ref = dt_s > 0.0 ? step / dt_s : 0.0;
   const double kp = std::max(0.0, hull_.m11_kg * w_ - hull_.du);

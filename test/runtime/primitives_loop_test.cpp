@@ -378,24 +378,33 @@ TEST(PathInTheLoop, SerretFrenetSurveyHoldsItsLinesInAThirdOfAMetrePerSecondCurr
   }
 }
 
-// After completed the vehicle keeps station where it ended, in a 0.3 m/s current, for the
-// --after time; it stays inside the hold's watch circle.
+// After completed the vehicle brakes and keeps station where it ended, in a 0.3 m/s current
+// from four sides of its last leg, for the --after time: it stays inside the hold's 5 m watch
+// circle of the end position (issue 12 item 5). Before braking (station keeping drifts inside
+// its circle, so the vehicle coasted from 1.5 m/s) Morvarid went 7.3 m in still water and 9.9 m
+// with the current. Measured now: Morvarid 2.3–4.4 m, the Otter 1.7–4.2 m. DELFIM is not held
+// to it: 56 N astern per thruster stops it from 1.5 m/s in 5.4 m (7.6 m with the current
+// astern), docs/validation.md.
 TEST(HoldAfterEnd, KeepsStationInCurrentAfterCompletion) {
   const std::string text = R"({"gannet_plan": 1, "name": "short", "vehicle": "morvarid",
     "steps": [{"id": "go", "do": "goto", "to": {"n": 100, "e": 0}, "speed_mps": 1.5}]})";
   const Loaded l = load(text);
   ASSERT_TRUE(l.check.verified());
-  SimOptions o = options_for(l);
-  o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(90));
-  o.after_s = 600;
-  MissionRunner runner(*l.check.mission, l.vehicle, o);
-  const RunReport r = runner.run();
-  EXPECT_EQ(r.outcome, "completed");
-  ASSERT_TRUE(r.hold_after_max_m);
-  EXPECT_LE(*r.hold_after_max_m, 1.5 * o.hold_radius_m);  // the watch circle, plus the return band
-  EXPECT_GT(*r.hold_after_max_m, 0.0);
-  EXPECT_NEAR(r.sim_time_s - runner.end_time_s(), 600.0, 0.05);
-  EXPECT_TRUE(runner.holding());
+  for (const char* vehicle : {"morvarid", "otter"})
+    for (int towards_deg : {0, 90, 180, 270}) {
+      SimOptions o = options_for(l);
+      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
+      o.after_s = 600;
+      MissionRunner runner(*l.check.mission, drivers::resolve_vehicle(vehicle).vehicle.value(), o);
+      const RunReport r = runner.run();
+      const std::string what = std::string(vehicle) + ", current towards " + std::to_string(towards_deg);
+      EXPECT_EQ(r.outcome, "completed") << what;
+      ASSERT_TRUE(r.hold_after_max_m) << what;
+      EXPECT_LE(*r.hold_after_max_m, o.hold_radius_m) << what;
+      EXPECT_GT(*r.hold_after_max_m, 0.0) << what;
+      EXPECT_NEAR(r.sim_time_s - runner.end_time_s(), 600.0, 0.05) << what;
+      EXPECT_TRUE(runner.holding()) << what;
+    }
 }
 
 TEST(HoldAfterEnd, ReleasedVehicleStopsThrusters) {

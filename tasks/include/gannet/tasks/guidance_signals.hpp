@@ -28,6 +28,9 @@ struct GuidanceCommand {
   /// runs on (the path laws' capture). Applied where the command is executed, so a heading
   /// that collision avoidance substituted is the one judged, not the law's own.
   bool turn_first = false;
+  /// Setpoint: brake — the speed reference falls at control.speed's brake_decel_mps2 instead of
+  /// its max_accel_mps2 (coming to rest where a mission ended or was paused, before holding it).
+  bool brake = false;
   double port_n = 0.0;           ///< Mode::Thrust only
   double stbd_n = 0.0;           ///< Mode::Thrust only
 };

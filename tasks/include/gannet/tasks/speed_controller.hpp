@@ -62,6 +62,7 @@ class SpeedController final : public SystemTask {
   double w_ = 0.3;
   double ti_s_ = 20.0;
   double max_accel_ = 0.2;
+  double brake_decel_ = 0.5;
   double int_limit_n_ = 100.0;
   bool stem_ = true;
   double turn_gain_ = 0.25;
