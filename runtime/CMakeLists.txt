@@ -3,6 +3,7 @@
 # thread, run log, resume after a restart, live view for the API).
 gannet_add_library(runtime
   SOURCES
+    src/log_entry.cpp
     src/mission_runner.cpp
     src/vehicle.cpp
     src/driver_vehicle_io.cpp

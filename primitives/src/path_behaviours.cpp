@@ -26,29 +26,52 @@ std::unique_ptr<tasks::PathFollower> make_law(std::string_view name) {
 
 class PathBehaviour final : public Behaviour {
  public:
-  /// `vertices[0]` is where the vehicle starts (a run-in, not scored).
-  PathBehaviour(std::vector<PathVertex> vertices, const StepArgs& args, std::size_t offset)
-      : offset_(offset), law_(make_law(args.text("guidance"))) {
-    // Starting on (or next to) the first waypoint: fly from there.
+  /// Configured once, when the mission is loaded: the law, its parameters, the waypoints and
+  /// room for the path of every start (the run-in from where the vehicle is, then `points`).
+  PathBehaviour(std::vector<PathVertex> points, const StepArgs& args)
+      : points_(std::move(points)), law_(make_law(args.text("guidance"))) {
     const tasks::ParamSet& params = args.params_of(law_->name());
-    const double arrival = tasks::param_real(params, "arrival_radius_m", 2.0);
-    if (vertices.size() >= 2 && (vertices[1].pos_ned_m - vertices[0].pos_ned_m).norm() < std::max(1.0, arrival)) {
-      vertices.erase(vertices.begin());
-      dropped_ = 1;
+    arrival_m_ = tasks::param_real(params, "arrival_radius_m", 2.0);
+    speed_mps_ = args.number("speed_mps", 1.0);
+    configured_ = law_->configure(params).empty();
+    scratch_.reserve(points_.size() + 1);
+    law_->reserve_path(points_.size() + 1);
+    task_[0] = law_.get();
+  }
+
+  void start(const BehaviourStart& s) noexcept override {
+    law_->stop(s.now);  // a retry: the earlier attempt's law is still running
+    tasks::TaskEvent e;
+    while (law_->poll_event(e)) {
     }
-    if (vertices.size() < 2) {
+    already_there_ = false;
+    started_ = false;
+    dropped_ = 0;
+    offset_ = 0;
+    failure_ = {};
+    length_ = 0;
+    const math::Vec2 from = s.nav.valid ? s.nav.pos_ned_m : s.fallback_pos_ned_m;
+    // The run-in from where the vehicle is to the first point is not scored (a turn).
+    std::span<const PathVertex> rest(points_);
+    if (s.resume_segment && *s.resume_segment > 0 && *s.resume_segment < points_.size()) {
+      // Resumed: from here straight to the end of the segment that was being flown (a run-in,
+      // not scored), then on along the path.
+      offset_ = *s.resume_segment;
+      rest = rest.subspan(offset_);
+    }
+    scratch_.clear();
+    scratch_.push_back({from, speed_mps_, true});
+    // Starting on (or next to) the first waypoint: fly from there.
+    if (!rest.empty() && (rest.front().pos_ned_m - from).norm() < std::max(1.0, arrival_m_)) scratch_.clear(), dropped_ = 1;
+    for (const PathVertex& v : rest) scratch_.push_back({v.pos_ned_m, speed_mps_, v.turn});
+    if (scratch_.size() < 2) {
       already_there_ = true;
+      ok_ = false;
       return;
     }
-    const double speed = args.number("speed_mps", 1.0);
-    std::vector<tasks::PathPoint> pts;
-    pts.reserve(vertices.size());
-    for (const PathVertex& v : vertices) pts.push_back({v.pos_ned_m, speed, v.turn});
-    const auto diags = law_->configure(params);
-    ok_ = diags.empty() && law_->set_path(tasks::Path(std::move(pts)));
-    if (!ok_) failure_ = diags.empty() ? "path.invalid" : "task.config";
-    length_ = law_->path().length();
-    task_[0] = law_.get();
+    ok_ = configured_ && law_->refill_path(scratch_);
+    if (!ok_) failure_ = configured_ ? "path.invalid" : "task.config";
+    else length_ = law_->path().length();
   }
 
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
@@ -126,6 +149,10 @@ class PathBehaviour final : public Behaviour {
   }
 
  private:
+  std::vector<PathVertex> points_;        ///< the step's waypoints
+  std::vector<tasks::PathPoint> scratch_;  ///< the path of a start (reserved: refilled in place)
+  double arrival_m_ = 2.0, speed_mps_ = 1.0;
+  bool configured_ = false;  ///< the law took its parameters
   std::size_t dropped_ = 0;  ///< the start point, dropped when it was on the first waypoint
   std::size_t offset_ = 0;   ///< the path was built from this segment on (a resumed instance)
   std::unique_ptr<tasks::PathFollower> law_;
@@ -137,26 +164,6 @@ class PathBehaviour final : public Behaviour {
   std::string_view failure_;
 };
 
-math::Vec2 start_of(const BehaviourSetup& s) { return s.nav.valid ? s.nav.pos_ned_m : s.fallback_pos_ned_m; }
-
-/// Builds the path behaviour from the vehicle's position and `points` (turn flags of each),
-/// resuming at `setup.resume_segment` if set.
-std::unique_ptr<Behaviour> path_from(std::vector<PathVertex> points, const StepArgs& a, const BehaviourSetup& s) {
-  std::vector<PathVertex> path;
-  path.reserve(points.size() + 1);
-  path.push_back({start_of(s), true});  // the run-in to the first point is not scored
-  for (const PathVertex& p : points) path.push_back(p);
-  std::size_t offset = 0;
-  if (s.resume_segment && *s.resume_segment > 0 && *s.resume_segment + 1 < path.size()) {
-    // Resumed: from here straight to the end of the segment that was being flown (a run-in,
-    // not scored), then on along the path.
-    offset = *s.resume_segment;
-    path.erase(path.begin() + 1, path.begin() + static_cast<std::ptrdiff_t>(offset) + 1);
-    path[0] = {start_of(s), true};
-  }
-  return std::make_unique<PathBehaviour>(std::move(path), a, offset);
-}
-
 std::vector<PathVertex> vertices(const StepArgs& a, std::string_view name) {
   std::vector<PathVertex> out;
   if (auto it = a.points.find(name); it != a.points.end())
@@ -166,18 +173,18 @@ std::vector<PathVertex> vertices(const StepArgs& a, std::string_view name) {
 
 }  // namespace
 
-std::unique_ptr<Behaviour> make_goto(const StepArgs& a, const BehaviourSetup& s) {
+std::unique_ptr<Behaviour> make_goto(const StepArgs& a, const BehaviourSetup&) {
   auto to = vertices(a, "to");
   if (to.empty()) return make_failed("goto.no_point", true);
-  return path_from(std::move(to), a, s);
+  return std::make_unique<PathBehaviour>(std::move(to), a);
 }
 
-std::unique_ptr<Behaviour> make_follow_path(const StepArgs& a, const BehaviourSetup& s) {
-  return path_from(vertices(a, "path"), a, s);
+std::unique_ptr<Behaviour> make_follow_path(const StepArgs& a, const BehaviourSetup&) {
+  return std::make_unique<PathBehaviour>(vertices(a, "path"), a);
 }
 
-std::unique_ptr<Behaviour> make_survey_grid(const StepArgs& a, const BehaviourSetup& s) {
-  return path_from(a.generated_path, a, s);
+std::unique_ptr<Behaviour> make_survey_grid(const StepArgs& a, const BehaviourSetup&) {
+  return std::make_unique<PathBehaviour>(a.generated_path, a);
 }
 
 }  // namespace gannet::primitives::detail

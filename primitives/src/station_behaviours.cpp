@@ -31,12 +31,21 @@ class HoldHeading final : public Behaviour {
   double h_, u_, d_;
 };
 
-/// station_keep, wait (unless it drifts): the StationKeeping task about a point for a duration.
+/// station_keep, wait (unless it drifts): the StationKeeping task about a point for a duration;
+/// wait's point is where the vehicle is when the step starts (`here`).
 class Station final : public Behaviour {
  public:
-  Station(const tasks::ParamSet& params, double duration_s, bool motion) : d_(duration_s), motion_(motion) {
+  Station(const tasks::ParamSet& params, double duration_s, bool motion, bool here)
+      : d_(duration_s), motion_(motion), here_(here) {
     ok_ = task_.configure(params).empty();
     tasks_[0] = &task_;
+  }
+  void start(const BehaviourStart& s) noexcept override {
+    task_.stop(s.now);  // a retry: the earlier attempt's task is still running
+    tasks::TaskEvent e;
+    while (task_.poll_event(e)) {
+    }
+    if (here_) task_.set_point(s.nav.valid ? s.nav.pos_ned_m : s.fallback_pos_ned_m);
   }
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (!ok_) return Status::Failed;
@@ -58,6 +67,7 @@ class Station final : public Behaviour {
   std::array<tasks::SystemTask*, 1> tasks_{};
   double d_;
   bool motion_;
+  bool here_;
   bool ok_ = false;
 };
 
@@ -98,18 +108,14 @@ std::unique_ptr<Behaviour> make_hold_heading(const StepArgs& a, const BehaviourS
 }
 
 std::unique_ptr<Behaviour> make_station_keep(const StepArgs& a, const BehaviourSetup&) {
-  return std::make_unique<Station>(a.params_of("guidance.station_keep"), a.number("duration_s"), true);
+  return std::make_unique<Station>(a.params_of("guidance.station_keep"), a.number("duration_s"), true, false);
 }
 
-std::unique_ptr<Behaviour> make_wait(const StepArgs& a, const BehaviourSetup& s) {
+std::unique_ptr<Behaviour> make_wait(const StepArgs& a, const BehaviourSetup&) {
   if (a.number("drift", 0.0) != 0.0) return std::make_unique<Drift>(a.number("duration_s"));
   // Station keeping where the wait began. wait does not own the actuators in the net (it may
   // run beside a motion step): the loop uses its command only while no motion step runs.
-  tasks::ParamSet p = a.params_of("guidance.station_keep");
-  const math::Vec2 here = s.nav.valid ? s.nav.pos_ned_m : s.fallback_pos_ned_m;
-  p["north_m"] = here.x();
-  p["east_m"] = here.y();
-  return std::make_unique<Station>(p, a.number("duration_s"), false);
+  return std::make_unique<Station>(a.params_of("guidance.station_keep"), a.number("duration_s"), false, true);
 }
 
 }  // namespace gannet::primitives::detail

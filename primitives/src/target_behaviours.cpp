@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <tuple>
+#include <utility>
 
 #include "behaviours.hpp"
 #include "gannet/math/angles.hpp"
@@ -66,6 +68,7 @@ class CourseReference {
 /// too slow to have a direction keeps the last heading.
 class VelocityReference {
  public:
+  void reset() noexcept { heading_ = 0.0, have_ = false; }
   GuidanceCommand setpoint(const tasks::TurnRateCommand& c, const math::NavState& nav, math::Time now) noexcept {
     math::Vec2 water(c.velocity_ned_mps.x(), c.velocity_ned_mps.y());
     if (nav.current_valid) water -= nav.current_ned_mps;
@@ -92,14 +95,32 @@ class VelocityReference {
 /// comes filtered by track.contacts and the step takes its estimate.
 class TargetBehaviour : public Behaviour {
  protected:
-  TargetBehaviour(const StepArgs& a, const BehaviourSetup& s, tasks::SystemTask& guidance)
-      : source_(a.target), timeout_s_(a.number("target_timeout_s", 30.0)), silence_from_s_(s.resumed ? -1.0 : 0.0) {
+  TargetBehaviour(const StepArgs& a, tasks::SystemTask& guidance)
+      : source_(a.target), guidance_(guidance), timeout_s_(a.number("target_timeout_s", 30.0)) {
     tracked_ = source_ != nullptr && source_->tracked();
     ok_ = source_ != nullptr && (tracked_ || tracker_.configure(a.params_of("track.target")).empty());
     if (source_ == nullptr) failure_ = "target.none";
     else if (!ok_) failure_ = "task.config";
     if (tracked_) tasks_ = {&guidance, nullptr}, task_count_ = 1;
     else tasks_ = {&tracker_, &guidance}, task_count_ = 2;
+  }
+
+  /// Called by the derived start() once its law has its parameters (ok_ and failure_ final).
+  void start_tracking(const BehaviourStart& s) noexcept {
+    for (tasks::SystemTask* t : {static_cast<tasks::SystemTask*>(&tracker_), &guidance_}) {
+      t->stop(s.now);  // a retry: the earlier attempt's tasks are still running
+      tasks::TaskEvent e;
+      while (t->poll_event(e)) {
+      }
+    }
+    velocity_.reset();
+    have_target_ = false;
+    target_pos_ = target_vel_ = math::Vec3::Zero();
+    rel_own_ = math::Vec2::Zero();
+    have_rel_own_ = false;
+    silence_from_s_ = s.resumed ? -1.0 : 0.0;
+    last_obs_ = 0.0;
+    seen_ = false;
   }
 
   /// Updates the target's estimate (have_target_, target_pos_, target_vel_); false (and the
@@ -162,6 +183,7 @@ class TargetBehaviour : public Behaviour {
   bool ok_ = false;
   std::string_view failure_;
   TargetSource* source_;
+  tasks::SystemTask& guidance_;
   tasks::TargetTracker tracker_;
   CourseReference course_;
   VelocityReference velocity_;
@@ -191,13 +213,18 @@ class TargetBehaviour : public Behaviour {
 
 class Intercept final : public TargetBehaviour {
  public:
-  Intercept(const StepArgs& a, const BehaviourSetup& s, double speed_mps) : TargetBehaviour(a, s, law_), speed_(speed_mps) {
+  Intercept(const StepArgs& a, const BehaviourSetup& s, double speed_mps) : TargetBehaviour(a, law_), speed_(speed_mps) {
     tasks::ParamSet p = a.params_of("guidance.intercept");
     p["max_turn_rate_rps"] = std::min(tasks::param_real(p, "max_turn_rate_rps", 0.5), 0.5 * s.max_turn_rate_rps);
     if (ok_ && !law_.configure(p).empty()) {
       ok_ = false;
       failure_ = "task.config";
     }
+    configured_ = {ok_, failure_};
+  }
+  void start(const BehaviourStart& s) noexcept override {
+    std::tie(ok_, failure_) = configured_;
+    start_tracking(s);
   }
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (!ok_ || !track(in)) return Status::Failed;
@@ -226,11 +253,12 @@ class Intercept final : public TargetBehaviour {
  private:
   tasks::InterceptGuidance law_;
   double speed_;
+  std::pair<bool, std::string_view> configured_;  ///< ok_ and failure_ once configured
 };
 
 class Dock final : public TargetBehaviour {
  public:
-  Dock(const StepArgs& a, const BehaviourSetup& s) : TargetBehaviour(a, s, law_) {
+  Dock(const StepArgs& a, const BehaviourSetup& s) : TargetBehaviour(a, law_) {
     tasks::ParamSet p = a.params_of("guidance.dock");
     // The docking vehicle's own dynamics come from its model, not from the plan.
     p["max_speed_mps"] = s.max_speed_mps;
@@ -248,6 +276,11 @@ class Dock final : public TargetBehaviour {
       failure_ = "task.config";
     }
     law_.set_turn_rate_curve(s.turn_rate);
+    configured_ = {ok_, failure_};
+  }
+  void start(const BehaviourStart& s) noexcept override {
+    std::tie(ok_, failure_) = configured_;
+    start_tracking(s);
   }
   Status update(const BehaviourInput& in, GuidanceCommand& g) noexcept override {
     if (!ok_ || !track(in)) return Status::Failed;
@@ -274,6 +307,7 @@ class Dock final : public TargetBehaviour {
 
  private:
   tasks::DockingGuidance law_;
+  std::pair<bool, std::string_view> configured_;  ///< ok_ and failure_ once configured
 };
 
 }  // namespace

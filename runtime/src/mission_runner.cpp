@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <limits>
-
-#include <nlohmann/json.hpp>
+#include <utility>
 
 #include "gannet/math/angles.hpp"
 #include "gannet/math/energy.hpp"
@@ -36,6 +36,15 @@ constexpr double kRestSpeed_mps = 0.25;
 /// (the capture of the leg is a manoeuvre), at this surge speed and above.
 constexpr double kCaptureTime_s = 30.0;
 constexpr double kCruiseSpeed_mps = 0.8;
+
+/// A printf-formatted detail (bounded formats: they fit the entry).
+[[gnu::format(printf, 2, 3)]] void print_detail(LogEntry& e, const char* format, ...) noexcept {
+  va_list args;
+  va_start(args, format);
+  const int n = std::vsnprintf(e.detail.buffer(), kLogDetailSize, format, args);
+  va_end(args);
+  e.detail.set_size(n < 0 ? 0 : static_cast<std::size_t>(n), n >= static_cast<int>(kLogDetailSize));
+}
 
 /// A plan step's arguments as the primitives take them (plan-format independent), with its
 /// tasks' parameters resolved. Built once per mission.
@@ -270,7 +279,6 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   if (auto abort = mission_.net.find_label(missions::kEventAbort)) eo.fault_event = *abort;
   executor_ = std::make_unique<engine::Executor>(mission_.net, static_cast<engine::ExecutorHost*>(this), eo);
   executor_->add_observer(static_cast<engine::ExecutorObserver*>(this));
-  behaviours_.resize(mission_.steps.size());
   behaviour_period_.assign(mission_.steps.size(), seconds(1.0 / options_.guidance_rate_hz));
   behaviour_next_.assign(mission_.steps.size(), math::Time{});
   last_command_.assign(mission_.steps.size(), tasks::GuidanceCommand{});
@@ -303,6 +311,20 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     }
     step_target_.push_back(target);
   }
+  // Every step's behaviour built now (its tasks configured, its storage reserved): a step's
+  // start in the loop only fills in where the vehicle is.
+  prepare_behaviours();
+  {
+    std::size_t longest = 0;
+    for (const auto& cs : mission_.steps) longest = std::max(longest, cs.id.size());
+    snap_.step.reserve(longest);
+  }
+  // The net's events by name, for the operator's and the drivers' inputs (looked up without
+  // allocating).
+  const auto labels = mission_.net.labels();
+  for (std::size_t k = 0; k < labels.size(); ++k) label_index_.emplace_back(labels[k], static_cast<engine::LabelId>(k));
+  std::sort(label_index_.begin(), label_index_.end());
+  action_stop_ = label(primitives::kActionStop);
   roles_.resize(mission_.net.transition_count(), TransitionRole::None);
   for (std::size_t t = 0; t < roles_.size() && t < mission_.transition_source.size(); ++t)
     roles_[t] = mission_.transition_source[t].role;
@@ -314,7 +336,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   true_track_.reserve(kTrackCapacity);
   est_track_.reserve(kTrackCapacity);
   trace_.reserve(kTrackCapacity);
-  log_.reserve(4096);
+  log_.reserve(kLogReserve);
   inputs_.reserve(1024);
   std::sort(options_.scripted_events.begin(), options_.scripted_events.end());
   std::sort(options_.gps_outages.begin(), options_.gps_outages.end());
@@ -332,7 +354,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     if (cs.plan->timeout_s) timeouts += *cs.plan->timeout_s;
   if (options_.time_limit_s <= 0) time_limit_s_ = std::max(time_limit_s_, std::min(timeouts, 4.0 * 86400.0) + 600.0);
   last_pos_ = init.pos_ned_m;
-  operator_events_.emplace_back(missions::kEventStart, options_.started_by);  // gannet sim starts the mission at once
+  start_pending_ = true;  // gannet sim starts the mission at once
 }
 
 MissionRunner::~MissionRunner() = default;
@@ -404,10 +426,9 @@ bool MissionRunner::run_task(TaskSlot& slot, F&& update) {
       slot.reason = e.code.empty() ? "fault" : e.code.data();
       if (slot.fault_event) {
         // The alarm names the task and what it detected; the supervisor event follows.
-        char detail[160];
-        std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"event\":\"%s\"}", slot.name,
-                      std::string(mission_.net.label(*slot.fault_event)).c_str());
-        log_.push_back({++seq_, t_s_, "alarm", slot.reason, "", detail});
+        const std::string_view event = mission_.net.label(*slot.fault_event);
+        print_detail(append("alarm", slot.reason), "{\"task\":\"%s\",\"event\":\"%.*s\"}", slot.name,
+                     static_cast<int>(event.size()), event.data());
         pending_.push_back(*slot.fault_event);
       }
     }
@@ -467,7 +488,7 @@ void MissionRunner::restore(const RunnerState& st) {
   t_s_ = st.t_s;
   seq_ = st.last_seq;
   now_ = math::Time{} + dt_ * static_cast<math::Duration::rep>(st.cycles);
-  operator_events_.clear();  // the start of the first run is in the restored marking
+  start_pending_ = false;  // the start of the first run is in the restored marking
   while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first < t_s_)
     ++scripted_next_;
   drivers::VehicleInitialState init;
@@ -490,10 +511,10 @@ void MissionRunner::restore(const RunnerState& st) {
   for (const auto& [name, snap] : st.tasks) {
     if (name == kRunnerStateName) {
       if (const tasks::RestoreResult r = restore_own(snap); r != tasks::RestoreResult::Ok) {
-        char detail[160];
-        std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"reason\":\"%s\"}", kRunnerStateName,
-                      std::string(tasks::restore_result_name(r)).c_str());
-        log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", detail});
+        DetailWriter d(append("alarm", "restore.task_state").detail);
+        d.field("task", kRunnerStateName);
+        d.field("reason", tasks::restore_result_name(r));
+        d.finish();
       }
       continue;
     }
@@ -509,7 +530,12 @@ void MissionRunner::restore(const RunnerState& st) {
         // every track already: the recent reports fed again for a restart would count twice.
         if (t->running() && restore_task(*t, name, snap) && t == &contacts_) external_contacts_.clear();
       }
-    if (!found) log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", "{\"task\":\"" + name + "\",\"reason\":\"task.unknown\"}"});
+    if (!found) {
+      DetailWriter d(append("alarm", "restore.task_state").detail);
+      d.field("task", name);
+      d.field("reason", "task.unknown");
+      d.finish();
+    }
   }
 }
 
@@ -517,10 +543,11 @@ bool MissionRunner::restore_task(tasks::SystemTask& task, const std::string& nam
   const tasks::RestoreResult r = task.restore(snapshot);
   if (r == tasks::RestoreResult::Ok) return true;
   // Not fatal: this task goes on from its fresh start, as it did before tasks were restored.
-  char detail[200];
-  std::snprintf(detail, sizeof detail, "{\"task\":\"%s\",\"reason\":\"%s\",\"values\":%zu}", name.c_str(),
-                std::string(tasks::restore_result_name(r)).c_str(), snapshot.values.size());
-  log_.push_back({++seq_, t_s_, "alarm", "restore.task_state", "", detail});
+  DetailWriter d(append("alarm", "restore.task_state").detail);
+  d.field("task", name);
+  d.field("reason", tasks::restore_result_name(r));
+  d.field("values", static_cast<std::uint64_t>(snapshot.values.size()));
+  d.finish();
   return false;
 }
 
@@ -666,13 +693,28 @@ std::vector<TaskHealth> MissionRunner::task_health() const {
   return out;
 }
 
-void MissionRunner::note(std::string kind, std::string name, std::string step) {
-  log_.push_back({++seq_, t_s_, std::move(kind), std::move(name), std::move(step)});
+LogEntry& MissionRunner::append(std::string_view kind, std::string_view name, std::string_view step) {
+  LogEntry& e = log_.emplace_back();
+  e.seq = ++seq_;
+  e.t_s = t_s_;
+  e.kind.assign(kind);
+  e.name.assign(name);
+  e.step.assign(step);
+  return e;
 }
+
+void MissionRunner::note(std::string_view kind, std::string_view name, std::string_view step) { append(kind, name, step); }
 
 void MissionRunner::resumed(std::string how) {
   note("resumed", "resumed");
   inputs_.push_back({cycles_, kInputResumed, {}, std::move(how)});
+}
+
+std::optional<engine::LabelId> MissionRunner::find_event(std::string_view name) const noexcept {
+  const auto it = std::lower_bound(label_index_.begin(), label_index_.end(), name,
+                                   [](const auto& entry, std::string_view n) { return entry.first < n; });
+  if (it == label_index_.end() || it->first != name) return std::nullopt;
+  return it->second;
 }
 
 int MissionRunner::step_of(engine::TransitionId t) const {
@@ -681,10 +723,10 @@ int MissionRunner::step_of(engine::TransitionId t) const {
 
 void MissionRunner::post_now(engine::LabelId event) {
   const bool used = executor_->post(event);
-  log_.push_back({++seq_, t_s_, used ? "event" : "ignored", std::string(mission_.net.label(event)), ""});
+  append(used ? "event" : "ignored", mission_.net.label(event));
 }
 
-void MissionRunner::link_input(const std::string& input) {
+void MissionRunner::link_input(std::string_view input) {
   using missions::LinkLostPolicy;
   const bool paused = executor_->tokens(mission_.places.paused) > 0;
   if (input == kInputLinkLost) {
@@ -692,45 +734,46 @@ void MissionRunner::link_input(const std::string& input) {
     const char* what = policy == LinkLostPolicy::Abort  ? "abort"
                        : policy == LinkLostPolicy::Hold ? "hold"
                                                         : "continue";
-    char detail[160];
-    std::snprintf(detail, sizeof detail, "{\"reason\":\"no link traffic for %.0f s\",\"policy\":\"%s\"}",
-                  plan_.limits.link_timeout_s.value_or(0.0), what);
-    log_.push_back({++seq_, t_s_, "alarm", "link.lost", "", detail});
+    print_detail(append("alarm", "link.lost"), "{\"reason\":\"no link traffic for %.0f s\",\"policy\":\"%s\"}",
+                 plan_.limits.link_timeout_s.value_or(0.0), what);
     if (policy == LinkLostPolicy::Abort) {
-      post_now(std::string("link.lost"));  // the supervisor event: preempt to on_abort
+      post_now(std::string_view("link.lost"));  // the supervisor event: preempt to on_abort
     } else if (policy == LinkLostPolicy::Hold && !paused) {
-      link_hold_ = post_now(std::string(missions::kEventPause));  // keep station until the link returns
+      link_hold_ = post_now(missions::kEventPause);  // keep station until the link returns
     }
   } else if (input == kInputLinkRegained) {
     note("note", "link.regained");
     if (link_hold_) {
       link_hold_ = false;
-      if (!nav_hold_) post_now(std::string(missions::kEventResume));
+      if (!nav_hold_) post_now(missions::kEventResume);
     }
   }
 }
 
 namespace {
 
-/// An operator input's log detail: who sent it.
-std::string from_detail(std::string_view from) {
-  return from.empty() ? std::string("{}") : nlohmann::json{{"from", std::string(from)}}.dump();
+/// An operator input's log detail: who sent it ({} when nobody is named).
+void from_detail(LogEntry& e, std::string_view from) {
+  DetailWriter d(e.detail);
+  if (!from.empty()) d.field("from", from);
+  d.finish();
 }
 
 }  // namespace
 
-bool MissionRunner::post_now(const std::string& event, std::string_view from) {
-  const auto label = mission_.net.find_label(event);
+bool MissionRunner::post_now(std::string_view event, std::string_view from) {
+  const auto label = find_event(event);
   const bool used = label && executor_->post(*label);
-  log_.push_back({++seq_, t_s_, used ? "event" : "ignored", event, "", from_detail(from)});
+  from_detail(append(used ? "event" : "ignored", event), from);
   return used;
 }
 
 void MissionRunner::apply_input(const RecordedInput& in) {
   if (in.name == kInputPlanStored) {
-    nlohmann::json d = {{"plan_id", in.arg}};
-    if (!in.from.empty()) d["from"] = in.from;
-    log_.push_back({++seq_, t_s_, "operator", "plan.stored", "", d.dump()});
+    DetailWriter d(append("operator", "plan.stored").detail);  // nlohmann's order: by key
+    if (!in.from.empty()) d.field("from", in.from);
+    d.field("plan_id", in.arg);
+    d.finish();
   } else if (!in.name.empty() && in.name[0] == '@') {
     link_input(in.name);
   } else {
@@ -738,16 +781,27 @@ void MissionRunner::apply_input(const RecordedInput& in) {
   }
 }
 
-primitives::BehaviourSetup MissionRunner::setup(std::optional<std::size_t> resume_segment) const {
+void MissionRunner::prepare_behaviours() {
   primitives::BehaviourSetup s;
-  s.now = now_;
-  s.nav = nav_;
-  s.fallback_pos_ned_m = {plan_.start.north_m, plan_.start.east_m};
   s.max_speed_mps = max_speed_mps_;
   s.max_turn_rate_rps = max_turn_rate_rps_;
   s.turn_rate = turn_curve_;
-  s.resume_segment = resume_segment;
-  return s;
+  prepared_.resize(mission_.steps.size());
+  behaviours_.assign(mission_.steps.size(), nullptr);
+  for (std::size_t i = 0; i < mission_.steps.size(); ++i)
+    if (const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind; kind != nullptr && kind->make_behaviour != nullptr)
+      prepared_[i] = kind->make_behaviour(args_[i], s);
+}
+
+void MissionRunner::start_behaviour(std::size_t i, std::optional<std::size_t> resume_segment, bool resumed) noexcept {
+  behaviours_[i] = prepared_[i].get();
+  if (behaviours_[i] != nullptr)
+    behaviours_[i]->start({.now = now_,
+                           .nav = nav_,
+                           .fallback_pos_ned_m = {plan_.start.north_m, plan_.start.east_m},
+                           .resume_segment = resume_segment,
+                           .resumed = resumed});
+  schedule(i);
 }
 
 void MissionRunner::schedule(std::size_t i) {
@@ -763,19 +817,17 @@ void MissionRunner::action(engine::LabelId action, engine::TransitionId t) {
   const auto i = static_cast<std::size_t>(idx);
   const TransitionRole role = roles_[t];
   if (role == TransitionRole::Start) {
-    const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
-    behaviours_[i] = kind != nullptr && kind->make_behaviour != nullptr ? kind->make_behaviour(args_[i], setup(std::nullopt)) : nullptr;
-    schedule(i);
+    start_behaviour(i, std::nullopt, false);
     step_clock_s_[i] = 0;
-  } else if (mission_.net.label(action) == primitives::kActionStop) {
-    behaviours_[i].reset();
+  } else if (action == action_stop_) {
+    behaviours_[i] = nullptr;
   }
 }
 
 void MissionRunner::on_fired(engine::TransitionId t, std::uint64_t) noexcept {
   const int idx = step_of(t);
   const std::string& id = mission_.net.transition(t).id;
-  log_.push_back({++seq_, t_s_, "fired", id, idx >= 0 ? mission_.steps[static_cast<std::size_t>(idx)].id : ""});
+  append("fired", id, idx >= 0 ? std::string_view(mission_.steps[static_cast<std::size_t>(idx)].id) : std::string_view());
   if (idx < 0) return;
   StepRecord& rec = records_[static_cast<std::size_t>(idx)];
   auto begin = [&] {
@@ -801,7 +853,7 @@ void MissionRunner::on_fired(engine::TransitionId t, std::uint64_t) noexcept {
 }
 
 void MissionRunner::on_event_dropped(engine::LabelId e) noexcept {
-  log_.push_back({++seq_, t_s_, "dropped", std::string(mission_.net.label(e)), ""});
+  append("dropped", mission_.net.label(e));
 }
 
 void MissionRunner::sense_and_estimate() {
@@ -898,30 +950,46 @@ void MissionRunner::track_contacts() {
 void MissionRunner::log_contacts() {
   // The run log carries the picture: each track when it appears and when it goes stale, and
   // every 10 s of mission time all of them (id, name, position, COG, SOG, CPA, TCPA).
-  const auto view_json = [](const ContactView& v) {
-    nlohmann::json j = {{"id", v.id}, {"n", std::round(v.pos_ned_m.x() * 10) / 10}, {"e", std::round(v.pos_ned_m.y() * 10) / 10},
-                        {"cog_deg", std::round(math::rad_to_deg(v.cog_rad < 0 ? v.cog_rad + 2 * math::kPi : v.cog_rad) * 10) / 10},
-                        {"sog_mps", std::round(v.sog_mps * 100) / 100}, {"cpa_m", std::isfinite(v.cpa_m) ? nlohmann::json(std::round(v.cpa_m * 10) / 10) : nlohmann::json(nullptr)},
-                        {"tcpa_s", std::round(v.tcpa_s * 10) / 10}};
-    if (v.name[0] != '\0') j["name"] = v.name.data();
-    return j;
+  // Members in nlohmann::json's order (by key), as these entries were written with it.
+  const auto view_json = [](DetailWriter& d, const ContactView& v) {
+    d.field("cog_deg", std::round(math::rad_to_deg(v.cog_rad < 0 ? v.cog_rad + 2 * math::kPi : v.cog_rad) * 10) / 10);
+    if (std::isfinite(v.cpa_m)) d.field("cpa_m", std::round(v.cpa_m * 10) / 10);
+    else d.null_field("cpa_m");
+    d.field("e", std::round(v.pos_ned_m.y() * 10) / 10);
+    d.field("id", v.id);
+    d.field("n", std::round(v.pos_ned_m.x() * 10) / 10);
+    if (v.name[0] != '\0') d.field("name", v.name.data());
+    d.field("sog_mps", std::round(v.sog_mps * 100) / 100);
+    d.field("tcpa_s", std::round(v.tcpa_s * 10) / 10);
   };
   std::array<std::uint32_t, tasks::ContactTracker::kMaxContacts> now_ids{};
   for (std::size_t i = 0; i < snap_.contact_count; ++i) {
     const ContactView& v = snap_.contacts[i];
     now_ids[i] = v.id;
-    if (std::find(logged_ids_.begin(), logged_ids_.end(), v.id) == logged_ids_.end())
-      log_.push_back({++seq_, t_s_, "note", "contact.new", current_step_id(), view_json(v).dump()});
+    if (std::find(logged_ids_.begin(), logged_ids_.end(), v.id) == logged_ids_.end()) {
+      DetailWriter d(append("note", "contact.new", current_step_id()).detail);
+      view_json(d, v);
+      d.finish();
+    }
   }
   for (const std::uint32_t id : logged_ids_)
-    if (id != 0 && std::find(now_ids.begin(), now_ids.end(), id) == now_ids.end())
-      log_.push_back({++seq_, t_s_, "note", "contact.lost", current_step_id(), nlohmann::json{{"id", id}}.dump()});
+    if (id != 0 && std::find(now_ids.begin(), now_ids.end(), id) == now_ids.end()) {
+      DetailWriter d(append("note", "contact.lost", current_step_id()).detail);
+      d.field("id", id);
+      d.finish();
+    }
   logged_ids_ = now_ids;
   if (snap_.contact_count > 0 && t_s_ >= next_contacts_log_s_) {
     next_contacts_log_s_ = t_s_ + 10.0;
-    nlohmann::json all = nlohmann::json::array();
-    for (std::size_t i = 0; i < snap_.contact_count; ++i) all.push_back(view_json(snap_.contacts[i]));
-    log_.push_back({++seq_, t_s_, "note", "contacts", current_step_id(), nlohmann::json{{"contacts", all}}.dump()});
+    DetailWriter d(append("note", "contacts", current_step_id()).detail);
+    d.begin_array("contacts");
+    for (std::size_t i = 0; i < snap_.contact_count; ++i) {
+      d.begin_object();
+      view_json(d, snap_.contacts[i]);
+      d.end_object();
+    }
+    d.end_array();
+    d.finish();
   }
 }
 
@@ -974,22 +1042,23 @@ void MissionRunner::log_driver_health() {
   while (options_.io->poll_health_change(c)) {
     const drivers::NavHealth& h = c.health;
     const bool ok = h.reason == drivers::NavHealthReason::None || h.reason == drivers::NavHealthReason::Link;
-    nlohmann::json d = {{"driver", c.driver.data()},
-                        {"checksum_failure_pct", std::round(h.checksum_fraction * 1000.0) / 10.0},
-                        {"garbage_pct", std::round(h.garbage_fraction * 1000.0) / 10.0},
-                        {"window_s", std::round(h.window_span_s * 10.0) / 10.0},
-                        {"sentences", h.window_sentences},
-                        {"checksum_failures", h.window_checksum_failures},
-                        {"age_s", std::round(h.age_s * 10.0) / 10.0},
-                        {"stale_after_s", std::round(h.stale_after_s * 10.0) / 10.0},
-                        {"position_source", h.position}};
-    if (ok) {
-      log_.push_back({++seq_, t_s_, "note", "driver.recovered", "", d.dump()});
-    } else {
-      d["reason"] = std::string(c.driver.data()) + ": " + h.message.data();
-      d["cause"] = std::string(drivers::nav_health_reason_name(h.reason));
-      log_.push_back({++seq_, t_s_, "alarm", "driver.degraded", "", d.dump()});
+    DetailWriter d(append(ok ? "note" : "alarm", ok ? "driver.recovered" : "driver.degraded").detail);
+    d.field("age_s", std::round(h.age_s * 10.0) / 10.0);  // nlohmann::json's order: by key
+    if (!ok) d.field("cause", drivers::nav_health_reason_name(h.reason));
+    d.field("checksum_failure_pct", std::round(h.checksum_fraction * 1000.0) / 10.0);
+    d.field("checksum_failures", h.window_checksum_failures);
+    d.field("driver", c.driver.data());
+    d.field("garbage_pct", std::round(h.garbage_fraction * 1000.0) / 10.0);
+    d.field("position_source", h.position);
+    if (!ok) {
+      char reason[sizeof c.driver + sizeof h.message + 2];
+      std::snprintf(reason, sizeof reason, "%s: %s", c.driver.data(), h.message.data());
+      d.field("reason", reason);
     }
+    d.field("sentences", h.window_sentences);
+    d.field("stale_after_s", std::round(h.stale_after_s * 10.0) / 10.0);
+    d.field("window_s", std::round(h.window_span_s * 10.0) / 10.0);
+    d.finish();
   }
 }
 
@@ -1004,12 +1073,10 @@ void MissionRunner::supervise_navigation() {
     nav_bad_since_s_ = -1;
     if (nav_degraded_) {
       nav_degraded_ = false;
-      char detail[96];
-      std::snprintf(detail, sizeof detail, "{\"position_sigma_m\":%.2f}", sigma);
-      log_.push_back({++seq_, t_s_, "note", "navigation.recovered", "", detail});
+      print_detail(append("note", "navigation.recovered"), "{\"position_sigma_m\":%.2f}", sigma);
       if (nav_hold_) {
         nav_hold_ = false;
-        if (!link_hold_) post_now(std::string(missions::kEventResume));
+        if (!link_hold_) post_now(missions::kEventResume);
       }
     }
     return;
@@ -1025,15 +1092,13 @@ void MissionRunner::supervise_navigation() {
     std::snprintf(reason, sizeof reason, "position drivers degraded for %.0f s", timeout);
   else
     std::snprintf(reason, sizeof reason, "position 1 sigma above %.1f m for %.0f s", vehicle_.max_position_sigma_m, timeout);
-  char detail[288];
-  std::snprintf(detail, sizeof detail,
-                "{\"reason\":\"%s\",\"position_sigma_m\":%s,\"position_source_ok\":%s,\"policy\":\"%s\"}", reason,
-                sigma_text, source_ok ? "true" : "false", hold ? "hold" : "abort");
-  log_.push_back({++seq_, t_s_, "alarm", "navigation.degraded", "", detail});
+  print_detail(append("alarm", "navigation.degraded"),
+               "{\"reason\":\"%s\",\"position_sigma_m\":%s,\"position_source_ok\":%s,\"policy\":\"%s\"}", reason,
+               sigma_text, source_ok ? "true" : "false", hold ? "hold" : "abort");
   if (!hold) {
     if (ev_nav_degraded_) pending_.push_back(*ev_nav_degraded_);  // preempt to on_abort, on dead reckoning
   } else if (!paused) {
-    nav_hold_ = post_now(std::string(missions::kEventPause));  // keep station on dead reckoning
+    nav_hold_ = post_now(missions::kEventPause);  // keep station on dead reckoning
   }
 }
 void MissionRunner::supervise_battery() {
@@ -1041,17 +1106,15 @@ void MissionRunner::supervise_battery() {
   constexpr double kWh = math::kJoulesPerWattHour;
   if (battery_.low() && !battery_low_reported_) {
     battery_low_reported_ = true;
-    char detail[256];
-    std::snprintf(detail, sizeof detail,
-                  "{\"reason\":\"what is left no longer brings the vehicle home with the reserve\",\"remaining_wh\":%.1f,"
-                  "\"home_wh\":%.1f,\"reserve_wh\":%.1f}",
-                  battery_.remaining_j() / kWh, battery_.return_need_j() / kWh, battery_.reserve_j() / kWh);
-    log_.push_back({++seq_, t_s_, "alarm", "battery.low", "", detail});
+    print_detail(append("alarm", "battery.low"),
+                 "{\"reason\":\"what is left no longer brings the vehicle home with the reserve\",\"remaining_wh\":%.1f,"
+                 "\"home_wh\":%.1f,\"reserve_wh\":%.1f}",
+                 battery_.remaining_j() / kWh, battery_.return_need_j() / kWh, battery_.reserve_j() / kWh);
     if (ev_battery_low_) pending_.push_back(*ev_battery_low_);  // the supervisor event: preempt to on_abort
   }
   if (battery_.health().level == tasks::HealthLevel::Fault && !battery_empty_reported_) {
     battery_empty_reported_ = true;
-    log_.push_back({++seq_, t_s_, "alarm", "battery.empty", "", "{\"reason\":\"the battery is flat: no thrust\"}"});
+    append("alarm", "battery.empty").detail = "{\"reason\":\"the battery is flat: no thrust\"}";
   }
 }
 
@@ -1063,10 +1126,7 @@ void MissionRunner::guide() {
   cruising_ = false;
   if (!restart_.empty() && nav_.valid) {  // after a restore: the running steps' behaviours
     for (const auto& [i, segment] : restart_) {
-      const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind;
-      primitives::BehaviourSetup resumed_setup = setup(segment);
-      resumed_setup.resumed = true;
-      if (kind != nullptr && kind->make_behaviour != nullptr) behaviours_[i] = kind->make_behaviour(args_[i], resumed_setup);
+      start_behaviour(i, segment, true);
       if (behaviours_[i]) {
         const std::string prefix = records_[i].id + "/";
         for (tasks::SystemTask* t : behaviours_[i]->tasks())
@@ -1078,7 +1138,6 @@ void MissionRunner::guide() {
               restore_task(*t, name, snap);
             }
       }
-      schedule(i);
     }
     restart_.clear();
     restart_tasks_.clear();
@@ -1107,7 +1166,7 @@ void MissionRunner::guide() {
     current_ = SIZE_MAX;
     current_progress_ = 0;
     for (std::size_t i = 0; i < behaviours_.size(); ++i) {
-      primitives::Behaviour* b = behaviours_[i].get();
+      primitives::Behaviour* b = behaviours_[i];
       if (b == nullptr) continue;
       if (now_ < behaviour_next_[i]) {  // between its own periods: its last command stands
         if (b->motion()) motion = last_command_[i], have_motion = true, current_ = i, current_progress_ = b->progress();
@@ -1138,7 +1197,7 @@ void MissionRunner::guide() {
         }
         if (step_events_[i].done) pending_.push_back(*step_events_[i].done);
       } else if (status == primitives::Behaviour::Status::Failed) {
-        if (!b->failure().empty()) note("alarm", std::string(b->failure()), mission_.steps[i].id);
+        if (!b->failure().empty()) note("alarm", b->failure(), mission_.steps[i].id);
         if (step_events_[i].failed) pending_.push_back(*step_events_[i].failed);
       }
     }
@@ -1149,7 +1208,7 @@ void MissionRunner::guide() {
   if (!paused) avoid(current_);
   // Scoring on the true position, every period.
   for (std::size_t i = 0; i < behaviours_.size(); ++i) {
-    const primitives::Behaviour* b = behaviours_[i].get();
+    const primitives::Behaviour* b = behaviours_[i];
     if (b == nullptr || !b->motion()) continue;
     if (auto xt = b->cross_track_at(truth)) {
       on_leg_ = !paused;
@@ -1170,7 +1229,8 @@ void MissionRunner::guide() {
       miss_distance_ = std::min(miss_distance_.value_or(1e18), (tp - truth).norm());
   }
   snap_.paused = paused;
-  snap_.step = current_ < behaviours_.size() && behaviours_[current_] ? mission_.steps[current_].id : std::string();
+  if (current_ < behaviours_.size() && behaviours_[current_]) snap_.step.assign(mission_.steps[current_].id);  // reserved
+  else snap_.step.clear();
   snap_.step_progress = current_progress_;
   snap_.step_eta_s = -1;
   if (current_ < behaviours_.size() && behaviours_[current_]) {
@@ -1206,11 +1266,14 @@ void MissionRunner::avoid(std::size_t step) {
     });
     for (const tasks::EncounterRecord& e : colregs_.encounters()) {
       if (e.id == 0 || !e.acted || math::to_seconds(e.action_time.time_since_epoch()) < t_s_ - 1e-9) continue;
-      nlohmann::json d = {{"contact", e.id}, {"situation", tasks::encounter_name(e.situation)},
-                          {"action_deg", std::round(math::rad_to_deg(e.first_action_rad) * 10) / 10},
-                          {"tcpa_s", std::round(e.tcpa_at_action_s * 10) / 10}, {"range_m", std::round(e.range_at_action_m * 10) / 10}};
-      if (const tasks::ContactTrack* t = contacts_.find(e.id); t != nullptr && t->name[0] != '\0') d["name"] = t->name.data();
-      log_.push_back({++seq_, t_s_, "note", "colregs.action", step_id, d.dump()});
+      DetailWriter d(append("note", "colregs.action", step_id).detail);  // nlohmann::json's order: by key
+      d.field("action_deg", std::round(math::rad_to_deg(e.first_action_rad) * 10) / 10);
+      d.field("contact", e.id);
+      if (const tasks::ContactTrack* t = contacts_.find(e.id); t != nullptr && t->name[0] != '\0') d.field("name", t->name.data());
+      d.field("range_m", std::round(e.range_at_action_m * 10) / 10);
+      d.field("situation", tasks::encounter_name(e.situation));
+      d.field("tcpa_s", std::round(e.tcpa_at_action_s * 10) / 10);
+      d.finish();
     }
     if (colregs_.active() != colregs_active_) {
       colregs_active_ = colregs_.active();
@@ -1423,14 +1486,26 @@ void MissionRunner::end_run(bool time_limited) {
   for (auto& r : records_)
     if (r.state == StepState::Pending) r.state = StepState::Skipped;
   if (time_limited) {
-    std::string running;
-    for (std::size_t i = 0; i < behaviours_.size(); ++i)
-      if (behaviours_[i]) running += (running.empty() ? "" : ",") + mission_.steps[i].id;
-    char detail[256];
-    std::snprintf(detail, sizeof detail,
-                  "{\"reason\":\"the simulation's time limit of %.0f s of mission time was reached\",\"limit_s\":%.1f}",
-                  time_limit_s_, time_limit_s_);
-    log_.push_back({++seq_, t_s_, "alarm", "mission.time_limit", running, detail});
+    // The running steps, comma-separated, as far as the entry's step field holds them.
+    char running[kLogStepSize] = {};
+    std::size_t n = 0;
+    bool cut = false;
+    for (std::size_t i = 0; i < behaviours_.size(); ++i) {
+      if (!behaviours_[i]) continue;
+      const std::string& id = mission_.steps[i].id;
+      const std::size_t need = id.size() + (n > 0 ? 1 : 0);
+      if (n + need >= sizeof running) {
+        cut = true;
+        break;
+      }
+      if (n > 0) running[n++] = ',';
+      id.copy(running + n, id.size());
+      n += id.size();
+    }
+    LogEntry& e = append("alarm", "mission.time_limit", {running, n});
+    if (cut) e.step.assign(std::string_view(running, sizeof running));  // cut visibly ("...")
+    print_detail(e, "{\"reason\":\"the simulation's time limit of %.0f s of mission time was reached\",\"limit_s\":%.1f}",
+                 time_limit_s_, time_limit_s_);
   }
 }
 
@@ -1438,17 +1513,17 @@ bool MissionRunner::cycle() {
   if (finished_) return false;
   sense_and_estimate();
   supervise();
-  while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first <= t_s_)
-    operator_events_.emplace_back(options_.scripted_events[scripted_next_++].second, "script");
   // Decide: events of this period into the net, which runs to quiescence.
   for (const engine::LabelId e : pending_) post_now(e);
   pending_.clear();
   for (const auto& e : io_events_) post_now(e);
   io_events_.clear();
-  while (!operator_events_.empty()) {
-    post_now(operator_events_.front().first, operator_events_.front().second);
-    operator_events_.pop_front();
+  if (start_pending_) {
+    start_pending_ = false;
+    post_now(missions::kEventStart, options_.started_by);
   }
+  while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first <= t_s_)
+    post_now(options_.scripted_events[scripted_next_++].second, "script");
   while (!posted_.empty()) {
     RecordedInput& in = posted_.front();
     in.cycle = cycles_;
@@ -1498,7 +1573,7 @@ void MissionRunner::hold_cycle() {
 void MissionRunner::release(std::string_view from) {
   if (!finished_ || released_) return;
   released_ = true;
-  log_.push_back({++seq_, t_s_, "operator", "release", "", from_detail(from)});
+  from_detail(append("operator", "release"), from);
 }
 
 RunReport MissionRunner::run(const std::function<void(const LoopSnapshot&)>& progress, std::uint64_t every) {

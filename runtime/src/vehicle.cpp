@@ -156,6 +156,8 @@ struct Mission {
   Clock::time_point wall_start;
   Clock::time_point last_health{};  ///< when publish() last rebuilt the tasks' and drivers' health
   std::vector<double> late_ms, compute_us;  ///< paced runs: wake-up lateness and per-cycle compute
+  std::vector<engine::Tokens> marking_buf;  ///< publish(): the next marking and steps, swapped in
+  std::vector<StepRecord> steps_buf;
   std::vector<double> checkpoint_us;  ///< building and pushing each checkpoint (control thread)
   std::size_t checkpoint_bytes = 0;   ///< the last one's JSON
   double last_link_s = 0;   ///< mission time of the last operator traffic the loop saw
@@ -235,7 +237,7 @@ struct Vehicle::Impl {
       std::vector<storage::EventRecord> fresh;
       for (; m.logged < log.size(); ++m.logged) {
         const auto& e = log[m.logged];
-        storage::EventRecord rec{e.seq, e.t_s, wall_ms(), e.kind, e.name, e.step, e.detail};
+        storage::EventRecord rec{e.seq, e.t_s, wall_ms(), e.kind.str(), e.name.str(), e.step.str(), e.detail.str()};
         if (m.writer && !m.writer->push(rec)) raise_alarm(e.t_s, "log.queue_full", "run log queue full at event " + std::to_string(e.seq) + ": the entry is not in the database");
         fresh.push_back(std::move(rec));
       }
@@ -408,8 +410,12 @@ struct Vehicle::Impl {
       tasks = r.task_health();
       if (m.sim.io) driver_health = m.sim.io->health();
     }
-    std::vector<engine::Tokens> now_marking = r.executor().snapshot().marking;
-    std::vector<StepRecord> steps = r.steps();
+    // Into the mission's spare buffers, swapped with the status's under the lock: once their
+    // capacity is reached, a publication copies without allocating (but for a step id longer
+    // than any before it, and the health rebuilt 4 times a second).
+    const auto now_marking = r.executor().marking();
+    m.marking_buf.assign(now_marking.begin(), now_marking.end());
+    m.steps_buf = r.steps();
     std::unique_lock lock(mu, std::defer_lock);
     if (unless_busy) {
       if (!lock.try_lock()) return false;
@@ -425,7 +431,7 @@ struct Vehicle::Impl {
     status.plan_id = m.plan_id;
     status.plan_name = m.check->plan->name;
     status.loop = r.snapshot();
-    status.steps = std::move(steps);
+    std::swap(status.steps, m.steps_buf);
     if (health_due) {
       status.tasks = std::move(tasks);
       status.drivers = std::move(driver_health);
@@ -433,7 +439,7 @@ struct Vehicle::Impl {
     status.simulated = !m.sim.io || !m.sim.io->live_navigation();
     status.link_lost = m.link_lost;
     ++status.generation;
-    marking = std::move(now_marking);
+    std::swap(marking, m.marking_buf);
     return true;
   }
 
@@ -488,6 +494,14 @@ struct Vehicle::Impl {
     auto deadline = start;
     auto last_publish = Clock::now();
     m.last_link_s = r.time_s();  // started (or resumed) by someone on the link
+    if (pace > 0) {
+      // The loop's timing samples (exact percentiles at the end) are reserved for twice the
+      // plan's estimate and ten minutes: a run that keeps to it never grows them in the loop.
+      const double expected = (2.0 * m.sim.planned_duration_s + 600.0) * m.sim.control_rate_hz;
+      const auto n = static_cast<std::size_t>(std::clamp(expected, 0.0, 4.0e6));
+      m.late_ms.reserve(n);
+      m.compute_us.reserve(n);
+    }
     bool more = true;
     while (more) {
       // Commands and stop requests: under the lock, once a cycle when paced, every 64 cycles when not.
@@ -798,7 +812,7 @@ struct Vehicle::Impl {
       if (a.seq != b.seq || a.kind != b.kind || a.name != b.name || a.step != b.step || a.detail_json != b.detail ||
           a.sim_time_s != b.t_s)
         return "event " + std::to_string(a.seq) + " is " + a.kind + " " + a.name + " " + a.detail_json + " at t = " +
-               std::to_string(a.sim_time_s) + " s in the log, " + b.kind + " " + b.name + " " + b.detail + " at t = " +
+               std::to_string(a.sim_time_s) + " s in the log, " + b.kind.str() + " " + b.name.str() + " " + b.detail.str() + " at t = " +
                std::to_string(b.t_s) + " s in the replay";
     }
     return std::nullopt;

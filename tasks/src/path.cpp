@@ -9,7 +9,18 @@
 
 namespace gannet::tasks {
 
-Path::Path(std::vector<PathPoint> points) {
+Path::Path(std::vector<PathPoint> points) { assign(points); }
+
+void Path::reserve(std::size_t points) {
+  points_.reserve(points);
+  length_.reserve(points);
+  angle_.reserve(points);
+  cumulative_.reserve(points);
+  curvature_.reserve(points);
+}
+
+void Path::assign(std::span<const PathPoint> points) {
+  points_.clear();
   for (const PathPoint& p : points) {
     if (!points_.empty() && (p.pos_ned_m - points_.back().pos_ned_m).norm() < 1e-3) continue;
     points_.push_back(p);

@@ -69,6 +69,12 @@ bool PathFollower::set_path(Path path) {
   return true;
 }
 
+bool PathFollower::refill_path(std::span<const PathPoint> points) {
+  if (running()) return false;
+  path_.assign(points);
+  return path_.validate().empty();
+}
+
 void PathFollower::do_configure(const ParamSet& p) {
   switch_distance_m_ = param_real(p, "switch_distance_m", switch_distance_m_);
   arrival_radius_m_ = param_real(p, "arrival_radius_m", arrival_radius_m_);

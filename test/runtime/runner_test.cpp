@@ -172,7 +172,7 @@ TEST(MissionRunner, GeofenceReArmsOnceBackInsideByAMargin) {
   EXPECT_EQ(r.outcome, "aborted");
   std::vector<std::string> trail;  // the geofence's entries, in order
   for (const auto& e : runner.log())
-    if (e.name == "geofence.breach" || e.name == "geofence.rearmed") trail.push_back(e.kind + " " + e.name);
+    if (e.name == "geofence.breach" || e.name == "geofence.rearmed") trail.push_back(e.kind.str() + " " + e.name.str());
   // The second breach reaches the net, which drops it: the mission is already aborting.
   const std::vector<std::string> want{"event geofence.breach", "note geofence.rearmed", "event geofence.breach",
                                       "dropped geofence.breach"};
@@ -207,39 +207,99 @@ TEST(MissionRunner, PausedRunHoldsPositionAndResumes) {
   EXPECT_NEAR(r.sim_time_s - p.sim_time_s, 600.0, 60.0);
 }
 
-// The real-time path's allocations (issue 12, item 4), counted with operator new over a whole
-// harbour survey with a pause, a resume, a step change (survey to home) and an abort (about
-// 175,000 cycles):
-// a cycle that logs nothing allocates nothing — the tracks are reserved and bounded
-// (kTrackCapacity), the inputs and the log reserved. A cycle that logs an entry may still
-// allocate for its strings (a JSON detail, a step's behaviour at its start): that is what
-// is left of the issue's "a cycle allocates nothing", and the figure is printed.
-TEST(MissionRunner, OnlyACycleThatLogsAnEntryAllocates) {
-  const Loaded l = load(read(kExamples / "harbour_survey.json"));
+// Issue 12, item 4: a cycle allocates nothing. Counted with operator new over every cycle of a
+// run that has step changes (goto, wait, a repeated pair of gotos, hold_heading, then
+// on_abort's goto), a step timeout that fails the step (on_fail continue), the same steps
+// started again (the repeat), operator events (pause, resume, and an abort the net ignores
+// while aborting, each logged with its sender), and a supervisor firing: the geofence breach
+// that aborts the mission into on_abort. The behaviours are built when the runner is
+// (MissionRunner's constructor), the log's entries are fixed-size and reserved, the geofence
+// is the plan's. Nothing is excepted: not the first cycle either.
+TEST(MissionRunner, NoCycleAllocates) {
+  const Loaded l = load(R"({"gannet_plan": 1, "name": "no_allocation", "vehicle": "morvarid",
+    "limits": {"geofence": [{"n": -150, "e": -150}, {"n": -150, "e": 400}, {"n": 150, "e": 400}, {"n": 150, "e": -150}]},
+    "steps": [{"id": "out", "do": "goto", "to": {"n": 0, "e": 100}, "speed_mps": 1.5},
+              {"id": "keep_station_at_the_entrance", "do": "wait", "duration_s": 60, "timeout_s": 20, "on_fail": "continue"},
+              {"id": "laps", "repeat": 2, "steps": [
+                {"id": "lap_north", "do": "goto", "to": {"n": 60, "e": 150}, "speed_mps": 1.5},
+                {"id": "lap_south", "do": "follow_path", "path": [{"n": 60, "e": 200}, {"n": 0, "e": 200}], "speed_mps": 1.5}]},
+              {"id": "leave_the_fence", "do": "hold_heading", "heading_deg": 0, "speed_mps": 1.5, "duration_s": 900}],
+    "on_abort": [{"id": "home", "do": "goto", "to": {"n": 0, "e": 0}, "speed_mps": 1.5}]})");
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
   SimOptions o = options_for(l);
-  o.scripted_events = {{600.0, "pause"}, {700.0, "resume"}, {3500.0, "abort"}};
+  o.started_by = "operator.console.with_a_long_name";
+  o.scripted_events = {{100.0, "pause"}, {130.0, "resume"}, {600.0, "abort"}};
   MissionRunner runner(*l.check.mission, l.vehicle, o);
-  for (int i = 0; i < 50; ++i) ASSERT_TRUE(runner.cycle());  // the first fixes and the first step
-  std::uint64_t cycles = 0, quiet = 0, logging = 0, logging_allocations = 0;
+  std::uint64_t cycles = 0, allocations = 0;
   bool more = true;
   while (more) {
-    const std::size_t log_before = runner.log().size();
     const gannet::test::AllocationCounter counter;
     more = runner.cycle();
     const std::uint64_t n = counter.count();
-    ++cycles;
-    if (runner.log().size() == log_before) {
-      ++quiet;
-      ASSERT_EQ(n, 0u) << "a cycle that logged nothing allocated, at t = " << runner.time_s() << " s";
-    } else {
-      ++logging, logging_allocations += n;
+    ++cycles, allocations += n;
+    EXPECT_EQ(n, 0u) << "cycle " << cycles << " at t = " << runner.time_s() << " s allocated";
+  }
+  const RunReport r = runner.report();
+  EXPECT_EQ(r.outcome, "aborted");
+  EXPECT_GE(r.geofence_breaches, 1);
+  std::map<std::string, std::string> state;
+  for (const auto& s : r.steps) state[s.id] = std::string(step_state_name(s.state));
+  EXPECT_EQ(state["keep_station_at_the_entrance"], "failed");
+  EXPECT_EQ(state["leave_the_fence"], "aborted");
+  EXPECT_EQ(state["home"], "done");
+  // What the run went through, from its log.
+  std::map<std::string, int> seen;
+  int lap_starts = 0;
+  for (const auto& e : runner.log()) {
+    const std::string kind(std::string_view(e.kind)), name(std::string_view(e.name));
+    ++seen[kind + " " + name];
+    lap_starts += kind == "fired" && std::string_view(e.step) == "lap_north" && name.ends_with("start");
+    if (kind == "event" && (name == "pause" || name == "resume" || name == "abort")) {
+      EXPECT_EQ(std::string_view(e.detail), R"({"from":"script"})");
+    }
+    if (kind == "event" && name == "start") {
+      EXPECT_EQ(std::string_view(e.detail), R"({"from":"operator.console.with_a_long_name"})");
     }
   }
-  EXPECT_EQ(runner.report().outcome, "aborted");
-  EXPECT_GT(cycles, 170000u);
-  EXPECT_GE(logging, 4u);  // pause, resume, survey to home, abort
-  std::cout << "[ measured ] " << cycles << " cycles: " << quiet << " logged nothing and allocated nothing; " << logging
-            << " logged entries and allocated " << logging_allocations << " times in all\n";
+  EXPECT_EQ(seen["event pause"], 1);
+  EXPECT_EQ(seen["event resume"], 1);
+  EXPECT_EQ(seen["event geofence.breach"], 1);
+  EXPECT_EQ(seen["fired supervisor.geofence.breach"], 1);
+  EXPECT_EQ(seen["event keep_station_at_the_entrance.timeout"], 1);
+  EXPECT_EQ(seen["event abort"], 1);  // while on_abort runs: the net drops it
+  EXPECT_EQ(lap_starts, 2) << "the repeat starts its body's steps twice";
+  std::cout << "[ measured ] " << cycles << " cycles (" << runner.log().size()
+            << " log entries: step changes, a timeout, a repeat, pause/resume/abort, a geofence breach): allocated "
+            << allocations << "\n";
+}
+
+// A retried step starts its behaviour again (built once, when the mission was loaded): from
+// where the vehicle is then, with the step's clock from zero; nothing allocates doing it.
+TEST(MissionRunner, RetryStartsTheSameBehaviourAgainFromWhereTheVehicleIs) {
+  const Loaded l = load(R"({"gannet_plan": 1, "name": "retry", "vehicle": "morvarid",
+    "steps": [{"id": "far", "do": "goto", "to": {"n": 0, "e": 300}, "speed_mps": 1.5, "timeout_s": 120, "on_fail": "retry:1"}]})");
+  ASSERT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
+  MissionRunner runner(*l.check.mission, l.vehicle, options_for(l));
+  std::uint64_t allocations = 0;
+  for (bool more = true; more;) {
+    const gannet::test::AllocationCounter counter;
+    more = runner.cycle();
+    allocations += counter.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  const RunReport r = runner.report();
+  EXPECT_EQ(r.outcome, "completed");
+  int starts = 0, timeouts = 0;
+  for (const auto& e : runner.log()) {
+    starts += e.kind == "fired" && e.name == "far.start";
+    timeouts += e.kind == "event" && e.name == "far.timeout";
+  }
+  EXPECT_EQ(starts, 2);
+  EXPECT_EQ(timeouts, 1);
+  ASSERT_EQ(r.steps.size(), 1u);
+  EXPECT_EQ(r.steps[0].state, StepState::Done);
+  EXPECT_GT(r.steps[0].t_end, 150.0);  // the retry flew on from where the first attempt left it
+  EXPECT_LT(r.steps[0].t_end, 120.0 + 120.0);
 }
 
 TEST(MissionRunner, TracksStayBoundedAndCoverALongRun) {
@@ -418,7 +478,7 @@ TEST(MissionRunner, ATaskStateThatDoesNotFitIsAnAlarmAndThatTaskStartsAfresh) {
   std::map<std::string, std::string> reasons;
   for (const auto& e : second.log())
     if (e.kind == "alarm" && e.name == "restore.task_state") {
-      const auto d = nlohmann::json::parse(e.detail);
+      const auto d = nlohmann::json::parse(e.detail.view());
       reasons[d.at("task").get<std::string>()] = d.at("reason").get<std::string>();
     }
   EXPECT_EQ(reasons["nav.ekf"], "task.state_size");

@@ -3,8 +3,10 @@
 // (primitive.hpp, PrimitiveKind::tasks), feeds them the navigation state and the target's
 // track, and turns their events into the step's outcome (Done -> `<step>.done`, Failed ->
 // `<step>.failed`). Lifecycle in the style of BehaviorTree.CPP's StatefulActionNode: the
-// runtime creates a behaviour when the step's Start transition fires, calls update() at the
-// guidance period while the step runs, and drops it when Finish/Fail/Timeout/Preempt fires.
+// runtime builds each step's behaviour once, when the mission is loaded (every parameter
+// parsed, every task configured, all storage reserved), calls start() when the step's Start
+// transition fires (again for each retry, repeat or restore), update() at the guidance period
+// while the step runs, and stops calling it when Finish/Fail/Timeout/Preempt fires.
 
 #include <map>
 #include <memory>
@@ -79,11 +81,8 @@ struct StepArgs {
   [[nodiscard]] const tasks::ParamSet& params_of(std::string_view task) const;
 };
 
-/// What a behaviour knows of the vehicle when it is built.
+/// What a behaviour knows of the vehicle when it is built (when the mission is loaded).
 struct BehaviourSetup {
-  math::Time now{};
-  math::NavState nav;                     ///< the estimate at the start (may be invalid)
-  math::Vec2 fallback_pos_ned_m = math::Vec2::Zero();  ///< where to start from if nav is invalid
   double max_speed_mps = 1.0;             ///< the model's top speed through the water
   double speed_lag_per_s = 0.5;           ///< k of the speed response u' = k (u_d − u)
   /// The turn rate the vehicle can sustain (its yaw damping against the full differential
@@ -92,10 +91,17 @@ struct BehaviourSetup {
   /// The heading loop's sustainable turn rate against speed (control.heading's
   /// max_turn_rate_at); unknown when not set.
   tasks::TurnRateCurve turn_rate;
+};
+
+/// What a behaviour learns when its step starts: only what is known at run time.
+struct BehaviourStart {
+  math::Time now{};
+  math::NavState nav;                     ///< the estimate at the start (may be invalid)
+  math::Vec2 fallback_pos_ned_m = math::Vec2::Zero();  ///< where to start from if nav is invalid
   /// After a restart: the path segment that was being flown (path_segment() of the earlier
-  /// instance); a path behaviour then flies straight to that segment's end and on.
+  /// process); a path behaviour then flies straight to that segment's end and on.
   std::optional<std::size_t> resume_segment;
-  /// Re-created after a restore (the step was already running in the earlier process).
+  /// Started again after a restore (the step was already running in the earlier process).
   bool resumed = false;
 };
 
@@ -107,7 +113,8 @@ struct BehaviourInput {
   const math::NavState* nav = nullptr;
 };
 
-/// A running step's behaviour. update() is the real-time path: noexcept, no allocation.
+/// A step's behaviour, built when the mission is loaded. start() and update() are the
+/// real-time path: noexcept, no allocation.
 class Behaviour {
  public:
   enum class Status : std::uint8_t { Running, Done, Failed };
@@ -115,6 +122,9 @@ class Behaviour {
   Behaviour(const Behaviour&) = delete;
   Behaviour& operator=(const Behaviour&) = delete;
 
+  /// The step starts (or starts again: a retry, a repeat, a restore): forget any earlier run,
+  /// fill in what is known only now (where the vehicle is). Its tasks start at the first update.
+  virtual void start(const BehaviourStart& s) noexcept { (void)s; }
   /// One guidance period: fills `out` (motion behaviours) and says whether the step is over.
   virtual Status update(const BehaviourInput& in, tasks::GuidanceCommand& out) noexcept = 0;
   /// Moves the vehicle (holds the actuators token).
@@ -150,7 +160,7 @@ class Behaviour {
 /// The parameters of `use`'s task for a step: the schema's defaults, then `vehicle` (the
 /// vehicle file's values for this task), then the step's bound parameters, then `overrides`
 /// (the step's "tasks" entry). Validates against the schema: every problem is returned, with
-/// pointers relative to the params object. Allocates (plan check and step start only).
+/// pointers relative to the params object. Allocates (plan check and mission load only).
 math::Diagnostics resolve_task_params(const struct TaskUse& use, const StepArgs& step, const tasks::ParamSet& vehicle,
                                       const tasks::ParamSet& overrides, tasks::ParamSet& out);
 

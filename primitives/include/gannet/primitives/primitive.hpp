@@ -112,8 +112,9 @@ struct TaskUse {
 class Behaviour;
 struct StepArgs;
 struct BehaviourSetup;
-/// Builds a step's behaviour (allocates; at step start, off the loop's fast path). Null for
-/// kinds the net alone carries out (signals).
+/// Builds a step's behaviour when the mission is loaded (allocates; never in the loop: the
+/// runtime start()s the same behaviour each time the step starts). Null for kinds the net
+/// alone carries out (signals).
 using BehaviourFactory = std::unique_ptr<Behaviour> (*)(const StepArgs& args, const BehaviourSetup& setup);
 
 /// A registered primitive kind.

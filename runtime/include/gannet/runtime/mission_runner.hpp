@@ -28,6 +28,7 @@
 #include "gannet/tasks/ekf_navigation_task.hpp"
 #include "gannet/tasks/fading_filter_task.hpp"
 #include "gannet/primitives/behaviour.hpp"
+#include "gannet/runtime/log_entry.hpp"
 #include "gannet/tasks/heading_controller.hpp"
 #include "gannet/tasks/obstacle_avoidance.hpp"
 #include "gannet/tasks/station_keeping.hpp"
@@ -104,7 +105,6 @@ std::string_view step_state_name(StepState s) noexcept;
 /// The inverse of step_state_name (for checkpoints); false if unknown.
 bool parse_step_state(std::string_view text, StepState& out) noexcept;
 
-/// One entry of the run's event log (firings and events, in order).
 /// Inputs (MissionRunner::post) that are not net events but the link supervisor's verdicts:
 /// the runner applies the plan's on_link_lost. Posted like operator commands, so they are
 /// recorded with their cycle and a resumed run replays them where they happened.
@@ -132,15 +132,6 @@ struct RecordedInput {
 struct RecordedContact {
   std::uint64_t cycle = 0;
   tasks::ContactReport report;
-};
-
-struct LogEntry {
-  std::uint64_t seq = 0;
-  double t_s = 0;
-  std::string kind;  ///< "fired" (a transition), "event" (posted to the net), "dropped" (not used)
-  std::string name;  ///< transition id or event name
-  std::string step;  ///< step id, if any
-  std::string detail = "{}";  ///< JSON object: why (a failure's reason, a limit's figures)
 };
 
 /// Per-step outcome for the report.
@@ -320,8 +311,9 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// The actuator monitor (the fading filter and its thruster fault detector).
   [[nodiscard]] const tasks::FadingFilterTask& actuator_monitor() const noexcept { return fkf_; }
   /// Appends an entry to the event log (kind "resumed", "alarm", "operator", ...) at the
-  /// current time, with the next seq. Not an event of the net.
-  void note(std::string kind, std::string name, std::string step = {});
+  /// current time, with the next seq. Not an event of the net. Allocates only when the log
+  /// outgrows its reserve (kLogReserve).
+  void note(std::string_view kind, std::string_view name, std::string_view step = {});
   /// Logs a `resumed` entry now (before the next cycle) and records it as an input of that
   /// cycle (kInputResumed, `how` as its argument): a replay calls this again at the same cycle,
   /// so that a run resumed once can be resumed again.
@@ -360,7 +352,10 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   /// The navigation estimate the loop used this cycle.
   [[nodiscard]] const math::NavState& nav() const noexcept { return nav_; }
   [[nodiscard]] RunReport report() const;
+  /// The run log: fixed-size entries (log_entry.hpp), kLogReserve of them reserved up front.
   [[nodiscard]] const std::vector<LogEntry>& log() const noexcept { return log_; }
+  /// Log entries reserved when the runner is built: logging never allocates below this.
+  static constexpr std::size_t kLogReserve = 4096;
   /// At most this many track points are kept (reserved up front: sampling never allocates).
   /// Past it the tracks keep every other point and go on at half the rate, so a run of any
   /// length is covered: one point a second for the first 4.5 hours.
@@ -383,13 +378,19 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void on_event_dropped(engine::LabelId e) noexcept override;
 
   void post_now(engine::LabelId event);
+  /// A new entry of the log (the next seq, now); its detail "{}" until written.
+  LogEntry& append(std::string_view kind, std::string_view name, std::string_view step = {});
+  /// The net's label called `name`, without allocating (label_index_).
+  [[nodiscard]] std::optional<engine::LabelId> find_event(std::string_view name) const noexcept;
+  std::vector<std::pair<std::string_view, engine::LabelId>> label_index_;  ///< sorted by name
+  std::optional<engine::LabelId> action_stop_;
   /// An operator input read this cycle: into the net, the link supervisor, or the log.
   void apply_input(const RecordedInput& input);
   /// kInputLinkLost / kInputLinkRegained: the plan's on_link_lost.
-  void link_input(const std::string& input);
+  void link_input(std::string_view input);
   bool link_hold_ = false;  ///< the mission is paused because the link was lost
   /// True if the net took it; logged with detail {"from": from} (or {} when empty).
-  bool post_now(const std::string& event, std::string_view from = {});
+  bool post_now(std::string_view event, std::string_view from = {});
   /// The scheduler: a task runs when its absolute deadline has come (period from its declared
   /// TaskTiming, no drift), its execution time is measured against its budget, and its Fault
   /// events become the net event `fault_event` (a supervisor event: the mission preempts to
@@ -414,7 +415,10 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void account();
   void end_run(bool time_limited);
   int step_of(engine::TransitionId t) const;
-  primitives::BehaviourSetup setup(std::optional<std::size_t> resume_segment) const;
+  /// Builds every step's behaviour (MissionRunner's constructor: the mission's load).
+  void prepare_behaviours();
+  /// Starts step i's prepared behaviour from where the vehicle is now; schedules it.
+  void start_behaviour(std::size_t i, std::optional<std::size_t> resume_segment, bool resumed) noexcept;
   /// A new behaviour's period (its tasks' fastest) and first deadline (now).
   void schedule(std::size_t step);
   /// Where the vehicle is: the simulator's truth, or the estimate on live navigation.
@@ -506,10 +510,11 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   void avoid(std::size_t motion_step);
   std::unique_ptr<engine::Executor> executor_;
 
-  /// Per compiled step: its resolved arguments (built once), its behaviour while running,
-  /// its net events (interned).
+  /// Per compiled step: its resolved arguments and its behaviour (built once, when the mission
+  /// is loaded), that behaviour while the step runs (else null), its net events (interned).
   std::vector<primitives::StepArgs> args_;
-  std::vector<std::unique_ptr<primitives::Behaviour>> behaviours_;
+  std::vector<std::unique_ptr<primitives::Behaviour>> prepared_;
+  std::vector<primitives::Behaviour*> behaviours_;
   std::vector<math::Duration> behaviour_period_;  ///< by step: its tasks' fastest period
   std::vector<math::Time> behaviour_next_;        ///< by step: its next update (absolute deadline)
   std::vector<tasks::GuidanceCommand> last_command_;  ///< by step: its last command
@@ -546,8 +551,8 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
   /// After a restore: behaviours to re-create (with their path segment) once navigation is valid.
   std::vector<std::pair<std::size_t, std::optional<std::size_t>>> restart_;
-  /// Internal (start, scripted) events for the next cycle, with who they are from.
-  std::deque<std::pair<std::string, std::string>> operator_events_;
+  /// The start (from options_.started_by) is to be posted at the next cycle.
+  bool start_pending_ = false;
   std::deque<RecordedInput> posted_;         ///< post()ed events for the next cycle (cycle unset)
   std::vector<RecordedInput> inputs_;
   std::vector<RecordedContact> contact_inputs_;

@@ -4,6 +4,7 @@
 // that follows the vehicle's progress along a path.
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "gannet/math/diagnostic.hpp"
@@ -20,13 +21,19 @@ struct PathPoint {
   bool turn = false;
 };
 
-/// An immutable polyline with precomputed segment lengths, directions and curvature.
-/// Built at configuration time (allocates); every accessor is noexcept and O(1).
+/// A polyline with precomputed segment lengths, directions and curvature. Built at
+/// configuration time (allocates), or refilled in place by assign() within what reserve()
+/// reserved (no allocation); every accessor is noexcept and O(1).
 class Path {
  public:
   Path() = default;
   /// Consecutive duplicate points (closer than 1 mm) are dropped.
   explicit Path(std::vector<PathPoint> points);
+
+  /// Reserves room for `points` points: assign() of at most that many allocates nothing.
+  void reserve(std::size_t points);
+  /// Replaces the points (as the constructor does), reusing the storage.
+  void assign(std::span<const PathPoint> points);
 
   std::size_t size() const noexcept { return points_.size(); }
   std::size_t segments() const noexcept { return points_.size() < 2 ? 0 : points_.size() - 1; }

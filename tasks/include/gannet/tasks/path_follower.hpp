@@ -35,6 +35,10 @@ class PathFollower : public SystemTask {
  public:
   /// Replaces the path (allocates). False while Running or if the path is invalid.
   bool set_path(Path path);
+  /// Refills the path in place from `points`: allocates nothing within reserve_path(). False
+  /// (the path left as given, unusable) while Running or if the points make no valid path.
+  bool refill_path(std::span<const PathPoint> points);
+  void reserve_path(std::size_t points) { path_.reserve(points); }
   const Path& path() const noexcept { return path_; }
 
   void set_nav(const math::NavState& nav) noexcept { nav_ = nav; }
