@@ -271,6 +271,23 @@ TEST(MissionRunner, NoCycleAllocates) {
   std::cout << "[ measured ] " << cycles << " cycles (" << runner.log().size()
             << " log entries: step changes, a timeout, a repeat, pause/resume/abort, a geofence breach): allocated "
             << allocations << "\n";
+  // And the harbour survey with a pause, a resume and an abort (obstacles, a survey
+  // grid, a step change): every cycle, the logging ones included.
+  const Loaded survey = load(read(kExamples / "harbour_survey.json"));
+  SimOptions so = options_for(survey);
+  so.scripted_events = {{600.0, "pause"}, {700.0, "resume"}, {3500.0, "abort"}};
+  MissionRunner harbour(*survey.check.mission, survey.vehicle, so);
+  std::uint64_t survey_cycles = 0, survey_allocations = 0;
+  for (bool go = true; go;) {
+    const gannet::test::AllocationCounter counter;
+    go = harbour.cycle();
+    const std::uint64_t n = counter.count();
+    ++survey_cycles, survey_allocations += n;
+    ASSERT_EQ(n, 0u) << "harbour survey cycle " << survey_cycles << " at t = " << harbour.time_s() << " s allocated";
+  }
+  EXPECT_EQ(harbour.report().outcome, "aborted");
+  std::cout << "[ measured ] " << survey_cycles << " cycles of the harbour survey (pause, resume, abort; "
+            << harbour.log().size() << " log entries): allocated " << survey_allocations << "\n";
 }
 
 // A retried step starts its behaviour again (built once, when the mission was loaded): from
