@@ -214,7 +214,8 @@ TEST(MissionRunner, PausedRunHoldsPositionAndResumes) {
 // while aborting, each logged with its sender), and a supervisor firing: the geofence breach
 // that aborts the mission into on_abort. The behaviours are built when the runner is
 // (MissionRunner's constructor), the log's entries are fixed-size and reserved, the geofence
-// is the plan's. Nothing is excepted: not the first cycle either.
+// is the plan's. Nothing is excepted: not the first cycle either. Then the same over the
+// harbour survey with a pause, a resume and an abort.
 TEST(MissionRunner, NoCycleAllocates) {
   const Loaded l = load(R"({"gannet_plan": 1, "name": "no_allocation", "vehicle": "morvarid",
     "limits": {"geofence": [{"n": -150, "e": -150}, {"n": -150, "e": 400}, {"n": 150, "e": 400}, {"n": 150, "e": -150}]},
