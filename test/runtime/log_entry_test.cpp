@@ -35,6 +35,13 @@ TEST(LogText, KeepsShortTextAndCutsLongTextVisibly) {
   EXPECT_EQ(t, "a_step_id_lo...");
   EXPECT_TRUE(t.truncated());
   EXPECT_EQ(std::string(t.c_str()), "a_step_id_lo...");
+  // The longest step id a plan may have (64 characters) and the names made from it fit.
+  const std::string id(64, 's');
+  LogEntry e;
+  e.step = id;
+  e.name = "drain." + id + ".fail_continue";
+  EXPECT_FALSE(e.step.truncated());
+  EXPECT_FALSE(e.name.truncated());
 }
 
 // The details the runner writes must be the text nlohmann::json wrote for them before (the

@@ -62,11 +62,13 @@ class LogText {
   char data_[N] = {};
 };
 
-/// Capacities of a log entry's texts (with their terminating NUL). A detail longer than its
-/// capacity is cut at its last whole member and marked "truncated": true (DetailWriter).
+/// Capacities of a log entry's texts (with their terminating NUL): a step id has at most 64
+/// characters (plans.md), a transition or event name is one with a prefix and a suffix. A
+/// detail longer than its capacity is cut after its last whole value and marked
+/// "truncated": true (DetailWriter).
 inline constexpr std::size_t kLogKindSize = 16;
-inline constexpr std::size_t kLogNameSize = 64;
-inline constexpr std::size_t kLogStepSize = 64;
+inline constexpr std::size_t kLogNameSize = 128;
+inline constexpr std::size_t kLogStepSize = 72;
 inline constexpr std::size_t kLogDetailSize = 2048;
 
 /// One entry of the run's event log (firings and events, in order). Fixed-size: logging one
