@@ -7,6 +7,7 @@ gannet_add_library(tasks
     src/navigation_filter.cpp
     src/nav_ekf.cpp
     src/ekf_navigation_task.cpp
+    src/current_intensity_estimator.cpp
     src/complementary_filter.cpp
     src/complementary_navigation_task.cpp
     src/fading_filter_task.cpp

@@ -9,6 +9,7 @@ namespace gannet::tasks {
 
 const ParamSchema& EkfNavigationTask::static_schema() {
   const NavEkfConfig d;  // the defaults live in one place
+  const CurrentIntensityConfig a;
   static const ParamSchema schema{
       {"gps_sigma_m", ParamType::Real, "m", d.gps_sigma_m, 0.01, 100.0, "GPS 1-sigma per axis, used when a fix reports none"},
       {"heading_sigma_rad", ParamType::Real, "rad", d.heading_sigma_rad, 1e-5, 0.5, "compass heading 1-sigma"},
@@ -21,7 +22,18 @@ const ParamSchema& EkfNavigationTask::static_schema() {
       {"estimate_current", ParamType::Boolean, "1", d.estimate_current, std::nullopt, std::nullopt,
        "estimate the water current as a random walk (false: the 6-state filter of REFERENCE.md 2.2)"},
       {"q_current_m2_per_s3", ParamType::Real, "m^2/s^3", d.q_current_m2_per_s3, 0.0, 1.0,
-       "water-current random-walk intensity"},
+       "water-current random-walk intensity: fixed, or the adaptive estimate's ceiling and starting value"},
+      {"adaptive_current_noise", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
+       "estimate the current's random-walk intensity from the filter's own current estimate (covariance "
+       "matching over current_noise_window_s), between q_current_floor_m2_per_s3 and q_current_m2_per_s3"},
+      {"q_current_floor_m2_per_s3", ParamType::Real, "m^2/s^3", a.floor_m2_per_s3, 0.0, 1.0,
+       "adaptive current noise: the least intensity allowed for (a steady stream's residual change)"},
+      {"current_noise_window_s", ParamType::Real, "s", a.window_s, 30.0, 3600.0,
+       "adaptive current noise: the long window over which the estimate's change is measured (the short one is a third)"},
+      {"current_noise_rise_s", ParamType::Real, "s", a.rise_s, 1.0, 3600.0,
+       "adaptive current noise: time constant towards a larger intensity"},
+      {"current_noise_release_s", ParamType::Real, "s", a.release_s, 1.0, 36000.0,
+       "adaptive current noise: time constant towards a smaller intensity"},
       {"current_sigma0_mps", ParamType::Real, "m/s", d.current_sigma0_mps, 0.0, 10.0,
        "initial 1-sigma of each current component"},
       {"use_doppler", ParamType::Boolean, "1", d.use_doppler, std::nullopt, std::nullopt,
@@ -73,11 +85,20 @@ void EkfNavigationTask::do_configure(const ParamSet& p) {
   reacquire_after_ = param_integer(p, "gps_reacquire_after", reacquire_after_);
   max_position_sigma_m_ = param_real(p, "max_position_sigma_m", max_position_sigma_m_);
   smoothing_s_ = param_real(p, "output_smoothing_s", smoothing_s_);
+  adaptive_current_ = param_bool(p, "adaptive_current_noise", adaptive_current_);
+  CurrentIntensityConfig a;
+  a.ceiling_m2_per_s3 = c.q_current_m2_per_s3;
+  a.floor_m2_per_s3 = param_real(p, "q_current_floor_m2_per_s3", a.floor_m2_per_s3);
+  a.window_s = param_real(p, "current_noise_window_s", a.window_s);
+  a.rise_s = param_real(p, "current_noise_rise_s", a.rise_s);
+  a.release_s = param_real(p, "current_noise_release_s", a.release_s);
+  current_intensity_ = CurrentIntensityEstimator(a);
   ekf_.emplace(hull_, thrusters_, c);
 }
 
 void EkfNavigationTask::on_start(math::Time now) noexcept {
   ekf_.emplace(hull_, thrusters_, ekf_->config());
+  current_intensity_.reset();
   have_fix_ = have_heading_ = false;
   last_command_ = math::ThrusterCommand{now, 0.0, 0.0};
   consecutive_rejections_ = 0;
@@ -167,6 +188,10 @@ void EkfNavigationTask::on_advance(math::Time now) noexcept {
   ekf_->predict_to(now);
   const auto& x = ekf_->state();
   const auto& p = ekf_->covariance();
+  if (adaptive_current_ && ekf_->config().estimate_current) {
+    const math::Vec2 variance{p(NavEkf::kCurN, NavEkf::kCurN), p(NavEkf::kCurE, NavEkf::kCurE)};
+    ekf_->set_current_intensity(current_intensity_.update(ekf_->time(), x.segment<2>(NavEkf::kCurN), variance));
+  }
   nav_.stamp = ekf_->time();
   nav_.valid = true;
   nav_.heading_rad = x[NavEkf::kPsi];
@@ -242,6 +267,8 @@ RestoreResult EkfNavigationTask::do_restore(StateReader& in) noexcept {
   in.matrix(out_pos);
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   *ekf_ = ekf;
+  current_intensity_.reset();  // not checkpointed: the ceiling again, the conservative value
+  ekf_->set_current_intensity(current_intensity_.intensity());
   out_valid_ = out_valid, out_stamp_ = out_stamp, out_pos_ = out_pos;
   have_fix_ = have_fix, have_heading_ = have_heading;
   first_fix_ = fix, first_heading_ = heading, last_command_ = command;

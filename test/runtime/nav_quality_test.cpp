@@ -135,7 +135,8 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // 3 vehicles × 20 seeds of the harbour survey in a 0.2 m/s cross current. Asserted on every
   // run: completion and the navigation target (error RMS ≤ 0.5 m). Thrust: the issue's
   // targets (report differential std ≤ 15 N, no reversal while cruising) are met and asserted.
-  // Track: the targets (transects ≤ 0.3 m, mission ≤ 0.5 m, max ≤ 3 m) are NOT MET
+  // Track: the targets (transects ≤ 0.3 m, mission ≤ 0.5 m, max ≤ 3 m) are NOT MET (the mission's is
+  // on Morvarid and Otter)
   // (docs/validation.md, "Navigation and control quality"): the bounds below are the measured
   // worst with a small margin, so that a regression fails; they are not the targets.
   struct Worst {
@@ -171,10 +172,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.58) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.50 / 0.55 / 0.46 m
-    EXPECT_LE(w.mission, 0.60) << vehicle;  // NOT MET (≤ 0.5 m; Otter's 0.48 meets it): measured worst 0.51 / 0.57 / 0.48 m
-    EXPECT_LE(w.max, 5.0) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.7 / 4.6 / 3.8 m (the home corner)
-    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 13.5 / 5.1 / 0.55 N
+    EXPECT_LE(w.survey, 0.52) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.445 / 0.498 / 0.411 m
+    EXPECT_LE(w.mission, 0.54) << vehicle;  // NOT MET on DELFIM (≤ 0.5 m): measured worst 0.451 / 0.516 / 0.430 m
+    EXPECT_LE(w.max, 4.8) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.65 / 3.82 m (the home corner)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 8.6 / 3.4 / 0.46 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }
@@ -201,8 +202,21 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
     bool cruising;
   };
   std::vector<Row> rows;
+  // The survey's cross-track by where it is flown: the lines (the true heading within 30° of
+  // east or west, after the step's first 60 s), the run onto the first line (its first 60 s)
+  // and the joins (the rest). Sums of squares and counts.
+  double part2[3] = {0, 0, 0}, part_max[3] = {0, 0, 0};
+  std::uint64_t part_n[3] = {0, 0, 0};
+  double survey_t0 = -1;
   const RunReport r = runner.run(
       [&](const LoopSnapshot& s) {
+        if (s.step == "survey" && s.cross_track_m != 0.0) {
+          if (survey_t0 < 0) survey_t0 = s.t_s;
+          const bool on_line = std::abs(std::sin(s.true_heading_rad)) >= std::cos(math::deg_to_rad(30.0));
+          const int part = s.t_s - survey_t0 < 60.0 ? 1 : (on_line ? 0 : 2);
+          part2[part] += s.cross_track_m * s.cross_track_m, ++part_n[part];
+          part_max[part] = std::max(part_max[part], std::abs(s.cross_track_m));
+        }
         if (std::getenv("GANNET_DUMP"))
           rows.push_back({s.t_s, s.true_pos.x(), s.true_pos.y(), s.cross_track_m, s.speed_mps, s.heading_cmd_rad,
                           s.true_heading_rad, s.cmd_port_n - s.cmd_stbd_n, s.cruising});
@@ -233,11 +247,23 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
             << (ilos ? ilos : "") << "}: report diff std " << r.thrust_diff_std_n << " N, reversals "
             << r.thrust_reversals << ", survey xt RMS " << r.survey_cross_track_rms_m << " m, max "
             << r.cross_track_max_m << " m (at " << max_xt_t << " s, step " << max_xt_step << ")\n";
+  // GANNET_DUMP_AT=<s> centres the dump there instead of at the largest cross-track.
+  const char* dump_at = std::getenv("GANNET_DUMP_AT");
+  const double centre = dump_at ? std::strtod(dump_at, nullptr) : max_xt_t;
   for (const Row& w : rows)
-    if (std::abs(w.t - max_xt_t) < 120 && static_cast<long>(w.t * 50) % 50 == 0)
+    if (std::abs(w.t - centre) < 120 && static_cast<long>(w.t * 50) % 50 == 0)
       std::cout << "  t " << w.t << " ne " << w.n << " " << w.e << " xt " << w.xt << " U " << w.speed << " cmd "
                 << math::rad_to_deg(w.cmd) << " hdg " << math::rad_to_deg(w.hdg) << " diff " << w.diff << " cr "
                 << w.cruising << "\n";
+  const char* part_name[3] = {"lines (heading within 30 deg of the lines), after the first 60 s", "the first 60 s (capture from rest)", "joins"};
+  double all2 = 0;
+  for (double v : part2) all2 += v;
+  for (int i = 0; i < 3; ++i)
+    if (part_n[i] > 0)
+      std::cout << "[ measured ]   survey, " << part_name[i] << ": " << part_n[i] << " cycles, cross-track RMS "
+                << std::sqrt(part2[i] / static_cast<double>(part_n[i])) << " m, max " << part_max[i] << " m, "
+                << 100.0 * part2[i] / all2 << " % of the survey's sum of squares\n";
+  std::cout << "[ measured ]   the survey step began at " << survey_t0 << " s\n";
   survey.print("survey (1 m/s)");
   home.print("home (1.5 m/s)");
   EXPECT_EQ(r.outcome, "completed");

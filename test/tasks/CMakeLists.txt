@@ -3,6 +3,7 @@ gannet_add_test(tasks_test
     param_schema_test.cpp
     system_task_test.cpp
     nav_ekf_test.cpp
+    current_intensity_estimator_test.cpp
     complementary_filter_test.cpp
     fading_filter_test.cpp
     battery_monitor_test.cpp

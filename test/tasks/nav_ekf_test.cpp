@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <iostream>
+#include <functional>
 #include <memory>
+#include <vector>
 
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
@@ -448,8 +450,9 @@ TEST(NavEkf, CurrentFilterNeesWithinChiSquareBounds) {
   // As NeesWithinChiSquareBoundsOverMonteCarloRuns, for the 8-state filter in a 0.3 m/s
   // current that wanders as the filter's random walk: N = 30 runs of 200 s, the two-sided 95 %
   // interval of χ²(8N)/N, scored after 30 s. The current's intensity was checked on seeds
-  // 3000.. (in a constant current the filter is pessimistic about the current, NEES ≈ 6.4:
-  // its random walk is for a real, changing stream, not the simulator's constant one).
+  // 3000.. (in a constant current the fixed-intensity filter is pessimistic about the current,
+  // NEES ≈ 6.4). Over 200 s the adaptive intensity stays near its ceiling (the estimate's
+  // windows fill at 100 and 300 s); the long runs below test it once it adapts.
   const auto def = vehicle("morvarid");
   constexpr int kRuns = 30;
   constexpr int kSteps = 10000;
@@ -488,6 +491,127 @@ TEST(NavEkf, CurrentFilterNeesWithinChiSquareBounds) {
   EXPECT_GT(mean, lo);
   EXPECT_LT(mean, hi);
   EXPECT_GE(fraction, 0.85);
+}
+
+/// One long run of the default filter for the adaptive current noise: the manoeuvre of
+/// run_in_current, `mean_at(t)` the current's mean from t on (NED, m/s), `walk` the random walk's
+/// intensity ((m/s)²/s), scored from `score_from_s`. Returns the errors, the NEES at every step
+/// (after initialisation; 8 before) and the intensity at the end.
+struct LongRun {
+  double pos_rms_m = 0, current_rms_mps = 0, intensity = 0;
+  std::vector<double> nees;
+};
+LongRun run_long(std::uint64_t seed, double duration_s, double score_from_s, double walk,
+                 const std::function<math::Vec2(double)>& mean_at, const ParamSet& params = {}) {
+  const auto def = vehicle("morvarid");
+  drivers::SimulationConfig c = waves(seed);
+  c.current.mean_ned_mps = mean_at(0.0);
+  c.current.walk_sigma_mps_per_sqrt_s = std::sqrt(walk);
+  SimHarness h(def, c, sensors(seed));
+  auto ekf = make_ekf(def, params);
+  h.add(*ekf);
+  h.start();
+  LongRun out;
+  double sp = 0, sc = 0;
+  int n = 0;
+  while (h.t_s() < duration_s) {
+    const double t = std::fmod(h.t_s(), 150.0);
+    h.sim.set_current_mean(mean_at(h.t_s()));
+    h.step(t < 60.0 ? 60.0 : t < 80.0 ? 75.0 : t < 130.0 ? 60.0 : 45.0, t < 60.0 ? 60.0 : t < 80.0 ? 45.0 : t < 130.0 ? 60.0 : 75.0);
+    if (!ekf->filter().initialised()) {
+      out.nees.push_back(8.0);
+      continue;
+    }
+    const auto e = error_of(ekf->filter(), h.sim.truth());
+    out.nees.push_back(e.dot(ekf->filter().covariance().ldlt().solve(e)));
+    if (h.t_s() > score_from_s) sp += e.head<2>().squaredNorm(), sc += e.tail<2>().squaredNorm(), ++n;
+  }
+  out.pos_rms_m = std::sqrt(sp / n), out.current_rms_mps = std::sqrt(sc / n);
+  out.intensity = ekf->current_intensity();
+  return out;
+}
+
+math::Vec2 towards(double speed_mps, double deg) {
+  const double a = math::deg_to_rad(deg);
+  return {speed_mps * std::cos(a), speed_mps * std::sin(a)};
+}
+
+TEST(NavEkf, AdaptiveCurrentNoiseStaysConsistentInACurrentWanderingAtTheOldIntensity) {
+  // The adaptive intensity must not talk itself down in a stream that does change: 20 runs of
+  // 1200 s in a 0.3 m/s current wandering at 1e-5 (m/s)²/s (the ceiling, the former fixed
+  // value), NEES scored from 300 s (the long window full) against χ²(8N)/N's 95 % interval.
+  constexpr int kRuns = 20;
+  constexpr double kDuration = 1200.0, kFrom = 300.0;
+  std::vector<double> sum;
+  double worst_pos = 0, worst_cur = 0, mean_q = 0;
+  for (int run = 0; run < kRuns; ++run) {
+    const auto seed = static_cast<std::uint64_t>(4000 + run);
+    const math::Vec2 mean = towards(0.3, 20.0 + 17.0 * run);
+    const LongRun r = run_long(seed, kDuration, kFrom, 1e-5, [&](double) { return mean; });
+    if (sum.empty()) sum.assign(r.nees.size(), 0.0);
+    for (std::size_t k = 0; k < sum.size() && k < r.nees.size(); ++k) sum[k] += r.nees[k];
+    worst_pos = std::max(worst_pos, r.pos_rms_m), worst_cur = std::max(worst_cur, r.current_rms_mps);
+    mean_q += r.intensity / kRuns;
+    EXPECT_LE(r.pos_rms_m, 0.5) << "run " << run;
+    EXPECT_LE(r.current_rms_mps, 0.05) << "run " << run;
+  }
+  const double lo = math::chi_square_quantile(0.025, 8.0 * kRuns) / kRuns;
+  const double hi = math::chi_square_quantile(0.975, 8.0 * kRuns) / kRuns;
+  int inside = 0, counted = 0;
+  double mean = 0;
+  for (std::size_t k = static_cast<std::size_t>(kFrom * 50); k < sum.size(); ++k) {
+    const double avg = sum[k] / kRuns;
+    inside += (avg >= lo && avg <= hi) ? 1 : 0, mean += avg, ++counted;
+  }
+  mean /= counted;
+  const double fraction = static_cast<double>(inside) / counted;
+  std::cout << "[ measured ] adaptive current noise, wandering at 1e-5: NEES time-average " << mean << " (bounds " << lo
+            << ".." << hi << "), " << 100.0 * fraction << " % of steps inside; worst position RMS " << worst_pos
+            << " m, current RMS " << worst_cur << " m/s; intensity at the end, mean " << mean_q << "\n";
+  EXPECT_GT(mean, lo);
+  EXPECT_LT(mean, hi);
+  EXPECT_GE(fraction, 0.85);
+}
+
+TEST(NavEkf, AdaptiveCurrentNoiseLowersThePositionErrorInASteadyCurrent) {
+  // A steady 0.3 m/s stream: the estimate's increments show no change, the intensity falls to
+  // its floor over the release time, and the position error with it (the current random walk
+  // is what the position error was made of: σ ∝ q^(1/8) for the double integrator).
+  double adaptive = 0, fixed = 0, worst_q = 0, worst_cur = 0;
+  constexpr int kRuns = 10;
+  for (int run = 0; run < kRuns; ++run) {
+    const auto seed = static_cast<std::uint64_t>(4100 + run);
+    const math::Vec2 mean = towards(0.3, 37.0 * run);
+    const LongRun a = run_long(seed, 1800.0, 900.0, 0.0, [&](double) { return mean; });
+    const LongRun f = run_long(seed, 1800.0, 900.0, 0.0, [&](double) { return mean; }, {{"adaptive_current_noise", false}});
+    adaptive += a.pos_rms_m * a.pos_rms_m / kRuns, fixed += f.pos_rms_m * f.pos_rms_m / kRuns;
+    worst_q = std::max(worst_q, a.intensity), worst_cur = std::max(worst_cur, a.current_rms_mps);
+    EXPECT_LE(a.current_rms_mps, 0.05) << "run " << run;
+  }
+  adaptive = std::sqrt(adaptive), fixed = std::sqrt(fixed);
+  std::cout << "[ measured ] steady current, 900-1800 s: position RMS adaptive " << adaptive << " m, fixed " << fixed
+            << " m; intensity at the end, worst " << worst_q << ", current RMS worst " << worst_cur << " m/s\n";
+  EXPECT_LT(adaptive, 0.8 * fixed);
+  EXPECT_LE(worst_q, 1e-6);
+}
+
+TEST(NavEkf, AdaptiveCurrentNoiseFollowsAStreamThatBeginsToChange) {
+  // Steady for 900 s (the intensity at its floor), then the stream turns and strengthens by
+  // 0.2 m/s over 300 s (a crossing into a river plume, faster than any tide) and wanders at
+  // the old intensity from then on: the targets (position ≤ 0.5 m, current ≤ 0.05 m/s)
+  // hold over the change.
+  double worst_pos = 0, worst_cur = 0;
+  for (int run = 0; run < 10; ++run) {
+    const auto seed = static_cast<std::uint64_t>(4200 + run);
+    const math::Vec2 from = towards(0.3, 45.0 * run), to = towards(0.45, 45.0 * run + 30.0);
+    const auto mean_at = [&](double t) { return from + (to - from) * std::clamp((t - 900.0) / 300.0, 0.0, 1.0); };
+    const LongRun r = run_long(seed, 1800.0, 120.0, 0.0, mean_at);
+    worst_pos = std::max(worst_pos, r.pos_rms_m), worst_cur = std::max(worst_cur, r.current_rms_mps);
+    EXPECT_LE(r.pos_rms_m, 0.5) << "run " << run;
+    EXPECT_LE(r.current_rms_mps, 0.05) << "run " << run;
+  }
+  std::cout << "[ measured ] a stream that changes by 0.2 m/s over 300 s after 900 s steady: worst position RMS "
+            << worst_pos << " m, current RMS " << worst_cur << " m/s\n";
 }
 
 TEST(NavEkf, SnapshotRestoresStateAndCovarianceExactlyAndRefusesAMisfit) {

@@ -5,6 +5,7 @@
 
 #include <optional>
 
+#include "gannet/tasks/current_intensity_estimator.hpp"
 #include "gannet/tasks/nav_ekf.hpp"
 #include "gannet/tasks/navigation_filter.hpp"
 
@@ -16,7 +17,10 @@ namespace gannet::tasks {
 /// gate keeps rejecting fixes; after gps_reacquire_after consecutive rejections the position is
 /// reset to the GPS (the jump was real) and the event code is "ekf.gps_reacquired". With
 /// output_smoothing_s > 0 the published position takes up the filter's corrections over that
-/// time constant (publish_position).
+/// time constant (publish_position). With adaptive_current_noise the current's random-walk
+/// intensity is estimated from the filter's own current estimate between
+/// q_current_floor_m2_per_s3 and q_current_m2_per_s3 (current_intensity_estimator.hpp); it is
+/// not checkpointed: a start or a restore begins again at the ceiling.
 class EkfNavigationTask final : public NavigationFilter {
  public:
   EkfNavigationTask(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters);
@@ -29,6 +33,8 @@ class EkfNavigationTask final : public NavigationFilter {
   const NavEkf& filter() const noexcept { return *ekf_; }
   std::uint64_t gps_rejections() const noexcept { return gps_rejections_; }
   std::uint64_t gps_reacquisitions() const noexcept { return gps_reacquisitions_; }
+  /// The current's random-walk intensity in use, (m/s)²/s.
+  double current_intensity() const noexcept { return ekf_->current_intensity(); }
 
  private:
   void do_configure(const ParamSet& p) override;
@@ -62,6 +68,8 @@ class EkfNavigationTask final : public NavigationFilter {
   std::uint64_t gps_rejections_ = 0;
   std::uint64_t gps_reacquisitions_ = 0;
   double smoothing_s_ = 0.0;  ///< output_smoothing_s
+  bool adaptive_current_ = true;
+  CurrentIntensityEstimator current_intensity_;
   static constexpr double kSnapDistance_m = 5.0;
   bool out_valid_ = false;
   math::Time out_stamp_{};

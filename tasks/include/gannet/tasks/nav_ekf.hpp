@@ -32,7 +32,8 @@ struct NavEkfConfig {
   double q_yaw_rad2_per_s3 = 3e-6;
   /// Current states (random walk of this intensity); false: no current states (6-state §2.2).
   bool estimate_current = true;
-  double q_current_m2_per_s3 = 1e-5;      ///< current random walk, (m/s)²/s
+  /// Current random walk, (m/s)²/s: the initial intensity (set_current_intensity changes it).
+  double q_current_m2_per_s3 = 1e-5;
   double current_sigma0_mps = 0.5;        ///< initial 1-σ of each current component
   double gps_sigma_m = 1.5;               ///< used when a fix carries no sigma
   double doppler_sigma_mps = 0.02;        ///< Doppler log 1-σ per body axis
@@ -99,6 +100,11 @@ class NavEkf {
   double last_imu_nis() const noexcept { return last_imu_nis_; }
   double last_doppler_nis() const noexcept { return last_doppler_nis_; }
   const NavEkfConfig& config() const noexcept { return config_; }
+  /// The current's random-walk intensity used from now on ((m/s)²/s per axis, ≥ 0; starts at
+  /// config().q_current_m2_per_s3): an adaptive estimate of it (current_intensity_estimator.hpp)
+  /// is applied here. Not part of save(): the owner sets it again after a load.
+  void set_current_intensity(double q_m2_per_s3) noexcept { q_current_ = q_m2_per_s3 > 0.0 ? q_m2_per_s3 : 0.0; }
+  double current_intensity() const noexcept { return q_current_; }
 
   /// f(x, τ) of REFERENCE.md §2.1/§2.2 (the current drifts the position) and its Jacobian
   /// (exposed for tests and benchmarks).
@@ -116,6 +122,7 @@ class NavEkf {
   math::HullCoefficients hull_;
   math::ThrusterSpec thrusters_;
   NavEkfConfig config_;
+  double q_current_ = 0.0;
   double gate1_ = 0.0;
   double gate2_ = 0.0;
   double gate3_ = 0.0;
