@@ -6,7 +6,7 @@
 namespace gannet::tasks {
 
 AllocationResult allocate_differential(double surge_n, double yaw_nm, double separation_m, double max_forward_n,
-                                       double max_reverse_n, bool yaw_priority) noexcept {
+                                       double max_reverse_n, bool yaw_priority, bool keep_surge_direction) noexcept {
   AllocationResult r;
   if (!std::isfinite(surge_n) || !std::isfinite(yaw_nm) || !(separation_m > 0.0)) return r;
   const double common = 0.5 * surge_n;
@@ -25,6 +25,17 @@ AllocationResult allocate_differential(double surge_n, double yaw_nm, double sep
     half_diff = std::copysign(max_half_diff, half_diff);
     r.yaw_limited = true;
   }
+  // With unequal limits the full moment comes with a surge of (max_forward − max_reverse) ahead
+  // (DELFIM: +38 N at its full moment, reverse 60 % of forward): a turn in place asked to stem
+  // a current astern would be driven ahead instead. Keeping the surge's direction cuts the
+  // moment to the most that leaves no surge against the one demanded (zero when none is).
+  if (keep_surge_direction) {
+    const double most = common <= 0.0 ? max_reverse_n : max_forward_n;
+    if (std::abs(half_diff) > most) {
+      half_diff = std::copysign(most, half_diff);
+      r.yaw_limited = true;
+    }
+  }
   // Both |common ± half_diff| inside [−rev, fwd] ⇔ common ∈ [−rev + |h|, fwd − |h|].
   const double lo = -max_reverse_n + std::abs(half_diff);
   const double hi = max_forward_n - std::abs(half_diff);
@@ -41,6 +52,9 @@ const ParamSchema& ThrustAllocation::static_schema() {
       {"max_reverse_n", ParamType::Real, "N", 0.0, 0.0, 1e5, "per-thruster limit astern; 0 = the vehicle's rating"},
       {"yaw_priority", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
        "keep the yaw moment and give up surge when a thruster saturates (false: clip each thruster)"},
+      {"keep_surge_direction", ParamType::Boolean, "1", true, std::nullopt, std::nullopt,
+       "with yaw priority, cut the yaw moment rather than give a surge against the one demanded (unequal "
+       "forward and reverse limits give a surge ahead at the full moment)"},
   };
   return schema;
 }
@@ -54,6 +68,7 @@ void ThrustAllocation::do_configure(const ParamSet& p) {
   max_fwd_ = f > 0.0 ? std::min(f, thrusters_.max_forward_n) : thrusters_.max_forward_n;
   max_rev_ = r > 0.0 ? std::min(r, thrusters_.max_reverse_n) : thrusters_.max_reverse_n;
   yaw_priority_ = param_bool(p, "yaw_priority", true);
+  keep_surge_direction_ = param_bool(p, "keep_surge_direction", keep_surge_direction_);
 }
 
 void ThrustAllocation::do_start(math::Time now) noexcept {
@@ -66,7 +81,7 @@ void ThrustAllocation::do_update(math::Time now, math::Duration dt) noexcept {
   switch (guidance_.mode) {
     case GuidanceCommand::Mode::Setpoint:
       result_ = allocate_differential(wrench_.surge_n, wrench_.yaw_nm, hull_.thruster_separation_m, max_fwd_, max_rev_,
-                                      yaw_priority_);
+                                      yaw_priority_, keep_surge_direction_);
       break;
     case GuidanceCommand::Mode::Thrust:
       result_.port_n = std::isfinite(guidance_.port_n) ? std::clamp(guidance_.port_n, -max_rev_, max_fwd_) : 0.0;

@@ -135,10 +135,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // 3 vehicles × 20 seeds of the harbour survey in a 0.2 m/s cross current. Asserted on every
   // run: completion and the navigation target (error RMS ≤ 0.5 m). Thrust: the issue's
   // targets (report differential std ≤ 15 N, no reversal while cruising) are met and asserted.
-  // Track: the targets (transects ≤ 0.3 m, mission ≤ 0.5 m, max ≤ 3 m) are NOT MET (the mission's is
-  // on Morvarid and Otter)
-  // (docs/validation.md, "Navigation and control quality"): the bounds below are the measured
-  // worst with a small margin, so that a regression fails; they are not the targets.
+  // Track: the mission's target (≤ 0.5 m) is met and asserted; the transects' (≤ 0.3 m) and the
+  // max's (≤ 3 m) are NOT MET (docs/validation.md, "Navigation and control quality"): their bounds
+  // below are the measured worst with a small margin, so that a regression fails; they are not the
+  // issue's targets.
   struct Worst {
     double survey = 0, mission = 0, max = 0, nav = 0, diff = 0, report_diff = 0, rate = 0;
     int reversals = 0, report_reversals = 0, incomplete = 0;
@@ -172,10 +172,10 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.52) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.445 / 0.498 / 0.411 m
-    EXPECT_LE(w.mission, 0.54) << vehicle;  // NOT MET on DELFIM (≤ 0.5 m): measured worst 0.451 / 0.516 / 0.430 m
-    EXPECT_LE(w.max, 4.8) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.65 / 3.82 m (the home corner)
-    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 8.6 / 3.4 / 0.46 N
+    EXPECT_LE(w.survey, 0.50) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.445 / 0.476 / 0.411 m
+    EXPECT_LE(w.mission, 0.5) << vehicle;   // the target: measured worst 0.451 / 0.492 / 0.430 m
+    EXPECT_LE(w.max, 4.5) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.30 / 3.82 m (the home corner)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 8.6 / 3.3 / 0.46 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }

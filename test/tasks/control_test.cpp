@@ -52,6 +52,32 @@ TEST(ThrustAllocation, KeepsYawMomentAndGivesUpSurgeWhenAThrusterSaturates) {
   EXPECT_LT(math::thrust_to_wrench(n.port_n, n.stbd_n, kB).z(), 0.7 * 200.0);
 }
 
+TEST(ThrustAllocation, KeepingTheSurgeDirectionCutsTheMomentBeforeItDrivesAheadUnasked) {
+  // DELFIM's limits (94 N ahead, 56.4 N astern, 1.6 m apart): its full moment, 120.3 N·m, needs
+  // port +94 / starboard −56.4, a surge of +37.6 N whatever was asked.
+  constexpr double kFwd = 94.0, kRev = 56.4, kSep = 1.6;
+  const AllocationResult plain = allocate_differential(-10.0, 200.0, kSep, kFwd, kRev, true);
+  EXPECT_NEAR(plain.port_n + plain.stbd_n, kFwd - kRev, 1e-9);
+  // Astern asked: the moment is cut to 2 × 56.4 N of difference, the surge to zero (the nearest
+  // to −10 N that the cut moment allows without going ahead).
+  const AllocationResult kept = allocate_differential(-10.0, 200.0, kSep, kFwd, kRev, true, true);
+  EXPECT_NEAR(kept.port_n - kept.stbd_n, 2.0 * kRev, 1e-9);
+  EXPECT_NEAR(kept.port_n + kept.stbd_n, 0.0, 1e-9);
+  EXPECT_TRUE(kept.yaw_limited);
+  // Ahead asked: nothing changes (the full moment's surge is ahead anyway).
+  const AllocationResult ahead = allocate_differential(50.0, 200.0, kSep, kFwd, kRev, true, true);
+  const AllocationResult ahead_plain = allocate_differential(50.0, 200.0, kSep, kFwd, kRev, true);
+  EXPECT_EQ(ahead.port_n, ahead_plain.port_n);
+  EXPECT_EQ(ahead.stbd_n, ahead_plain.stbd_n);
+  // Equal limits (Morvarid): never a change.
+  for (double x : {-300.0, 0.0, 300.0}) {
+    const AllocationResult a = allocate_differential(x, 700.0, kB, kMax, kMax, true, true);
+    const AllocationResult b = allocate_differential(x, 700.0, kB, kMax, kMax, true);
+    EXPECT_EQ(a.port_n, b.port_n);
+    EXPECT_EQ(a.stbd_n, b.stbd_n);
+  }
+}
+
 TEST(ThrustAllocation, RandomDemandsStayInLimitsAndAreBestFeasible) {
   math::Rng rng(7);
   for (int i = 0; i < 2000; ++i) {

@@ -21,9 +21,13 @@ struct AllocationResult {
 /// feasible pair gives it, and only the common mode (the surge force) is moved to fit both
 /// thrusters inside [−max_reverse, max_forward]; steering authority matters more than speed
 /// when a thruster saturates. With `yaw_priority` false, each thruster is clipped on its own
-/// (the naive scheme, kept for comparison). Pure function: noexcept, no allocation.
+/// (the naive scheme, kept for comparison). With `keep_surge_direction` (and yaw priority) the
+/// moment is cut, before the surge would have to oppose the demanded one: at most max_reverse
+/// per side of difference when the demand is astern or zero, max_forward when it is ahead.
+/// Pure function: noexcept, no allocation.
 AllocationResult allocate_differential(double surge_n, double yaw_nm, double separation_m, double max_forward_n,
-                                       double max_reverse_n, bool yaw_priority = true) noexcept;
+                                       double max_reverse_n, bool yaw_priority = true,
+                                       bool keep_surge_direction = false) noexcept;
 
 /// System task "control.allocation": set_demand(guidance, wrench) then update(); command()
 /// is the thruster demand to send. Setpoint commands allocate the wrench; Thrust commands
@@ -54,6 +58,7 @@ class ThrustAllocation final : public SystemTask {
   double max_fwd_ = 0.0;
   double max_rev_ = 0.0;
   bool yaw_priority_ = true;
+  bool keep_surge_direction_ = true;
   GuidanceCommand guidance_{};
   WrenchCommand wrench_{};
   math::ThrusterCommand out_{};
