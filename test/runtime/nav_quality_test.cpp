@@ -174,7 +174,7 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
     EXPECT_EQ(w.incomplete, 0) << vehicle;
     EXPECT_LE(w.survey, 0.50) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.445 / 0.476 / 0.411 m
     EXPECT_LE(w.mission, 0.5) << vehicle;   // the target: measured worst 0.451 / 0.492 / 0.430 m
-    EXPECT_LE(w.max, 4.5) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.30 / 3.82 m (the home corner)
+    EXPECT_LE(w.max, 4.5) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.30 / 3.82 m (the first 15 s from rest)
     EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the target: measured worst 8.6 / 3.3 / 0.46 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
@@ -200,6 +200,7 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
   struct Row {
     double t, n, e, xt, speed, cmd, hdg, diff;
     bool cruising;
+    double nav_n, nav_e;  ///< the published estimate less the truth
   };
   std::vector<Row> rows;
   // The survey's cross-track by where it is flown: the lines (the true heading within 30° of
@@ -219,7 +220,8 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
         }
         if (std::getenv("GANNET_DUMP"))
           rows.push_back({s.t_s, s.true_pos.x(), s.true_pos.y(), s.cross_track_m, s.speed_mps, s.heading_cmd_rad,
-                          s.true_heading_rad, s.cmd_port_n - s.cmd_stbd_n, s.cruising});
+                          s.true_heading_rad, s.cmd_port_n - s.cmd_stbd_n, s.cruising, s.est_pos.x() - s.true_pos.x(),
+                          s.est_pos.y() - s.true_pos.y()});
         if (std::abs(s.cross_track_m) > max_xt) max_xt = std::abs(s.cross_track_m), max_xt_t = s.t_s, max_xt_step = s.step;
         const math::Vec2 across{-std::sin(s.true_heading_rad), std::cos(s.true_heading_rad)};
         const double nav = (s.est_pos - s.true_pos).dot(across);
@@ -254,7 +256,7 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
     if (std::abs(w.t - centre) < 120 && static_cast<long>(w.t * 50) % 50 == 0)
       std::cout << "  t " << w.t << " ne " << w.n << " " << w.e << " xt " << w.xt << " U " << w.speed << " cmd "
                 << math::rad_to_deg(w.cmd) << " hdg " << math::rad_to_deg(w.hdg) << " diff " << w.diff << " cr "
-                << w.cruising << "\n";
+                << w.cruising << " nav err ne " << w.nav_n << " " << w.nav_e << "\n";
   const char* part_name[3] = {"lines (heading within 30 deg of the lines), after the first 60 s", "the first 60 s (capture from rest)", "joins"};
   double all2 = 0;
   for (double v : part2) all2 += v;
