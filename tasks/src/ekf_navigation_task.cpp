@@ -98,7 +98,8 @@ void EkfNavigationTask::do_configure(const ParamSet& p) {
 
 void EkfNavigationTask::on_start(math::Time now) noexcept {
   ekf_.emplace(hull_, thrusters_, ekf_->config());
-  current_intensity_.reset();
+  current_intensity_.reset();  // and the filter back at its ceiling, the configured intensity
+  ekf_->set_current_intensity(current_intensity_.intensity());
   have_fix_ = have_heading_ = false;
   last_command_ = math::ThrusterCommand{now, 0.0, 0.0};
   consecutive_rejections_ = 0;

@@ -14,7 +14,6 @@ namespace gannet::tasks {
 NavEkf::NavEkf(const math::HullCoefficients& hull, const math::ThrusterSpec& thrusters,
                const NavEkfConfig& config) noexcept
     : hull_(hull), thrusters_(thrusters), config_(config) {
-  set_current_intensity(config_.q_current_m2_per_s3);
   gate1_ = math::chi_square_quantile(config_.gate_probability, 1.0);
   gate2_ = math::chi_square_quantile(config_.gate_probability, 2.0);
   gate3_ = math::chi_square_quantile(config_.gate_probability, 3.0);
@@ -95,7 +94,7 @@ void NavEkf::propagate(double dt_s) noexcept {
     for (int c : kCols[col])
       if (c != kNone) ajt.col(col) += j(col, c) * a.col(c);
   p_ += dt_s * (a + a.transpose()) + (dt_s * dt_s) * ajt;
-  const double qc = config_.estimate_current ? q_current_ : 0.0;
+  const double qc = config_.estimate_current ? config_.q_current_m2_per_s3 : 0.0;
   const double q[kStates] = {config_.q_position_m2_per_s, config_.q_position_m2_per_s, config_.q_heading_rad2_per_s,
                              config_.q_surge_m2_per_s3,   config_.q_sway_m2_per_s3,    config_.q_yaw_rad2_per_s3,
                              qc,                          qc};

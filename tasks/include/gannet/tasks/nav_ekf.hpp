@@ -32,7 +32,7 @@ struct NavEkfConfig {
   double q_yaw_rad2_per_s3 = 3e-6;
   /// Current states (random walk of this intensity); false: no current states (6-state §2.2).
   bool estimate_current = true;
-  /// Current random walk, (m/s)²/s: the initial intensity (set_current_intensity changes it).
+  /// Current random walk, (m/s)²/s (NavEkf::set_current_intensity changes the filter's copy).
   double q_current_m2_per_s3 = 1e-5;
   double current_sigma0_mps = 0.5;        ///< initial 1-σ of each current component
   double gps_sigma_m = 1.5;               ///< used when a fix carries no sigma
@@ -100,11 +100,14 @@ class NavEkf {
   double last_imu_nis() const noexcept { return last_imu_nis_; }
   double last_doppler_nis() const noexcept { return last_doppler_nis_; }
   const NavEkfConfig& config() const noexcept { return config_; }
-  /// The current's random-walk intensity used from now on ((m/s)²/s per axis, ≥ 0; starts at
-  /// config().q_current_m2_per_s3): an adaptive estimate of it (current_intensity_estimator.hpp)
-  /// is applied here. Not part of save(): the owner sets it again after a load.
-  void set_current_intensity(double q_m2_per_s3) noexcept { q_current_ = q_m2_per_s3 > 0.0 ? q_m2_per_s3 : 0.0; }
-  double current_intensity() const noexcept { return q_current_; }
+  /// The current's random-walk intensity used from now on ((m/s)²/s per axis, ≥ 0): it replaces
+  /// config().q_current_m2_per_s3, which is the intensity in use. An adaptive estimate of it
+  /// (current_intensity_estimator.hpp) is applied here. Not part of save(): the owner sets it
+  /// again after a load.
+  void set_current_intensity(double q_m2_per_s3) noexcept {
+    config_.q_current_m2_per_s3 = q_m2_per_s3 > 0.0 ? q_m2_per_s3 : 0.0;
+  }
+  double current_intensity() const noexcept { return config_.q_current_m2_per_s3; }
 
   /// f(x, τ) of REFERENCE.md §2.1/§2.2 (the current drifts the position) and its Jacobian
   /// (exposed for tests and benchmarks).
@@ -122,7 +125,6 @@ class NavEkf {
   math::HullCoefficients hull_;
   math::ThrusterSpec thrusters_;
   NavEkfConfig config_;
-  double q_current_ = 0.0;
   double gate1_ = 0.0;
   double gate2_ = 0.0;
   double gate3_ = 0.0;
