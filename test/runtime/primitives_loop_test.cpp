@@ -327,6 +327,21 @@ TEST(InterceptInTheLoop, PlanCheckerRejectsATaskTheStepDoesNotRun) {
   EXPECT_EQ(l.check.errors[0].pointer, "/steps/0/tasks/guidance.dock");
 }
 
+/// Runs `plan` on each vehicle in a 0.3 m/s current towards eight directions (20°, 65°, …
+/// 335°) and hands each report to `check` with a label naming the run.
+template <class Check>
+void across_vehicles_and_currents(const Loaded& plan, Check check) {
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    const drivers::VehicleDefinition v = drivers::resolve_vehicle(vehicle).vehicle.value();
+    for (int towards_deg = 20; towards_deg < 360; towards_deg += 45) {
+      SimOptions o = options_for(plan);
+      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
+      MissionRunner runner(*plan.check.mission, v, o);
+      check(runner.run(), std::string(vehicle) + ", current towards " + std::to_string(towards_deg) + "°");
+    }
+  }
+}
+
 // A corner approached against a current stronger than the corner's speed is still reached:
 // the capture law's limits are on the speed over the ground (tasks/path_follower.cpp). Before,
 // the harbour survey in 0.3 m/s towards 200° held every vehicle 0.7 m short of the return
@@ -336,18 +351,10 @@ TEST(InterceptInTheLoop, PlanCheckerRejectsATaskTheStepDoesNotRun) {
 TEST(PathInTheLoop, EveryCornerIsReachedInAThirdOfAMetrePerSecondCurrentFromAnyDirection) {
   const Loaded survey = load(read(kExamples / "harbour_survey.json"));
   ASSERT_TRUE(survey.check.verified());
-  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
-    const drivers::VehicleDefinition v = drivers::resolve_vehicle(vehicle).vehicle.value();
-    for (int towards_deg = 20; towards_deg < 360; towards_deg += 45) {
-      SimOptions o = options_for(survey);
-      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
-      MissionRunner runner(*survey.check.mission, v, o);
-      const RunReport r = runner.run();
-      EXPECT_EQ(r.outcome, "completed") << vehicle << ", current towards " << towards_deg << "°";
-      for (const auto& s : r.steps)
-        EXPECT_EQ(s.state, StepState::Done) << vehicle << ", current towards " << towards_deg << "°, step " << s.id;
-    }
-  }
+  across_vehicles_and_currents(survey, [](const RunReport& r, const std::string& what) {
+    EXPECT_EQ(r.outcome, "completed") << what;
+    for (const auto& s : r.steps) EXPECT_EQ(s.state, StepState::Done) << what << ", step " << s.id;
+  });
 }
 
 // Serret–Frenet (REFERENCE.md §1.2) on a tight survey (10 m lines, U-turns of 5 m radius) in a
@@ -356,26 +363,19 @@ TEST(PathInTheLoop, EveryCornerIsReachedInAThirdOfAMetrePerSecondCurrentFromAnyD
 // χ − ψ while the hull turned slowly in the current, it moved the heading setpoint with the
 // heading: DELFIM towards 250° spun and drifted 1.2 km off; the Otter towards 190° held a
 // heading away from the path until the run's time limit. Measured now: every run completed,
-// the survey's cross-track RMS at most 1.26 m and its max 5.7 m (DELFIM towards 200°).
+// the survey's cross-track RMS at most 1.27 m and its max 5.9 m (DELFIM towards 200°).
 TEST(PathInTheLoop, SerretFrenetSurveyHoldsItsLinesInAThirdOfAMetrePerSecondCurrentFromAnyDirection) {
   const Loaded plan = load(R"({"gannet_plan": 1, "name": "sf-survey", "vehicle": "delfim", "steps": [
     {"id": "transit", "do": "goto", "to": {"n": -90, "e": -60}, "speed_mps": 1.0},
     {"id": "survey", "do": "survey_grid", "speed_mps": 1.0, "spacing_m": 10, "guidance": "serret_frenet",
      "area": [{"n": -100, "e": -100}, {"n": -100, "e": 0}, {"n": -50, "e": -20}, {"n": -20, "e": -110}]}]})");
   ASSERT_TRUE(plan.check.verified());
-  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
-    const drivers::VehicleDefinition v = drivers::resolve_vehicle(vehicle).vehicle.value();
-    for (int towards_deg = 20; towards_deg < 360; towards_deg += 45) {
-      SimOptions o = options_for(plan);
-      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
-      MissionRunner runner(*plan.check.mission, v, o);
-      const RunReport r = runner.run();
-      EXPECT_EQ(r.outcome, "completed") << vehicle << ", current towards " << towards_deg << "°";
-      ASSERT_EQ(r.steps.size(), 2u);
-      EXPECT_LE(r.steps[1].cross_track_rms_m, 1.5) << vehicle << ", current towards " << towards_deg << "°";
-      EXPECT_LE(r.steps[1].cross_track_max_m, 7.0) << vehicle << ", current towards " << towards_deg << "°";
-    }
-  }
+  across_vehicles_and_currents(plan, [](const RunReport& r, const std::string& what) {
+    EXPECT_EQ(r.outcome, "completed") << what;
+    ASSERT_EQ(r.steps.size(), 2u) << what;
+    EXPECT_LE(r.steps[1].cross_track_rms_m, 1.5) << what;
+    EXPECT_LE(r.steps[1].cross_track_max_m, 7.0) << what;
+  });
 }
 
 // After completed the vehicle brakes and keeps station where it ended, in a 0.3 m/s current
