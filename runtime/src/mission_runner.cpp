@@ -1325,10 +1325,10 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
     // The vehicle brakes from its speed first (below); the station is where the pause or the
     // end found it, unless braking carried it out of the watch circle: then where it came to
     // rest, rather than turn back to a point it ran past.
+    const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
     if (!hold_anchored_) {
       // At rest over the ground along the bow (across it a current may set it: station keeping
       // deals with that once anchored).
-      const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
       hold_anchored_ = nav_.valid && nav_.vel_ned_mps.dot(bow) <= kRestSpeed_mps;
       if (hold_anchored_ && (est_position() - *hold_point_).norm() > options_.hold_radius_m) {
         hold_point_ = est_position();
@@ -1344,7 +1344,6 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
       // Coming to rest: brake on the present heading, to the speed through the water that
       // stems the current along the bow (station keeping's drift inside its circle would coast:
       // Morvarid 7 m from 1.5 m/s, beyond the 5 m watch circle, docs/validation.md).
-      const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
       g = {};
       g.mode = tasks::GuidanceCommand::Mode::Setpoint;
       g.heading_rad = nav_.heading_rad;

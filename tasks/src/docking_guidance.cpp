@@ -135,8 +135,7 @@ void DockingGuidance::do_configure(const ParamSet& p) {
 }
 
 double DockingGuidance::turn_limited_speed_mps(double heading_error_rad) const noexcept {
-  if (turn_gain_ <= 0.0 || !turn_curve_.known()) return std::numeric_limits<double>::infinity();
-  return std::max(min_speed_, turn_curve_.fastest_speed_sustaining(turn_gain_ * heading_error_rad));
+  return std::max(min_speed_, turn_curve_.turn_limited_speed(turn_gain_, heading_error_rad, TurnRateCurve::Beyond::FastestTurn));
 }
 
 void DockingGuidance::do_start(math::Time now) noexcept {

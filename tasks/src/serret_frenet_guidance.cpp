@@ -51,6 +51,7 @@ GuidanceCommand SerretFrenetGuidance::guide(const math::NavState& nav, const Pat
   const double th = std::tanh(gain_ * e);
   const double approach = -approach_rad_ * th;
   const double course = math::wrap_pi(p.path_angle_rad + approach);  // χ_p + χ̃_d
+  const double a = filter_s_ > 0.0 ? std::clamp(dt_s / filter_s_, 0.0, 1.0) : 1.0;  // the crab filter's step
   if (crab_from_current_ && nav.current_valid) {
     // The crab angle that makes good the course through the estimated current c at the water
     // speed U_w with the hull's sideslip β_s: U_w sin(ψ + β_s − χ) + c·n = 0, n the course's
@@ -62,7 +63,6 @@ GuidanceCommand SerretFrenetGuidance::guide(const math::NavState& nav, const Pat
     const double sideslip = w.norm() > 0.2 ? std::atan2(w.y(), w.x()) : 0.0;
     const double across = nav.current_ned_mps.dot(math::Vec2{-std::sin(course), std::cos(course)});
     const double wanted = std::clamp(sideslip + std::asin(std::clamp(across / u_w, -1.0, 1.0)), -crab_max_rad_, crab_max_rad_);
-    const double a = filter_s_ > 0.0 ? std::clamp(dt_s / filter_s_, 0.0, 1.0) : 1.0;
     crab_ += a * (wanted - crab_);  // the same filter as the measured angle's (the sideslip is noisy)
   } else if (ground_speed > 0.2 && nav.vel_water_body_mps.x() >= crab_min_surge_mps_ &&
              std::abs(nav.yaw_rate_rps) <= crab_max_yaw_rate_rps_) {
@@ -73,7 +73,6 @@ GuidanceCommand SerretFrenetGuidance::guide(const math::NavState& nav, const Pat
     // heading, and the vehicle spins (DELFIM, 0.3 m/s current, a survey line's capture: 1.2 km
     // off in 3 h). The estimate holds meanwhile, and is bounded.
     const double measured = math::angle_difference(math::bearing_of(nav.vel_ned_mps), nav.heading_rad);
-    const double a = filter_s_ > 0.0 ? std::clamp(dt_s / filter_s_, 0.0, 1.0) : 1.0;
     crab_ = std::clamp(math::wrap_pi(crab_ + a * math::angle_difference(measured, crab_)), -crab_max_rad_, crab_max_rad_);
   }
   GuidanceCommand c;

@@ -40,10 +40,9 @@ void SpeedController::do_configure(const ParamSet& p) {
 }
 
 double SpeedController::turn_limited_speed_mps(double heading_error_rad) const noexcept {
-  if (turn_gain_ <= 0.0) return std::numeric_limits<double>::infinity();
   // A turn sharper than the hull makes at any speed is made in place: a capture wants the least
   // ground covered while it turns, not the fastest turn.
-  return turn_curve_.fastest_speed_sustaining(turn_gain_ * heading_error_rad, TurnRateCurve::Beyond::InPlace);
+  return turn_curve_.turn_limited_speed(turn_gain_, heading_error_rad, TurnRateCurve::Beyond::InPlace);
 }
 
 void SpeedController::do_start(math::Time now) noexcept {

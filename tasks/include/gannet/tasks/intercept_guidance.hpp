@@ -80,8 +80,7 @@ class InterceptGuidance final : public SystemTask {
   /// |heading_error_rad| (the speed of its fastest turn when no speed does: a chase turns as
   /// fast as it can); +infinity when there is no limit. noexcept, no allocation.
   double turn_limited_speed_mps(double heading_error_rad) const noexcept {
-    if (turn_gain_ <= 0.0) return std::numeric_limits<double>::infinity();
-    return turn_curve_.fastest_speed_sustaining(turn_gain_ * heading_error_rad, TurnRateCurve::Beyond::FastestTurn);
+    return turn_curve_.turn_limited_speed(turn_gain_, heading_error_rad, TurnRateCurve::Beyond::FastestTurn);
   }
   Law law() const noexcept { return law_; }
   const math::Mat<3, 6>& lqr_gain() const noexcept { return k_; }

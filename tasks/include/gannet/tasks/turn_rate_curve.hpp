@@ -51,6 +51,14 @@ class TurnRateCurve {
     return (static_cast<double>(i) + f) * step_mps_;
   }
 
+  /// The fastest speed at which the hull turns a heading error away at gain_per_s × |error|:
+  /// what a law that must not outrun its turn asks at most. +infinity with no gain (≤ 0) or no
+  /// curve. noexcept, no allocation.
+  [[nodiscard]] double turn_limited_speed(double gain_per_s, double heading_error_rad, Beyond beyond) const noexcept {
+    if (gain_per_s <= 0.0) return std::numeric_limits<double>::infinity();
+    return fastest_speed_sustaining(gain_per_s * heading_error_rad, beyond);
+  }
+
  private:
   std::array<double, kSamples> rates_{};
   std::size_t count_ = 0;
