@@ -239,6 +239,11 @@ int run_drivers(const DriversOptions& o) {
         j["last_lon_deg"] = st.last_lon_deg;
       }
       if (st.headings > 0) j["last_heading_deg"] = st.last_heading_deg;
+      j["depths"] = st.depths;
+      if (st.depths > 0) {
+        j["last_depth_m"] = st.last_depth_m;
+        if (!std::isnan(st.last_depth_offset_m)) j["last_depth_offset_m"] = st.last_depth_offset_m;
+      }
       j["reconnects"] = st.reconnects;
       j["error"] = st.last_error;
       list.push_back(j);
@@ -282,6 +287,7 @@ int run_drivers(const DriversOptions& o) {
                     << j["doppler_rate_hz"] << " Hz";
           if (j.contains("last_lat_deg")) std::cout << "  last " << j["last_lat_deg"] << ", " << j["last_lon_deg"];
           if (j.contains("last_heading_deg")) std::cout << "  hdg " << j["last_heading_deg"];
+          if (j.contains("last_depth_m")) std::cout << "  depth " << j["last_depth_m"] << " m";
         } else {
           std::cout << "  health " << j["health"].get<std::string>() << " " << j["reason"].get<std::string>()
                     << "  tx " << j["tx_frames"] << " rx " << j["rx_frames"];

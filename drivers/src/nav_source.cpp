@@ -152,9 +152,10 @@ class NmeaCore : public SourceCore {
   }
 
   struct Tally {
-    std::uint64_t bytes = 0, accepted = 0, rejected = 0, warnings = 0, fixes = 0, headings = 0, dopplers = 0, imus = 0;
+    std::uint64_t bytes = 0, accepted = 0, rejected = 0, warnings = 0, fixes = 0, headings = 0, dopplers = 0, imus = 0, depths = 0;
     std::uint64_t checksum_failures = 0, garbage_bytes = 0;
     std::optional<double> lat_deg, lon_deg, heading_deg;
+    std::optional<math::DepthSample> depth;
   };
 
   void deliver(const NmeaSentence& sentence, math::Time now, Tally& tally) {
@@ -178,6 +179,10 @@ class NmeaCore : public SourceCore {
       channels_->push(*s.imu);
       ++tally.imus;
     }
+    if (s.depth) {
+      ++tally.depths;
+      tally.depth = s.depth;
+    }
   }
 
   void publish(const Tally& t, math::Time now) {
@@ -192,13 +197,15 @@ class NmeaCore : public SourceCore {
       st.headings += t.headings;
       st.dopplers += t.dopplers;
       st.imus += t.imus;
-      if (t.fixes + t.headings + t.dopplers + t.imus > 0) st.last_sample = now;
+      if (t.fixes + t.headings + t.dopplers + t.imus + t.depths > 0) st.last_sample = now;
       if (t.fixes > 0) st.last_fix = now;
       if (t.lat_deg) {
         st.last_lat_deg = *t.lat_deg;
         st.last_lon_deg = *t.lon_deg;
       }
       if (t.heading_deg) st.last_heading_deg = *t.heading_deg;
+      st.depths += t.depths;
+      if (t.depth) st.last_depth_m = t.depth->depth_m, st.last_depth_offset_m = t.depth->offset_m;
     });
   }
 
@@ -451,6 +458,11 @@ class GpsdCore final : public SourceCore {
         s.last_fix = now;
       }
       if (ais) ++s.ais_reports;
+      if (r.kind == GpsdReport::Kind::Tpv && !std::isnan(r.depth_m)) {
+        ++s.depths;
+        s.last_depth_m = r.depth_m;
+        s.last_sample = now;
+      }
       if (heading) {
         ++s.headings;
         s.last_heading_deg = math::rad_to_deg(r.heading_rad);
@@ -543,6 +555,7 @@ GpsdReport parse_gpsd_report(std::string_view line) {
     const double epy = num("epy");
     if (!std::isnan(epx) && !std::isnan(epy)) r.sigma_m = std::max(epx, epy);
     r.speed_mps = num("speed");
+    if (const double depth = num("depth"); depth >= 0.0) r.depth_m = depth;
     const double track = num("track");
     if (!std::isnan(track)) r.track_rad = math::deg_to_rad(track);
     r.time = text("time");

@@ -219,6 +219,63 @@ R parse_rmc(const Fields& f, NmeaRmc& r, std::uint8_t& warning_field) noexcept {
   return R::None;
 }
 
+R parse_gll(const Fields& f, NmeaGll& g, std::uint8_t& warning_field) noexcept {
+  if (f.size() < 5) return R::TooFewFields;
+  if (!parse_coordinate(f[1], f[2], 'N', 'S', 90.0, g.lat_rad) ||
+      !parse_coordinate(f[3], f[4], 'E', 'W', 180.0, g.lon_rad) ||
+      !parse_status(f[6], g.status_valid) || !parse_char(f[7], g.mode))
+    return R::BadField;
+  // NMEA 1.5 receivers send the position alone: no status field means nothing says it is bad.
+  if (f.size() <= 6) g.status_valid = true;
+  if (!parse_time(f[5], g.utc)) warning_field = 5;
+  return R::None;
+}
+
+R parse_gns(const Fields& f, NmeaGns& g, std::uint8_t& warning_field) noexcept {
+  if (f.size() < 10) return R::TooFewFields;
+  const std::string_view modes = f[6];
+  if (modes.size() >= g.modes.size()) return R::BadField;
+  for (const char m : modes)
+    if (m < 'A' || m > 'Z') return R::BadField;
+  modes.copy(g.modes.data(), modes.size());
+  if (!parse_coordinate(f[2], f[3], 'N', 'S', 90.0, g.lat_rad) ||
+      !parse_coordinate(f[4], f[5], 'E', 'W', 180.0, g.lon_rad) ||
+      !parse_int(f[7], g.satellites, -1) || !parse_double(f[8], g.hdop) ||
+      !parse_double(f[9], g.altitude_msl_m) || !parse_double(f[10], g.geoid_separation_m) ||
+      !parse_double(f[11], g.dgps_age_s) || !parse_int(f[12], g.dgps_station, -1) ||
+      !parse_char(f[13], g.nav_status))
+    return R::BadField;
+  if (!parse_time(f[1], g.utc)) warning_field = 1;
+  return R::None;
+}
+
+/// A length with its unit letter; empty value = absent, a unit other than `unit` is bad.
+bool parse_length(std::string_view value, std::string_view letter, char unit, double scale, double& out_m) noexcept {
+  double v = 0.0;
+  if (!parse_double(value, v) || !(letter.empty() || (letter.size() == 1 && letter[0] == unit))) return false;
+  out_m = std::isnan(v) ? kNmeaAbsent : v * scale;
+  return true;
+}
+
+R parse_dbt(const Fields& f, NmeaDbt& d) noexcept {
+  if (f.size() < 5) return R::TooFewFields;
+  double feet = 0.0, metres = 0.0, fathoms = 0.0;
+  if (!parse_length(f[1], f[2], 'f', 0.3048, feet) || !parse_length(f[3], f[4], 'M', 1.0, metres) ||
+      !parse_length(f[5], f[6], 'F', 1.8288, fathoms))
+    return R::BadField;
+  d.depth_m = !std::isnan(metres) ? metres : !std::isnan(feet) ? feet : fathoms;
+  if (d.depth_m < 0.0) return R::BadField;
+  return R::None;
+}
+
+R parse_dpt(const Fields& f, NmeaDpt& d) noexcept {
+  if (f.size() < 3) return R::TooFewFields;
+  if (!parse_double(f[1], d.depth_m) || !parse_double(f[2], d.offset_m) || !parse_double(f[3], d.max_range_m) ||
+      d.depth_m < 0.0)
+    return R::BadField;
+  return R::None;
+}
+
 R parse_vtg(const Fields& f, NmeaVtg& v) noexcept {
   if (f.size() == 5) {  // NMEA 1.5: course true, course magnetic, knots, km/h, no letters
     double kmh = 0.0;
@@ -339,7 +396,7 @@ R decode_as(const Fields& f, NmeaSentence& out, NmeaType type, F parse) noexcept
   return R::None;
 }
 
-/// A position sentence (GGA, RMC): a malformed date or time field is a warning, not a reject.
+/// A position sentence (GGA, RMC, GLL, GNS): a malformed date or time field is a warning, not a reject.
 template <class T, class F>
 R decode_fix_as(const Fields& f, NmeaSentence& out, NmeaType type, F parse) noexcept {
   T data{};
@@ -368,6 +425,10 @@ std::string_view nmea_type_name(NmeaType type) noexcept {
     case NmeaType::Vbw: return "VBW";
     case NmeaType::Zda: return "ZDA";
     case NmeaType::Imu: return "IMU";
+    case NmeaType::Gll: return "GLL";
+    case NmeaType::Gns: return "GNS";
+    case NmeaType::Dbt: return "DBT";
+    case NmeaType::Dpt: return "DPT";
   }
   return "?";
 }
@@ -402,6 +463,10 @@ NmeaReject parse_nmea_body(std::string_view body, NmeaSentence& out) noexcept {
   const std::string_view fmt = address.substr(2);
   if (fmt == "GGA") return decode_fix_as<NmeaGga>(f, out, NmeaType::Gga, parse_gga);
   if (fmt == "RMC") return decode_fix_as<NmeaRmc>(f, out, NmeaType::Rmc, parse_rmc);
+  if (fmt == "GLL") return decode_fix_as<NmeaGll>(f, out, NmeaType::Gll, parse_gll);
+  if (fmt == "GNS") return decode_fix_as<NmeaGns>(f, out, NmeaType::Gns, parse_gns);
+  if (fmt == "DBT") return decode_as<NmeaDbt>(f, out, NmeaType::Dbt, parse_dbt);
+  if (fmt == "DPT") return decode_as<NmeaDpt>(f, out, NmeaType::Dpt, parse_dpt);
   if (fmt == "VTG") return decode_as<NmeaVtg>(f, out, NmeaType::Vtg, parse_vtg);
   if (fmt == "GSA") return decode_as<NmeaGsa>(f, out, NmeaType::Gsa, parse_gsa);
   if (fmt == "GST") return decode_as<NmeaGst>(f, out, NmeaType::Gst, parse_gst);
@@ -592,6 +657,30 @@ std::string nmea_sentence_json(const NmeaSentence& s, std::uint64_t line) {
           j["course_deg"] = deg(d.course_rad);
           j["magnetic_variation_deg"] = deg(d.magnetic_variation_rad);
           j["mode"] = character(d.mode);
+        } else if constexpr (std::is_same_v<T, NmeaGll>) {
+          j["time"] = time_json(d.utc);
+          j["valid"] = d.status_valid;
+          j["lat_deg"] = deg(d.lat_rad, 9);
+          j["lon_deg"] = deg(d.lon_rad, 9);
+          j["mode"] = character(d.mode);
+        } else if constexpr (std::is_same_v<T, NmeaGns>) {
+          j["time"] = time_json(d.utc);
+          j["lat_deg"] = deg(d.lat_rad, 9);
+          j["lon_deg"] = deg(d.lon_rad, 9);
+          j["modes"] = std::string(d.modes.data());
+          j["satellites"] = count(d.satellites);
+          j["hdop"] = rounded(d.hdop);
+          j["altitude_m"] = rounded(d.altitude_msl_m);
+          j["geoid_separation_m"] = rounded(d.geoid_separation_m);
+          j["dgps_age_s"] = rounded(d.dgps_age_s);
+          j["dgps_station"] = count(d.dgps_station);
+          j["nav_status"] = character(d.nav_status);
+        } else if constexpr (std::is_same_v<T, NmeaDbt>) {
+          j["depth_m"] = rounded(d.depth_m);
+        } else if constexpr (std::is_same_v<T, NmeaDpt>) {
+          j["depth_m"] = rounded(d.depth_m);
+          j["offset_m"] = rounded(d.offset_m);
+          j["max_range_m"] = rounded(d.max_range_m);
         } else if constexpr (std::is_same_v<T, NmeaVtg>) {
           j["course_deg"] = deg(d.course_true_rad);
           j["course_magnetic_deg"] = deg(d.course_magnetic_rad);

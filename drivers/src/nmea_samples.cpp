@@ -28,6 +28,15 @@ NmeaSamples NmeaSampleAssembler::on_sentence(const NmeaSentence& s, math::Time r
     if (g->quality > 0) fix(g->utc, g->lat_rad, g->lon_rad);
   } else if (const auto* r = std::get_if<NmeaRmc>(&s.data)) {
     if (r->status_valid && r->mode != 'N') fix(r->utc, r->lat_rad, r->lon_rad);
+  } else if (const auto* gll = std::get_if<NmeaGll>(&s.data)) {
+    if (gll->status_valid && gll->mode != 'N') fix(gll->utc, gll->lat_rad, gll->lon_rad);
+  } else if (const auto* gns = std::get_if<NmeaGns>(&s.data)) {
+    if (gns->has_fix()) fix(gns->utc, gns->lat_rad, gns->lon_rad);
+  } else if (const auto* dbt = std::get_if<NmeaDbt>(&s.data)) {
+    if (!std::isnan(dbt->depth_m)) out.depth = math::DepthSample{.stamp = received, .depth_m = dbt->depth_m};
+  } else if (const auto* dpt = std::get_if<NmeaDpt>(&s.data)) {
+    if (!std::isnan(dpt->depth_m))
+      out.depth = math::DepthSample{.stamp = received, .depth_m = dpt->depth_m, .offset_m = dpt->offset_m};
   } else if (const auto* gst = std::get_if<NmeaGst>(&s.data)) {
     gst_ = *gst;
   } else if (const auto* rot = std::get_if<NmeaRot>(&s.data)) {

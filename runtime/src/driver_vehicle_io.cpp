@@ -146,6 +146,8 @@ class DriverVehicleIo final : public VehicleIo {
       d.nav = h;
       d.accepted = st.accepted, d.rejected = st.rejected, d.checksum_failures = st.checksum_failures;
       d.garbage_bytes = st.garbage_bytes, d.bytes = st.bytes, d.fixes = st.gps_fixes;
+      d.depths = st.depths;
+      if (st.depths > 0) d.depth_m = st.last_depth_m, d.depth_offset_m = st.last_depth_offset_m;
       out.push_back(std::move(d));
     }
     for (const auto& a : set_->actuators()) {

@@ -164,6 +164,36 @@ TEST(NavSourceFile, ReplaysAtTheLogsOwnTiming) {
   io.stop();
 }
 
+// A depth sounder that gives its position in GLL only (gpsd's sounder.log: SDDBT + ECGLL, 122
+// of each): every GLL is a fix and every DBT a depth reading.
+TEST(NavSourceFile, ASounderGivesFixesFromGllAndDepthsFromDbt) {
+  const std::string log = std::string(GANNET_SHARED_DIR) + "/gpsd-logs/sounder.log";
+  if (!std::ifstream(log)) GTEST_SKIP() << "no " << log << " (the shared gpsd logs)";
+  std::size_t gll = 0, dbt = 0;
+  {
+    std::ifstream in(log);
+    for (std::string line; std::getline(in, line);) gll += line.rfind("$ECGLL", 0) == 0, dbt += line.rfind("$SDDBT", 0) == 0;
+  }
+  ASSERT_GT(gll, 100u);
+  const math::LocalTangentPlane plane({math::deg_to_rad(51.33), math::deg_to_rad(1.42), 0.0});
+  DriverIo io;
+  io.start();
+  std::error_code ec;
+  auto src = open_nav_source("file://" + log + "?speed=0", plane, io, ec);
+  ASSERT_FALSE(ec);
+  ASSERT_TRUE(wait_until([&] { return src->status().state == LinkState::Finished; }, 5000ms));
+  io.stop();
+  const auto st = src->status();
+  EXPECT_EQ(st.gps_fixes, gll);
+  EXPECT_EQ(st.depths, dbt);
+  EXPECT_DOUBLE_EQ(st.last_depth_m, 2.3);  // the log's last DBT: 7.6 ft, 2.3 m, 1.3 fathoms
+  EXPECT_TRUE(std::isnan(st.last_depth_offset_m));
+  EXPECT_NEAR(st.last_lat_deg, 51.3314, 1e-4);  // 51°19.88' N, moored
+  const auto got = drain(*src);
+  ASSERT_FALSE(got.empty());
+  EXPECT_LT(got.back().pos_ned_m.norm(), 1000.0);
+}
+
 TEST(NavSourceUri, RejectsMalformedUris) {
   const math::LocalTangentPlane plane(kOrigin);
   DriverIo io;
@@ -226,6 +256,44 @@ TEST(GpsdClientGpsfake, ReceivesTheLoggedPositions) {
     EXPECT_GE(best, previous);  // in order along the track
     previous = best;
   }
+}
+
+// The same sounder through a real gpsd: gpsd (3.22) puts the DBT's depth into its TPV reports
+// and our client counts it as a depth reading beside the fixes.
+TEST(GpsdClientGpsfake, ReadsTheSoundersDepthThroughGpsd) {
+  if (!have_gpsfake()) GTEST_SKIP() << "gpsfake/gpsd not installed (apt-get install gpsd gpsd-clients)";
+  const std::string log = std::string(GANNET_SHARED_DIR) + "/gpsd-logs/sounder.log";
+  if (!std::ifstream(log)) GTEST_SKIP() << "no " << log << " (the shared gpsd logs)";
+  std::uint16_t port = 0;
+  const int probe = listen_loopback(SOCK_STREAM, port);
+  ::close(probe);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setenv("PATH", "/usr/sbin:/usr/bin:/bin", 1);
+    ::setpgid(0, 0);
+    const std::string p = std::to_string(port);
+    ::execlp("gpsfake", "gpsfake", "-q", "-1", "-c", "0.01", "-P", p.c_str(), log.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const math::LocalTangentPlane plane({math::deg_to_rad(51.33), math::deg_to_rad(1.42), 0.0});
+  DriverIo io;
+  io.start();
+  std::error_code ec;
+  auto src = open_nav_source("gpsd://127.0.0.1:" + std::to_string(port), plane, io, ec);
+  ASSERT_FALSE(ec);
+  const bool got_enough = wait_until([&] { return src->status().depths >= 20; }, 30000ms);
+  const auto st = src->status();
+  ::kill(-pid, SIGTERM);
+  int wstatus = 0;
+  ::waitpid(pid, &wstatus, 0);
+  io.stop();
+  ASSERT_TRUE(got_enough) << st.depths << " depths, " << st.gps_fixes << " fixes, last error: " << st.last_error;
+  EXPECT_GE(st.gps_fixes, 20u);
+  // The log's DBT metres are 2.3 to 2.4 m.
+  EXPECT_GE(st.last_depth_m, 2.2);
+  EXPECT_LE(st.last_depth_m, 2.5);
+  EXPECT_NEAR(st.last_lat_deg, 51.3314, 1e-4);
 }
 
 // AIS through gpsd: gpsfake replays a real AIVDM log; gpsd decodes it and our client turns its

@@ -393,6 +393,94 @@ TEST(NmeaDecoder, GsaListsOnlyNonEmptyPrns) {
 
 // ---------------------------------------------------------------- properties and real-time
 
+// GLL, the position sentence of sounders, older receivers and the NMEA 2.3 mode field
+// (NMEA 0183 4.10 §GLL: lat, N/S, lon, E/W, UTC, status A/V, mode).
+TEST(NmeaDecoder, GllPositionTimeStatusAndMode) {
+  const auto r = feed_all(with_checksum("ECGLL,3844.600,N,00909.300,W,164326.50,A,D"));
+  const auto g = only_as<NmeaGll>(r);
+  EXPECT_EQ(r.accepted[0].type, NmeaType::Gll);
+  EXPECT_NEAR(deg(g.lat_rad), 38.743333333, 1e-9);
+  EXPECT_NEAR(deg(g.lon_rad), -9.155, 1e-9);
+  ASSERT_TRUE(g.utc.has_value());
+  EXPECT_EQ(g.utc->count(), (16 * 3600 + 43 * 60 + 26) * 1000 + 500);
+  EXPECT_TRUE(g.status_valid);
+  EXPECT_EQ(g.mode, 'D');
+  const json j = json::parse(nmea_sentence_json(r.accepted[0]));
+  EXPECT_EQ(j["type"], "GLL");
+  EXPECT_EQ(j["mode"], "D");
+}
+
+TEST(NmeaDecoder, GllWithoutFixAndTheNmea15FormWithPositionOnly) {
+  const auto none = only_as<NmeaGll>(feed_all(with_checksum("GPGLL,,,,,,V,N")));
+  EXPECT_TRUE(std::isnan(none.lat_rad));
+  EXPECT_FALSE(none.status_valid);
+  EXPECT_EQ(none.mode, 'N');
+  // NMEA 1.5: the position alone, no time and no status: nothing says it is bad.
+  const auto old = only_as<NmeaGll>(feed_all(with_checksum("GPGLL,5213.1439,S,02100.6511,E")));
+  EXPECT_NEAR(deg(old.lat_rad), -52.219065, 1e-9);
+  EXPECT_FALSE(old.utc.has_value());
+  EXPECT_TRUE(old.status_valid);
+  EXPECT_EQ(old.mode, '\0');
+  EXPECT_EQ(feed_all(with_checksum("GPGLL,5213.1439,N,02100.6511,E,093802,X,A")).rejected,
+            std::vector<NmeaReject>{NmeaReject::BadField});
+  EXPECT_EQ(feed_all(with_checksum("GPGLL,5213.1439,N,02100.6511")).rejected, std::vector<NmeaReject>{NmeaReject::TooFewFields});
+}
+
+TEST(NmeaDecoder, GllWithMalformedTimeKeepsPositionAsBadFieldWarning) {
+  const auto r = feed_all(with_checksum("GPGLL,5213.1439,N,02100.6511,E,09:38:02,A,A"));
+  const auto g = only_as<NmeaGll>(r);
+  EXPECT_FALSE(g.utc.has_value());
+  EXPECT_NEAR(deg(g.lat_rad), 52.219065, 1e-9);
+  EXPECT_EQ(r.accepted[0].warning, NmeaReject::BadField);
+  EXPECT_EQ(r.accepted[0].warning_field, 5);
+}
+
+// GNS: one mode letter per constellation; the fix is good when any constellation's is.
+TEST(NmeaDecoder, GnsModesPerConstellationAndNavigationalStatus) {
+  const auto r = feed_all(with_checksum("GNGNS,120213.000,5957.0062,N,01100.6429,E,NDD,11,1.3,168.9,39.5,,,V"));
+  const auto g = only_as<NmeaGns>(r);
+  EXPECT_EQ(r.accepted[0].type, NmeaType::Gns);
+  EXPECT_NEAR(deg(g.lat_rad), 59.950103333, 1e-9);
+  EXPECT_NEAR(deg(g.lon_rad), 11.010715, 1e-9);
+  EXPECT_EQ(std::string(g.modes.data()), "NDD");
+  EXPECT_TRUE(g.has_fix());
+  EXPECT_EQ(g.satellites, 11);
+  EXPECT_DOUBLE_EQ(g.hdop, 1.3);
+  EXPECT_DOUBLE_EQ(g.altitude_msl_m, 168.9);
+  EXPECT_DOUBLE_EQ(g.geoid_separation_m, 39.5);
+  EXPECT_TRUE(std::isnan(g.dgps_age_s));
+  EXPECT_EQ(g.nav_status, 'V');
+  EXPECT_FALSE(only_as<NmeaGns>(feed_all(with_checksum("GPGNS,120214.000,,,,,NN,00,,,,,"))).has_fix());
+  EXPECT_EQ(feed_all(with_checksum("GNGNS,120213.000,5957.0062,N,01100.6429,E,N1D,11,1.3,168.9,39.5,,")).rejected,
+            std::vector<NmeaReject>{NmeaReject::BadField});
+  EXPECT_EQ(json::parse(nmea_sentence_json(r.accepted[0]))["modes"], "NDD");
+}
+
+// DBT: depth below the transducer in feet, metres and fathoms; metres preferred, else feet,
+// else fathoms.
+TEST(NmeaDecoder, DbtDepthFromWhicheverUnitIsFilled) {
+  const auto r = feed_all(with_checksum("SDDBT,7.7,f,2.3,M,1.3,F"));
+  EXPECT_DOUBLE_EQ(only_as<NmeaDbt>(r).depth_m, 2.3);
+  EXPECT_EQ(r.accepted[0].type, NmeaType::Dbt);
+  EXPECT_NEAR(only_as<NmeaDbt>(feed_all(with_checksum("SDDBT,10.0,f,,M,,F"))).depth_m, 3.048, 1e-12);
+  EXPECT_NEAR(only_as<NmeaDbt>(feed_all(with_checksum("SDDBT,,f,,M,2.0,F"))).depth_m, 3.6576, 1e-12);
+  EXPECT_TRUE(std::isnan(only_as<NmeaDbt>(feed_all(with_checksum("SDDBT,,f,,M,,F"))).depth_m));  // lost the bottom
+  EXPECT_EQ(feed_all(with_checksum("SDDBT,7.7,f,2.3,F,1.3,F")).rejected, std::vector<NmeaReject>{NmeaReject::BadField});
+  EXPECT_EQ(feed_all(with_checksum("SDDBT,-7.7,f,-2.3,M,-1.3,F")).rejected, std::vector<NmeaReject>{NmeaReject::BadField});
+}
+
+// DPT: depth relative to the transducer and its offset (+ to the waterline, - to the keel).
+TEST(NmeaDecoder, DptDepthOffsetAndRange) {
+  const auto d = only_as<NmeaDpt>(feed_all(with_checksum("SDDPT,12.4,0.5,100")));
+  EXPECT_DOUBLE_EQ(d.depth_m, 12.4);
+  EXPECT_DOUBLE_EQ(d.offset_m, 0.5);
+  EXPECT_DOUBLE_EQ(d.max_range_m, 100.0);
+  const auto keel = only_as<NmeaDpt>(feed_all(with_checksum("SDDPT,3.2,-0.8")));  // NMEA 2.x: no range
+  EXPECT_DOUBLE_EQ(keel.offset_m, -0.8);
+  EXPECT_TRUE(std::isnan(keel.max_range_m));
+  EXPECT_EQ(feed_all(with_checksum("SDDPT,deep,0.5")).rejected, std::vector<NmeaReject>{NmeaReject::BadField});
+}
+
 TEST(NmeaDecoder, RandomPositionsRoundTripThroughTheText) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> lat(-89.999, 89.999);

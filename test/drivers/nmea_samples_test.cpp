@@ -104,6 +104,35 @@ TEST(NmeaSamples, VbwWaterSpeedBecomesDoppler) {
 }
 
 // gpsd JSON as gpsd 3.2x sends it (gpsd_json(5)).
+TEST(NmeaSamples, GllAndGnsGiveFixesOncePerEpochWithGgaAndRmc) {
+  Fixture f;
+  const auto gll = f.feed("GPGLL,3844.60000,N,00909.30000,W,120000.00,A,A");
+  ASSERT_TRUE(gll[0].gps);  // a receiver (or sounder) that sends only GLL still gives positions
+  EXPECT_NEAR(gll[0].gps->pos_ned_m.norm(), 0.0, 1e-3);
+  EXPECT_FALSE(f.feed("GPGGA,120000.00,3844.60000,N,00909.30000,W,1,09,0.9,12.0,M,51.9,M,,")[0].gps);  // same epoch
+  const auto gns = f.feed("GNGNS,120001.00,3844.60100,N,00909.30000,W,AN,09,0.9,12.0,51.9,,");
+  ASSERT_TRUE(gns[0].gps);
+  EXPECT_NEAR(gns[0].gps->pos_ned_m.x(), 1.85018, 1e-4);
+  EXPECT_FALSE(f.feed("GPGLL,3844.60200,N,00909.30000,W,120002.00,V,N")[0].gps);
+  EXPECT_FALSE(f.feed("GPGLL,3844.60200,N,00909.30000,W,120003.00,A,N")[0].gps);
+  EXPECT_FALSE(f.feed("GNGNS,120004.00,3844.60200,N,00909.30000,W,NN,00,,,,,")[0].gps);
+}
+
+TEST(NmeaSamples, DbtAndDptGiveDepths) {
+  Fixture f;
+  const auto dbt = f.feed("SDDBT,7.7,f,2.3,M,1.3,F", math::Time{std::chrono::seconds(3)});
+  ASSERT_TRUE(dbt[0].depth);
+  EXPECT_DOUBLE_EQ(dbt[0].depth->depth_m, 2.3);
+  EXPECT_TRUE(std::isnan(dbt[0].depth->offset_m));
+  EXPECT_EQ(dbt[0].depth->stamp, math::Time{std::chrono::seconds(3)});
+  const auto dpt = f.feed("SDDPT,12.4,0.5,100");
+  ASSERT_TRUE(dpt[0].depth);
+  EXPECT_DOUBLE_EQ(dpt[0].depth->depth_m, 12.4);
+  EXPECT_DOUBLE_EQ(dpt[0].depth->offset_m, 0.5);
+  EXPECT_FALSE(f.feed("SDDBT,,f,,M,,F")[0].depth);  // no bottom: no reading
+  EXPECT_FALSE(dbt[0].gps);
+}
+
 TEST(GpsdReport, DecodesTpvWithErrorEstimates) {
   const auto r = parse_gpsd_report(
       R"({"class":"TPV","device":"/dev/pts/1","mode":3,"time":"2023-06-15T12:00:01.000Z","ept":0.005,)"
@@ -117,6 +146,18 @@ TEST(GpsdReport, DecodesTpvWithErrorEstimates) {
   EXPECT_DOUBLE_EQ(r.sigma_m, 3.1);
   EXPECT_DOUBLE_EQ(r.speed_mps, 1.502);
   EXPECT_EQ(r.time, "2023-06-15T12:00:01.000Z");
+  EXPECT_TRUE(std::isnan(r.depth_m));
+}
+
+// gpsd (3.22, Debian) puts an echo sounder's DBT into its TPV as "depth" (gpsfake on the shared
+// sounder.log: {"class":"TPV",...,"mode":2,"lat":51.331350000,"lon":1.419483333,"depth":2.300}).
+TEST(GpsdReport, TpvCarriesTheSoundersDepth) {
+  const auto r = parse_gpsd_report(R"({"class":"TPV","device":"/dev/pts/3","status":2,"mode":2,"lat":51.331350000,)"
+                                   R"("lon":1.419483333,"magvar":0.4,"depth":2.300})");
+  EXPECT_EQ(r.kind, GpsdReport::Kind::Tpv);
+  EXPECT_TRUE(r.has_position);
+  EXPECT_DOUBLE_EQ(r.depth_m, 2.3);
+  EXPECT_TRUE(std::isnan(parse_gpsd_report(R"({"class":"TPV","mode":2,"lat":51.3,"lon":1.4,"depth":-1})").depth_m));
 }
 
 // AIS reports as gpsd sends them unscaled (lines of the shared ais-nmea.log.chk and

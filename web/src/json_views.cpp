@@ -176,7 +176,10 @@ json status_json(const runtime::VehicleStatus& s) {
     if (d.nav) {
       const auto& h = *d.nav;
       j["counts"] = {{"bytes", d.bytes}, {"accepted", d.accepted}, {"rejected", d.rejected},
-                     {"checksum_failures", d.checksum_failures}, {"garbage_bytes", d.garbage_bytes}, {"fixes", d.fixes}};
+                     {"checksum_failures", d.checksum_failures}, {"garbage_bytes", d.garbage_bytes}, {"fixes", d.fixes},
+                     {"depths", d.depths}};
+      j["depth_m"] = d.depth_m ? num(*d.depth_m) : json(nullptr);
+      j["depth_offset_m"] = d.depth_m ? num(d.depth_offset_m) : json(nullptr);
       j["window"] = {{"span_s", num(h.window_span_s)}, {"sentences", h.window_sentences},
                      {"checksum_failure_pct", num(100.0 * h.checksum_fraction)}, {"garbage_pct", num(100.0 * h.garbage_fraction)}};
       j["age_s"] = num(h.age_s);

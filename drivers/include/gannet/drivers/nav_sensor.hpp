@@ -30,12 +30,15 @@ struct NavSensorStatus {
   std::uint64_t headings = 0;
   std::uint64_t dopplers = 0;
   std::uint64_t imus = 0;
+  std::uint64_t depths = 0;         ///< echo-sounder readings (NMEA DBT / DPT, gpsd TPV depth)
   std::uint64_t ais_reports = 0;    ///< AIS position and static reports handed on as contacts
   std::uint64_t reconnects = 0;
   std::uint64_t queue_overruns = 0;
   double last_lat_deg = 0.0;        ///< of the last fix, for display
   double last_lon_deg = 0.0;
   double last_heading_deg = 0.0;
+  double last_depth_m = 0.0;        ///< below the transducer, of the last reading, for display
+  double last_depth_offset_m = std::numeric_limits<double>::quiet_NaN();  ///< its transducer offset (DPT), NaN if unknown
   math::Time last_sample{};         ///< mission time of the last sample of any kind
   math::Time last_fix{};            ///< mission time of the last position fix
   std::string last_error;
@@ -58,7 +61,7 @@ struct NavSensorCounters {
   static NavSensorCounters of(const NavSensorStatus& s) noexcept {
     return {.state = s.state, .bytes = s.bytes, .sentences = s.accepted + s.rejected,
             .checksum_failures = s.checksum_failures, .garbage_bytes = s.garbage_bytes,
-            .samples = s.gps_fixes + s.headings + s.dopplers + s.imus, .fixes = s.gps_fixes,
+            .samples = s.gps_fixes + s.headings + s.dopplers + s.imus + s.depths, .fixes = s.gps_fixes,
             .last_sample = s.last_sample, .last_fix = s.last_fix};
   }
 };

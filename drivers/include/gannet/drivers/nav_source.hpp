@@ -8,7 +8,7 @@
 //   udp://0.0.0.0:10110                NMEA datagrams (listens on that address and port)
 //   file:///logs/run.nmea?speed=1      an NMEA log replayed at its own timing (the sentences' UTC
 //                                      times; speed=0 as fast as possible; loop=1 to repeat)
-//   gpsd://127.0.0.1:2947              gpsd's JSON protocol (?WATCH; TPV, ATT, SKY; AIS as contacts)
+//   gpsd://127.0.0.1:2947              gpsd's JSON protocol (?WATCH; TPV incl. depth, ATT, SKY; AIS as contacts)
 
 #include <limits>
 #include <memory>
@@ -61,6 +61,7 @@ struct GpsdReport {
   double sigma_m = std::numeric_limits<double>::quiet_NaN();  ///< TPV max(epx, epy) if present
   double speed_mps = std::numeric_limits<double>::quiet_NaN();
   double track_rad = std::numeric_limits<double>::quiet_NaN();
+  double depth_m = std::numeric_limits<double>::quiet_NaN();  ///< TPV depth (an echo sounder's DBT / DPT through gpsd)
   double heading_rad = std::numeric_limits<double>::quiet_NaN();  ///< ATT heading
   double rot_rps = std::numeric_limits<double>::quiet_NaN();      ///< ATT rot (deg/min on the wire)
   int satellites_used = -1;      ///< SKY

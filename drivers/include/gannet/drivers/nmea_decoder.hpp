@@ -2,8 +2,8 @@
 // NMEA 0183 decoding, fed one byte at a time (the ArduPilot AP_GPS_NMEA::_decode(char) model):
 // nothing is committed until the sentence's checksum has been verified.
 //
-// Decoded sentences: GGA, RMC, VTG, GSA, GST, HDT, HDG, ROT, VBW, ZDA from any talker, and
-// Gannet's proprietary PGANIMU (IMU)
+// Decoded sentences: GGA, RMC, GLL, GNS, VTG, GSA, GST, HDT, HDG, ROT, VBW, ZDA, and the depth
+// sounder's DBT and DPT, from any talker, and Gannet's proprietary PGANIMU (IMU)
 // (GP, GN, GL, GA, GB, HE, HC, VD, VW, II, ...). Values are SI and radians (math/frames.hpp):
 // speeds m/s, angles rad, rates rad/s; a field the device left empty is NaN (or absent
 // optional / -1 for counts). Latitude north and longitude east are positive.
@@ -52,6 +52,58 @@ struct NmeaRmc {
   std::optional<std::chrono::year_month_day> date;
   double magnetic_variation_rad = kNmeaAbsent;    ///< east positive
   char mode = '\0';
+};
+
+/// GLL: geographic position. `status_valid` is the A/V status field; `mode` the NMEA 2.3 mode
+/// indicator ('A' autonomous, 'D' differential, 'N' not valid, ...) or '\0' on older receivers
+/// (NMEA 1.5 sends only the position, some not even the time).
+struct NmeaGll {
+  std::optional<NmeaTimeOfDay> utc;
+  bool status_valid = false;
+  double lat_rad = kNmeaAbsent;
+  double lon_rad = kNmeaAbsent;
+  char mode = '\0';
+};
+
+/// GNS: multi-constellation fix data (NMEA 3.0). `modes` holds one mode indicator per
+/// constellation in the talker's order (GPS, GLONASS, Galileo, BeiDou, ...: "NDD" = GPS not
+/// used, GLONASS and Galileo differential), `nav_status` the NMEA 4.10 safety field ('S' safe,
+/// 'C' caution, 'U' unsafe, 'V' not valid for navigation) or '\0'.
+struct NmeaGns {
+  std::optional<NmeaTimeOfDay> utc;
+  double lat_rad = kNmeaAbsent;
+  double lon_rad = kNmeaAbsent;
+  std::array<char, 8> modes{};  ///< NUL-terminated
+  int satellites = -1;
+  double hdop = kNmeaAbsent;
+  double altitude_msl_m = kNmeaAbsent;
+  double geoid_separation_m = kNmeaAbsent;
+  double dgps_age_s = kNmeaAbsent;
+  int dgps_station = -1;
+  char nav_status = '\0';
+  /// True when some constellation's mode is other than 'N' (not valid).
+  bool has_fix() const noexcept {
+    for (const char m : modes) {
+      if (m == '\0') break;
+      if (m != 'N' && m != 'V') return true;
+    }
+    return false;
+  }
+};
+
+/// DBT: depth below the transducer, from whichever of its metres, feet and fathoms fields the
+/// sounder filled (metres preferred).
+struct NmeaDbt {
+  double depth_m = kNmeaAbsent;
+};
+
+/// DPT: depth relative to the transducer and the transducer's offset: positive the distance
+/// from the transducer up to the waterline, negative down to the keel (NMEA 0183 3.0; the
+/// maximum range is NMEA 3.0 and often absent).
+struct NmeaDpt {
+  double depth_m = kNmeaAbsent;
+  double offset_m = kNmeaAbsent;
+  double max_range_m = kNmeaAbsent;
 };
 
 /// VTG: course and speed over ground (also the NMEA 1.5 form without unit letters).
@@ -132,7 +184,7 @@ struct NmeaImu {
   double accel_starboard_mps2 = kNmeaAbsent;
 };
 
-enum class NmeaType : std::uint8_t { Gga, Rmc, Vtg, Gsa, Gst, Hdt, Hdg, Rot, Vbw, Zda, Imu };
+enum class NmeaType : std::uint8_t { Gga, Rmc, Vtg, Gsa, Gst, Hdt, Hdg, Rot, Vbw, Zda, Imu, Gll, Gns, Dbt, Dpt };
 
 /// Three-letter formatter ("GGA") of a type.
 std::string_view nmea_type_name(NmeaType type) noexcept;
@@ -144,7 +196,7 @@ enum class NmeaReject : std::uint8_t {
   NoChecksum,      ///< the line ended before a '*hh' checksum
   BadFraming,      ///< control/binary byte, overlong, cut off by a new '$', bad hex digit
   BadField,        ///< checksum fine but a field is not what the sentence allows (as a
-                   ///< warning on an accepted GGA/RMC: its time or date field only)
+                   ///< warning on an accepted position sentence: its time or date field only)
   TooFewFields,    ///< checksum fine but the sentence is truncated
   Unsupported,     ///< checksum fine, a type this decoder does not decode (GSV, TXT, P...)
 };
@@ -155,9 +207,9 @@ struct NmeaSentence {
   NmeaType type = NmeaType::Gga;
   std::array<char, 2> talker{};  ///< e.g. {'G','N'}
   std::variant<NmeaGga, NmeaRmc, NmeaVtg, NmeaGsa, NmeaGst, NmeaHdt, NmeaHdg, NmeaRot, NmeaVbw,
-               NmeaZda, NmeaImu>
+               NmeaZda, NmeaImu, NmeaGll, NmeaGns, NmeaDbt, NmeaDpt>
       data;
-  /// BadField when a GGA/RMC was accepted although its time (or RMC date) field was malformed:
+  /// BadField when a position sentence (GGA, RMC, GLL, GNS) was accepted although its time (or RMC date) field was malformed:
   /// that field reads as absent, the position and the rest are good (gpsd does the same).
   NmeaReject warning = NmeaReject::None;
   std::uint8_t warning_field = 0;  ///< 1-based field number of the warning, 0 if none
@@ -174,7 +226,7 @@ struct NmeaStats {
   std::uint64_t too_few_fields = 0;
   std::uint64_t unsupported = 0;
   std::uint64_t garbage_bytes = 0;  ///< bytes outside any sentence (binary protocols, noise)
-  /// Accepted GGA/RMC whose time or date field was malformed (NmeaSentence::warning); these are
+  /// Accepted position sentences whose time or date field was malformed (NmeaSentence::warning); these are
   /// in `accepted`, not in `bad_field`.
   std::uint64_t bad_field_warnings = 0;
 

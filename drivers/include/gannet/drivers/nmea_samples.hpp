@@ -2,8 +2,9 @@
 // Turns decoded NMEA sentences into the typed signals the filters consume (math/signals.hpp),
 // projected on the mission's local NED plane about the plan origin (math/geodesy.hpp).
 //
-//   GGA (quality > 0) or RMC (status A)  -> GpsFix, one per receiver epoch (the UTC time):
-//                                           the second of a GGA/RMC pair is not repeated;
+//   GGA (quality > 0), RMC (status A, mode not N), GLL (status A, mode not N) or GNS (a
+//   constellation's mode not N)          -> GpsFix, one per receiver epoch (the UTC time):
+//                                           the second of a GGA/RMC/GLL/GNS set is not repeated;
 //                                           sigma_m = max(GST σlat, σlon) if a GST
 //                                           at most 1.5 s older was seen
 //   HDT                                  -> HeadingSample (yaw rate from a ROT within 1 s,
@@ -11,6 +12,7 @@
 //   HDG (only while no HDT is seen)      -> HeadingSample, magnetic + deviation + variation
 //   VBW with water speed valid           -> DopplerSample (longitudinal, transverse)
 //   PGANIMU (all fields present)         -> ImuSample
+//   DBT or DPT with a depth              -> DepthSample (DPT with the transducer offset)
 // Stamps are the arrival time given by the caller (a receiver's latency is the filters'
 // business). Pure and allocation-free.
 
@@ -27,6 +29,7 @@ struct NmeaSamples {
   std::optional<math::HeadingSample> heading;
   std::optional<math::DopplerSample> doppler;
   std::optional<math::ImuSample> imu;
+  std::optional<math::DepthSample> depth;
   double lat_rad = 0.0;  ///< of `gps`, for display
   double lon_rad = 0.0;
 };

@@ -55,6 +55,16 @@ struct DopplerSample {
   Vec2 vel_water_body_mps = Vec2::Zero();
 };
 
+/// Echo sounder output: the water depth below the transducer. `offset_m` is the transducer's
+/// offset when the sounder reports one (NMEA DPT): positive up to the waterline (depth below
+/// the surface = depth_m + offset_m), negative down to the keel (water under the keel =
+/// depth_m + offset_m); NaN when unknown (DBT).
+struct DepthSample {
+  Time stamp{};
+  double depth_m = 0.0;
+  double offset_m = std::numeric_limits<double>::quiet_NaN();
+};
+
 /// The navigation filter's estimate, consumed by guidance and control.
 /// If `valid` is false, do not use it for control (the filter is not initialised or has
 /// lost its position reference). Current fields are meaningful only if `current_valid`.

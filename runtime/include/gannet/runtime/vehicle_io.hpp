@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,6 +52,11 @@ struct DriverHealth {
   /// Navigation drivers: the judged figures (drivers::NavHealth) and the counters since start.
   std::optional<drivers::NavHealth> nav;
   std::uint64_t accepted = 0, rejected = 0, checksum_failures = 0, garbage_bytes = 0, bytes = 0, fixes = 0;
+  /// Echo-sounder readings (NMEA DBT / DPT, gpsd TPV depth): how many, and the last one below
+  /// the transducer with its transducer offset (NaN unknown) when there was one.
+  std::uint64_t depths = 0;
+  std::optional<double> depth_m;
+  double depth_offset_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// A navigation driver's health changed (drivers::NavHealthMonitor's verdict): an `alarm`
