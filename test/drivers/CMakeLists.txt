@@ -27,7 +27,7 @@ gannet_add_test(drivers_nmea_test
 add_test(NAME cli.nmea_decode.summary
   COMMAND gannet nmea decode --json ${CMAKE_CURRENT_SOURCE_DIR}/data/doppler_vbw.nmea)
 set_tests_properties(cli.nmea_decode.summary PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
-  "\"summary\":{\"accepted\":7,\"rejected_checksum\":3,\"malformed\":3,\"unsupported\":1,")
+  "\"summary\":{\"accepted\":8,\"rejected_checksum\":3,\"malformed\":3,\"unsupported\":0,")
 add_test(NAME cli.nmea_decode.first_sentence
   COMMAND gannet nmea decode --json ${CMAKE_CURRENT_SOURCE_DIR}/data/trimble_heading.nmea)
 set_tests_properties(cli.nmea_decode.first_sentence PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION
