@@ -622,6 +622,17 @@ Json date_json(const std::optional<std::chrono::year_month_day>& d) {
   return std::string(buf);
 }
 
+/// The fix data GGA and GNS share.
+template <class FixData>
+void fix_data_json(Json& j, const FixData& d) {
+  j["satellites"] = count(d.satellites);
+  j["hdop"] = rounded(d.hdop);
+  j["altitude_m"] = rounded(d.altitude_msl_m);
+  j["geoid_separation_m"] = rounded(d.geoid_separation_m);
+  j["dgps_age_s"] = rounded(d.dgps_age_s);
+  j["dgps_station"] = count(d.dgps_station);
+}
+
 }  // namespace
 
 std::string nmea_sentence_json(const NmeaSentence& s, std::uint64_t line) {
@@ -641,12 +652,7 @@ std::string nmea_sentence_json(const NmeaSentence& s, std::uint64_t line) {
           j["lat_deg"] = deg(d.lat_rad, 9);
           j["lon_deg"] = deg(d.lon_rad, 9);
           j["fix_quality"] = d.quality;
-          j["satellites"] = count(d.satellites);
-          j["hdop"] = rounded(d.hdop);
-          j["altitude_m"] = rounded(d.altitude_msl_m);
-          j["geoid_separation_m"] = rounded(d.geoid_separation_m);
-          j["dgps_age_s"] = rounded(d.dgps_age_s);
-          j["dgps_station"] = count(d.dgps_station);
+          fix_data_json(j, d);
         } else if constexpr (std::is_same_v<T, NmeaRmc>) {
           j["time"] = time_json(d.utc);
           j["date"] = date_json(d.date);
@@ -668,12 +674,7 @@ std::string nmea_sentence_json(const NmeaSentence& s, std::uint64_t line) {
           j["lat_deg"] = deg(d.lat_rad, 9);
           j["lon_deg"] = deg(d.lon_rad, 9);
           j["modes"] = std::string(d.modes.data());
-          j["satellites"] = count(d.satellites);
-          j["hdop"] = rounded(d.hdop);
-          j["altitude_m"] = rounded(d.altitude_msl_m);
-          j["geoid_separation_m"] = rounded(d.geoid_separation_m);
-          j["dgps_age_s"] = rounded(d.dgps_age_s);
-          j["dgps_station"] = count(d.dgps_station);
+          fix_data_json(j, d);
           j["nav_status"] = character(d.nav_status);
         } else if constexpr (std::is_same_v<T, NmeaDbt>) {
           j["depth_m"] = rounded(d.depth_m);

@@ -210,23 +210,30 @@ bool have_gpsfake() {
                      "PATH=/usr/sbin:/usr/bin:$PATH command -v gpsd >/dev/null 2>&1") == 0;
 }
 
-// A real gpsd, started by gpsfake on a loopback port, replays the log; our gpsd client must
-// receive TPV fixes at the log's positions (gpsd's NMEA decoder and ours must agree).
-TEST(GpsdClientGpsfake, ReceivesTheLoggedPositions) {
-  if (!have_gpsfake()) GTEST_SKIP() << "gpsfake/gpsd not installed (apt-get install gpsd gpsd-clients)";
-  std::uint16_t port = 0;
+/// gpsfake (a real gpsd behind it) replaying `log` once on a free loopback port, a line every
+/// `cycle_s`, in its own process group (kill(-pid) stops gpsfake and its gpsd).
+pid_t start_gpsfake(const std::string& log, const char* cycle_s, std::uint16_t& port) {
   const int probe = listen_loopback(SOCK_STREAM, port);
   ::close(probe);
-  const std::string log = kData + "gpsd_track_40s.nmea";
   const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
   if (pid == 0) {
     ::setenv("PATH", "/usr/sbin:/usr/bin:/bin", 1);
     ::setpgid(0, 0);
     const std::string p = std::to_string(port);
-    ::execlp("gpsfake", "gpsfake", "-q", "-1", "-c", "0.05", "-P", p.c_str(), log.c_str(), static_cast<char*>(nullptr));
+    ::execlp("gpsfake", "gpsfake", "-q", "-1", "-c", cycle_s, "-P", p.c_str(), log.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
+  return pid;
+}
+
+// A real gpsd, started by gpsfake on a loopback port, replays the log; our gpsd client must
+// receive TPV fixes at the log's positions (gpsd's NMEA decoder and ours must agree).
+TEST(GpsdClientGpsfake, ReceivesTheLoggedPositions) {
+  if (!have_gpsfake()) GTEST_SKIP() << "gpsfake/gpsd not installed (apt-get install gpsd gpsd-clients)";
+  const std::string log = kData + "gpsd_track_40s.nmea";
+  std::uint16_t port = 0;
+  const pid_t pid = start_gpsfake(log, "0.05", port);
+  ASSERT_GE(pid, 0);
   const math::LocalTangentPlane plane(kOrigin);
   DriverIo io;
   io.start();
@@ -265,17 +272,8 @@ TEST(GpsdClientGpsfake, ReadsTheSoundersDepthThroughGpsd) {
   const std::string log = std::string(GANNET_SHARED_DIR) + "/gpsd-logs/sounder.log";
   if (!std::ifstream(log)) GTEST_SKIP() << "no " << log << " (the shared gpsd logs)";
   std::uint16_t port = 0;
-  const int probe = listen_loopback(SOCK_STREAM, port);
-  ::close(probe);
-  const pid_t pid = ::fork();
+  const pid_t pid = start_gpsfake(log, "0.01", port);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::setenv("PATH", "/usr/sbin:/usr/bin:/bin", 1);
-    ::setpgid(0, 0);
-    const std::string p = std::to_string(port);
-    ::execlp("gpsfake", "gpsfake", "-q", "-1", "-c", "0.01", "-P", p.c_str(), log.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   const math::LocalTangentPlane plane({math::deg_to_rad(51.33), math::deg_to_rad(1.42), 0.0});
   DriverIo io;
   io.start();
@@ -325,17 +323,8 @@ TEST(GpsdClientGpsfake, TurnsGpsdAisReportsIntoContactsAsTheChkFileDecodesThem) 
   }
   ASSERT_GE(positions, 50u);
   std::uint16_t port = 0;
-  const int probe = listen_loopback(SOCK_STREAM, port);
-  ::close(probe);
-  const pid_t pid = ::fork();
+  const pid_t pid = start_gpsfake(log, "0.01", port);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::setenv("PATH", "/usr/sbin:/usr/bin:/bin", 1);
-    ::setpgid(0, 0);
-    const std::string p = std::to_string(port);
-    ::execlp("gpsfake", "gpsfake", "-q", "-1", "-c", "0.01", "-P", p.c_str(), log.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   DriverIo io;
   io.start();
   std::error_code ec;
