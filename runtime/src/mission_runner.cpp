@@ -1655,13 +1655,15 @@ RunReport MissionRunner::report() const {
     }
     // The oracle (docs/runtime.md): the safety distance kept; the give-way vessel alters to
     // starboard by at least 15° before the stand-on vessel may act; the stand-on vessel keeps
-    // on until the rule lets it act, then not to port; overtaking keeps clear.
+    // on until the rule lets it act, then, in a crossing, not to port (17(c)); overtaken, to
+    // either side; overtaking keeps clear.
     const bool kept = !x.cpa_m || *x.cpa_m >= safety_distance_m_;
     const bool stand_on = e.situation == tasks::Encounter::CrossingStandOn || e.situation == tasks::Encounter::Overtaken;
     if (e.situation == tasks::Encounter::HeadOn || e.situation == tasks::Encounter::CrossingGiveWay)
       x.rule_ok = kept && e.acted && x.first_action_deg.value_or(0) >= 15.0 && e.tcpa_at_action_s > colregs_.stand_on_act_tcpa_s();
     else if (stand_on)
-      x.rule_ok = kept && (!e.acted || (e.tcpa_at_action_s <= colregs_.stand_on_act_tcpa_s() + 1.0 && *x.first_action_deg > 0.0));
+      x.rule_ok = kept && (!e.acted || (e.tcpa_at_action_s <= colregs_.stand_on_act_tcpa_s() + 1.0 &&
+                                        (e.situation == tasks::Encounter::Overtaken || *x.first_action_deg > 0.0)));
     else
       x.rule_ok = kept;
     r.encounters.push_back(std::move(x));

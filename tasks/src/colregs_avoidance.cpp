@@ -116,7 +116,10 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
   const math::Vec2 law_velocity = own_velocity(in_.heading_rad);
   const auto& tracks = tracker_->tracks();
   // 1. Open, classify, close encounters, and decide which contacts the manoeuvre must clear.
-  bool starboard_only = false, any_acting = false, any_overtaking = false;
+  // Rules 14, 15 and 17(c) bind the turn to starboard (head-on, give-way, stand-on in a crossing);
+  // overtaking, or being overtaken by a vessel not keeping clear, either side is free: away from
+  // a vessel coming up on the starboard quarter is to port.
+  bool starboard_only = false, any_acting = false, any_free_side = false;
   for (std::size_t k = 0; k < ContactTracker::kMaxContacts; ++k) {
     if (!tracker_->used(k) || !tracks[k].has_state) continue;
     const ContactTrack& t = tracks[k];
@@ -158,7 +161,7 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
     }
     if (!acting_[i]) continue;
     any_acting = true;
-    if (s == Encounter::Overtaking) any_overtaking = true;
+    if (s == Encounter::Overtaking || s == Encounter::Overtaken) any_free_side = true;
     else starboard_only = true;
   }
   if (!any_acting) {
@@ -194,7 +197,7 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
   bool found = false;
   for (double a = floor; a <= max_action_rad_ + 1e-9 && !found; a += kStep) {
     for (const double side : {1.0, -1.0}) {
-      if (side < 0.0 && (starboard_only || !any_overtaking)) continue;
+      if (side < 0.0 && (starboard_only || !any_free_side)) continue;
       if (delta_ != 0.0 && side * delta_ < 0.0) continue;  // never swap sides mid-manoeuvre
       const double m = worst_margin(ref_heading_ + side * a);
       if (m >= 1.0) {

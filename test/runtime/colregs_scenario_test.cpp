@@ -174,7 +174,28 @@ TEST(ColregsInTheLoop, OvertakenStandsOnThenActsWhenTheOvertakingVesselDoesNot) 
     ASSERT_NE(e, nullptr);
     EXPECT_EQ(e->situation, "overtaken");
     ASSERT_TRUE(e->first_action_deg.has_value());
-    EXPECT_GT(*e->first_action_deg, 0.0);
+    EXPECT_GE(std::abs(*e->first_action_deg), 15.0);  // dead astern: either side is away from it
+    EXPECT_LE(e->tcpa_at_action_s, 61.0);
+    EXPECT_GE(e->cpa_m.value_or(0), f.safety_m);
+    EXPECT_TRUE(e->rule_ok);
+  }
+}
+
+// Overtaken by a vessel converging from the starboard quarter (course 66°, 2.2 m/s, on a
+// collision course with our line 20° off it; drawn at random, docs/validation.md "Random
+// encounters"): the way away from it is to port. Rule 17(c)'s "not to port" is for crossings;
+// when the overtaken ship could turn only to starboard it turned into the vessel (CPA -0.3 m:
+// contact) and three more of 60 random encounters collided or came within 9 m.
+TEST(ColregsInTheLoop, OvertakenByAVesselOnTheStarboardQuarterTurnsAwayToPort) {
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    const Flight f = fly(line_with({vessel("speedboat", -235.0, -218.6, 66.1, 2.23)}), seed);
+    print(f, "overtaken, starboard quarter");
+    ASSERT_EQ(f.report.outcome, "completed");
+    const EncounterReport* e = encounter(f, "speedboat");
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(e->situation, "overtaken");
+    ASSERT_TRUE(e->first_action_deg.has_value());
+    EXPECT_LE(*e->first_action_deg, -15.0);
     EXPECT_LE(e->tcpa_at_action_s, 61.0);
     EXPECT_GE(e->cpa_m.value_or(0), f.safety_m);
     EXPECT_TRUE(e->rule_ok);
