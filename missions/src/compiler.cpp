@@ -1,5 +1,6 @@
 #include "gannet/missions/compiler.hpp"
 
+#include <algorithm>
 #include <functional>
 #include <stdexcept>
 #include <unordered_map>
@@ -330,6 +331,40 @@ class Compiler {
 };
 
 }  // namespace
+
+bool step_ends_mission(const CompiledMission& mission, std::size_t step) {
+  const engine::Net& net = mission.net;
+  if (step >= mission.steps.size() || mission.steps[step].plan == nullptr || mission.steps[step].plan->kind == nullptr)
+    return false;
+  auto moves = [&](TransitionId t) {
+    const SourceRef& src = mission.transition_source[t];
+    if (src.role != primitives::TransitionRole::Start || src.step < 0) return false;
+    const PlanStep* s = mission.steps[static_cast<std::size_t>(src.step)].plan;
+    return s != nullptr && s->kind != nullptr && s->kind->motion;
+  };
+  std::vector<bool> seen(net.place_count(), false);
+  std::vector<PlaceId> frontier;
+  for (TransitionId t = 0; t < net.transition_count(); ++t) {
+    const SourceRef& src = mission.transition_source[t];
+    if (src.step == static_cast<int>(step) && src.role == primitives::TransitionRole::Finish)
+      for (const engine::Arc& a : net.transition(t).outputs)
+        if (a.place != mission.places.actuators) frontier.push_back(a.place);  // handed back, not a way on
+  }
+  if (frontier.empty()) return false;
+  for (PlaceId p : frontier) seen[p] = true;
+  while (!frontier.empty()) {
+    const PlaceId p = frontier.back();
+    frontier.pop_back();
+    for (TransitionId t = 0; t < net.transition_count(); ++t) {
+      const engine::Transition& tr = net.transition(t);
+      if (std::none_of(tr.inputs.begin(), tr.inputs.end(), [&](const engine::Arc& a) { return a.place == p; })) continue;
+      if (moves(t)) return false;
+      for (const engine::Arc& a : tr.outputs)
+        if (!seen[a.place]) seen[a.place] = true, frontier.push_back(a.place);
+    }
+  }
+  return true;
+}
 
 CompiledMission compile_plan(std::shared_ptr<const Plan> plan) {
   if (!plan || plan->steps.empty()) throw std::invalid_argument("compile_plan: the plan has no steps");

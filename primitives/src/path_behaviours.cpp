@@ -28,9 +28,16 @@ class PathBehaviour final : public Behaviour {
  public:
   /// Configured once, when the mission is loaded: the law, its parameters, the waypoints and
   /// room for the path of every start (the run-in from where the vehicle is, then `points`).
-  PathBehaviour(std::vector<PathVertex> points, const StepArgs& args)
+  /// A step that ends the mission comes to rest at the end of its path (the law's
+  /// `stop_decel_mps2`, unless the plan or the vehicle file set one): nothing follows to carry
+  /// its speed on, and the hold that does cannot stop every hull from cruise speed within its
+  /// watch circle (DELFIM: 56 N astern per thruster, docs/validation.md).
+  PathBehaviour(std::vector<PathVertex> points, const StepArgs& args, const BehaviourSetup& setup)
       : points_(std::move(points)), law_(make_law(args.text("guidance"))) {
-    const tasks::ParamSet& params = args.params_of(law_->name());
+    tasks::ParamSet params = args.params_of(law_->name());
+    if (setup.ends_mission && setup.stop_decel_mps2 > 0.0 && law_->schema().find("stop_decel_mps2") != nullptr &&
+        tasks::param_real(params, "stop_decel_mps2", 0.0) <= 0.0)
+      params["stop_decel_mps2"] = setup.stop_decel_mps2;
     arrival_m_ = tasks::param_real(params, "arrival_radius_m", 2.0);
     speed_mps_ = args.number("speed_mps", 1.0);
     configured_ = law_->configure(params).empty();
@@ -173,18 +180,18 @@ std::vector<PathVertex> vertices(const StepArgs& a, std::string_view name) {
 
 }  // namespace
 
-std::unique_ptr<Behaviour> make_goto(const StepArgs& a, const BehaviourSetup&) {
+std::unique_ptr<Behaviour> make_goto(const StepArgs& a, const BehaviourSetup& s) {
   auto to = vertices(a, "to");
   if (to.empty()) return make_failed("goto.no_point", true);
-  return std::make_unique<PathBehaviour>(std::move(to), a);
+  return std::make_unique<PathBehaviour>(std::move(to), a, s);
 }
 
-std::unique_ptr<Behaviour> make_follow_path(const StepArgs& a, const BehaviourSetup&) {
-  return std::make_unique<PathBehaviour>(vertices(a, "path"), a);
+std::unique_ptr<Behaviour> make_follow_path(const StepArgs& a, const BehaviourSetup& s) {
+  return std::make_unique<PathBehaviour>(vertices(a, "path"), a, s);
 }
 
-std::unique_ptr<Behaviour> make_survey_grid(const StepArgs& a, const BehaviourSetup&) {
-  return std::make_unique<PathBehaviour>(a.generated_path, a);
+std::unique_ptr<Behaviour> make_survey_grid(const StepArgs& a, const BehaviourSetup& s) {
+  return std::make_unique<PathBehaviour>(a.generated_path, a, s);
 }
 
 }  // namespace gannet::primitives::detail

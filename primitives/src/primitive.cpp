@@ -1,10 +1,12 @@
 #include "gannet/primitives/primitive.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "behaviours.hpp"
 #include "gannet/primitives/behaviour.hpp"
 #include "gannet/tasks/docking_guidance.hpp"
+#include "gannet/tasks/heading_controller.hpp"
 #include "gannet/tasks/intercept_guidance.hpp"
 #include "gannet/tasks/los_guidance.hpp"
 #include "gannet/tasks/search_ball_guidance.hpp"
@@ -256,12 +258,25 @@ constexpr double kDockFallback_m = 10.0;
 /// mothership on an 8 m circle was otherwise followed with a frozen frame, 0.3–0.9 m off.
 constexpr double kDockCourseMinSpeed_mps = 0.15;
 /// ... and, like an intercept, asks for no more speed than the hull can turn at, at this gain on
-/// the heading error: the heading loop's reference bandwidth (control.heading's 0.25 /s), the
-/// turn it will ask of the hull (Morvarid, unstable at speed, asked for 2.9–3.4 m/s while
-/// turning, lost the heading into a ±70° limit cycle for the rest of the step; intercepting at
-/// its default 3.0 m/s with pursuit or LQR the same, ±100° at full moment until the timeout,
+/// the heading error: the heading loop's reference bandwidth (control.heading's
+/// `reference_bandwidth_rps`, as the runtime configures it: its default), the turn it will ask
+/// of the hull (Morvarid, unstable at speed, asked for 2.9–3.4 m/s while turning, lost the
+/// heading into a ±70° limit cycle for the rest of the step; intercepting at its default
+/// 3.0 m/s with pursuit or LQR the same, ±100° at full moment until the timeout,
 /// docs/validation.md).
-constexpr double kTurnGain_per_s = 0.25;
+double heading_bandwidth_rps() {
+  static const double w = tasks::param_real(tasks::HeadingController::static_schema().with_defaults({}),
+                                            "reference_bandwidth_rps", 0.25);
+  return w;
+}
+/// The intercept's LQR (REFERENCE.md §3) is designed on the relative double integrator with R = 1;
+/// the thesis's Q = 500 (for a 20 m/s torpedo) gives a position gain of about √500 = 22 /s²,
+/// so hundreds of metres out its turn demand is saturated: bang-bang on the filtered bearing's
+/// noise, it walked the reference course to its 0.8 rad limit and back, and the turn limit held
+/// DELFIM to 0.95 m/s over the ground behind a 1.5 m/s vessel (lost on Morvarid and DELFIM,
+/// docs/validation.md). Here the loop's natural frequency q^¼ is the heading loop's reference
+/// bandwidth: q = ω⁴, the turn the hull will make.
+double lqr_position_weight() { return std::pow(heading_bandwidth_rps(), 4); }
 /// ... and places the approach goal round a turning mothership where the hull can follow it
 /// (approach_turn_limit: DELFIM, sustaining 0.033 rad/s at 1.64 m/s, never caught a goal 20 m
 /// outside a 2 °/s turn that circles at about 1.9 m/s, docs/validation.md).
@@ -368,7 +383,7 @@ PrimitiveRegistry make_builtin() {
               // LQR's turn-rate demands drive a surface vehicle's heading loop into a limit
               // cycle (docs/validation.md, docking envelope).
               {"guidance.dock", &tasks::DockingGuidance::static_schema(), {{"side", "side"}}, {{"law", std::string("constant_bearing")}, {"dock_dwell_s", kDockDwell_s}, {"final_fallback_m", kDockFallback_m},
-                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", kTurnGain_per_s},
+                {"course_min_speed_mps", kDockCourseMinSpeed_mps}, {"turn_gain_per_s", heading_bandwidth_rps()},
                 {"approach_turn_limit", kDockApproachTurnLimit}}}},
              make_dock));
   PrimitiveKind intercept = kind("intercept", "Intercept a moving target",
@@ -384,7 +399,7 @@ PrimitiveRegistry make_builtin() {
               {"guidance.intercept",
                &tasks::InterceptGuidance::static_schema(),
                {{"guidance", "law"}, {"capture_radius_m", "capture_radius_m"}},
-               {{"turn_gain_per_s", kTurnGain_per_s}}}},
+               {{"turn_gain_per_s", heading_bandwidth_rps()}, {"lqr_position_weight", lqr_position_weight()}}}},
              detail::make_intercept);
   intercept.params[2].required = false;
   r.add(std::move(intercept));

@@ -786,11 +786,18 @@ void MissionRunner::prepare_behaviours() {
   s.max_speed_mps = max_speed_mps_;
   s.max_turn_rate_rps = max_turn_rate_rps_;
   s.turn_rate = turn_curve_;
+  // A path that ends the mission plans to brake at half what both thrusters give astern at rest
+  // (where drag no longer helps): the other half steers, as the corners' deceleration keeps
+  // half the drag (tasks/path_follower.cpp); no faster than the speed loop lets its reference
+  // fall when braking. DELFIM 0.168, Morvarid 0.5 (0.605 astern), the Otter 0.080 m/s².
+  s.stop_decel_mps2 = std::min(vehicle_.thrusters.max_reverse_n / vehicle_.hull.m11_kg, speed_.brake_decel_mps2());
   prepared_.resize(mission_.steps.size());
   behaviours_.assign(mission_.steps.size(), nullptr);
   for (std::size_t i = 0; i < mission_.steps.size(); ++i)
-    if (const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind; kind != nullptr && kind->make_behaviour != nullptr)
+    if (const primitives::PrimitiveKind* kind = mission_.steps[i].plan->kind; kind != nullptr && kind->make_behaviour != nullptr) {
+      s.ends_mission = missions::step_ends_mission(mission_, i);
       prepared_[i] = kind->make_behaviour(args_[i], s);
+    }
 }
 
 void MissionRunner::start_behaviour(std::size_t i, std::optional<std::size_t> resume_segment, bool resumed) noexcept {
@@ -1313,38 +1320,34 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
   const bool paused = !finished_ && executor_->tokens(mission_.places.paused) > 0;
   tasks::GuidanceCommand g = demand;
   if (paused || (finished_ && !released_)) {
-    // Keep station where the pause began or the mission ended: the StationKeeping task.
+    // Keep station where the pause began or the mission ended, in two states. Braking: come to
+    // rest on the present heading, to the speed through the water that stems the current along
+    // the bow (station keeping's drift inside its circle would coast: Morvarid 7 m from 1.5 m/s,
+    // beyond the 5 m watch circle, docs/validation.md). Anchored, once at rest over the ground
+    // along the bow (across it a current may set it): the StationKeeping task holds the station
+    // — where the pause or the end found the vehicle, unless braking carried it out of the
+    // watch circle: then where it came to rest, rather than turn back to a point it ran past.
     if (!hold_point_) {
       hold_point_ = est_position();
       hold_anchored_ = false;
-      hold_.set_point(*hold_point_);
       hold_.stop(now_);
+    }
+    const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
+    if (!hold_anchored_ && nav_.valid && nav_.vel_ned_mps.dot(bow) <= kRestSpeed_mps) {
+      hold_anchored_ = true;
+      if ((est_position() - *hold_point_).norm() > options_.hold_radius_m) hold_point_ = est_position();
+      hold_.set_point(*hold_point_);
       hold_.start(now_);
       slots_[6].next = now_;
     }
-    // The vehicle brakes from its speed first (below); the station is where the pause or the
-    // end found it, unless braking carried it out of the watch circle: then where it came to
-    // rest, rather than turn back to a point it ran past.
-    const math::Vec2 bow{std::cos(nav_.heading_rad), std::sin(nav_.heading_rad)};
-    if (!hold_anchored_) {
-      // At rest over the ground along the bow (across it a current may set it: station keeping
-      // deals with that once anchored).
-      hold_anchored_ = nav_.valid && nav_.vel_ned_mps.dot(bow) <= kRestSpeed_mps;
-      if (hold_anchored_ && (est_position() - *hold_point_).norm() > options_.hold_radius_m) {
-        hold_point_ = est_position();
-        hold_.set_point(*hold_point_);
-      }
-    }
-    run_task(slots_[6], [&] {
-      hold_.set_nav(nav_);
-      hold_.update(now_, slots_[6].period);
-    });
-    g = hold_.command();
-    if (!hold_anchored_ && nav_.valid) {
-      // Coming to rest: brake on the present heading, to the speed through the water that
-      // stems the current along the bow (station keeping's drift inside its circle would coast:
-      // Morvarid 7 m from 1.5 m/s, beyond the 5 m watch circle, docs/validation.md).
-      g = {};
+    g = {};
+    if (hold_anchored_) {
+      run_task(slots_[6], [&] {
+        hold_.set_nav(nav_);
+        hold_.update(now_, slots_[6].period);
+      });
+      g = hold_.command();
+    } else if (nav_.valid) {
       g.mode = tasks::GuidanceCommand::Mode::Setpoint;
       g.heading_rad = nav_.heading_rad;
       g.speed_mps = nav_.current_valid ? -nav_.current_ned_mps.dot(bow) : 0.0;

@@ -14,6 +14,7 @@ const ParamSchema& LosGuidance::static_schema() {
       corner_radius_spec(),
       corner_turn_rate_spec(),
       corner_decel_spec(),
+      stop_decel_spec(),
       speed_spec(),
       {"lookahead_m", ParamType::Real, "m", 8.0, 0.5, 500.0, "look-ahead distance Delta (the least, with lookahead_time_s)"},
       {"lookahead_time_s", ParamType::Real, "s", 8.0, 0.0, 600.0,

@@ -36,7 +36,15 @@ ParamSpec PathFollower::corner_decel_spec() {
           "capture law: deceleration planned before a corner (below coasting, so both thrusters stay ahead)"};
 }
 
-double PathFollower::capture_speed(double speed_mps) const noexcept {
+ParamSpec PathFollower::stop_decel_spec() {
+  return {"stop_decel_mps2", ParamType::Real, "m/s^2", 0.0, 0.0, 10.0,
+          "capture law: come to rest at the end of the path, braking at this deceleration (set by the runtime for a "
+          "path whose end ends the mission: half the vehicle's astern thrust over its surge mass); 0 = run on at "
+          "speed into what follows"};
+}
+
+double PathFollower::capture_speed(double speed_mps, bool& stopping) const noexcept {
+  stopping = false;
   if (corner_radius_m_ <= 0.0 || !(speed_mps > 0.0)) return speed_mps;
   // Far off the bow, the heading error's cosine slows the vehicle so that it turns first
   // instead of running away from the leg it is to capture: GuidanceCommand::turn_first, applied
@@ -73,6 +81,16 @@ double PathFollower::capture_speed(double speed_mps) const noexcept {
     const double to_go = std::max(0.0, path_.segment_length(i) - progress_.along_segment_m);
     u = std::min(u, through_water(std::sqrt(next * next + 2.0 * corner_decel_mps2_ * to_go)));
   }
+  if (stop_decel_mps2_ > 0.0) {
+    // The end of a path that ends the mission is a corner with nothing after it: the step ends
+    // on the arrival circle, to be crossed at the speed from which braking at a stops within
+    // the overshoot a corner allows, v_e² = 2 a corner_radius_m; before it the vehicle brakes
+    // along v² = v_e² + 2 a d, over the ground. Here the current along the leg is taken off as
+    // well as a head current added: a current astern would carry it on past the end.
+    const double to_circle = std::max(0.0, path_.length() - progress_.along_path_m - arrival_radius_m_);
+    const double stop = std::sqrt(2.0 * stop_decel_mps2_ * (to_circle + corner_radius_m_)) - along_current;
+    if (stop < u) u = stop, stopping = true;
+  }
   return u;
 }
 
@@ -95,6 +113,7 @@ void PathFollower::do_configure(const ParamSet& p) {
   corner_radius_m_ = param_real(p, "corner_radius_m", corner_radius_m_);
   corner_turn_rate_rps_ = param_real(p, "corner_turn_rate_rps", corner_turn_rate_rps_);
   corner_decel_mps2_ = param_real(p, "corner_decel_mps2", corner_decel_mps2_);
+  stop_decel_mps2_ = param_real(p, "stop_decel_mps2", stop_decel_mps2_);
   configure_law(p);
 }
 
@@ -132,7 +151,9 @@ void PathFollower::do_update(math::Time now, math::Duration dt) noexcept {
   }
   cmd_ = guide(nav_, progress_, math::to_seconds(dt));
   if (cmd_.mode == GuidanceCommand::Mode::Setpoint) {
-    cmd_.speed_mps = capture_speed(cmd_.speed_mps);
+    bool stopping = false;
+    cmd_.speed_mps = capture_speed(cmd_.speed_mps, stopping);
+    cmd_.brake = stopping;  // the profile may fall faster than the speed loop's usual slew
     cmd_.turn_first = corner_radius_m_ > 0.0;
     if (progress_.segment != turn_segment_) turn_segment_ = progress_.segment, turning_ = true;
     if (cmd_.turn_first && turning_) {

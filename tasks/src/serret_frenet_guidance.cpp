@@ -15,6 +15,7 @@ const ParamSchema& SerretFrenetGuidance::static_schema() {
       corner_radius_spec(),
       corner_turn_rate_spec(),
       corner_decel_spec(),
+      stop_decel_spec(),
       speed_spec(),
       {"approach_angle_rad", ParamType::Real, "rad", 1.0, 0.05, 1.5, "theta_a: largest approach angle far from the path"},
       {"approach_gain", ParamType::Real, "1/m", 0.1, 1e-4, 10.0, "k of the approach angle -theta_a tanh(k e)"},

@@ -88,7 +88,7 @@ void SpeedController::do_update(math::Time now, math::Duration dt) noexcept {
       demand += (1.0 - f) * std::clamp(-along, -cmd_.speed_mps, cmd_.speed_mps);
     }
   }
-  const double decel = cmd_.brake ? std::max(brake_decel_, max_accel_) : max_accel_;
+  const double decel = cmd_.brake ? brake_decel_mps2() : max_accel_;
   const double step = std::clamp(demand - u_ref_, -decel * dt_s, max_accel_ * dt_s);
   u_ref_ += step;
   const double accel_ref = dt_s > 0.0 ? step / dt_s : 0.0;

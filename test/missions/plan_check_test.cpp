@@ -431,6 +431,26 @@ TEST(PlanCheck, ReportsEveryProblemAtOnce) {
   EXPECT_EQ(r.errors.size(), 3u);
 }
 
+// The steps whose `done` ends the mission (a path step that comes to rest at its end, issue 12
+// item 5) are read from the net: the last motion step of the mission and of on_abort, with
+// only a signal after it; not the last of a repeat's body (it may iterate), not a signal.
+TEST(PlanCompile, StepsWhoseDoneEndsTheMissionAreFoundInTheNet) {
+  const json p = json::parse(R"({"gannet_plan": 1, "name": "x", "vehicle": "testboat",
+    "steps": [{"id": "a", "do": "goto", "to": {"n": 100, "e": 0}, "speed_mps": 1},
+              {"id": "r", "repeat": 2, "steps": [{"id": "b", "do": "goto", "to": {"n": 0, "e": 0}, "speed_mps": 1}]},
+              {"id": "c", "do": "goto", "to": {"n": 50, "e": 0}, "speed_mps": 1, "on_fail": "retry:1"},
+              {"id": "s", "do": "signal", "name": "over"}],
+    "on_abort": [{"id": "home", "do": "goto", "to": {"n": 0, "e": 0}, "speed_mps": 1}]})");
+  const CheckReport r = check(p);
+  ASSERT_TRUE(r.valid()) << (r.errors.empty() ? "" : r.errors[0].to_string());
+  ASSERT_TRUE(r.mission);
+  const std::map<std::string, bool> expected{{"a", false}, {"r", false}, {"b", false}, {"c", true}, {"s", false}, {"home", true}};
+  ASSERT_EQ(r.mission->steps.size(), expected.size());
+  for (std::size_t i = 0; i < r.mission->steps.size(); ++i)
+    EXPECT_EQ(step_ends_mission(*r.mission, i), expected.at(r.mission->steps[i].id)) << r.mission->steps[i].id;
+  EXPECT_FALSE(step_ends_mission(*r.mission, r.mission->steps.size()));
+}
+
 // --- verification ------------------------------------------------------------------------------
 
 TEST(PlanVerification, CrossedSignalsDeadlockIsExplainedInPlanTerms) {

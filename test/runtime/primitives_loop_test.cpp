@@ -278,34 +278,61 @@ TEST(InterceptInTheLoop, ProportionalNavigationMissesLessThanPursuit) {
   EXPECT_LT(miss["pn"], 5.0);  // inside a boat length of the drifter
 }
 
+/// The intercept example flown by `law` on `vehicle` against a vessel at `speed_mps` heading
+/// `heading_deg`, in a 0.3 m/s current towards 120°, standing by at the origin afterwards;
+/// `timeout_s` replaces the intercept step's (0: the example's).
+RunReport intercept_in_a_current(const char* law, const char* vehicle, double speed_mps, double heading_deg,
+                                 double timeout_s = 0) {
+  json plan = json::parse(read(kExamples / "intercept.json"));
+  plan["vehicle"] = vehicle;
+  plan["steps"][0]["guidance"] = law;
+  if (timeout_s > 0) plan["steps"][0]["timeout_s"] = timeout_s;
+  plan["targets"]["drifter"]["speed_mps"] = speed_mps;
+  plan["targets"]["drifter"]["heading_deg"] = heading_deg;
+  plan["steps"][1]["at"] = {{"n", 0}, {"e", 0}};
+  const Loaded l = load(plan.dump());
+  EXPECT_TRUE(l.check.verified()) << law << " " << vehicle;
+  SimOptions o = options_for(l);
+  o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(120));
+  MissionRunner runner(*l.check.mission, l.vehicle, o);
+  return runner.run();
+}
+
 // Every law catches a drifter and a 1 m/s vessel on every vehicle, in a 0.3 m/s current. The
 // laws are kinematic (their vehicle's input is a turn rate): they steer a reference course
 // the hull follows (target_behaviours.cpp, CourseReference). Before, closing pursuit's 3 /s
 // and the LQR's loop through Morvarid's heading lag chattered its heading ±25–100° at full
 // moment: both timed out on both targets (miss 20–470 m). Measured now: every run completed,
-// miss at most 3.9 m (DELFIM, pursuit, the 1 m/s vessel). Not here: a 1.5 m/s vessel heading
-// 300°, which the LQR still loses on Morvarid and DELFIM (docs/validation.md).
+// miss at most 3.9 m (DELFIM, pursuit, the 1 m/s vessel). A 1.5 m/s vessel: below.
 TEST(InterceptInTheLoop, EveryLawCatchesOnEveryVehicleInACurrent) {
   for (const char* law : {"pn", "pursuit", "lqr"})
     for (const auto& [speed, heading] : {std::pair{0.3, 45.0}, std::pair{1.0, 200.0}})
       for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
-        json plan = json::parse(read(kExamples / "intercept.json"));
-        plan["vehicle"] = vehicle;
-        plan["steps"][0]["guidance"] = law;
-        plan["targets"]["drifter"]["speed_mps"] = speed;
-        plan["targets"]["drifter"]["heading_deg"] = heading;
-        plan["steps"][1]["at"] = {{"n", 0}, {"e", 0}};
-        const Loaded l = load(plan.dump());
-        ASSERT_TRUE(l.check.verified()) << law << " " << vehicle;
-        SimOptions o = options_for(l);
-        o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(120));
-        MissionRunner runner(*l.check.mission, l.vehicle, o);
-        const RunReport r = runner.run();
+        const RunReport r = intercept_in_a_current(law, vehicle, speed, heading);
         const std::string what = std::string(law) + ", " + vehicle + ", target " + std::to_string(speed) + " m/s";
         EXPECT_EQ(r.outcome, "completed") << what;
         ASSERT_TRUE(r.miss_distance_m) << what;
         EXPECT_LE(*r.miss_distance_m, 5.0) << what;
       }
+}
+
+// A 1.5 m/s vessel heading 300°, into the 0.3 m/s current towards 120°: catchable by all three
+// (intercepting at 80 % of the top speed, 3.0 / 2.1 / 2.5 m/s through the water). With the
+// thesis's LQR weights (Q 500) the LQR lost her on Morvarid and DELFIM, 406 and 304 m behind at
+// the 900 s timeout: its turn demand, saturated at these ranges, chattered on the bearing noise,
+// walked the reference course to its 0.8 rad limit, and the turn limit held DELFIM to 0.95 m/s
+// over the ground. With q = ω⁴ (ω the heading loop's reference bandwidth, primitive.cpp) it
+// catches her on all three: Morvarid in 233 s, the Otter 376 s, DELFIM 870 s (closing at
+// 0.26 m/s in her wake: the step's timeout is 1,200 s here, against the example's 900 s).
+TEST(InterceptInTheLoop, LqrCatchesAFastVesselOnEveryVehicleInACurrent) {
+  for (const char* vehicle : {"morvarid", "delfim", "otter"}) {
+    const RunReport r = intercept_in_a_current("lqr", vehicle, 1.5, 300.0, 1200.0);
+    EXPECT_EQ(r.outcome, "completed") << vehicle;
+    ASSERT_TRUE(r.miss_distance_m) << vehicle;
+    EXPECT_LE(*r.miss_distance_m, 5.0) << vehicle;
+    std::printf("lqr, 1.5 m/s vessel, %s: miss %.2f m, caught after %.0f s\n", vehicle, *r.miss_distance_m,
+                r.steps[0].t_end - r.steps[0].t_start);
+  }
 }
 
 TEST(InterceptInTheLoop, PlanCheckerRejectsAnOutOfRangeTaskParameter) {
@@ -378,33 +405,62 @@ TEST(PathInTheLoop, SerretFrenetSurveyHoldsItsLinesInAThirdOfAMetrePerSecondCurr
   });
 }
 
-// After completed the vehicle brakes and keeps station where it ended, in a 0.3 m/s current
-// from four sides of its last leg, for the --after time: it stays inside the hold's 5 m watch
-// circle of the end position (issue 12 item 5). Before braking (station keeping drifts inside
-// its circle, so the vehicle coasted from 1.5 m/s) Morvarid went 7.3 m in still water and 9.9 m
-// with the current. Measured now: Morvarid 2.3–4.4 m, the Otter 1.7–4.2 m. DELFIM is not held
-// to it: 56 N astern per thruster stops it from 1.5 m/s in 5.4 m (7.6 m with the current
-// astern), docs/validation.md.
-TEST(HoldAfterEnd, KeepsStationInCurrentAfterCompletion) {
-  const std::string text = R"({"gannet_plan": 1, "name": "short", "vehicle": "morvarid",
-    "steps": [{"id": "go", "do": "goto", "to": {"n": 100, "e": 0}, "speed_mps": 1.5}]})";
-  const Loaded l = load(text);
+/// Runs `plan` (a 1.5 m/s goto north) on each vehicle in still water and in a 0.3 m/s current
+/// towards 0 / 90 / 180 / 270°, with 600 s of hold after the end and `events` scripted, and
+/// hands each report and runner to `check` with the vehicle's name and a label naming the run.
+template <class Check>
+void hold_after_end(const std::string& plan, const std::vector<std::pair<double, std::string>>& events, Check check) {
+  const Loaded l = load(plan);
   ASSERT_TRUE(l.check.verified());
-  for (const char* vehicle : {"morvarid", "otter"})
-    for (int towards_deg : {0, 90, 180, 270}) {
+  for (const std::string vehicle : {"morvarid", "otter", "delfim"})
+    for (int towards_deg : {-1, 0, 90, 180, 270}) {  // -1: still water
       SimOptions o = options_for(l);
-      o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
+      if (towards_deg >= 0) o.current_ned_mps = math::current_velocity_ned(0.3, math::deg_to_rad(towards_deg));
       o.after_s = 600;
+      o.scripted_events = events;
       MissionRunner runner(*l.check.mission, drivers::resolve_vehicle(vehicle).vehicle.value(), o);
       const RunReport r = runner.run();
-      const std::string what = std::string(vehicle) + ", current towards " + std::to_string(towards_deg);
-      EXPECT_EQ(r.outcome, "completed") << what;
+      const std::string what = vehicle + ", current towards " + std::to_string(towards_deg);
       ASSERT_TRUE(r.hold_after_max_m) << what;
-      EXPECT_LE(*r.hold_after_max_m, o.hold_radius_m) << what;
-      EXPECT_GT(*r.hold_after_max_m, 0.0) << what;
       EXPECT_NEAR(r.sim_time_s - runner.end_time_s(), 600.0, 0.05) << what;
       EXPECT_TRUE(runner.holding()) << what;
+      std::printf("hold after the end: %s: %.2f m (goto %.1f s)\n", what.c_str(), *r.hold_after_max_m,
+                  r.steps[0].t_end - r.steps[0].t_start);
+      check(r, vehicle, what, o.hold_radius_m);
     }
+}
+
+// After completed the vehicle keeps station where it ended, in still water and a 0.3 m/s
+// current from four sides of its last leg, for the --after time: it stays inside the hold's 5 m
+// watch circle of the end position (issue 12 item 5). The goto ends the mission, so it slows to
+// come to rest at its end (the path followers' stop_decel_mps2, half the astern thrust over the
+// surge mass) instead of arriving at 1.5 m/s. Before, braking from cruise in the hold, DELFIM
+// (56 N astern per thruster) went 5.4 m in still water and 7.6 m with the current astern,
+// Morvarid 2.3–4.4 m, the Otter 1.7–4.2 m. Measured now (docs/validation.md, Primitives in the
+// loop): DELFIM 1.1–3.6 m, Morvarid 2.3–3.2 m, the Otter 1.7–2.8 m; the goto lasts at most 1.5 s
+// longer (DELFIM).
+TEST(HoldAfterEnd, KeepsStationInCurrentAfterCompletion) {
+  hold_after_end(R"({"gannet_plan": 1, "name": "short", "vehicle": "morvarid",
+    "steps": [{"id": "go", "do": "goto", "to": {"n": 100, "e": 0}, "speed_mps": 1.5}]})",
+                 {}, [](const RunReport& r, const std::string&, const std::string& what, double radius_m) {
+                   EXPECT_EQ(r.outcome, "completed") << what;
+                   EXPECT_LE(*r.hold_after_max_m, radius_m) << what;
+                   EXPECT_GT(*r.hold_after_max_m, 0.0) << what;
+                 });
+}
+
+// An abort cannot be anticipated: the vehicle is at cruise speed when it comes, and the hold's
+// braking run from there is unavoidable. Measured (docs/validation.md), abort at 40 s of a
+// 1.5 m/s goto: within the watch circle on Morvarid and the Otter (at most 4.5 and 4.2 m, the
+// current astern); DELFIM, which cannot stop from 1.5 m/s within it, 7.4 m with the current
+// astern, is held to twice the radius (the station moves to where it came to rest).
+TEST(HoldAfterEnd, AbortAtCruiseSpeedBrakesThenKeepsStation) {
+  hold_after_end(R"({"gannet_plan": 1, "name": "short", "vehicle": "morvarid",
+    "steps": [{"id": "go", "do": "goto", "to": {"n": 300, "e": 0}, "speed_mps": 1.5}]})",
+                 {{40.0, "abort"}}, [](const RunReport& r, const std::string& vehicle, const std::string& what, double radius_m) {
+                   EXPECT_EQ(r.outcome, "aborted") << what;
+                   EXPECT_LE(*r.hold_after_max_m, (vehicle == "delfim" ? 2.0 : 1.0) * radius_m) << what;
+                 });
 }
 
 TEST(HoldAfterEnd, ReleasedVehicleStopsThrusters) {

@@ -191,6 +191,33 @@ TEST(LosGuidance, RaisesDoneOnceAndStopsAtTheEnd) {
   EXPECT_LT(std::abs(loop.sim.truth().pos_ned_m.y() - 60.0), 12.0);
 }
 
+// A path that ends the mission (stop_decel_mps2 > 0) brakes towards rest at its end: the speed
+// over the ground at most sqrt(2 a (d + corner radius)), d the distance left to the arrival
+// circle, the current along the leg taken off, and the command brakes while that binds; without
+// it the path runs on at its speed.
+TEST(LosGuidance, StopDecelBringsTheSpeedDownToRestAtTheEnd) {
+  for (const double a : {0.0, 0.05}) {
+    LosGuidance g;
+    ASSERT_TRUE(g.configure({{"stop_decel_mps2", a}}).empty());
+    ASSERT_TRUE(g.set_path(straight_east(100.0)));
+    g.start(math::Time{});
+    for (const double current : {0.0, 0.2}) {  // still water, then a current from astern
+      for (const double e : {50.0, 95.0}) {
+        math::NavState s = nav_at(0.0, e, math::kPi / 2);
+        s.current_valid = current > 0.0;
+        s.current_ned_mps = {0.0, current};
+        g.set_nav(s);
+        g.update(math::Time{}, {});
+        ASSERT_EQ(g.command().mode, GuidanceCommand::Mode::Setpoint);
+        const double to_circle = 100.0 - e - 2.0;  // arrival_radius_m 2, corner_radius_m 1.5 (defaults)
+        const double expected = a > 0.0 ? std::min(1.0, std::sqrt(2.0 * a * (to_circle + 1.5)) - current) : 1.0;
+        EXPECT_NEAR(g.command().speed_mps, expected, 1e-9) << a << " " << current << " " << e;
+        EXPECT_EQ(g.command().brake, expected < 1.0) << a << " " << current << " " << e;
+      }
+    }
+  }
+}
+
 TEST(LosGuidance, UpdateAllocatesNothing) {
   LosGuidance g;
   ASSERT_TRUE(g.configure({}).empty());

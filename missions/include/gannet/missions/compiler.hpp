@@ -63,6 +63,15 @@ inline constexpr const char* kSupervisorEvents[] = {"geofence.breach", "mission.
                                                     "battery.low",     "navigation.fault",      "control.fault",
                                                     "actuators.fault", "navigation.degraded"};
 
+/// True when step `step`'s `done` ends the mission: no path of the net from the places its
+/// Finish transitions mark leads to the Start of a motion step (what follows is the mission's
+/// end, `mission.completed`, or the end of on_abort, `mission.aborted`, with at most
+/// non-motion steps between, such as a signal). Conservative: the net's arcs are followed
+/// whatever else a transition needs, so the last step of a repeat's body is not terminal (it
+/// may iterate), and a step that is not a primitive (or never finishes) is not. Load time
+/// (allocates).
+[[nodiscard]] bool step_ends_mission(const CompiledMission& mission, std::size_t step);
+
 /// Compiles a plan that parsed without errors (callers check first; a plan without steps
 /// throws std::invalid_argument). The result shares ownership of the plan.
 [[nodiscard]] CompiledMission compile_plan(std::shared_ptr<const Plan> plan);

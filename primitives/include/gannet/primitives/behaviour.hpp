@@ -81,7 +81,8 @@ struct StepArgs {
   [[nodiscard]] const tasks::ParamSet& params_of(std::string_view task) const;
 };
 
-/// What a behaviour knows of the vehicle when it is built (when the mission is loaded).
+/// What a behaviour knows of the vehicle, and of its step's place in the mission, when it is
+/// built (when the mission is loaded).
 struct BehaviourSetup {
   double max_speed_mps = 1.0;             ///< the model's top speed through the water
   double speed_lag_per_s = 0.5;           ///< k of the speed response u' = k (u_d − u)
@@ -91,6 +92,13 @@ struct BehaviourSetup {
   /// The heading loop's sustainable turn rate against speed (control.heading's
   /// max_turn_rate_at); unknown when not set.
   tasks::TurnRateCurve turn_rate;
+  /// The deceleration, m/s², a path that ends the mission plans to come to rest at its end
+  /// with (the path followers' `stop_decel_mps2`); 0: none known (the path runs on at speed).
+  double stop_decel_mps2 = 0.0;
+  /// The step's `done` ends the mission (missions::step_ends_mission): nothing moves the
+  /// vehicle after it, so a path step comes to rest at its end instead of running on into the
+  /// hold at cruise speed.
+  bool ends_mission = false;
 };
 
 /// What a behaviour learns when its step starts: only what is known at run time.

@@ -29,7 +29,8 @@ struct GuidanceCommand {
   /// that collision avoidance substituted is the one judged, not the law's own.
   bool turn_first = false;
   /// Setpoint: brake — the speed reference falls at control.speed's brake_decel_mps2 instead of
-  /// its max_accel_mps2 (coming to rest where a mission ended or was paused, before holding it).
+  /// its max_accel_mps2 (coming to rest where a mission ended or was paused, before holding it,
+  /// or at the end of a path that ends the mission).
   bool brake = false;
   double port_n = 0.0;           ///< Mode::Thrust only
   double stbd_n = 0.0;           ///< Mode::Thrust only

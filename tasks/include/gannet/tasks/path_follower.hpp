@@ -29,7 +29,12 @@ namespace gannet::tasks {
 ///    the next leg within about `corner_radius_m`, braking at `corner_decel_mps2`; and, with the
 ///    heading error e still to turn, to `corner_turn_rate_rps` · `corner_radius_m` / (1 − cos e),
 ///    so that the vehicle does not gather speed out of a corner before it has turned (from each
-///    new segment until that limit first stops binding).
+///    new segment until that limit first stops binding); with `stop_decel_mps2` > 0 (a path
+///    whose end ends the mission), the end of the path is such a corner with nothing after it:
+///    the speed over the ground is at most √(2 a (d + `corner_radius_m`)), a = stop_decel_mps2,
+///    d the distance left along the path to the arrival circle (the step ends there, at the
+///    speed from which braking at a stops within the overshoot a corner allows), the current
+///    along the leg taken off, and the command brakes (GuidanceCommand::brake) while it binds.
 /// update() is noexcept and allocation-free.
 class PathFollower : public SystemTask {
  public:
@@ -56,6 +61,7 @@ class PathFollower : public SystemTask {
   static ParamSpec corner_radius_spec();
   static ParamSpec corner_turn_rate_spec();
   static ParamSpec corner_decel_spec();
+  static ParamSpec stop_decel_spec();
 
   /// The speed to command: the `speed_mps` parameter if set (> 0), else the path profile.
   double speed_ref(const PathProgress& p) const noexcept { return speed_override_ > 0.0 ? speed_override_ : p.speed_ref_mps; }
@@ -93,8 +99,10 @@ class PathFollower : public SystemTask {
   double corner_radius_m_ = 0.0;
   double corner_turn_rate_rps_ = 0.15;
   double corner_decel_mps2_ = 0.05;
-  /// The capture law's speed for `speed_mps` commanded (see the class comment).
-  double capture_speed(double speed_mps) const noexcept;
+  double stop_decel_mps2_ = 0.0;
+  /// The capture law's speed for `speed_mps` commanded (see the class comment); `stopping`
+  /// is set when the stop at the end of the path is what limits it.
+  double capture_speed(double speed_mps, bool& stopping) const noexcept;
   bool done_ = false;
   bool failed_ = false;
   /// The turn onto the active segment is not yet made (the exit speed limit applies).

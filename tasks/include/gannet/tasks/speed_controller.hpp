@@ -1,6 +1,8 @@
 #pragma once
 // Surge-speed controller of a differential-thrust craft (issue 4, "Controllers and allocation").
 
+#include <algorithm>
+
 #include "gannet/math/maneuvering_model.hpp"
 #include "gannet/math/signals.hpp"
 #include "gannet/tasks/guidance_signals.hpp"
@@ -39,6 +41,9 @@ class SpeedController final : public SystemTask {
   void set_command(const GuidanceCommand& cmd) noexcept { cmd_ = cmd; }
   const WrenchCommand& wrench() const noexcept { return out_; }
   bool saturated() const noexcept { return saturated_; }
+  /// How fast the speed reference may fall when the guidance brakes (GuidanceCommand::brake):
+  /// the fastest deceleration a braking profile can ask of this loop, m/s².
+  double brake_decel_mps2() const noexcept { return std::max(brake_decel_, max_accel_); }
   /// The slew-limited reference speed of the last update.
   double reference_mps() const noexcept { return u_ref_; }
   /// The hull's sustainable turn rate against speed (HeadingController::max_turn_rate_at);
