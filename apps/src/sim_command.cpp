@@ -40,6 +40,10 @@ struct SimArgs {
   bool realtime = false;
   double after_s = 0;  // keep simulating this long after the end, holding station
   double charge_pct = 100;  // battery state of charge at the start
+  bool start_now = false;   // post the start at the first cycle (no start gate)
+  double start_position_sigma_m = runtime::SimOptions{}.start_position_sigma_m;
+  double start_current_sigma_mps = runtime::SimOptions{}.start_current_sigma_mps;
+  double start_timeout_s = runtime::SimOptions{}.start_timeout_s;
   std::vector<std::string> gps_outages;  // FROM:TO, seconds of mission time
   std::vector<std::string> thruster_faults;  // T:PORT,STBD (fractions of force delivered)
   std::string db;
@@ -110,6 +114,7 @@ json report_json(const runtime::RunReport& r) {
           {"energy_used_wh", opt(r.energy_used_wh)},
           {"battery_soc_end", opt(r.battery_soc_end)},
           {"time_limited", r.time_limited},
+          {"start_wait_s", r.start_wait_s},
           {"cycles", r.cycles}};
 }
 
@@ -391,6 +396,10 @@ int run_sim(const SimArgs& a) {
   vo.sim.current_ned_mps = math::current_velocity_ned(cur_speed, math::deg_to_rad(cur_dir));
   vo.sim.after_s = a.after_s;
   vo.sim.battery_charge = a.charge_pct / 100.0;
+  vo.sim.start_now = a.start_now;
+  vo.sim.start_position_sigma_m = a.start_position_sigma_m;
+  vo.sim.start_current_sigma_mps = a.start_current_sigma_mps;
+  vo.sim.start_timeout_s = a.start_timeout_s;
   vo.sim.gps_outages = outages;
   vo.sim.thruster_faults = faults;
   // Served runs are watched: real time unless --speedup says otherwise.
@@ -557,10 +566,28 @@ void register_sim_command(CLI::App& app, int& exit_code) {
                   "Battery state of charge at the start, percent (the vehicle file's battery; default full)")
       ->check(CLI::Range(0.0, 100.0));
   sim->add_option("--gps-outage", a->gps_outages,
-                  "FROM:TO seconds of mission time without GPS fixes (repeatable), to rehearse the navigation supervisor");
+                  "FROM:TO seconds after the mission's start without GPS fixes (repeatable), to rehearse the navigation "
+                  "supervisor");
   sim->add_option("--thruster-fault", a->thruster_faults,
-                  "T:PORT,STBD: from T seconds of mission time each thruster delivers that fraction of its force "
+                  "T:PORT,STBD: from T seconds after the mission's start each thruster delivers that fraction of its force "
                   "(repeatable), to rehearse the actuator fault detector");
+  auto* start_now = sim->add_flag("--start-now", a->start_now,
+                                  "Start the mission at the first cycle, without waiting for navigation to be ready");
+  sim->add_option("--start-position-sigma", a->start_position_sigma_m,
+                  "Start gate: the mission starts once the position's 1 sigma is at most M metres")
+      ->check(CLI::Range(0.01, 100.0))
+      ->capture_default_str()
+      ->excludes(start_now);
+  sim->add_option("--start-current-sigma", a->start_current_sigma_mps,
+                  "Start gate: ... and, for a filter that estimates the current, the current's 1 sigma at most V m/s")
+      ->check(CLI::Range(0.001, 1.0))
+      ->capture_default_str()
+      ->excludes(start_now);
+  sim->add_option("--start-timeout", a->start_timeout_s,
+                  "Start gate: after S seconds of waiting the mission starts anyway, with an alarm nav.not_ready")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str()
+      ->excludes(start_now);
   sim->add_option("--svg", a->svg, "Draw plan, obstacles and true/estimated track (SVG)");
   sim->add_flag("--quiet", a->quiet, "No progress or summary");
   sim->add_option("--serve", a->serve.listen,

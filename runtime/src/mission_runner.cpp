@@ -171,6 +171,14 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
   }
   if (const auto diags = hold_.configure({{"radius_m", options_.hold_radius_m}}); !diags.empty())
     throw std::invalid_argument("hold radius: " + diags[0].to_string());
+  {
+    const auto in = [](double v, double lo, double hi) { return v >= lo && v <= hi; };  // NaN is out
+    if (!in(options_.start_position_sigma_m, 0.01, 100.0))
+      throw std::invalid_argument("start gate: position sigma must be in [0.01, 100] m");
+    if (!in(options_.start_current_sigma_mps, 0.001, 1.0))
+      throw std::invalid_argument("start gate: current sigma must be in [0.001, 1] m/s");
+    if (!in(options_.start_timeout_s, 0.0, 86400.0)) throw std::invalid_argument("start gate: timeout must be in [0, 86400] s");
+  }
   auto label = [&](std::string_view name) { return mission_.net.find_label(name); };
   ev_geofence_ = label("geofence.breach");
   ev_time_exceeded_ = label("mission.time_exceeded");
@@ -366,11 +374,11 @@ bool MissionRunner::target_truth(std::size_t step, math::Vec2& pos, math::Vec2& 
   if (live_ || step >= step_target_.size() || step_target_[step] < 0) return false;
   const PlanTargetSource& t = targets_[static_cast<std::size_t>(step_target_[step])];
   if (t.scripted) {
-    t.scripted->truth(t_s_, pos, vel);
+    t.scripted->truth(plan_t_s(), pos, vel);
     return true;
   }
   if (t.sim_contact < 0) return false;
-  sim_contacts_[static_cast<std::size_t>(t.sim_contact)].truth(t_s_, pos, vel);
+  sim_contacts_[static_cast<std::size_t>(t.sim_contact)].truth(plan_t_s(), pos, vel);
   return true;
 }
 
@@ -467,6 +475,8 @@ RunnerState MissionRunner::state(bool with_tasks) const {
   st.battery_low = battery_low_reported_;
   st.nav_degraded = nav_degraded_;
   st.actuator_fault = slots_[kFadingSlot].faults > 0 || actuator_fault_restored_;
+  st.start_pending = start_pending_;
+  st.start_wait_s = start_wait_s_;
   return st;
 }
 
@@ -488,8 +498,12 @@ void MissionRunner::restore(const RunnerState& st) {
   t_s_ = st.t_s;
   seq_ = st.last_seq;
   now_ = math::Time{} + dt_ * static_cast<math::Duration::rep>(st.cycles);
-  start_pending_ = false;  // the start of the first run is in the restored marking
-  while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first < t_s_)
+  // Started: the start of the first run is in the restored marking. Still waiting for
+  // navigation: the gate goes on waiting (the filters start again from the sensors), the wait
+  // counted from the run's first cycle.
+  start_pending_ = st.start_pending;
+  start_wait_s_ = st.start_wait_s;
+  while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first < plan_t_s())
     ++scripted_next_;
   drivers::VehicleInitialState init;
   init.pos_ned_m = st.pos_ned_m;
@@ -882,7 +896,12 @@ void MissionRunner::sense_and_estimate() {
   math::DopplerSample d;
   while (sensors_.pop_gps(now, g)) {
     // A scripted outage (SimOptions::gps_outages) loses the fixes measured inside it.
-    const double t = std::chrono::duration<double>(g.stamp.time_since_epoch()).count();
+    // On the plan's timeline (from the start): none while the start waits for navigation.
+    const double t = std::chrono::duration<double>(g.stamp.time_since_epoch()).count() - start_wait_s_;
+    if (gating()) {
+      ekf_.push(g), cf_.push(g);
+      continue;
+    }
     while (outage_next_ < options_.gps_outages.size() && options_.gps_outages[outage_next_].second <= t) ++outage_next_;
     if (outage_next_ < options_.gps_outages.size() && options_.gps_outages[outage_next_].first <= t) continue;
     ekf_.push(g), cf_.push(g);
@@ -902,6 +921,7 @@ void MissionRunner::sense_and_estimate() {
     nav_.pos_ned_m = cf.pos_ned_m;
     nav_.current_valid = cf.current_valid;
     nav_.current_ned_mps = cf.current_ned_mps;
+    nav_.current_sigma_mps = cf.current_sigma_mps;
   }
   track_contacts();
 }
@@ -914,8 +934,10 @@ void MissionRunner::push_contact(const tasks::ContactReport& report) {
 
 void MissionRunner::track_contacts() {
   tasks::ContactReport r;
+  // The plan's vessels move on its timeline: not seen before the start (the gate's wait), so
+  // that the tracker meets them as it would have without one.
   for (auto& c : sim_contacts_)
-    if (c.report(t_s_, now_, r)) contacts_.push(r);
+    if (!gating() && c.report(plan_t_s(), now_, r)) contacts_.push(r);
   for (const auto& e : external_contacts_) contacts_.push(e);
   external_contacts_.clear();
   TaskSlot& slot = slots_[kContactsSlot];
@@ -1027,12 +1049,12 @@ void MissionRunner::supervise() {
     if (outside && !was_outside_) ++breaches_;
     was_outside_ = outside;
   }
-  if (plan_.limits.max_duration_s && !time_reported_ && t_s_ > *plan_.limits.max_duration_s) {
+  if (plan_.limits.max_duration_s && !time_reported_ && plan_t_s() > *plan_.limits.max_duration_s) {
     time_reported_ = true;
     if (ev_time_exceeded_) pending_.push_back(*ev_time_exceeded_);
   }
   supervise_battery();
-  supervise_navigation();
+  if (!gating()) supervise_navigation();  // while the start waits, the gate judges navigation
 }
 
 void MissionRunner::log_driver_health() {
@@ -1144,7 +1166,7 @@ void MissionRunner::guide() {
   }
   const math::Vec2 truth = position();
   for (auto& target : targets_)
-    if (target.scripted) target.scripted->set_time(t_s_, truth);
+    if (target.scripted) target.scripted->set_time(plan_t_s(), truth);
   if (!paused)
     for (std::size_t i = 0; i < behaviours_.size(); ++i) {
       if (!behaviours_[i]) continue;
@@ -1287,7 +1309,7 @@ void MissionRunner::avoid(std::size_t step) {
     for (std::size_t k = 0; k < obstacles_.size(); ++k) {
       const missions::PlanObstacle& ob = plan_.obstacles[k];
       obstacles_[k].vel_ned_mps = {ob.vel_north_mps, ob.vel_east_mps};
-      obstacles_[k].centre_ned_m = math::Vec2(ob.center.ned.north_m, ob.center.ned.east_m) + t_s_ * obstacles_[k].vel_ned_mps;
+      obstacles_[k].centre_ned_m = math::Vec2(ob.center.ned.north_m, ob.center.ned.east_m) + plan_t_s() * obstacles_[k].vel_ned_mps;
     }
     std::array<math::Vec2, tasks::ObstacleAvoidance::kMaxPathPoints> ahead;
     std::size_t n = 0;
@@ -1312,8 +1334,9 @@ void MissionRunner::avoid(std::size_t step) {
 void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
   const bool paused = !finished_ && executor_->tokens(mission_.places.paused) > 0;
   tasks::GuidanceCommand g = demand;
-  if (paused || (finished_ && !released_)) {
-    // Keep station where the pause began or the mission ended: the StationKeeping task.
+  if (paused || (finished_ && !released_) || (waiting_for_nav_ && nav_.valid)) {
+    // Keep station where the pause began, the mission ended or the start waits for navigation
+    // (from its first valid estimate): the StationKeeping task.
     if (!hold_point_) {
       hold_point_ = est_position();
       hold_anchored_ = false;
@@ -1355,7 +1378,7 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
       hold_point_.reset();
       hold_.stop(now_);
     }
-    if (released_) {
+    if (released_ || waiting_for_nav_) {  // nothing to hold on before a first estimate
       g = {};
       g.mode = tasks::GuidanceCommand::Mode::Stop;
     }
@@ -1383,7 +1406,7 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
     if (!live_) sim_.step(applied, dt_);
   } else {
     if (battery_empty_reported_) applied.port_n = applied.stbd_n = 0.0;  // a flat battery drives nothing
-    while (fault_next_ < options_.thruster_faults.size() && options_.thruster_faults[fault_next_].t_s <= t_s_) {
+    while (!gating() && fault_next_ < options_.thruster_faults.size() && options_.thruster_faults[fault_next_].t_s <= plan_t_s()) {
       const auto& f = options_.thruster_faults[fault_next_++];
       sim_.set_thruster_effectiveness(f.port, f.stbd);
     }
@@ -1439,6 +1462,7 @@ void MissionRunner::account() {
   snap_.cmd_port_n = command_.port_n;
   snap_.cmd_stbd_n = command_.stbd_n;
   snap_.holding = holding();
+  snap_.waiting_for_navigation = waiting_for_nav_;
   snap_.cruising = cruising_;
   if (battery_.present()) {
     constexpr double kWh = math::kJoulesPerWattHour;
@@ -1449,14 +1473,15 @@ void MissionRunner::account() {
     snap_.battery_endurance_s = endurance >= 0 ? endurance : std::numeric_limits<double>::quiet_NaN();
   }
   if (finished_) return;
-  track_length_ += (pos - last_pos_).norm();
+  if (!waiting_for_nav_) track_length_ += (pos - last_pos_).norm();  // the mission's (its progress)
   last_pos_ = pos;
   if (nav_.valid && !live_) {
     nav_sum2_ += (nav_.pos_ned_m - pos).squaredNorm();
     ++nav_n_;
   }
   for (const auto& ob : plan_.obstacles) {
-    const math::Vec2 c(ob.center.ned.north_m + ob.vel_north_mps * t_s_, ob.center.ned.east_m + ob.vel_east_mps * t_s_);
+    const double t = plan_t_s();
+    const math::Vec2 c(ob.center.ned.north_m + ob.vel_north_mps * t, ob.center.ned.east_m + ob.vel_east_mps * t);
     const double d = (pos - c).norm() - ob.radius_m;
     min_obstacle_ = std::min(min_obstacle_.value_or(1e18), d);
   }
@@ -1464,7 +1489,7 @@ void MissionRunner::account() {
   for (std::size_t k = 0; k < sim_contacts_.size(); ++k) {
     if (sim_contacts_[k].id() == closing) continue;  // the vessel a step docks with or intercepts
     math::Vec2 cp, cv;
-    sim_contacts_[k].truth(t_s_, cp, cv);
+    sim_contacts_[k].truth(plan_t_s(), cp, cv);
     const double d = (pos - cp).norm() - 0.5 * sim_contacts_[k].plan().length_m;
     if (d < contact_min_[k].first) contact_min_[k] = {d, t_s_};
     min_contact_ = std::min(min_contact_.value_or(1e18), d);
@@ -1490,7 +1515,8 @@ void MissionRunner::account() {
   }
   const double p = std::clamp(track_length_ / planned_length_m_, 0.0, 0.99);
   snap_.progress = p;
-  snap_.eta_s = p > 0.05 ? t_s_ * (1 - p) / p : std::max(0.0, planned_duration_s_ - t_s_);
+  const double elapsed = plan_t_s();
+  snap_.eta_s = p > 0.05 ? elapsed * (1 - p) / p : std::max(0.0, planned_duration_s_ - elapsed);
 }
 
 void MissionRunner::end_run(bool time_limited) {
@@ -1524,6 +1550,53 @@ void MissionRunner::end_run(bool time_limited) {
   }
 }
 
+bool MissionRunner::start_gate() {
+  if (options_.start_now) return true;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double pos = nav_.valid ? nav_.pos_sigma_m.maxCoeff() : kInf;
+  // Infinite for a filter without current states: the position alone is gated.
+  const double cur = nav_.valid ? nav_.current_sigma_mps.maxCoeff() : kInf;
+  const bool source_ok = !options_.io || options_.io->position_source_ok();
+  const bool ready = nav_.valid && source_ok && pos <= options_.start_position_sigma_m &&
+                     (!std::isfinite(cur) || cur <= options_.start_current_sigma_mps);
+  const double waited = t_s_;  // from the run's first cycle (after a restore, counted on)
+  const auto sigmas = [&](DetailWriter& d) {  // nlohmann::json's order: by key
+    if (std::isfinite(cur)) d.field("current_sigma_mps", std::round(cur * 1000.0) / 1000.0);
+    else d.null_field("current_sigma_mps");
+    if (std::isfinite(pos)) d.field("position_sigma_m", std::round(pos * 100.0) / 100.0);
+    else d.null_field("position_sigma_m");
+  };
+  if (ready) {
+    DetailWriter d(append("note", "nav.ready").detail);
+    sigmas(d);
+    d.field("waited_s", std::round(waited * 100.0) / 100.0);
+    d.finish();
+    waiting_for_nav_ = false;
+    return true;
+  }
+  if (waited >= options_.start_timeout_s) {
+    // The policy: start anyway (an operator who started it is there to abort), loudly.
+    DetailWriter d(append("alarm", "nav.not_ready").detail);
+    sigmas(d);
+    d.field("position_source_ok", source_ok);
+    d.field("reason", "navigation not ready at the start gate's timeout: the mission starts anyway");
+    d.field("valid", nav_.valid);
+    d.field("waited_s", std::round(waited * 100.0) / 100.0);
+    d.finish();
+    waiting_for_nav_ = false;
+    return true;
+  }
+  if (!waiting_for_nav_) {
+    waiting_for_nav_ = true;
+    DetailWriter d(append("note", "nav.waiting").detail);
+    d.field("current_sigma_max_mps", options_.start_current_sigma_mps);
+    d.field("position_sigma_max_m", options_.start_position_sigma_m);
+    d.field("timeout_s", options_.start_timeout_s);
+    d.finish();
+  }
+  return false;
+}
+
 bool MissionRunner::cycle() {
   if (finished_) return false;
   sense_and_estimate();
@@ -1533,11 +1606,13 @@ bool MissionRunner::cycle() {
   pending_.clear();
   for (const auto& e : io_events_) post_now(e);
   io_events_.clear();
-  if (start_pending_) {
+  if (start_pending_ && start_gate()) {
     start_pending_ = false;
+    start_wait_s_ = t_s_;
     post_now(missions::kEventStart, options_.started_by);
   }
-  while (scripted_next_ < options_.scripted_events.size() && options_.scripted_events[scripted_next_].first <= t_s_)
+  while (!start_pending_ && scripted_next_ < options_.scripted_events.size() &&
+         options_.scripted_events[scripted_next_].first <= plan_t_s())
     post_now(options_.scripted_events[scripted_next_++].second, "script");
   while (!posted_.empty()) {
     RecordedInput& in = posted_.front();
@@ -1558,7 +1633,7 @@ bool MissionRunner::cycle() {
     end_run(false);
     return false;
   }
-  if (t_s_ >= time_limit_s_) {
+  if (plan_t_s() >= time_limit_s_) {
     // Never cut a step short of its own timeout: it ends the step, and the net decides.
     bool waiting = false;
     for (std::size_t i = 0; i < behaviours_.size() && options_.time_limit_s <= 0; ++i)
@@ -1676,6 +1751,7 @@ RunReport MissionRunner::report() const {
     r.battery_soc_end = battery_.state_of_charge();
   }
   r.time_limited = time_limited_;
+  r.start_wait_s = start_pending_ ? t_s_ : start_wait_s_;
   r.cycles = cycles_;
   return r;
 }

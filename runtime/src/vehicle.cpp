@@ -339,6 +339,7 @@ struct Vehicle::Impl {
                 {"battery", {{"used_j", st.energy_used_j}, {"low", st.battery_low}}},
                 {"nav_degraded", st.nav_degraded},
                 {"actuator_fault", st.actuator_fault},
+                {"start", {{"pending", st.start_pending}, {"wait_s", st.start_wait_s}}},
                 {"truth", {{"n", s.true_pos.x()}, {"e", s.true_pos.y()}, {"heading_rad", s.true_heading_rad}}}};
     // Only when there are any: a checkpoint from before API contacts were recorded still
     // compares equal to its replay.
@@ -381,6 +382,10 @@ struct Vehicle::Impl {
     }
     st.nav_degraded = j.value("nav_degraded", false);
     st.actuator_fault = j.value("actuator_fault", false);  // checkpoints before the actuator monitor have none
+    if (j.contains("start")) {  // checkpoints before the start gate: started at the first cycle
+      st.start_pending = j.at("start").at("pending").get<bool>();
+      st.start_wait_s = j.at("start").at("wait_s").get<double>();
+    }
     // Checkpoints before the tasks' states were kept have none: the tasks start afresh. An
     // entry that does not parse is handed on as a version no task has, so the runner logs it
     // and that task starts afresh; the rest are restored.
@@ -693,6 +698,12 @@ struct Vehicle::Impl {
         sim.gps_outages.clear();
         for (const auto& o : cfg["gps_outages"]) sim.gps_outages.emplace_back(o[0].get<double>(), o[1].get<double>());
       }
+      // The start gate the run was started with; runs logged before it existed started at once.
+      const json gate = cfg.value("start_gate", json{{"start_now", true}});
+      sim.start_now = gate.value("start_now", true);
+      sim.start_position_sigma_m = gate.value("position_sigma_m", sim.start_position_sigma_m);
+      sim.start_current_sigma_mps = gate.value("current_sigma_mps", sim.start_current_sigma_mps);
+      sim.start_timeout_s = gate.value("timeout_s", sim.start_timeout_s);
       if (cfg.contains("thruster_faults")) {
         sim.thruster_faults.clear();
         for (const auto& f : cfg["thruster_faults"])
@@ -992,6 +1003,10 @@ CommandResult Vehicle::start(const std::string& plan_id, std::vector<std::pair<d
                          {"gps_outages", outages},
                          {"thruster_faults", faults},
                          {"battery_charge", sim.battery_charge},
+                         {"start_gate", {{"start_now", sim.start_now},
+                                         {"position_sigma_m", sim.start_position_sigma_m},
+                                         {"current_sigma_mps", sim.start_current_sigma_mps},
+                                         {"timeout_s", sim.start_timeout_s}}},
                          {"speedup", I.opt.speedup}}
                         .dump();
   std::lock_guard lock(I.mu);  // held across begin_run so that two starts cannot both pass

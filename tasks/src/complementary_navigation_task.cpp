@@ -149,7 +149,8 @@ void ComplementaryNavigationTask::on_advance(math::Time now) noexcept {
   }
   if (have_doppler_) nav_.vel_water_body_mps = doppler_.vel_water_body_mps;
   nav_.current_ned_mps = cf_->current();
-  nav_.current_valid = std::sqrt(std::max(p(2, 2), p(3, 3))) < 0.1;
+  nav_.current_sigma_mps = {std::sqrt(p(2, 2)), std::sqrt(p(3, 3))};
+  nav_.current_valid = nav_.current_sigma_mps.maxCoeff() < 0.1;
   nav_.pos_sigma_m = {std::sqrt(p(0, 0)), std::sqrt(p(1, 1))};
 
   const math::Duration stale = math::from_seconds(4.0 * config_.doppler_period_s);

@@ -1,6 +1,7 @@
 #include "gannet/tasks/ekf_navigation_task.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "gannet/math/angles.hpp"
 #include "gannet/math/frames.hpp"
@@ -204,6 +205,9 @@ void EkfNavigationTask::on_advance(math::Time now) noexcept {
   publish_position(x.head<2>());
   nav_.pos_sigma_m = {std::sqrt(p(0, 0)), std::sqrt(p(1, 1))};
   nav_.heading_sigma_rad = std::sqrt(p(2, 2));
+  nav_.current_sigma_mps = nav_.current_valid
+                               ? math::Vec2{std::sqrt(p(NavEkf::kCurN, NavEkf::kCurN)), std::sqrt(p(NavEkf::kCurE, NavEkf::kCurE))}
+                               : math::Vec2::Constant(std::numeric_limits<double>::infinity());
   if (consecutive_rejections_ > 0) return;  // stays Degraded "ekf.gps_rejected"
   if (nav_.pos_sigma_m.maxCoeff() > max_position_sigma_m_) {
     set_health(HealthLevel::Degraded, "ekf.position_uncertain", now);

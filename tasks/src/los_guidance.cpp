@@ -31,6 +31,9 @@ const ParamSchema& LosGuidance::static_schema() {
        "not the heading, is the line of sight; the integral keeps only what is left"},
       {"current_crab_limit_rad", ParamType::Real, "rad", 0.6, 0.0, 1.5,
        "largest crab angle the current feedforward asks for"},
+      {"seed_integral_sigma_mps", ParamType::Real, "m/s", 0.05, 0.0, 1.0,
+       "at the step's start, if the estimated current's 1 sigma is at most this, the integral starts at the crab "
+       "angle the current across the path needs at the commanded speed instead of zero; 0 = off"},
   };
   return schema;
 }
@@ -45,12 +48,14 @@ void LosGuidance::configure_law(const ParamSet& p) {
   curvature_ff_ = param_bool(p, "curvature_feedforward", curvature_ff_);
   current_ff_ = param_bool(p, "current_feedforward", current_ff_);
   crab_limit_rad_ = param_real(p, "current_crab_limit_rad", crab_limit_rad_);
+  seed_sigma_mps_ = param_real(p, "seed_integral_sigma_mps", seed_sigma_mps_);
 }
 
 void LosGuidance::start_law(math::Time) noexcept {
   integral_ned_.setZero();
   integral_offset_ = 0.0;
   xt_valid_ = false;
+  seed_pending_ = seed_sigma_mps_ > 0.0;
 }
 
 GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress& p, double dt_s) noexcept {
@@ -74,6 +79,18 @@ GuidanceCommand LosGuidance::guide(const math::NavState& nav, const PathProgress
   // bandwidth, gives 8 s (8 m at 1 m/s, the former fixed Δ; 12 m at 1.5 m/s). The commanded
   // speed (the path's, before the capture law), not the measured one: no sensor noise in Δ.
   const double delta = std::max(lookahead_m_, speed_ref(p) * lookahead_time_s_);
+  if (seed_pending_) {
+    // Once, at the step's first guidance: with the current known (the start gate waits for
+    // it), the integral starts where it would settle on a straight line, σ y = Δ tan(crab),
+    // crab = asin(c⊥ / U), instead of learning it from the cross-track the current makes.
+    seed_pending_ = false;
+    if (sigma_ > 0.0 && nav.current_valid && nav.current_sigma_mps.maxCoeff() <= seed_sigma_mps_ && speed_ref(p) > 0.05) {
+      const double across = nav.current_ned_mps.dot(normal);
+      const double crab = std::clamp(std::asin(std::clamp(across / speed_ref(p), -1.0, 1.0)), -crab_limit_rad_, crab_limit_rad_);
+      const double bound = limit_m_ / sigma_;
+      integral_ned_ = std::clamp(delta * std::tan(crab) / sigma_, -bound, bound) * normal;
+    }
+  }
   double y_int = normal.dot(integral_ned_);
   double e_eff = e + sigma_ * y_int;
   if (sigma_ > 0.0 && dt_s > 0.0 && std::abs(e) <= freeze_m_) {
@@ -120,6 +137,7 @@ void LosGuidance::load_law(StateReader& in) noexcept {
   if (in.result() != RestoreResult::Ok) return;
   integral_ned_ = integral;
   integral_offset_ = offset;
+  seed_pending_ = false;  // the restored integral has already been learnt
 }
 
 }  // namespace gannet::tasks

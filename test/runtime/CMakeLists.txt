@@ -10,3 +10,4 @@ gannet_add_test(colregs_scenario_test SOURCES colregs_scenario_test.cpp DEPS gan
 gannet_add_test(contact_target_test SOURCES contact_target_test.cpp DEPS gannet::runtime nlohmann_json::nlohmann_json LABELS scenario TIMEOUT 300)
 gannet_add_test(actuator_monitor_sweep_test SOURCES actuator_monitor_sweep_test.cpp DEPS gannet::runtime nlohmann_json::nlohmann_json LABELS scenario TIMEOUT 600 COST 30)
 gannet_add_test(driver_health_test SOURCES driver_health_test.cpp DEPS gannet::runtime nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
+gannet_add_test(start_gate_test SOURCES start_gate_test.cpp DEPS gannet::runtime gannet::web nlohmann_json::nlohmann_json LABELS scenario TIMEOUT 300)

@@ -64,6 +64,7 @@ Quality run_survey(const std::string& vehicle, std::uint64_t seed, double curren
   l.vehicle = with_default_navigation(vehicle);
   SimOptions o = options_for(l, seed);
   o.current_ned_mps = math::current_velocity_ned(current_mps, 0.0);  // across the east-west transects
+  o.start_now = std::getenv("GANNET_START_NOW") != nullptr;  // the start before the gate, for A/B
   MissionRunner runner(*l.check.mission, l.vehicle, o);
   Quality q;
   double sum = 0, sum2 = 0;
@@ -122,7 +123,7 @@ void print(const std::string& vehicle, std::uint64_t seed, const Quality& q) {
             << r.cross_track_max_m << " m, nav RMS " << r.nav_error_rms_m << " m, cruise diff-thrust std "
             << q.cruise_diff_std_n << " N, reversals " << q.cruise_reversals << " (" << q.cruise_samples
             << " samples), report: diff std " << r.thrust_diff_std_n << " N, reversals " << r.thrust_reversals
-            << ", rate RMS " << r.thrust_rate_rms_nps << " N/s, t " << r.sim_time_s << " s\n";
+            << ", rate RMS " << r.thrust_rate_rms_nps << " N/s, t " << r.sim_time_s << " s, start wait " << r.start_wait_s << " s\n";
 }
 
 TEST(NavQuality, HarbourSurveyMorvaridSeedOne) {
@@ -191,6 +192,7 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
   const char* seed = std::getenv("GANNET_SEED");
   SimOptions o = options_for(l, seed ? std::strtoull(seed, nullptr, 10) : 1);
   o.current_ned_mps = math::current_velocity_ned(0.2, 0.0);
+  o.start_now = std::getenv("GANNET_START_NOW") != nullptr;
   MissionRunner runner(*l.check.mission, l.vehicle, o);
   DemandStats survey, home;
   double last_t = -1, last_cmd = 0, last_nav = 0, max_xt = 0, max_xt_t = 0;
@@ -248,7 +250,8 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
   std::cout << "[ measured ] " << (vehicle ? vehicle : "morvarid") << " seed " << o.seed << " ilos {"
             << (ilos ? ilos : "") << "}: report diff std " << r.thrust_diff_std_n << " N, reversals "
             << r.thrust_reversals << ", survey xt RMS " << r.survey_cross_track_rms_m << " m, max "
-            << r.cross_track_max_m << " m (at " << max_xt_t << " s, step " << max_xt_step << ")\n";
+            << r.cross_track_max_m << " m (at " << max_xt_t << " s, step " << max_xt_step << "), start waited "
+            << r.start_wait_s << " s\n";
   // GANNET_DUMP_AT=<s> centres the dump there instead of at the largest cross-track.
   const char* dump_at = std::getenv("GANNET_DUMP_AT");
   const double centre = dump_at ? std::strtod(dump_at, nullptr) : max_xt_t;
@@ -289,6 +292,7 @@ TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
       l.vehicle = with_default_navigation(vehicle);
       SimOptions o = options_for(l, seed);
       o.current_ned_mps = math::current_velocity_ned(0.3, 90.0 * static_cast<double>(seed % 4) + 20.0);
+      o.start_now = std::getenv("GANNET_START_NOW") != nullptr;
       MissionRunner runner(*l.check.mission, l.vehicle, o);
       std::uint64_t n = 0, inside = 0, n_late = 0, inside_late = 0;
       double max_m = 0, t0 = -1;

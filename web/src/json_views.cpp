@@ -200,6 +200,7 @@ json status_json(const runtime::VehicleStatus& s) {
               {"last_seq", s.last_seq},
               {"paused", l.paused},
               {"holding", l.holding},
+              {"waiting_for_navigation", l.waiting_for_navigation},
               {"link_lost", s.link_lost},
               {"position", {{"n", num(l.est_pos.x())}, {"e", num(l.est_pos.y())}}},
               {"heading_deg", num(heading_deg(l.est_heading_rad))},

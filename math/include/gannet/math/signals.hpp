@@ -68,6 +68,9 @@ struct NavState {
   Vec2 vel_ned_mps = Vec2::Zero();          ///< over the ground
   bool current_valid = false;
   Vec2 current_ned_mps = Vec2::Zero();
+  /// 1 σ of current_ned_mps, N and E, from the filter's covariance; ∞ when the filter does not
+  /// estimate the current.
+  Vec2 current_sigma_mps = Vec2::Constant(std::numeric_limits<double>::infinity());
   Vec2 pos_sigma_m = Vec2::Constant(std::numeric_limits<double>::infinity());  ///< 1 σ, N and E
   double heading_sigma_rad = std::numeric_limits<double>::infinity();
 };

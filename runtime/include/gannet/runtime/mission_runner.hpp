@@ -96,6 +96,20 @@ struct SimOptions {
     double t_s = 0, port = 1, stbd = 1;
   };
   std::vector<ThrusterFault> thruster_faults;
+  /// The start gate (docs/runtime.md, "A start that waits for navigation"), as a vehicle's INS
+  /// alignment: the mission's start event is posted once the navigation solution is valid, its
+  /// position's 1 σ (the larger of N and E) is at most start_position_sigma_m and, for a filter
+  /// that estimates the current, the current's 1 σ at most start_current_sigma_mps; until then
+  /// the vehicle keeps station where it is (the hold of a pause). After start_timeout_s of
+  /// waiting the mission starts anyway, with an `alarm` "nav.not_ready". The plan's timeline
+  /// (scripted events, GPS outages, thruster faults, the simulated contacts, targets and moving
+  /// obstacles, max_duration_s, the time limit) counts from the start; the log's times from the
+  /// runner's first cycle. start_now: post the start at the first cycle, as before the gate
+  /// (gannet sim --start-now).
+  bool start_now = false;
+  double start_position_sigma_m = 1.0;     ///< [0.01, 100] m
+  double start_current_sigma_mps = 0.05;   ///< [0.001, 1] m/s
+  double start_timeout_s = 120.0;          ///< [0, 86400] s
 };
 
 /// A step's state, for status and report.
@@ -198,6 +212,9 @@ struct RunReport {
   std::optional<double> battery_soc_end;
   /// The run was stopped by the simulator's time limit (a `mission.time_limit` log entry says why).
   bool time_limited = false;
+  /// The log time at which the mission's start was posted: how long the start gate waited for
+  /// navigation (SimOptions::start_now: 0).
+  double start_wait_s = 0;
   std::uint64_t cycles = 0;
 };
 
@@ -242,6 +259,9 @@ struct LoopSnapshot {
   double step_eta_s = -1;    ///< estimated time left of the current step; < 0 unknown
   bool paused = false;
   bool holding = false;      ///< keeping station after the mission's end (until released)
+  /// The mission is started but its start waits for navigation (SimOptions::start_now), keeping
+  /// station meanwhile.
+  bool waiting_for_navigation = false;
   int dock_stage = 0;        ///< the current dock step's stage (1 approach .. 4 docked); 0 when not docking
   /// The battery (supervisor.battery): state of charge 0..1, energy left, what the way home
   /// needs now plus the reserve, endurance at the last minute's mean power. NaN without a
@@ -276,6 +296,10 @@ struct RunnerState {
   bool battery_low = false;  ///< the battery supervisor has fired (latched)
   bool nav_degraded = false;  ///< the navigation supervisor has fired and not yet recovered
   bool actuator_fault = false;  ///< the actuator monitor has raised actuators.fault (latched)
+  /// The start gate: the start not yet posted (it waits for navigation), or the log time at which
+  /// it was. A checkpoint taken while waiting restores to waiting, the wait counted on.
+  bool start_pending = false;
+  double start_wait_s = 0;
   /// The system tasks' states (SystemTask::snapshot), with state(true) only: the loop's by task
   /// name ("nav.ekf", "control.heading", ...), a running step's as "<step id>/<task name>", and
   /// the runner's own as kRunnerStateName (the report's accumulators, the supervisors' latches,
@@ -551,8 +575,19 @@ class MissionRunner final : public engine::ExecutorHost, public engine::Executor
   std::vector<double> step_clock_s_;                        ///< running time of each step (frozen while paused)
   /// After a restore: behaviours to re-create (with their path segment) once navigation is valid.
   std::vector<std::pair<std::size_t, std::optional<std::size_t>>> restart_;
-  /// The start (from options_.started_by) is to be posted at the next cycle.
+  /// The start (from options_.started_by) is to be posted at the next cycle, or once
+  /// navigation is ready (start_gate()).
   bool start_pending_ = false;
+  /// The start gate (SimOptions::start_now): true while the start waits for navigation; the
+  /// log time of the start once posted.
+  bool waiting_for_nav_ = false;
+  double start_wait_s_ = 0;
+  /// True when the start may be posted this cycle; logs nav.waiting, nav.ready, nav.not_ready.
+  bool start_gate();
+  /// The start waits for navigation (start_pending_ and not SimOptions::start_now).
+  [[nodiscard]] bool gating() const noexcept { return start_pending_ && !options_.start_now; }
+  /// The plan's timeline: seconds since the mission's start (0 until it is posted).
+  [[nodiscard]] double plan_t_s() const noexcept { return start_pending_ ? 0.0 : t_s_ - start_wait_s_; }
   std::deque<RecordedInput> posted_;         ///< post()ed events for the next cycle (cycle unset)
   std::vector<RecordedInput> inputs_;
   std::vector<RecordedContact> contact_inputs_;

@@ -21,6 +21,9 @@ namespace gannet::tasks {
 /// taken as the course over the ground, and the heading commanded is that course less the
 /// crab angle asin(c⊥ / U) the estimated current needs at the commanded speed U (bounded by
 /// `current_crab_limit_rad`); the integral then removes only what that leaves.
+/// Seeded integral (`seed_integral_sigma_mps` > 0): at the step's first guidance, if the
+/// current's 1 σ is at most that, y_int starts at Δ tan(asin(c⊥ / U)) / σ, where it settles on
+/// a straight line in that current, instead of zero.
 ///
 /// Δ = max(lookahead_m, U · lookahead_time_s), U the commanded speed: the path loop's time
 /// constant Δ / U stays the same at every speed (8 s: damped behind the heading loop's
@@ -57,6 +60,8 @@ class LosGuidance final : public PathFollower {
   bool curvature_ff_ = true;
   bool current_ff_ = false;
   double crab_limit_rad_ = 0.6;
+  double seed_sigma_mps_ = 0.05;
+  bool seed_pending_ = false;
   math::Vec2 integral_ned_ = math::Vec2::Zero();
   double integral_offset_ = 0.0;
 };
