@@ -36,6 +36,10 @@ constexpr double kRestSpeed_mps = 0.25;
 /// (the capture of the leg is a manoeuvre), at this surge speed and above.
 constexpr double kCaptureTime_s = 30.0;
 constexpr double kCruiseSpeed_mps = 0.8;
+/// While the start waits for navigation, the hold stems the estimated current only once its
+/// σ is below this (the complementary filter's validity): an estimate still converging from
+/// 0 ± 0.5 m/s would turn the bow after it, in still water too.
+constexpr double kTrustedCurrentSigma_mps = 0.1;
 
 /// A printf-formatted detail (bounded formats: they fit the entry).
 [[gnu::format(printf, 2, 3)]] void print_detail(LogEntry& e, const char* format, ...) noexcept {
@@ -1345,6 +1349,12 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
       hold_.start(now_);
       slots_[6].next = now_;
     }
+    if (waiting_for_nav_ && !(nav_.pos_sigma_m.maxCoeff() <= options_.start_position_sigma_m)) {
+      // The start waits: until the position is known, the station is where the estimate says
+      // the vehicle is (it would otherwise drive to where the first fix put it).
+      hold_point_ = est_position();
+      hold_.set_point(*hold_point_);
+    }
     // The vehicle brakes from its speed first (below); the station is where the pause or the
     // end found it, unless braking carried it out of the watch circle: then where it came to
     // rest, rather than turn back to a point it ran past.
@@ -1359,7 +1369,9 @@ void MissionRunner::control_actuate(const tasks::GuidanceCommand& demand) {
       }
     }
     run_task(slots_[6], [&] {
-      hold_.set_nav(nav_);
+      math::NavState n = nav_;
+      if (waiting_for_nav_ && !(n.current_sigma_mps.maxCoeff() <= kTrustedCurrentSigma_mps)) n.current_valid = false;
+      hold_.set_nav(n);
       hold_.update(now_, slots_[6].period);
     });
     g = hold_.command();

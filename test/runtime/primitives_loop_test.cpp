@@ -474,7 +474,7 @@ TEST(TimeLimit, NeverCutsAStepShortOfItsTimeoutAndSaysWhy) {
   const RunReport lr = limited.run();
   EXPECT_EQ(lr.outcome, "failed");
   EXPECT_TRUE(lr.time_limited);
-  EXPECT_NEAR(lr.sim_time_s, 100.0, 0.05);
+  EXPECT_NEAR(lr.sim_time_s - lr.start_wait_s, 100.0, 0.05);  // the limit counts from the start (the gate's wait)
   const LogEntry& last = limited.log().back();
   EXPECT_EQ(last.kind, "alarm");
   EXPECT_EQ(last.name, "mission.time_limit");

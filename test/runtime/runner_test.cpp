@@ -188,8 +188,12 @@ TEST(MissionRunner, PausedRunHoldsPositionAndResumes) {
   math::Vec2 at = math::Vec2::Zero();
   double max_drift = 0;
   std::string step_at_pause;
+  double start_s = -1;  // scripted events count from the start, which waits for navigation
   while (runner.cycle()) {
-    const double t = runner.time_s();
+    if (start_s < 0)
+      for (const auto& e : runner.log())
+        if (e.kind == "event" && e.name == "start") start_s = e.t_s;
+    const double t = runner.time_s() - std::max(0.0, start_s);
     // Where the operator paused it, and how far it wanders during the 10 minutes of pause.
     if (t >= 600 && t < 600.03) at = runner.snapshot().true_pos, step_at_pause = runner.snapshot().step;
     if (t >= 600.1 && t < 1200) {

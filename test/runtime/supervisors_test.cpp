@@ -317,8 +317,10 @@ TEST(ActuatorSupervisor, AThrusterLosingSixtyPercentAbortsHome) {
   const LogEntry* alarm = find(runner.log(), "alarm", "fkf.actuator_fault");
   ASSERT_NE(alarm, nullptr);
   std::printf("port thruster at 40 %% from 300 s: actuators.fault at t = %.2f s, %s\n", alarm->t_s, alarm->detail.c_str());
-  EXPECT_GT(alarm->t_s, 300.0);
-  EXPECT_LT(alarm->t_s, 312.0);  // measured 306.1 s
+  // The fault's 300 s count from the start, which waited for navigation (r.start_wait_s); the
+  // log's times from the first cycle.
+  EXPECT_GT(alarm->t_s - r.start_wait_s, 300.0);
+  EXPECT_LT(alarm->t_s - r.start_wait_s, 312.0);  // measured 306.1 s (305.5 s after the gate)
   const json detail = json::parse(alarm->detail);
   EXPECT_EQ(detail["task"], "nav.fading_kf");
   EXPECT_EQ(detail["event"], "actuators.fault");
