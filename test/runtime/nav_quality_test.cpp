@@ -137,7 +137,7 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // run: completion and the issue's navigation target (error RMS ≤ 0.5 m). Thrust: the issue's
   // targets (report differential std ≤ 15 N, no reversal while cruising) are met and asserted.
   // Track: the mission's target (≤ 0.5 m) is met and asserted; the transects' (≤ 0.3 m) and the
-  // max's (≤ 3 m) are NOT MET (docs/validation.md, "Navigation and control quality"): their bounds
+  // max's (≤ 3 m) are NOT MET, with the start gate as without it (docs/validation.md, "Navigation and control quality"): their bounds
   // below are the measured worst with a small margin, so that a regression fails; they are not the
   // issue's targets.
   struct Worst {
@@ -164,6 +164,8 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
       mean_survey += r.survey_cross_track_rms_m / 20, mean_mission += r.cross_track_rms_m / 20;
       mean_diff += q.cruise_diff_std_n / 20, mean_report_diff += r.thrust_diff_std_n / 20;
       EXPECT_LE(r.nav_error_rms_m, 0.5) << vehicle << " seed " << seed;
+      // Navigation ready well before the gate's timeout (measured 17.6–18.1 s): no alarm start.
+      EXPECT_LT(r.start_wait_s, 40.0) << vehicle << " seed " << seed;
     }
     std::cout << "[ measured ] " << vehicle << ", 20 seeds (mean / worst): survey xt RMS " << mean_survey << " / "
               << w.survey << " m, mission xt RMS " << mean_mission << " / " << w.mission << " m, max xt " << w.max
@@ -173,10 +175,11 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.50) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.445 / 0.476 / 0.411 m
-    EXPECT_LE(w.mission, 0.5) << vehicle;   // the issue's target: measured worst 0.451 / 0.492 / 0.430 m
-    EXPECT_LE(w.max, 4.5) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.30 / 3.82 m (the first 15 s from rest)
-    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the issue's target: measured worst 8.6 / 3.3 / 0.46 N
+    // With the start gate (docs/validation.md, "Track: a start that waits for navigation"):
+    EXPECT_LE(w.survey, 0.42) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.383 / 0.385 / 0.322 m (0.445 / 0.476 / 0.411 before the gate)
+    EXPECT_LE(w.mission, 0.5) << vehicle;   // the issue's target: measured worst 0.401 / 0.432 / 0.369 m
+    EXPECT_LE(w.max, 4.0) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.60 / 3.75 / 3.56 m (the home corner; 4.30 m before the gate, the first 15 s)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the issue's target: measured worst 8.5 / 3.2 / 0.45 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }
@@ -278,7 +281,9 @@ TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
   // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
   // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
   // current directions; the vehicle starts at the station facing north, carried by the
-  // current. Measured worst 97.9 % (DELFIM), every sample inside from the second minute on.
+  // current. Measured worst 97.2 % (DELFIM; 98.2 % before the start gate: the step now begins
+  // where the wait's hold left the vehicle, up to ~3 m down-current while the current was not
+  // yet trusted), every sample inside from the second minute on.
   // (Before the station keeper stemmed the current while turning to face it: 90–92 %, up to
   // 12 m off in the first minute, when the current came from astern.)
   constexpr double kMinInside = 0.95;
