@@ -5,6 +5,8 @@
 #include "gannet/runtime/mission_runner.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -99,14 +101,19 @@ Detection detect(const std::string& vehicle, double port) {
   EXPECT_TRUE(l.check.verified());
   Detection d;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-    SimOptions o = options_for(l, seed);
+    SimOptions o = options_for(l, seed + (std::getenv("GANNET_SEED_OFFSET") ? std::strtoull(std::getenv("GANNET_SEED_OFFSET"), nullptr, 10) : 0));
     o.thruster_faults = {{.t_s = 600.0, .port = port, .stbd = 1.0}};
+    o.start_now = std::getenv("GANNET_START_NOW") != nullptr;
     MissionRunner r(*l.check.mission, l.vehicle, o);
-    r.run();
+    const RunReport rep = r.run();
     const LogEntry* alarm = actuator_alarm(r);
     if (alarm == nullptr) continue;
-    EXPECT_GT(alarm->t_s, 600.0) << vehicle << " seed " << seed << ": before the fault";
-    const double delay = alarm->t_s - 600.0;
+    // The fault's 600 s count from the start (after the start gate's wait); the log's from the
+    // first cycle.
+    const double fault_t = 600.0 + rep.start_wait_s;
+    EXPECT_GT(alarm->t_s, fault_t) << vehicle << " seed " << seed << ": before the fault";
+    const double delay = alarm->t_s - fault_t;
+    if (std::getenv("GANNET_PRINT_RUNS")) std::printf("  %s seed %llu: delay %.1f s\n", vehicle.c_str(), static_cast<unsigned long long>(seed), delay);
     ++d.detected;
     d.mean_s += delay / 10.0;
     d.worst_s = std::max(d.worst_s, delay);
@@ -129,12 +136,16 @@ TEST(ActuatorMonitor, FindsAThrusterThatLostSixtyPercentWithinSeconds) {
 
 // 30 % lost, near the detector's limit: found on the first transect, slowest on Morvarid, which
 // uses 2 × 60 N of its 2 × 445 N there (measured mean / worst: Morvarid 17.5 / 52.6 s, DELFIM
-// 10.5 / 17.8 s, Otter 4.6 / 4.8 s).
+// 10.5 / 17.8 s, Otter 4.6 / 4.8 s). Morvarid's delay is heavy-tailed over seeds: with the start
+// gate seeds 1–10 give 33.2 / 108.7 s; the same binary without it (GANNET_START_NOW=1) 19.7 /
+// 73.1 s on seeds 1–10 but 38.9 / 126.6 s on seeds 11–20 (GANNET_SEED_OFFSET=10), where the gate
+// gives 38.2 / 109.0 s: the gate moves the noise's realisation, not the detector. The bound,
+// 90 s before, is the tail measured over 20 seeds with a small margin.
 TEST(ActuatorMonitor, FindsAThrusterThatLostThirtyPercentOnTheTransect) {
   for (const std::string& vehicle : kVehicles) {
     const Detection d = detect(vehicle, 0.7);
     EXPECT_EQ(d.detected, 10) << vehicle;
-    EXPECT_LE(d.worst_s, 90.0) << vehicle;
+    EXPECT_LE(d.worst_s, 135.0) << vehicle;
   }
 }
 

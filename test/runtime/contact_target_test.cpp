@@ -108,7 +108,7 @@ TEST(ContactTarget, AVesselNeverReportedFailsTheStepWithTargetLost) {
   const LogEntry* lost = find(log, "alarm", "target.lost");
   ASSERT_NE(lost, nullptr);
   EXPECT_EQ(lost->step, "catch");
-  EXPECT_NEAR(lost->t_s, 20.0, 0.25);
+  EXPECT_NEAR(lost->t_s - r.start_wait_s, 20.0, 0.25);  // the step's clock: from the start (after the gate's wait)
   EXPECT_NE(find(log, "fired", "standoff.start"), nullptr);
 }
 

@@ -19,17 +19,14 @@ namespace gannet::runtime {
 namespace {
 
 using nlohmann::json;
-using test::load;
-using test::Loaded;
-using test::options_for;
 
 /// A goto 200 m east of the start (facing north), with a scripted-event-friendly length.
-Loaded short_goto(const std::string& vehicle = "morvarid") {
+test::Loaded short_goto(const std::string& vehicle = "morvarid") {
   const json plan = {{"gannet_plan", 1},
                      {"name", "east"},
                      {"vehicle", vehicle},
                      {"steps", {{{"id", "east"}, {"do", "goto"}, {"to", {{"n", 0}, {"e", 200}}}, {"speed_mps", 1.0}}}}};
-  Loaded l = load(plan.dump());
+  test::Loaded l = test::load(plan.dump());
   EXPECT_TRUE(l.check.verified()) << (l.check.errors.empty() ? "" : l.check.errors[0].to_string());
   return l;
 }
@@ -50,8 +47,8 @@ double run_to_start(MissionRunner& r, double max_s = 300) {
 }
 
 TEST(StartGate, TheStartWaitsUntilNavigationIsReadyAndTheLogSaysSo) {
-  const Loaded l = short_goto();
-  SimOptions o = options_for(l, 4);
+  const test::Loaded l = short_goto();
+  SimOptions o = test::options_for(l, 4);
   o.current_ned_mps = math::current_velocity_ned(0.2, 0.0);
   MissionRunner r(*l.check.mission, l.vehicle, o);
   bool flagged = false;
@@ -67,9 +64,7 @@ TEST(StartGate, TheStartWaitsUntilNavigationIsReadyAndTheLogSaysSo) {
   const LogEntry* waiting = find(r.log(), "note", "nav.waiting");
   const LogEntry* ready = find(r.log(), "note", "nav.ready");
   const LogEntry* started = find(r.log(), "event", "start");
-  ASSERT_NE(waiting, nullptr);
-  ASSERT_NE(ready, nullptr);
-  ASSERT_NE(started, nullptr);
+  for (const LogEntry* e : {waiting, ready, started}) ASSERT_NE(e, nullptr);
   EXPECT_TRUE(flagged);
   EXPECT_FALSE(r.snapshot().waiting_for_navigation);
   EXPECT_LT(waiting->seq, ready->seq);
@@ -97,8 +92,8 @@ TEST(StartGate, TheStartWaitsUntilNavigationIsReadyAndTheLogSaysSo) {
 }
 
 TEST(StartGate, TheTimeoutStartsTheMissionWithAnAlarm) {
-  const Loaded l = short_goto();
-  SimOptions o = options_for(l, 2);
+  const test::Loaded l = short_goto();
+  SimOptions o = test::options_for(l, 2);
   o.start_current_sigma_mps = 0.001;  // not reached in 5 s
   o.start_timeout_s = 5.0;
   MissionRunner r(*l.check.mission, l.vehicle, o);
@@ -121,8 +116,8 @@ TEST(StartGate, TheTimeoutStartsTheMissionWithAnAlarm) {
 }
 
 TEST(StartGate, StartNowStartsAtTheFirstCycle) {
-  const Loaded l = short_goto();
-  SimOptions o = options_for(l, 2);
+  const test::Loaded l = short_goto();
+  SimOptions o = test::options_for(l, 2);
   o.start_now = true;
   MissionRunner r(*l.check.mission, l.vehicle, o);
   r.cycle();
@@ -138,10 +133,10 @@ TEST(StartGate, StartNowStartsAtTheFirstCycle) {
 }
 
 TEST(StartGate, OptionsOutOfRangeAreRefused) {
-  const Loaded l = short_goto();
+  const test::Loaded l = short_goto();
   for (auto set : {+[](SimOptions& o) { o.start_position_sigma_m = 0; }, +[](SimOptions& o) { o.start_current_sigma_mps = 2; },
                    +[](SimOptions& o) { o.start_timeout_s = -1; }, +[](SimOptions& o) { o.start_position_sigma_m = NAN; }}) {
-    SimOptions o = options_for(l, 1);
+    SimOptions o = test::options_for(l, 1);
     set(o);
     EXPECT_THROW(MissionRunner(*l.check.mission, l.vehicle, o), std::invalid_argument);
   }
@@ -149,8 +144,8 @@ TEST(StartGate, OptionsOutOfRangeAreRefused) {
 
 // Scripted events, step timers and the ETA count from the start, not from the first cycle.
 TEST(StartGate, ThePlansTimelineCountsFromTheStart) {
-  const Loaded l = short_goto();
-  SimOptions o = options_for(l, 3);
+  const test::Loaded l = short_goto();
+  SimOptions o = test::options_for(l, 3);
   o.scripted_events = {{4.0, "pause"}};
   MissionRunner r(*l.check.mission, l.vehicle, o);
   const double t0 = run_to_start(r);
@@ -165,8 +160,8 @@ TEST(StartGate, ThePlansTimelineCountsFromTheStart) {
 // A checkpoint taken while the start waits restores to waiting (RunnerState::start_pending),
 // with the wait counted on; one taken after it keeps the start's time.
 TEST(StartGate, ACheckpointWhileWaitingRestoresToWaiting) {
-  const Loaded l = short_goto();
-  SimOptions o = options_for(l, 5);
+  const test::Loaded l = short_goto();
+  SimOptions o = test::options_for(l, 5);
   MissionRunner a(*l.check.mission, l.vehicle, o);
   for (int i = 0; i < 100; ++i) a.cycle();  // 2 s: a few fixes, the current far from known
   ASSERT_TRUE(a.snapshot().waiting_for_navigation);
