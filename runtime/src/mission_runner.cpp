@@ -41,6 +41,17 @@ constexpr double kCruiseSpeed_mps = 0.8;
 /// 0 ± 0.5 m/s would turn the bow after it, in still water too.
 constexpr double kTrustedCurrentSigma_mps = 0.1;
 
+/// The start gate's figures of `nav` into a detail (nlohmann::json's order: by key): the
+/// current's and the position's 1 σ (the larger axis), null when not estimated or not valid.
+void nav_sigma_fields(DetailWriter& d, const math::NavState& nav) noexcept {
+  const double cur = nav.valid ? nav.current_sigma_mps.maxCoeff() : std::numeric_limits<double>::infinity();
+  const double pos = nav.valid ? nav.pos_sigma_m.maxCoeff() : std::numeric_limits<double>::infinity();
+  if (std::isfinite(cur)) d.field("current_sigma_mps", std::round(cur * 1000.0) / 1000.0);
+  else d.null_field("current_sigma_mps");
+  if (std::isfinite(pos)) d.field("position_sigma_m", std::round(pos * 100.0) / 100.0);
+  else d.null_field("position_sigma_m");
+}
+
 /// A printf-formatted detail (bounded formats: they fit the entry).
 [[gnu::format(printf, 2, 3)]] void print_detail(LogEntry& e, const char* format, ...) noexcept {
   va_list args;
@@ -1572,12 +1583,7 @@ bool MissionRunner::start_gate() {
   const bool ready = nav_.valid && source_ok && pos <= options_.start_position_sigma_m &&
                      (!std::isfinite(cur) || cur <= options_.start_current_sigma_mps);
   const double waited = t_s_;  // from the run's first cycle (after a restore, counted on)
-  const auto sigmas = [&](DetailWriter& d) {  // nlohmann::json's order: by key
-    if (std::isfinite(cur)) d.field("current_sigma_mps", std::round(cur * 1000.0) / 1000.0);
-    else d.null_field("current_sigma_mps");
-    if (std::isfinite(pos)) d.field("position_sigma_m", std::round(pos * 100.0) / 100.0);
-    else d.null_field("position_sigma_m");
-  };
+  const auto sigmas = [&](DetailWriter& d) { nav_sigma_fields(d, nav_); };
   if (ready) {
     DetailWriter d(append("note", "nav.ready").detail);
     sigmas(d);
@@ -1614,6 +1620,32 @@ bool MissionRunner::cycle() {
   sense_and_estimate();
   supervise();
   // Decide: events of this period into the net, which runs to quiescence.
+  if (gating()) {
+    // Anything for the net while the start waits — a supervisor's or a driver's event, an
+    // operator's command — starts the mission first, so that it applies as it would have
+    // without the wait (an abort aborts, a pause holds, a fault preempts to on_abort); a net
+    // not yet started would drop it.
+    std::string_view by;
+    if (!pending_.empty()) by = mission_.net.label(pending_.front());
+    else if (!io_events_.empty()) by = io_events_.front();
+    else
+      for (const RecordedInput& in : posted_)
+        if (!in.name.empty() && in.name != kInputPlanStored) {
+          by = in.name;
+          break;
+        }
+    if (!by.empty()) {
+      DetailWriter d(append("note", "nav.wait_interrupted").detail);
+      d.field("by", by);
+      nav_sigma_fields(d, nav_);
+      d.field("waited_s", std::round(t_s_ * 100.0) / 100.0);
+      d.finish();
+      waiting_for_nav_ = false;
+      start_pending_ = false;
+      start_wait_s_ = t_s_;
+      post_now(missions::kEventStart, options_.started_by);
+    }
+  }
   for (const engine::LabelId e : pending_) post_now(e);
   pending_.clear();
   for (const auto& e : io_events_) post_now(e);

@@ -185,6 +185,34 @@ TEST(StartGate, ACheckpointWhileWaitingRestoresToWaiting) {
   EXPECT_DOUBLE_EQ(c.report().start_wait_s, t);
 }
 
+// An operator's command (or a supervisor's event) while the start waits starts the mission
+// first, so that it applies to it: an abort aborts, a pause holds.
+TEST(StartGate, ACommandWhileWaitingStartsTheMissionSoThatItApplies) {
+  const test::Loaded l = short_goto();
+  for (const char* command : {"abort", "pause"}) {
+    MissionRunner r(*l.check.mission, l.vehicle, test::options_for(l, 6));
+    for (int i = 0; i < 100; ++i) r.cycle();  // 2 s: still waiting
+    ASSERT_TRUE(r.snapshot().waiting_for_navigation) << command;
+    r.post(command, "shore");
+    r.cycle();
+    EXPECT_FALSE(r.snapshot().waiting_for_navigation) << command;
+    const LogEntry* interrupted = find(r.log(), "note", "nav.wait_interrupted");
+    const LogEntry* started = find(r.log(), "event", "start");
+    const LogEntry* applied = find(r.log(), "event", command);
+    for (const LogEntry* e : {interrupted, started, applied}) ASSERT_NE(e, nullptr) << command;
+    EXPECT_LT(interrupted->seq, started->seq);
+    EXPECT_LT(started->seq, applied->seq);
+    EXPECT_EQ(json::parse(interrupted->detail.view()).at("by"), command);
+    EXPECT_EQ(find(r.log(), "note", "nav.ready"), nullptr);
+    if (std::string_view(command) == "pause") {
+      r.cycle();
+      EXPECT_TRUE(r.snapshot().paused);
+    } else {
+      EXPECT_EQ(r.run().outcome, "aborted");
+    }
+  }
+}
+
 TEST(StartGate, TheStatusCarriesTheFlag) {
   VehicleStatus s;
   s.loop.waiting_for_navigation = true;
