@@ -413,7 +413,13 @@ TEST(VehicleSender, EachCommandThatChangesTheMissionIsLoggedWithItsSender) {
   const auto rep = v.wait(30);
   ASSERT_TRUE(rep.has_value());
   EXPECT_EQ(rep->outcome, "aborted");
-  ASSERT_TRUE(v.release("shore-b").ok());
+  // The hold begins just after the end wait() reports (a release before it is refused, and
+  // logs nothing): release once it holds.
+  const auto hold_by = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  bool released = false;
+  while (!(released = v.release("shore-b").ok()) && std::chrono::steady_clock::now() < hold_by)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ASSERT_TRUE(released);
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (all_events(db.path.string(), *started.run).back().name != "release" && std::chrono::steady_clock::now() < give_up)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

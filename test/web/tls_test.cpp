@@ -171,6 +171,11 @@ TEST(TlsShore, MirrorsAVehicleOverHttpsAndServesItsOwnApiOverHttps) {
   expect_same_log(shore.mirrored_events("delfim", first), reference);
 
   HttpClient sc(TlsVehicle::https(shore.port()), kShoreToken, 5s, ClientTls{v.pki.ca.string()});
+  // The shore's status poll is apart from its event mirror: wait for it rather than race it.
+  ASSERT_TRUE(eventually([&] {
+    const auto vs = body(sc.get("/api/vehicles"))["vehicles"];
+    return vs.size() == 1 && vs[0]["link"] == "up" && vs[0]["plan_id"] == id;
+  }));
   const auto vehicles = body(sc.get("/api/vehicles"))["vehicles"];
   ASSERT_EQ(vehicles.size(), 1u);
   EXPECT_EQ(vehicles[0]["url"], v.url.str());
