@@ -64,6 +64,7 @@ Quality run_survey(const std::string& vehicle, std::uint64_t seed, double curren
   l.vehicle = with_default_navigation(vehicle);
   SimOptions o = options_for(l, seed);
   o.current_ned_mps = math::current_velocity_ned(current_mps, 0.0);  // across the east-west transects
+  o.start_now = std::getenv("GANNET_START_NOW") != nullptr;  // the start before the gate, for A/B
   MissionRunner runner(*l.check.mission, l.vehicle, o);
   Quality q;
   double sum = 0, sum2 = 0;
@@ -122,7 +123,7 @@ void print(const std::string& vehicle, std::uint64_t seed, const Quality& q) {
             << r.cross_track_max_m << " m, nav RMS " << r.nav_error_rms_m << " m, cruise diff-thrust std "
             << q.cruise_diff_std_n << " N, reversals " << q.cruise_reversals << " (" << q.cruise_samples
             << " samples), report: diff std " << r.thrust_diff_std_n << " N, reversals " << r.thrust_reversals
-            << ", rate RMS " << r.thrust_rate_rms_nps << " N/s, t " << r.sim_time_s << " s\n";
+            << ", rate RMS " << r.thrust_rate_rms_nps << " N/s, t " << r.sim_time_s << " s, start wait " << r.start_wait_s << " s\n";
 }
 
 TEST(NavQuality, HarbourSurveyMorvaridSeedOne) {
@@ -136,7 +137,7 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
   // run: completion and the issue's navigation target (error RMS ≤ 0.5 m). Thrust: the issue's
   // targets (report differential std ≤ 15 N, no reversal while cruising) are met and asserted.
   // Track: the mission's target (≤ 0.5 m) is met and asserted; the transects' (≤ 0.3 m) and the
-  // max's (≤ 3 m) are NOT MET (docs/validation.md, "Navigation and control quality"): their bounds
+  // max's (≤ 3 m) are NOT MET, with the start gate as without it (docs/validation.md, "Navigation and control quality"): their bounds
   // below are the measured worst with a small margin, so that a regression fails; they are not the
   // issue's targets.
   struct Worst {
@@ -163,6 +164,8 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
       mean_survey += r.survey_cross_track_rms_m / 20, mean_mission += r.cross_track_rms_m / 20;
       mean_diff += q.cruise_diff_std_n / 20, mean_report_diff += r.thrust_diff_std_n / 20;
       EXPECT_LE(r.nav_error_rms_m, 0.5) << vehicle << " seed " << seed;
+      // Navigation ready well before the gate's timeout (measured 17.6–18.1 s): no alarm start.
+      EXPECT_LT(r.start_wait_s, 40.0) << vehicle << " seed " << seed;
     }
     std::cout << "[ measured ] " << vehicle << ", 20 seeds (mean / worst): survey xt RMS " << mean_survey << " / "
               << w.survey << " m, mission xt RMS " << mean_mission << " / " << w.mission << " m, max xt " << w.max
@@ -172,10 +175,11 @@ TEST(NavQuality, AcrossVehiclesAndTwentySeeds) {
               << " N, reversals worst " << w.report_reversals << ", rate RMS worst " << w.rate << " N/s; incomplete "
               << w.incomplete << "\n";
     EXPECT_EQ(w.incomplete, 0) << vehicle;
-    EXPECT_LE(w.survey, 0.50) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.445 / 0.476 / 0.411 m
-    EXPECT_LE(w.mission, 0.5) << vehicle;   // the issue's target: measured worst 0.451 / 0.492 / 0.430 m
-    EXPECT_LE(w.max, 4.5) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.59 / 4.30 / 3.82 m (the first 15 s from rest)
-    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the issue's target: measured worst 8.6 / 3.3 / 0.46 N
+    // With the start gate (docs/validation.md, "Track: a start that waits for navigation"):
+    EXPECT_LE(w.survey, 0.42) << vehicle;   // NOT MET (≤ 0.3 m): measured worst 0.383 / 0.385 / 0.322 m (0.445 / 0.476 / 0.411 before the gate)
+    EXPECT_LE(w.mission, 0.5) << vehicle;   // the issue's target: measured worst 0.401 / 0.432 / 0.369 m
+    EXPECT_LE(w.max, 4.0) << vehicle;       // NOT MET (≤ 3 m): measured worst 3.60 / 3.75 / 3.56 m (the home corner; 4.30 m before the gate, the first 15 s)
+    EXPECT_LE(w.report_diff, 15.0) << vehicle;  // the issue's target: measured worst 8.5 / 3.2 / 0.45 N
     EXPECT_EQ(w.report_reversals, 0) << vehicle;
   }
 }
@@ -191,6 +195,7 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
   const char* seed = std::getenv("GANNET_SEED");
   SimOptions o = options_for(l, seed ? std::strtoull(seed, nullptr, 10) : 1);
   o.current_ned_mps = math::current_velocity_ned(0.2, 0.0);
+  o.start_now = std::getenv("GANNET_START_NOW") != nullptr;
   MissionRunner runner(*l.check.mission, l.vehicle, o);
   DemandStats survey, home;
   double last_t = -1, last_cmd = 0, last_nav = 0, max_xt = 0, max_xt_t = 0;
@@ -248,7 +253,8 @@ TEST(NavQuality, WhatTheDifferentialThrustFollows) {
   std::cout << "[ measured ] " << (vehicle ? vehicle : "morvarid") << " seed " << o.seed << " ilos {"
             << (ilos ? ilos : "") << "}: report diff std " << r.thrust_diff_std_n << " N, reversals "
             << r.thrust_reversals << ", survey xt RMS " << r.survey_cross_track_rms_m << " m, max "
-            << r.cross_track_max_m << " m (at " << max_xt_t << " s, step " << max_xt_step << ")\n";
+            << r.cross_track_max_m << " m (at " << max_xt_t << " s, step " << max_xt_step << "), start waited "
+            << r.start_wait_s << " s\n";
   // GANNET_DUMP_AT=<s> centres the dump there instead of at the largest cross-track.
   const char* dump_at = std::getenv("GANNET_DUMP_AT");
   const double centre = dump_at ? std::strtod(dump_at, nullptr) : max_xt_t;
@@ -275,7 +281,9 @@ TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
   // Issue target: within 3 m of the station for 95 % of 10 minutes in a 0.3 m/s current, with
   // the vehicle's thruster limits (rate limit included). Three vehicles, five seeds, four
   // current directions; the vehicle starts at the station facing north, carried by the
-  // current. Measured worst 97.9 % (DELFIM), every sample inside from the second minute on.
+  // current. Measured worst 97.2 % (DELFIM; 98.2 % before the start gate: the step now begins
+  // where the wait's hold left the vehicle, up to ~3 m down-current while the current was not
+  // yet trusted), every sample inside from the second minute on.
   // (Before the station keeper stemmed the current while turning to face it: 90–92 %, up to
   // 12 m off in the first minute, when the current came from astern.)
   constexpr double kMinInside = 0.95;
@@ -289,6 +297,7 @@ TEST(NavQuality, StationKeepingInAThirdOfAMetrePerSecondCurrent) {
       l.vehicle = with_default_navigation(vehicle);
       SimOptions o = options_for(l, seed);
       o.current_ned_mps = math::current_velocity_ned(0.3, 90.0 * static_cast<double>(seed % 4) + 20.0);
+      o.start_now = std::getenv("GANNET_START_NOW") != nullptr;
       MissionRunner runner(*l.check.mission, l.vehicle, o);
       std::uint64_t n = 0, inside = 0, n_late = 0, inside_late = 0;
       double max_m = 0, t0 = -1;
