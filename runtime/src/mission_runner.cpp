@@ -52,14 +52,6 @@ void nav_sigma_fields(DetailWriter& d, const math::NavState& nav) noexcept {
   else d.null_field("position_sigma_m");
 }
 
-/// The deceleration the loop plans with when it means to slow down (a path that ends the
-/// mission, a COLREGs slowing): half what both thrusters give astern at rest, where drag no
-/// longer helps (the other half steers), no faster than the speed loop lets its reference fall
-/// when braking. DELFIM 0.168, Morvarid 0.5 (0.605 astern), the Otter 0.080 m/s².
-double planned_decel(const drivers::VehicleDefinition& v, const tasks::SpeedController& speed) {
-  return std::min(v.thrusters.max_reverse_n / v.hull.m11_kg, speed.brake_decel_mps2());
-}
-
 /// A printf-formatted detail (bounded formats: they fit the entry).
 [[gnu::format(printf, 2, 3)]] void print_detail(LogEntry& e, const char* format, ...) noexcept {
   va_list args;
@@ -292,12 +284,7 @@ MissionRunner::MissionRunner(const missions::CompiledMission& mission, const dri
     if (const auto diags = contacts_.configure({}); !diags.empty())
       throw std::invalid_argument("contacts: " + diags[0].to_string());
     contacts_.start(math::Time{});
-    // The manoeuvre as the hull makes it: the turn at its slowest-turning cruise speed (a third of
-    // the top speed and up), the slowing at planned_decel.
-    double turn_rate = std::numeric_limits<double>::infinity();
-    for (int k = 0; k <= 10; ++k) turn_rate = std::min(turn_rate, heading_.max_turn_rate_at(max_speed_mps_ * (1.0 + 0.2 * k) / 3.0));
-    tasks::ParamSet c{{"clearance_m", safety_distance_m}, {"hull_radius_m", 0.5 * vehicle_.length_m},
-                      {"turn_rate_rps", turn_rate}, {"decel_mps2", planned_decel(vehicle_, speed_)}};
+    tasks::ParamSet c{{"clearance_m", safety_distance_m}, {"hull_radius_m", 0.5 * vehicle_.length_m}};
     if (const auto diags = colregs_.configure(c); !diags.empty())
       throw std::invalid_argument("COLREGs avoidance: " + diags[0].to_string());
     colregs_.start(math::Time{});
@@ -828,9 +815,11 @@ void MissionRunner::prepare_behaviours() {
   s.max_speed_mps = max_speed_mps_;
   s.max_turn_rate_rps = max_turn_rate_rps_;
   s.turn_rate = turn_curve_;
-  // A path that ends the mission plans to brake at planned_decel (the corners' deceleration
-  // keeps half the drag likewise, tasks/path_follower.cpp).
-  s.stop_decel_mps2 = planned_decel(vehicle_, speed_);
+  // A path that ends the mission plans to brake at half what both thrusters give astern at rest
+  // (where drag no longer helps): the other half steers, as the corners' deceleration keeps
+  // half the drag (tasks/path_follower.cpp); no faster than the speed loop lets its reference
+  // fall when braking. DELFIM 0.168, Morvarid 0.5 (0.605 astern), the Otter 0.080 m/s².
+  s.stop_decel_mps2 = std::min(vehicle_.thrusters.max_reverse_n / vehicle_.hull.m11_kg, speed_.brake_decel_mps2());
   prepared_.resize(mission_.steps.size());
   behaviours_.assign(mission_.steps.size(), nullptr);
   for (std::size_t i = 0; i < mission_.steps.size(); ++i)

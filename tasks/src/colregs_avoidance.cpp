@@ -54,10 +54,6 @@ const ParamSchema& ColregsAvoidance::static_schema() {
       {"stand_on_act_tcpa_s", ParamType::Real, "s", 60.0, 1.0, 3600.0, "the stand-on vessel acts when the CPA is still short this long before it"},
       {"min_action_rad", ParamType::Real, "rad", 0.3490658503988659, 0.0, 1.571, "smallest alteration of course: large enough to be apparent (rule 8(b))"},
       {"max_action_rad", ParamType::Real, "rad", 1.5707963267948966, 0.1, 3.14, "largest alteration of course"},
-      {"turn_rate_rps", ParamType::Real, "rad/s", 0.1, 0.001, 10.0,
-       "the own hull's turn rate: an alteration of D displaces the ship D / (2 rate) later than an instant one"},
-      {"decel_mps2", ParamType::Real, "m/s^2", 0.1, 0.001, 10.0,
-       "the own hull's deceleration when it slows down to avoid (rule 8(e))"},
   };
   return schema;
 }
@@ -72,8 +68,6 @@ void ColregsAvoidance::do_configure(const ParamSet& p) {
   stand_on_tcpa_s_ = param_real(p, "stand_on_act_tcpa_s", stand_on_tcpa_s_);
   min_action_rad_ = param_real(p, "min_action_rad", min_action_rad_);
   max_action_rad_ = std::max(min_action_rad_, param_real(p, "max_action_rad", max_action_rad_));
-  turn_rate_rps_ = param_real(p, "turn_rate_rps", turn_rate_rps_);
-  decel_mps2_ = param_real(p, "decel_mps2", decel_mps2_);
 }
 
 void ColregsAvoidance::do_start(math::Time now) noexcept {
@@ -81,7 +75,6 @@ void ColregsAvoidance::do_start(math::Time now) noexcept {
   acting_ = {};
   maneuver_ = false;
   delta_ = 0.0;
-  slow_ = 1.0;
   out_ = {now};
 }
 
@@ -126,7 +119,7 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
   // Rules 14, 15 and 17(c) bind the turn to starboard (head-on, give-way, stand-on in a crossing);
   // overtaking, or being overtaken by a vessel not keeping clear, either side is free: away from
   // a vessel coming up on the starboard quarter is to port.
-  bool starboard_only = false, any_acting = false, any_free_side = false, stand_on_crossing = false;
+  bool starboard_only = false, any_acting = false, any_free_side = false;
   for (std::size_t k = 0; k < ContactTracker::kMaxContacts; ++k) {
     if (!tracker_->used(k) || !tracks[k].has_state) continue;
     const ContactTrack& t = tracks[k];
@@ -153,11 +146,7 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
       existing->situation = classify_encounter(d, t.vel_ned_mps, in_.heading_rad, speed, head_on_sector_rad_);
       existing->active = true;
       existing->entry_time = now;
-    } else if ((tcpa < 0.0 && range > sep) ||
-               (slow_ < 1.0 && cpa >= margin_ * sep && d.dot(t.vel_ned_mps - slow_ * own_velocity(nav_.heading_rad)) > 0.0)) {
-      // Past; or, for a ship slowed or stopped for it, the vessel opening and the law's own
-      // course clearing it (its TCPA at the law's course need never turn negative while the
-      // ship waits for a vessel moving away).
+    } else if (tcpa < 0.0 && range > sep) {
       existing->active = false;  // past, and the law's own course no longer closes on it
       acting_[static_cast<std::size_t>(existing - records_.data())] = false;
       continue;
@@ -174,75 +163,52 @@ void ColregsAvoidance::do_update(math::Time now, math::Duration /*dt*/) noexcept
     any_acting = true;
     if (s == Encounter::Overtaking || s == Encounter::Overtaken) any_free_side = true;
     else starboard_only = true;
-    if (s == Encounter::CrossingStandOn) stand_on_crossing = true;
   }
   if (!any_acting) {
     maneuver_ = false;
     delta_ = 0.0;
-    slow_ = 1.0;
     return;
   }
   if (!maneuver_) {
     maneuver_ = true;
     ref_heading_ = in_.heading_rad;
     delta_ = 0.0;
-    slow_ = 1.0;
   }
   // 2. The smallest alteration (never less than the one under way) that clears every acting
-  // contact, on the side the rules allow; at full speed if one does, else — a stand-on ship in a
-  // crossing, where a vessel crossing fast and steeply ahead is cleared by letting it pass,
-  // not by running along its course — slowing down too (rule 8(e)), never speeding up again
-  // within the manoeuvre. Each candidate's CPA is that of the manoeuvre as the hull makes it: a
-  // turn at turn_rate_rps, or a slowing at decel_mps2, displaces the ship about as an instant
-  // change half its duration later would (first order), so the ship is taken on its present
-  // course and speed for that long first.
-  const auto worst_margin = [&](double heading, double factor) {
-    const math::Vec2 v = factor * own_velocity(heading);
-    const math::Vec2 v_now = slow_ * own_velocity(nav_.heading_rad);
-    const double lag_s = 0.5 * std::max(std::abs(math::angle_difference(heading, nav_.heading_rad)) / turn_rate_rps_,
-                                         (slow_ - factor) * speed / decel_mps2_);
+  // contact, on the side the rules allow.
+  const auto worst_margin = [&](double heading) {
+    const math::Vec2 v = own_velocity(heading);
     double worst = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < kMax; ++i) {
       if (!records_[i].active || !acting_[i]) continue;
       const ContactTrack* t = tracker_->find(records_[i].id);
       if (t == nullptr || !t->has_state) continue;
-      const math::Vec2 d = t->pos_ned_m - nav_.pos_ned_m;
-      const math::Vec2 w0 = t->vel_ned_mps - v_now;
-      const double w0_2 = w0.squaredNorm();
-      const double t0 = w0_2 > 1e-9 ? std::clamp(-d.dot(w0) / w0_2, 0.0, lag_s) : 0.0;
-      const math::Vec2 d1 = d + lag_s * w0;
-      const math::Vec2 w = t->vel_ned_mps - v;
       double cpa = 0, tcpa = 0;
-      closest_point_of_approach(d1, w, cpa, tcpa);
-      if (tcpa > horizon_s_) cpa = (d1 + horizon_s_ * w).norm();
-      worst = std::min(worst, std::min(cpa, (d + t0 * w0).norm()) / (margin_ * separation(*t)));
+      const math::Vec2 d = t->pos_ned_m - nav_.pos_ned_m;
+      const math::Vec2 w = t->vel_ned_mps - v;
+      closest_point_of_approach(d, w, cpa, tcpa);
+      if (tcpa > horizon_s_) cpa = (d + horizon_s_ * w).norm();
+      worst = std::min(worst, cpa / (margin_ * separation(*t)));
     }
     return worst;
   };
   const double floor = std::max(min_action_rad_, std::abs(delta_));
-  double best = delta_ == 0.0 ? floor : delta_, best_factor = slow_, best_margin = -1.0;
+  double best = delta_ == 0.0 ? floor : delta_, best_margin = -1.0;
   bool found = false;
-  for (const double factor : {1.0, 0.5, 0.0}) {
-    if (factor > slow_ || (factor < 1.0 && !stand_on_crossing)) continue;
-    for (double a = floor; a <= max_action_rad_ + 1e-9 && !found; a += kStep) {
-      for (const double side : {1.0, -1.0}) {
-        if (side < 0.0 && (starboard_only || !any_free_side)) continue;
-        if (delta_ != 0.0 && side * delta_ < 0.0) continue;  // never swap sides mid-manoeuvre
-        const double m = worst_margin(ref_heading_ + side * a, factor);
-        if (m >= 1.0) {
-          best = side * a, best_factor = factor, found = true;
-          break;
-        }
-        if (m > best_margin) best_margin = m, best = side * a, best_factor = factor;
+  for (double a = floor; a <= max_action_rad_ + 1e-9 && !found; a += kStep) {
+    for (const double side : {1.0, -1.0}) {
+      if (side < 0.0 && (starboard_only || !any_free_side)) continue;
+      if (delta_ != 0.0 && side * delta_ < 0.0) continue;  // never swap sides mid-manoeuvre
+      const double m = worst_margin(ref_heading_ + side * a);
+      if (m >= 1.0) {
+        best = side * a, found = true;
+        break;
       }
+      if (m > best_margin) best_margin = m, best = side * a;
     }
-    if (found) break;
   }
   delta_ = best;
-  slow_ = best_factor;
   out_.heading_rad = math::wrap_pi(ref_heading_ + delta_);
-  out_.speed_mps = slow_ * in_.speed_mps;
-  out_.brake = out_.brake || slow_ < 1.0;  // slowing at decel_mps2, faster than the speed loop's usual slew
   out_.yaw_rate_ff_rps = 0.0;
   for (std::size_t i = 0; i < kMax; ++i) {
     EncounterRecord& r = records_[i];
@@ -273,7 +239,7 @@ void ColregsAvoidance::do_snapshot(StateWriter& out) const {
     out.put(e.first_action_rad), out.put(e.tcpa_at_action_s), out.put(e.range_at_action_m);
     out.put(e.action_time), out.put(e.entry_time), out.put(acting_[i]);
   }
-  out.put(maneuver_), out.put(ref_heading_), out.put(delta_), out.put(slow_);
+  out.put(maneuver_), out.put(ref_heading_), out.put(delta_);
 }
 
 RestoreResult ColregsAvoidance::do_restore(StateReader& in) noexcept {
@@ -294,11 +260,11 @@ RestoreResult ColregsAvoidance::do_restore(StateReader& in) noexcept {
     fits = fits && std::isfinite(e.first_action_rad) && std::isfinite(e.tcpa_at_action_s) && !std::isnan(e.range_at_action_m);
   }
   const bool maneuver = in.flag();
-  const double ref_heading = in.real(), delta = in.real(), slow = in.real();
-  if (!fits || !std::isfinite(ref_heading) || !std::isfinite(delta) || !(slow >= 0.0 && slow <= 1.0)) in.reject();
+  const double ref_heading = in.real(), delta = in.real();
+  if (!fits || !std::isfinite(ref_heading) || !std::isfinite(delta)) in.reject();
   if (const RestoreResult r = in.result(); r != RestoreResult::Ok) return r;
   records_ = records, acting_ = acting;
-  maneuver_ = maneuver, ref_heading_ = ref_heading, delta_ = delta, slow_ = slow;
+  maneuver_ = maneuver, ref_heading_ = ref_heading, delta_ = delta;
   return RestoreResult::Ok;
 }
 

@@ -202,26 +202,6 @@ TEST(ColregsInTheLoop, OvertakenByAVesselOnTheStarboardQuarterTurnsAwayToPort) {
   }
 }
 
-// A fast vessel crossing steeply from port (2.7 m/s on 206°, the own ship stand-on; drawn at
-// random, docs/validation.md "Random encounters"): no turn to starboard clears it — it runs
-// along the faster vessel's course — so the stand-on ship slows down as well (rule 8(e)). With
-// the alteration chosen on an instantaneous change of course it came to contact (CPA −0.8 m).
-TEST(ColregsInTheLoop, AFastVesselCrossingSteeplyFromPortIsLetPassAhead) {
-  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
-    const Flight f = fly(line_with({vessel("ferry", 1242.9, 1221.1, 206.05, 2.706)}), seed);
-    print(f, "fast crossing from port");
-    ASSERT_EQ(f.report.outcome, "completed");
-    const EncounterReport* e = encounter(f, "ferry");
-    ASSERT_NE(e, nullptr);
-    EXPECT_EQ(e->situation, "crossing_stand_on");
-    ASSERT_TRUE(e->first_action_deg.has_value());
-    EXPECT_GE(*e->first_action_deg, 15.0);  // and not to port (17(c))
-    EXPECT_LE(e->tcpa_at_action_s, 61.0);
-    EXPECT_GE(e->cpa_m.value_or(0), f.safety_m);
-    EXPECT_TRUE(e->rule_ok);
-  }
-}
-
 TEST(ColregsInTheLoop, HeadOnAndCrossingAtOnceKeepTheSafetyDistanceFromBoth) {
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const double meet_e = 400, t = meet_e / kSpeed;

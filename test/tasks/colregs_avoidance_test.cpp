@@ -161,7 +161,7 @@ TEST(ColregsAvoidance, ARestoredEncounterContinuesExactlyAsTheUninterruptedOne) 
   ASSERT_TRUE(a.colregs.active());
   const TaskSnapshot tracker = a.tracker.snapshot(), colregs = a.colregs.snapshot();
   EXPECT_EQ(tracker.version, 1u);
-  EXPECT_EQ(colregs.version, 2u);  // 2: the speed kept (rule 8(e)) joined the manoeuvre
+  EXPECT_EQ(colregs.version, 1u);
   for (Rig* r : {&b, &fresh}) {
     r->tracker.start(at(t)), r->colregs.start(at(t));
     r->nav = a.nav;
@@ -185,8 +185,7 @@ TEST(ColregsAvoidance, ARestoredEncounterContinuesExactlyAsTheUninterruptedOne) 
   EXPECT_EQ(eb.first_action_rad, ea.first_action_rad);
   EXPECT_EQ(ea.entry_time, at(0));
   EXPECT_EQ(fresh.colregs.encounters()[0].entry_time, at(60));  // what a restart would report
-  EXPECT_EQ(b.colregs.restore(TaskSnapshot{.version = 2, .values = {1.0}}), RestoreResult::WrongSize);
-  EXPECT_NE(b.colregs.restore(TaskSnapshot{.version = 1, .values = colregs.values}), RestoreResult::Ok);  // before the speed
+  EXPECT_EQ(b.colregs.restore(TaskSnapshot{.version = 1, .values = {1.0}}), RestoreResult::WrongSize);
 }
 
 }  // namespace

@@ -55,22 +55,15 @@ struct EncounterRecord {
 /// (10 m when unknown), times separation_margin — with 0 ≤ TCPA ≤ horizon_s and range under
 /// detection_range_m. Its situation is classified then (on the commanded heading: the course the
 /// ship steers, not its bow mid-turn) and latched (MOOS-IvP) until it is past
-/// (TCPA < 0 with the law's own command, range beyond the separation; for a ship that slowed
-/// for it, also once it opens and the law's command clears it). Give-way situations
+/// (TCPA < 0 with the law's own command, range beyond the separation). Give-way situations
 /// (head-on, crossing give-way, overtaking) act at once; stand-on (crossing stand-on, overtaken)
 /// keep the law's course and speed until TCPA ≤ stand_on_act_tcpa_s with the CPA still short
 /// (rule 17(a)(ii)/(b)), then act. An action is a heading ψ_ref + Δ, ψ_ref the law's heading when
 /// the manoeuvre began: the smallest Δ in steps of 5° from min_action_rad up to max_action_rad
 /// whose CPA with every acting contact is at least its separation; to starboard only for
-/// head-on, crossing and a stand-on crossing (rules 14, 15, 17(c)), either side when overtaking
-/// or overtaken. The CPA is that of the manoeuvre as the hull makes it: the ship is taken on
-/// its present course and speed for half the turn (|Δ| / turn_rate_rps) or the slowing
-/// (Δu / decel_mps2) first — the first-order displacement lag of either. When no Δ at full speed
-/// clears a stand-on ship in a crossing (a vessel crossing fast and steeply from port, which a
-/// turn to starboard only runs alongside), it slows down as well (speed × 0.5, then 0; rule
-/// 8(e)), braking. Δ only grows and the speed only falls during a manoeuvre, so the action is
-/// readable and never dithers; with nothing clearing every contact, the candidate with the
-/// largest smallest CPA.
+/// head-on, crossing and stand-on (rules 14, 15, 17(c)), either side (the smaller) when
+/// overtaking. Δ only grows during a manoeuvre, so the heading is readable and never dithers;
+/// with no Δ clearing every contact, the one with the largest smallest CPA. Speed stays the law's.
 /// noexcept and allocation-free; at most ContactTracker::kMaxContacts encounters.
 class ColregsAvoidance final : public SystemTask {
  public:
@@ -99,9 +92,8 @@ class ColregsAvoidance final : public SystemTask {
   void do_update(math::Time now, math::Duration dt) noexcept override;
   EncounterRecord* record_for(std::uint32_t id) noexcept;
   double separation(const ContactTrack& t) const noexcept;
-  /// The encounters (latched situations, actions taken) and the manoeuvre (reference heading, Δ,
-  /// the speed kept).
-  std::uint32_t do_state_version() const noexcept override { return 2; }
+  /// The encounters (latched situations, actions taken) and the manoeuvre (reference heading, Δ).
+  std::uint32_t do_state_version() const noexcept override { return 1; }
   void do_snapshot(StateWriter& out) const override;
   RestoreResult do_restore(StateReader& in) noexcept override;
 
@@ -114,8 +106,6 @@ class ColregsAvoidance final : public SystemTask {
   double stand_on_tcpa_s_ = 60.0;
   double min_action_rad_ = 0.3490658503988659;  // 20°, "readily apparent" (rule 8(b))
   double max_action_rad_ = 1.5707963267948966;
-  double turn_rate_rps_ = 0.1;
-  double decel_mps2_ = 0.1;
 
   const ContactTracker* tracker_ = nullptr;
   std::uint32_t excluded_ = 0;
@@ -127,7 +117,6 @@ class ColregsAvoidance final : public SystemTask {
   bool maneuver_ = false;
   double ref_heading_ = 0.0;
   double delta_ = 0.0;  ///< signed, + starboard
-  double slow_ = 1.0;   ///< the speed kept, as a fraction of the law's (rule 8(e))
 };
 
 }  // namespace gannet::tasks
